@@ -1,0 +1,1 @@
+"""vizloc_bayes."""

@@ -1,0 +1,163 @@
+"""The cone camera: which beacons a pose sees, and at which pixel (paper section 3, eq. 5/6).
+
+A beacon ``B`` at range ``r`` and bearing ``beta`` (map frame) is seen from the pose
+``(x, y, theta)`` when ``r < L`` and ``beta`` lies in ``[theta - alpha/2, theta + alpha/2]``.
+Its pixel follows eq. 5::
+
+    pixel = W * ((theta + alpha/2) - beta) / alpha
+
+with ``W = 80``: pixel 0 at the left edge of the view, ``W/2`` dead ahead. Eq. 6,
+``W - W * (beta - (theta - alpha/2)) / alpha``, is the same expression written from the
+right edge, so one formula serves both. The bearing difference ``beta - theta`` is
+wrapped into ``(-pi, pi]`` first, so a view across the +-pi seam works. The real
+pixel is ``floor`` of that value, clipped to ``[0, W - 1]`` (the right edge itself,
+``pixel = W``, falls into the last pixel). One pixel per beacon, as in the paper; where
+two beacons fall on one pixel the nearer one wins (the farther one is hidden).
+
+Images are ``(W,) uint8`` arrays of colour ids, 0 meaning "no beacon". The vectorised
+form works on the *pixel representation* ``pixels : (P, B) int16``: for each of ``P``
+poses and ``B`` map beacons, the pixel where the beacon appears, or -1 when unseen.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from vizloc_msgs_py.errors import ParameterError
+from vizloc_msgs_py.map_model import FieldMap
+
+__all__ = [
+    "UNSEEN",
+    "Camera",
+    "ideal_image",
+    "ideal_pixel",
+    "ideal_pixels",
+    "render_images",
+    "wrap_angle",
+]
+
+#: Pixel value of the pixel representation for a beacon that is not in view.
+UNSEEN = -1
+
+_CHUNK = 1 << 16
+
+
+@dataclass(frozen=True)
+class Camera:
+    """The cone camera model (paper Fig. 1, right)."""
+
+    #: Horizontal field of view ``alpha``, radians, in (0, 2 pi].
+    alpha: float = math.radians(60.0)
+    #: Scope ``L``: beacons at range ``r >= L`` metres are not seen.
+    L: float = 2.5
+    #: Image width in pixels (the paper's 80).
+    width: int = 80
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.alpha) and 0.0 < self.alpha <= 2.0 * math.pi):
+            raise ParameterError(
+                f"camera alpha: field of view must be in (0, 360] degrees, got {math.degrees(self.alpha):g}"
+            )
+        if not (math.isfinite(self.L) and self.L > 0.0):
+            raise ParameterError(f"camera L: scope must be a positive number of metres, got {self.L:g}")
+        if self.width < 1:
+            raise ParameterError(f"camera width: must be at least 1 pixel, got {self.width}")
+
+
+def wrap_angle(angle: np.ndarray | float) -> np.ndarray | float:
+    """Wrap angles into ``(-pi, pi]``."""
+    wrapped = np.pi - np.mod(np.pi - np.asarray(angle, dtype=np.float64), 2.0 * np.pi)
+    return float(wrapped) if np.ndim(wrapped) == 0 else wrapped
+
+
+def ideal_pixel(beacon_xy: tuple[float, float], pose: tuple[float, float, float], camera: Camera) -> int:
+    """Scalar eq. 5 for one beacon and one pose, ignoring other beacons: pixel or -1."""
+    dx = beacon_xy[0] - pose[0]
+    dy = beacon_xy[1] - pose[1]
+    r = math.hypot(dx, dy)
+    if not 0.0 < r < camera.L:
+        return UNSEEN
+    beta = math.atan2(dy, dx)
+    delta = float(wrap_angle(beta - pose[2]))  # beta - theta
+    half = camera.alpha / 2.0
+    if abs(delta) > half:
+        return UNSEEN
+    pixel = math.floor(camera.width * (half - delta) / camera.alpha)
+    return min(max(pixel, 0), camera.width - 1)
+
+
+def ideal_image(field: FieldMap, pose: tuple[float, float, float], camera: Camera) -> np.ndarray:
+    """The ideal image at one pose, ``(W,) uint8``, written plainly (reference for the vectorised form)."""
+    image = np.zeros(camera.width, dtype=np.uint8)
+    nearest = np.full(camera.width, np.inf)
+    for beacon in field.beacons:
+        pixel = ideal_pixel((beacon.x, beacon.y), pose, camera)
+        if pixel == UNSEEN:
+            continue
+        r = math.hypot(beacon.x - pose[0], beacon.y - pose[1])
+        if r < nearest[pixel]:
+            nearest[pixel] = r
+            image[pixel] = beacon.colour.id
+    return image
+
+
+def ideal_pixels(beacon_xy: np.ndarray, poses: np.ndarray, camera: Camera) -> np.ndarray:
+    """Eq. 5 for many poses at once, with occlusion.
+
+    beacon_xy : (B, 2) float, metres
+    poses : (P, 3) float, ``(x, y, theta)``
+    returns : (P, B) int16, the pixel of each beacon or -1 (unseen or hidden by a nearer beacon)
+
+    Poses are processed in chunks, so memory stays bounded for a million poses.
+    """
+    beacon_xy = np.asarray(beacon_xy, dtype=np.float64).reshape(-1, 2)
+    poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
+    out = np.empty((poses.shape[0], beacon_xy.shape[0]), dtype=np.int16)
+    for start in range(0, poses.shape[0], _CHUNK):
+        chunk = poses[start : start + _CHUNK]
+        out[start : start + chunk.shape[0]] = _ideal_pixels_chunk(beacon_xy, chunk, camera)
+    return out
+
+
+def _ideal_pixels_chunk(beacon_xy: np.ndarray, poses: np.ndarray, camera: Camera) -> np.ndarray:
+    dx = beacon_xy[None, :, 0] - poses[:, 0:1]
+    dy = beacon_xy[None, :, 1] - poses[:, 1:2]
+    r = np.hypot(dx, dy)
+    delta = wrap_angle(np.arctan2(dy, dx) - poses[:, 2:3])
+    half = camera.alpha / 2.0
+    visible = (r > 0.0) & (r < camera.L) & (np.abs(delta) <= half)
+    pixel = np.floor(camera.width * (half - delta) / camera.alpha)
+    pixel = np.clip(pixel, 0, camera.width - 1).astype(np.int16)
+    pixel[~visible] = UNSEEN
+    return _hide_farther(pixel, np.where(visible, r, np.inf))
+
+
+def _hide_farther(pixel: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """Where several beacons share a pixel, keep the nearest (ties: the lower beacon index)."""
+    order = np.argsort(r, axis=1, kind="stable")
+    sorted_pixel = np.take_along_axis(pixel, order, axis=1)
+    hidden = np.zeros(sorted_pixel.shape, dtype=bool)
+    for k in range(1, sorted_pixel.shape[1]):
+        column = sorted_pixel[:, k : k + 1]
+        hidden[:, k] = (column[:, 0] != UNSEEN) & (sorted_pixel[:, :k] == column).any(axis=1)
+    sorted_pixel[hidden] = UNSEEN
+    result = np.empty_like(pixel)
+    np.put_along_axis(result, order, sorted_pixel, axis=1)
+    return result
+
+
+def render_images(pixels: np.ndarray, colour_ids: np.ndarray, width: int = 80) -> np.ndarray:
+    """Images from the pixel representation.
+
+    pixels : (P, B) int, -1 for unseen
+    colour_ids : (B,) uint8, the colour id of each beacon
+    returns : (P, W) uint8
+    """
+    pixels = np.asarray(pixels).reshape(-1, len(colour_ids))
+    images = np.zeros((pixels.shape[0], width), dtype=np.uint8)
+    rows, beacons = np.nonzero(pixels != UNSEEN)
+    images[rows, pixels[rows, beacons]] = np.asarray(colour_ids, dtype=np.uint8)[beacons]
+    return images

@@ -1,0 +1,61 @@
+"""Default topic, service and frame names of the vizloc interface (all remappable)."""
+
+from __future__ import annotations
+
+__all__ = [
+    "BAYES_BELIEF",
+    "BAYES_GLOBAL_LOCALIZATION",
+    "BAYES_PARTICLES",
+    "BAYES_POSE",
+    "CAMERA_IMAGE",
+    "CAMERA_IMAGE_COLOR",
+    "CLOCK",
+    "FIELD_MARKERS",
+    "FRAME_BASE",
+    "FRAME_CAMERA",
+    "FRAME_MAP",
+    "FRAME_ODOM",
+    "GROUND_TRUTH",
+    "INITIAL_POSE",
+    "MCL_GLOBAL_LOCALIZATION",
+    "MCL_PARTICLES",
+    "MCL_POSE",
+    "ODOM",
+    "TOPIC_TYPES",
+]
+
+ODOM = "/odom"
+CAMERA_IMAGE = "/camera/image"
+CAMERA_IMAGE_COLOR = "/camera/image_color"
+GROUND_TRUTH = "/ground_truth"
+FIELD_MARKERS = "/field_markers"
+CLOCK = "/clock"
+INITIAL_POSE = "/initialpose"
+BAYES_POSE = "/bayes/pose"
+BAYES_PARTICLES = "/bayes/particles"
+BAYES_BELIEF = "/bayes/belief"
+BAYES_GLOBAL_LOCALIZATION = "/bayes/global_localization"
+MCL_POSE = "/mcl/pose"
+MCL_PARTICLES = "/mcl/particles"
+MCL_GLOBAL_LOCALIZATION = "/mcl/global_localization"
+
+FRAME_MAP = "map"
+FRAME_ODOM = "odom"
+FRAME_BASE = "base_link"
+FRAME_CAMERA = "camera"
+
+#: The ROS type of each topic, as rosbag2 names it.
+TOPIC_TYPES = {
+    ODOM: "nav_msgs/msg/Odometry",
+    CAMERA_IMAGE: "sensor_msgs/msg/Image",
+    CAMERA_IMAGE_COLOR: "sensor_msgs/msg/Image",
+    GROUND_TRUTH: "nav_msgs/msg/Odometry",
+    FIELD_MARKERS: "visualization_msgs/msg/MarkerArray",
+    CLOCK: "rosgraph_msgs/msg/Clock",
+    INITIAL_POSE: "geometry_msgs/msg/PoseWithCovarianceStamped",
+    BAYES_POSE: "geometry_msgs/msg/PoseWithCovarianceStamped",
+    BAYES_PARTICLES: "geometry_msgs/msg/PoseArray",
+    BAYES_BELIEF: "nav_msgs/msg/OccupancyGrid",
+    MCL_POSE: "geometry_msgs/msg/PoseWithCovarianceStamped",
+    MCL_PARTICLES: "geometry_msgs/msg/PoseArray",
+}
