@@ -1,0 +1,45 @@
+"""Planar pose algebra shared by the simulator and both localizers.
+
+Poses are ``(x, y, theta)``: metres and radians, theta counter-clockwise from +x.
+An *increment* is a motion expressed in the robot's own frame at its start:
+``(forward, lateral, rotation)``. Odometry gives the localizers two poses in the
+``odom`` frame; :func:`relative_motion` turns them into the increment that each
+filter then applies in its own hypothesis' frame (:func:`compose`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from vizloc_msgs_py.camera import wrap_angle
+
+__all__ = ["compose", "relative_motion"]
+
+
+def relative_motion(start: np.ndarray, end: np.ndarray) -> np.ndarray:
+    """The increment ``(forward, lateral, rotation)`` that takes pose ``start`` to ``end``.
+
+    start, end : (..., 3) float
+    returns : (..., 3) float64, rotation wrapped into (-pi, pi]
+    """
+    start = np.asarray(start, dtype=np.float64)
+    end = np.asarray(end, dtype=np.float64)
+    dx = end[..., 0] - start[..., 0]
+    dy = end[..., 1] - start[..., 1]
+    c, s = np.cos(start[..., 2]), np.sin(start[..., 2])
+    return np.stack([c * dx + s * dy, -s * dx + c * dy, wrap_angle(end[..., 2] - start[..., 2])], axis=-1)
+
+
+def compose(poses: np.ndarray, increment: np.ndarray) -> np.ndarray:
+    """Apply increments ``(forward, lateral, rotation)`` in each pose's own frame.
+
+    poses : (..., 3) float; increment : (3,) or broadcastable (..., 3)
+    returns : (..., 3) float64, theta wrapped into (-pi, pi]
+    """
+    poses = np.asarray(poses, dtype=np.float64)
+    increment = np.asarray(increment, dtype=np.float64)
+    c, s = np.cos(poses[..., 2]), np.sin(poses[..., 2])
+    x = poses[..., 0] + c * increment[..., 0] - s * increment[..., 1]
+    y = poses[..., 1] + s * increment[..., 0] + c * increment[..., 1]
+    theta = wrap_angle(poses[..., 2] + increment[..., 2])
+    return np.stack([x, y, theta], axis=-1)

@@ -1,0 +1,70 @@
+"""Documented, range-checked parameter dataclasses (no ROS here).
+
+Every core takes a frozen dataclass of parameters. Each field is declared with
+:func:`param`, which records its one-line description and allowed range in the
+field's metadata; :func:`check_ranges` refuses out-of-range values with a message
+naming the parameter and the range, and the nodes declare ROS parameters from the
+same metadata (:mod:`vizloc_msgs_py.ros_params`), so the sentence a user reads in
+``ros2 param describe`` is the one in the code::
+
+    @dataclass(frozen=True)
+    class McParams:
+        n_samples: int = param(1000, "Number of samples N.", lo=1, hi=1_000_000)
+
+        def __post_init__(self) -> None:
+            check_ranges(self)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+from vizloc_msgs_py.errors import ParameterError
+
+__all__ = ["ParamInfo", "check_ranges", "param", "param_infos"]
+
+
+@dataclasses.dataclass(frozen=True)
+class ParamInfo:
+    """What a parameter field declares: name, default, description, range."""
+
+    name: str
+    default: Any
+    description: str
+    lo: float | None
+    hi: float | None
+
+
+def param(default: Any, description: str, lo: float | None = None, hi: float | None = None) -> Any:
+    """A dataclass field with a description and an inclusive range ``[lo, hi]`` (None = open)."""
+    return dataclasses.field(default=default, metadata={"description": description, "lo": lo, "hi": hi})
+
+
+def param_infos(cls_or_instance: Any) -> list[ParamInfo]:
+    """The documented parameters of a dataclass, in declaration order."""
+    infos = []
+    for f in dataclasses.fields(cls_or_instance):
+        if "description" not in f.metadata:
+            continue
+        infos.append(
+            ParamInfo(f.name, f.default, f.metadata["description"], f.metadata["lo"], f.metadata["hi"])
+        )
+    return infos
+
+
+def check_ranges(instance: Any) -> None:
+    """Raise :class:`ParameterError` naming the first field outside its range (or not finite)."""
+    for info in param_infos(instance):
+        value = getattr(instance, info.name)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            continue
+        if (
+            not math.isfinite(value)
+            or (info.lo is not None and value < info.lo)
+            or (info.hi is not None and value > info.hi)
+        ):
+            lo = "-inf" if info.lo is None else f"{info.lo:g}"
+            hi = "inf" if info.hi is None else f"{info.hi:g}"
+            raise ParameterError(f"{info.name}: must be in [{lo}, {hi}], got {value:g}")
