@@ -37,7 +37,10 @@ $(VENV)/.installed: requirements.txt
 $(VENV)/.built: $(VENV)/.installed $(PACKAGE_FILES) $(DATA_FILES)
 	cd $(CURDIR) && $(VENV)/bin/colcon --log-base $(COLCON_BUILD)/log build \
 	    --base-paths src --build-base $(COLCON_BUILD) --install-base $(VENV) \
-	    --merge-install --symlink-install --event-handlers console_direct- summary+ >/dev/null
+	    --merge-install --symlink-install --executor sequential --event-handlers console_direct- summary+ >/dev/null
+	@# A symlinked (develop) install is importable once its build directories are on sys.path:
+	@# what sourcing setup.bash does for a user, done once here with a .pth file.
+	@ls -d $(COLCON_BUILD)/vizloc_* > "$$($(PY) -c 'import sysconfig; print(sysconfig.get_path("purelib"))')/vizloc_workspace.pth"
 	@touch $@
 
 setup: $(VENV)/.built
