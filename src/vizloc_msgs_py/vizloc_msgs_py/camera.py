@@ -28,6 +28,7 @@ import numpy as np
 
 from vizloc_msgs_py.errors import ParameterError
 from vizloc_msgs_py.map_model import FieldMap
+from vizloc_msgs_py.params import check_ranges, param
 
 __all__ = [
     "UNSEEN",
@@ -49,22 +50,18 @@ _CHUNK = 1 << 16
 class Camera:
     """The cone camera model (paper Fig. 1, right)."""
 
-    #: Horizontal field of view ``alpha``, radians, in (0, 2 pi].
-    alpha: float = math.radians(60.0)
-    #: Scope ``L``: beacons at range ``r >= L`` metres are not seen.
-    L: float = 2.5
-    #: Image width in pixels (the paper's 80).
-    width: int = 80
+    alpha: float = param(
+        math.radians(60.0), "Camera field of view alpha, radians (0, 2 pi].", 1e-6, 2 * math.pi
+    )
+    L: float = param(2.5, "Camera scope L: beacons at range r >= L metres are not seen.", 1e-6, None)
+    width: int = param(80, "Image width in pixels (the paper's 80).", 1, 4096)
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.alpha) and 0.0 < self.alpha <= 2.0 * math.pi):
+        if isinstance(self.alpha, (int, float)) and not (0.0 < self.alpha <= 2.0 * math.pi):
             raise ParameterError(
-                f"camera alpha: field of view must be in (0, 360] degrees, got {math.degrees(self.alpha):g}"
+                f"alpha: field of view must be in (0, 360] degrees, got {math.degrees(self.alpha):g} degrees"
             )
-        if not (math.isfinite(self.L) and self.L > 0.0):
-            raise ParameterError(f"camera L: scope must be a positive number of metres, got {self.L:g}")
-        if self.width < 1:
-            raise ParameterError(f"camera width: must be at least 1 pixel, got {self.width}")
+        check_ranges(self)
 
 
 def wrap_angle(angle: np.ndarray | float) -> np.ndarray | float:

@@ -9,11 +9,13 @@ filter then applies in its own hypothesis' frame (:func:`compose`).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from vizloc_msgs_py.camera import wrap_angle
 
-__all__ = ["compose", "relative_motion"]
+__all__ = ["PoseEstimate", "compose", "relative_motion"]
 
 
 def relative_motion(start: np.ndarray, end: np.ndarray) -> np.ndarray:
@@ -43,3 +45,11 @@ def compose(poses: np.ndarray, increment: np.ndarray) -> np.ndarray:
     y = poses[..., 1] + s * increment[..., 0] + c * increment[..., 1]
     theta = wrap_angle(poses[..., 2] + increment[..., 2])
     return np.stack([x, y, theta], axis=-1)
+
+
+@dataclass(frozen=True)
+class PoseEstimate:
+    """A localizer's estimate: pose ``(3,)`` and its ``(3, 3)`` covariance over ``(x, y, theta)``."""
+
+    pose: np.ndarray
+    cov: np.ndarray

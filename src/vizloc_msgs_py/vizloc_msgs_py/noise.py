@@ -12,12 +12,11 @@ Offset is applied first, then mutation. Randomness comes only from the ``rng`` g
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from vizloc_msgs_py.errors import ParameterError
+from vizloc_msgs_py.params import check_ranges, param
 
 __all__ = ["ImageNoise", "apply_noise"]
 
@@ -26,20 +25,12 @@ __all__ = ["ImageNoise", "apply_noise"]
 class ImageNoise:
     """Sensor-noise parameters."""
 
-    #: Probability that an image is displaced (the paper's ``P_offset``), in [0, 1].
-    p_offset: float = 0.0
-    #: Largest displacement in pixels when an offset happens, >= 1.
-    max_offset: int = 4
-    #: Per-pixel flip probability (the paper's ``P_mutation``), in [0, 1].
-    p_mutation: float = 0.0
+    p_offset: float = param(0.0, "Probability that an image is displaced (the paper's P_offset).", 0.0, 1.0)
+    max_offset: int = param(4, "Largest displacement in pixels when an offset happens.", 1, 4096)
+    p_mutation: float = param(0.0, "Per-pixel flip probability (the paper's P_mutation).", 0.0, 1.0)
 
     def __post_init__(self) -> None:
-        for name in ("p_offset", "p_mutation"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and 0.0 <= value <= 1.0):
-                raise ParameterError(f"{name}: must be a probability in [0, 1], got {value:g}")
-        if self.max_offset < 1:
-            raise ParameterError(f"max_offset: must be at least 1 pixel, got {self.max_offset}")
+        check_ranges(self)
 
 
 def apply_noise(
