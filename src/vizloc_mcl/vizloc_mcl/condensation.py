@@ -1,0 +1,497 @@
+"""Monte Carlo localization: the CONDENSATION loop of the paper (section 2.2), numpy only.
+
+A population of ``N`` samples ``phi : (N, 3)`` (poses ``(x, y, theta)``) with weights
+``omega : (N,)`` summing to 1 starts uniform over the field in ``(x, y, theta)`` (the
+paper's "probability 0.5 for all samples": all equal). Each image runs three steps:
+
+1. **prediction**: every sample moves by the odometry increment ``a = (forward, lateral,
+   rotation)`` rotated into its own heading, plus Gaussian noise on each component,
+   ``sigma_xy = max(random_movement * |(forward, lateral)|, min_sigma_xy)`` and
+   ``sigma_theta = max(random_movement * |rotation|, min_sigma_theta)``: the paper's
+   "random movement" (best at 15 %), with floors so that samples never stall. Samples
+   that leave the field are put back on its border.
+2. **observation update**: ``omega_i = exp(-d_i^2 / sensor_scale)`` with ``d_i`` the eq. 4
+   distance in pixels between the sample's ideal image and the real one
+   (:func:`vizloc_msgs_py.camera.ideal_pixels` + :func:`vizloc_msgs_py.distance.distances_to_image`),
+   clamped to ``[omega_min, omega_max]`` (the paper: 256, [0.30, 0.95]). The weights are
+   multiplied by it and normalised.
+3. **resampling**: ``N`` new samples drawn with replacement in proportion to the weights
+   (:mod:`vizloc_mcl.resampling`; the paper's is ``multinomial``), weights reset to ``1/N``.
+
+Beyond the paper, each switched by a parameter (the ``PAPER`` preset has all off):
+
+- *selective resampling*: resample only when the effective sample size
+  ``ESS = 1 / sum(omega^2)`` falls below ``ess_threshold * N`` (0: every step);
+- *augmented MCL* (Thrun, Burgard, Fox, Probabilistic Robotics, table 8.3): slow and fast
+  running averages of the mean observation likelihood; at each resampling a fraction
+  ``max(0, 1 - w_fast / w_slow)`` (at most ``injection_max``) of the new samples is drawn
+  uniformly over the field, so a kidnapped robot is found again. A step that injects
+  always resamples;
+- *KLD-adaptive sample size* (Fox 2003): the new set is drawn until its size reaches the
+  Kullback-Leibler bound ``(k - 1) / (2 eps) * (1 - 2/(9(k-1)) + sqrt(2/(9(k-1))) z)^3`` for the
+  ``k`` histogram bins it occupies, within ``[kld_min, kld_max]``. Bins are taken over the
+  parents (the weighted set before prediction of the next step).
+
+**Estimate** (:meth:`Condensation.estimate`): the weighted mean of the *main cluster*, so a
+multimodal set does not report a pose between its modes. The main cluster is found by a
+coarse weighted ``(x, y)`` histogram (``cluster_cell`` metres, smoothed over 3 x 3 cells):
+from the centre of its mode, two mean-shift steps over the samples within
+``cluster_radius``; among those, the mode of a 16-bin heading histogram (smoothed over
+3 bins, circular) and the samples within ``cluster_heading_window`` of it. Heading is a
+circular mean ``atan2(sum w sin theta, sum w cos theta)``, correct across +-pi; the
+``(3, 3)`` covariance uses heading deviations wrapped into ``(-pi, pi]``.
+
+**Metrics** (paper Fig. 4 and 5), over the whole set: ``std_x``, ``std_y``, ``std_cos``
+(standard deviation of ``cos theta``), ``likely`` (samples with ``p(phi | v_t) > 0.8`` for
+the last image, before resampling), ``n_samples``, ``ess`` (before resampling),
+``cluster_mass`` (weight in the main cluster), ``injected`` (uniform samples added).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from vizloc_mcl.resampling import SCHEMES, resample_indices
+from vizloc_msgs_py.camera import Camera, ideal_pixels, wrap_angle
+from vizloc_msgs_py.distance import distances_to_image
+from vizloc_msgs_py.errors import ParameterError
+from vizloc_msgs_py.map_model import FieldMap
+from vizloc_msgs_py.motion import PoseEstimate
+from vizloc_msgs_py.params import check_ranges, param
+
+__all__ = [
+    "PAPER",
+    "PRESETS",
+    "ROBUST",
+    "Condensation",
+    "McParams",
+    "circular_mean",
+    "kld_bound",
+    "preset",
+    "weighted_pose_stats",
+]
+
+_HEADING_BINS = 16
+
+
+@dataclass(frozen=True)
+class McParams:
+    """Parameters of the CONDENSATION localizer (defaults: the paper's)."""
+
+    n_samples: int = param(1000, "Number of samples N (the paper: 1000, at least 500).", 1, 1_000_000)
+    random_movement: float = param(
+        0.15,
+        "Prediction noise deviation as a fraction of the motion (the paper's random movement).",
+        0.0,
+        10.0,
+    )
+    min_sigma_xy: float = param(
+        0.01, "Floor of the prediction noise deviation in x and y, metres (samples never stall).", 0.0, 10.0
+    )
+    min_sigma_theta: float = param(
+        0.02, "Floor of the prediction noise deviation in theta, radians.", 0.0, math.pi
+    )
+    sensor_scale: float = param(
+        256.0, "Observation model omega = exp(-d^2 / sensor_scale), d in pixels (the paper: 256).", 1e-6, 1e12
+    )
+    omega_min: float = param(0.30, "Lower clamp of the observation likelihood (the paper: 0.30).", 0.0, 1.0)
+    omega_max: float = param(0.95, "Upper clamp of the observation likelihood (the paper: 0.95).", 0.0, 1.0)
+    resampling: str = param(
+        "multinomial", "Resampling scheme: multinomial (the paper), systematic, stratified or residual."
+    )
+    ess_threshold: float = param(
+        0.0, "Resample only when ESS < ess_threshold * N; 0 resamples every step (the paper).", 0.0, 1.0
+    )
+    alpha_slow: float = param(
+        0.0, "Augmented MCL: rate of the slow likelihood average; 0 disables injection (the paper).", 0.0, 1.0
+    )
+    alpha_fast: float = param(
+        0.0, "Augmented MCL: rate of the fast likelihood average (must exceed alpha_slow).", 0.0, 1.0
+    )
+    injection_max: float = param(
+        0.5, "Augmented MCL: largest fraction of uniform random samples injected per step.", 0.0, 1.0
+    )
+    kld: bool = param(False, "KLD-adaptive sample size (Fox 2003) instead of a fixed N.")
+    kld_min: int = param(500, "KLD sampling: fewest samples.", 1, 1_000_000)
+    kld_max: int = param(20000, "KLD sampling: most samples.", 1, 1_000_000)
+    kld_epsilon: float = param(0.05, "KLD sampling: bound on the Kullback-Leibler error.", 1e-6, 1.0)
+    kld_z: float = param(2.326, "KLD sampling: upper standard-normal quantile (2.326: 99 %).", 0.0, 10.0)
+    kld_bin_xy: float = param(0.10, "KLD sampling: histogram bin size in x and y, metres.", 1e-4, 100.0)
+    kld_bin_theta: float = param(
+        math.radians(10.0), "KLD sampling: histogram bin size in theta, radians.", 1e-4, 2 * math.pi
+    )
+    likely_threshold: float = param(
+        0.8, "A sample is likely when p(phi | v_t) exceeds this (the paper's Fig. 5: 0.8).", 0.0, 1.0
+    )
+    cluster_cell: float = param(
+        0.25, "Estimate: cell of the coarse histogram that finds the main cluster, metres.", 1e-3, 100.0
+    )
+    cluster_radius: float = param(
+        0.35, "Estimate: radius around the main mode whose samples are averaged, metres.", 1e-3, 100.0
+    )
+    cluster_heading_window: float = param(
+        math.radians(45.0),
+        "Estimate: half-width of the heading window around the mode, radians.",
+        0.01,
+        math.pi,
+    )
+
+    def __post_init__(self) -> None:
+        check_ranges(self)
+        if self.resampling not in SCHEMES:
+            raise ParameterError(f"resampling: must be one of {', '.join(SCHEMES)}, got {self.resampling!r}")
+        if self.omega_min > self.omega_max:
+            raise ParameterError(
+                f"omega_min: must not exceed omega_max ({self.omega_max:g}), got {self.omega_min:g}"
+            )
+        if self.alpha_slow > 0.0 and self.alpha_fast <= self.alpha_slow:
+            raise ParameterError(
+                f"alpha_fast: must exceed alpha_slow ({self.alpha_slow:g}) when injection is on, "
+                f"got {self.alpha_fast:g}"
+            )
+        if self.kld_min > self.kld_max:
+            raise ParameterError(f"kld_min: must not exceed kld_max ({self.kld_max}), got {self.kld_min}")
+
+    @property
+    def injection(self) -> bool:
+        """Whether augmented-MCL injection is on."""
+        return self.alpha_slow > 0.0
+
+
+#: The paper-faithful configuration (section 2.2).
+PAPER = McParams()
+
+#: The robust configuration: low-variance resampling, selective resampling, recovery by
+#: injection, a wider prediction noise for 30 % motion noise, a less flattened likelihood.
+ROBUST = replace(
+    PAPER,
+    n_samples=2000,
+    random_movement=0.30,
+    min_sigma_xy=0.01,
+    min_sigma_theta=0.02,
+    sensor_scale=256.0,
+    omega_min=0.05,
+    omega_max=1.0,
+    resampling="systematic",
+    ess_threshold=0.5,
+    alpha_slow=0.02,
+    alpha_fast=0.3,
+    injection_max=0.25,
+)
+
+#: Presets by name.
+PRESETS: dict[str, McParams] = {"paper": PAPER, "robust": ROBUST}
+
+
+def preset(name: str) -> McParams:
+    """The named preset (``paper`` or ``robust``)."""
+    try:
+        return PRESETS[name]
+    except KeyError:
+        raise ParameterError(f"preset: must be one of {', '.join(PRESETS)}, got {name!r}") from None
+
+
+def circular_mean(theta: np.ndarray, weights: np.ndarray | None = None) -> float:
+    """Weighted circular mean of angles ``theta : (N,)``, in ``(-pi, pi]``."""
+    w = np.ones_like(theta) if weights is None else weights
+    return float(wrap_angle(math.atan2(float(np.dot(w, np.sin(theta))), float(np.dot(w, np.cos(theta))))))
+
+
+def weighted_pose_stats(samples: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Weighted mean pose ``(3,)`` (circular in theta) and ``(3, 3)`` covariance.
+
+    samples : (N, 3); weights : (N,), any positive scale. Heading deviations from the
+    circular mean are wrapped into ``(-pi, pi]`` before they enter the covariance.
+    """
+    w = weights / weights.sum()
+    mean = np.array([w @ samples[:, 0], w @ samples[:, 1], circular_mean(samples[:, 2], w)])
+    dev = samples - mean
+    dev[:, 2] = wrap_angle(dev[:, 2])
+    cov = (dev * w[:, None]).T @ dev
+    return mean, 0.5 * (cov + cov.T)
+
+
+def kld_bound(k: np.ndarray, epsilon: float, z: float) -> np.ndarray:
+    """Fox's sample-size bound for ``k`` occupied bins (``(...)`` float; 1 where ``k <= 1``)."""
+    k = np.asarray(k, dtype=np.float64)
+    km1 = np.maximum(k - 1.0, 1.0)
+    a = 2.0 / (9.0 * km1)
+    n = km1 / (2.0 * epsilon) * (1.0 - a + np.sqrt(a) * z) ** 3
+    return np.where(k <= 1.0, 1.0, np.ceil(n))
+
+
+class Condensation:
+    """The CONDENSATION localizer; implements the vizloc Localizer protocol.
+
+    field : the map (beacons, extent); camera : the cone camera of the images;
+    params : :class:`McParams`; rng : the only source of randomness.
+    """
+
+    def __init__(self, field: FieldMap, camera: Camera, params: McParams, rng: np.random.Generator) -> None:
+        self.field = field
+        self.camera = camera
+        self.params = params
+        self.rng = rng
+        self._beacon_xy = np.ascontiguousarray(field.beacon_xy, dtype=np.float64)
+        self._colour_ids = field.beacon_colour_ids
+        self.samples = np.empty((0, 3))
+        self.weights = np.empty(0)
+        self.reset()
+
+    # -- the Localizer protocol ------------------------------------------------------------
+
+    def reset(self) -> None:
+        """Position unknown: ``N`` samples uniform over the field and all headings, equal weights."""
+        self.samples = self._uniform(self._initial_count())
+        self._reset_state()
+
+    def initialize(self, pose: np.ndarray, cov: np.ndarray) -> None:
+        """Concentrate the samples around ``pose : (3,)`` with covariance ``cov : (3, 3)``."""
+        pose = np.asarray(pose, dtype=np.float64).reshape(3)
+        cov = np.asarray(cov, dtype=np.float64)
+        if cov.shape != (3, 3) or not np.all(np.isfinite(cov)) or not np.all(np.isfinite(pose)):
+            raise ParameterError(
+                f"initial pose: need a finite pose (3,) and covariance (3, 3), got {cov.shape}"
+            )
+        cov = 0.5 * (cov + cov.T)
+        eigval, eigvec = np.linalg.eigh(cov)
+        if eigval.min() < -1e-9 * max(1.0, float(eigval.max())):
+            raise ParameterError("initial pose: covariance is not positive semi-definite")
+        root = eigvec * np.sqrt(np.clip(eigval, 0.0, None))
+        n = self._initial_count()
+        samples = pose + self.rng.standard_normal((n, 3)) @ root.T
+        samples[:, 2] = wrap_angle(samples[:, 2])
+        self._clip_to_field(samples)
+        self.samples = samples
+        self._reset_state()
+
+    def step(self, increment: np.ndarray, image: np.ndarray) -> None:
+        """One CONDENSATION iteration: predict by ``increment : (3,)``, update by ``image : (W,)``, resample."""
+        self.predict(increment)
+        self.update(image)
+        if self._needs_resampling():
+            self.resample()
+
+    def estimate(self) -> PoseEstimate:
+        """Weighted mean and covariance of the main cluster (see the module docstring)."""
+        mask = self._main_cluster()
+        pose, cov = weighted_pose_stats(self.samples[mask], self.weights[mask])
+        return PoseEstimate(pose=pose, cov=cov)
+
+    def particles(self, max_count: int) -> np.ndarray:
+        """At most ``max_count`` samples ``(K, 3)``, evenly strided (no randomness used)."""
+        n = self.samples.shape[0]
+        if max_count <= 0:
+            return np.empty((0, 3))
+        if n <= max_count:
+            return self.samples.copy()
+        return self.samples[np.linspace(0, n - 1, max_count).astype(np.int64)]
+
+    def metrics(self) -> dict[str, float]:
+        """Per-step metrics (paper Fig. 4 and 5); see the module docstring."""
+        w = self.weights
+        x, y, c = self.samples[:, 0], self.samples[:, 1], np.cos(self.samples[:, 2])
+
+        def std(v: np.ndarray) -> float:
+            m = float(w @ v)
+            return math.sqrt(max(float(w @ (v * v)) - m * m, 0.0))
+
+        mask = self._main_cluster()
+        return {
+            "std_x": std(x),
+            "std_y": std(y),
+            "std_cos": std(c),
+            "likely": float(self._likely),
+            "n_samples": float(self.samples.shape[0]),
+            "ess": float(self._ess),
+            "cluster_mass": float(w[mask].sum()),
+            "injected": float(self._injected),
+        }
+
+    # -- the three phases ------------------------------------------------------------------
+
+    def predict(self, increment: np.ndarray) -> None:
+        """Move every sample by ``increment = (forward, lateral, rotation)`` in its own frame, plus noise."""
+        p = self.params
+        forward, lateral, rotation = (float(v) for v in np.asarray(increment, dtype=np.float64).reshape(3))
+        sigma_xy = max(p.random_movement * math.hypot(forward, lateral), p.min_sigma_xy)
+        sigma_theta = max(p.random_movement * abs(rotation), p.min_sigma_theta)
+        s = self.samples
+        n = s.shape[0]
+        theta = s[:, 2]
+        c, si = np.cos(theta), np.sin(theta)
+        if sigma_xy > 0.0 or sigma_theta > 0.0:
+            noise = self.rng.standard_normal((n, 3))
+            df = noise[:, 0]
+            df *= sigma_xy
+            df += forward
+            dl = noise[:, 1]
+            dl *= sigma_xy
+            dl += lateral
+            dr = noise[:, 2]
+            dr *= sigma_theta
+            dr += rotation
+            s[:, 0] += c * df - si * dl
+            s[:, 1] += si * df + c * dl
+            s[:, 2] = wrap_angle(theta + dr)
+        else:
+            s[:, 0] += c * forward - si * lateral
+            s[:, 1] += si * forward + c * lateral
+            s[:, 2] = wrap_angle(theta + rotation)
+        self._clip_to_field(s)
+
+    def likelihood(self, image: np.ndarray) -> np.ndarray:
+        """Unclamped ``p(phi_i | v) = exp(-d_i^2 / sensor_scale)`` of every sample, ``(N,) float64``."""
+        pixels = ideal_pixels(self._beacon_xy, self.samples, self.camera)
+        d = distances_to_image(pixels, self._colour_ids, image, width=self.camera.width).astype(np.float64)
+        d *= d
+        d *= -1.0 / self.params.sensor_scale
+        return np.exp(d, out=d)
+
+    def update(self, image: np.ndarray) -> None:
+        """Weight every sample by the clamped observation likelihood of ``image : (W,) uint8``."""
+        p = self.params
+        raw = self.likelihood(image)
+        self._likely = int(np.count_nonzero(raw > p.likely_threshold))
+        omega = np.clip(raw, p.omega_min, p.omega_max, out=raw)
+        w_avg = float(self.weights @ omega)  # mean likelihood under the prior weights
+        if p.injection:
+            if self._w_slow is None:
+                self._w_slow = self._w_fast = w_avg
+            else:
+                self._w_slow += p.alpha_slow * (w_avg - self._w_slow)
+                self._w_fast += p.alpha_fast * (w_avg - self._w_fast)
+        weights = self.weights * omega
+        total = weights.sum()
+        if total > 0.0 and math.isfinite(total):
+            weights /= total
+        else:  # every likelihood vanished (only with omega_min = 0): no information
+            weights = np.full_like(weights, 1.0 / weights.shape[0])
+        self.weights = weights
+        self._ess = 1.0 / float(weights @ weights)
+
+    def resample(self) -> None:
+        """Draw the new set (size ``N`` or by KLD), with injected uniform samples; weights ``1/n``."""
+        p = self.params
+        if p.kld:
+            candidates = self._kld_candidates()
+            n_out = candidates.shape[0]
+        else:
+            n_out = p.n_samples
+        n_random = self._injection_count(n_out)
+        if p.kld:
+            parents = candidates[: n_out - n_random]
+        else:
+            parents = resample_indices(p.resampling, self.weights, n_out - n_random, self.rng)
+        new = self.samples[parents]
+        if n_random:
+            new = np.concatenate([new, self._uniform(n_random)])
+        self.samples = new
+        self.weights = np.full(new.shape[0], 1.0 / new.shape[0])
+        self._injected = n_random
+
+    # -- helpers ---------------------------------------------------------------------------
+
+    def _initial_count(self) -> int:
+        p = self.params
+        return p.kld_max if p.kld else p.n_samples
+
+    def _reset_state(self) -> None:
+        n = self.samples.shape[0]
+        self.weights = np.full(n, 1.0 / n)
+        self._w_slow: float | None = None
+        self._w_fast: float | None = None
+        self._likely = 0
+        self._ess = float(n)
+        self._injected = 0
+
+    def _uniform(self, n: int) -> np.ndarray:
+        """``n`` poses uniform over the field and headings, ``(n, 3)``."""
+        u = self.rng.random((n, 3))
+        u[:, 0] *= self.field.width
+        u[:, 1] *= self.field.height
+        u[:, 2] = wrap_angle(u[:, 2] * (2.0 * math.pi) - math.pi)
+        return u
+
+    def _clip_to_field(self, samples: np.ndarray) -> None:
+        np.clip(samples[:, 0], 0.0, self.field.width, out=samples[:, 0])
+        np.clip(samples[:, 1], 0.0, self.field.height, out=samples[:, 1])
+
+    def _needs_resampling(self) -> bool:
+        p = self.params
+        if p.ess_threshold <= 0.0 or p.kld:
+            return True
+        return self._ess < p.ess_threshold * self.samples.shape[0] or self._injection_probability() > 0.0
+
+    def _injection_probability(self) -> float:
+        p = self.params
+        if not p.injection or self._w_slow is None or self._w_slow <= 0.0:
+            return 0.0
+        return min(max(0.0, 1.0 - self._w_fast / self._w_slow), p.injection_max)
+
+    def _injection_count(self, n_out: int) -> int:
+        prob = self._injection_probability()
+        return int(self.rng.binomial(n_out, prob)) if prob > 0.0 else 0
+
+    def _kld_candidates(self) -> np.ndarray:
+        """KLD sampling: ``kld_max`` parents in random order, cut at Fox's bound; ``(n,) int64``."""
+        p = self.params
+        parents = resample_indices(p.resampling, self.weights, p.kld_max, self.rng)
+        if p.resampling != "multinomial":
+            parents = self.rng.permutation(parents)
+        s = self.samples[parents]
+        ix = np.floor(s[:, 0] / p.kld_bin_xy).astype(np.int64)
+        iy = np.floor(s[:, 1] / p.kld_bin_xy).astype(np.int64)
+        it = np.floor((s[:, 2] + math.pi) / p.kld_bin_theta).astype(np.int64)
+        keys = (ix * 100_003 + iy) * 100_003 + it
+        _, first = np.unique(keys, return_index=True)
+        is_new = np.zeros(keys.shape[0], dtype=np.int64)
+        is_new[first] = 1
+        k = np.cumsum(is_new)
+        n = np.arange(1, keys.shape[0] + 1)
+        enough = (n >= kld_bound(k, p.kld_epsilon, p.kld_z)) & (n >= p.kld_min)
+        count = int(np.argmax(enough)) + 1 if enough.any() else p.kld_max
+        return parents[:count]
+
+    def _main_cluster(self) -> np.ndarray:
+        """Boolean mask ``(N,)`` of the samples in the main cluster (see the module docstring)."""
+        p = self.params
+        s, w = self.samples, self.weights
+        cell = p.cluster_cell
+        nx = max(1, math.ceil(self.field.width / cell))
+        ny = max(1, math.ceil(self.field.height / cell))
+        ix = np.clip((s[:, 0] / cell).astype(np.int64), 0, nx - 1)
+        iy = np.clip((s[:, 1] / cell).astype(np.int64), 0, ny - 1)
+        mass = np.bincount(ix * ny + iy, weights=w, minlength=nx * ny).reshape(nx, ny)
+        padded = np.pad(mass, 1)
+        smooth = sum(padded[i : i + nx, j : j + ny] for i in range(3) for j in range(3))
+        mx, my = np.unravel_index(int(np.argmax(smooth)), smooth.shape)
+        cx, cy = (mx + 0.5) * cell, (my + 0.5) * cell
+        near = np.ones(s.shape[0], dtype=bool)
+        for _ in range(2):  # mean shift towards the cluster's centre of mass
+            candidate = np.hypot(s[:, 0] - cx, s[:, 1] - cy) <= p.cluster_radius
+            wn = w[candidate]
+            if wn.sum() <= 0.0:
+                break
+            near = candidate
+            cx = float(wn @ s[candidate, 0] / wn.sum())
+            cy = float(wn @ s[candidate, 1] / wn.sum())
+        # Heading mode among the near samples (circular histogram, smoothed over 3 bins).
+        theta = s[near, 2]
+        bins = np.clip(
+            ((theta + math.pi) / (2 * math.pi) * _HEADING_BINS).astype(np.int64), 0, _HEADING_BINS - 1
+        )
+        hist = np.bincount(bins, weights=w[near], minlength=_HEADING_BINS)
+        smooth_h = hist + np.roll(hist, 1) + np.roll(hist, -1)
+        mode = -math.pi + (int(np.argmax(smooth_h)) + 0.5) * 2 * math.pi / _HEADING_BINS
+        centre = circular_mean(
+            theta, w[near] * (np.abs(wrap_angle(theta - mode)) <= p.cluster_heading_window)
+        )
+        mask = near.copy()
+        mask[near] = np.abs(wrap_angle(theta - centre)) <= p.cluster_heading_window
+        if w[mask].sum() <= 0.0:
+            return near
+        return mask

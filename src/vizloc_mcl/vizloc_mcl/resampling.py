@@ -1,0 +1,86 @@
+"""Resampling with replacement in proportion to the weights (paper section 2.2, step 3).
+
+Each scheme takes normalised or unnormalised weights ``(N,)`` and returns ``(n,)`` indices
+into the weighted set: the parents of the ``n`` new samples. All are unbiased: the
+expected number of offspring of sample ``i`` is ``n * w_i / sum(w)``. They differ in
+variance (Douc & Cappé 2005):
+
+- ``multinomial``: ``n`` independent draws, as in the paper. Highest variance.
+- ``stratified``: one uniform draw inside each of ``n`` equal strata of ``[0, 1)``.
+- ``systematic``: one uniform offset shared by the ``n`` strata; every count is
+  ``floor(n w_i)`` or ``ceil(n w_i)``. Lowest variance, cheapest.
+- ``residual``: ``floor(n w_i)`` copies deterministically, the rest multinomially from the
+  residual weights.
+
+The returned indices are in no particular order except that ``stratified`` and ``systematic``
+give them sorted (callers that need an i.i.d. ordering, as KLD sampling does, shuffle).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+__all__ = ["SCHEMES", "multinomial", "resample_indices", "residual", "stratified", "systematic"]
+
+
+def _cumulative(weights: np.ndarray) -> np.ndarray:
+    """Cumulative weights normalised so the last entry is exactly 1."""
+    cumsum = np.cumsum(weights, dtype=np.float64)
+    cumsum /= cumsum[-1]
+    cumsum[-1] = 1.0
+    return cumsum
+
+
+def _pick(cumsum: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Index ``i`` with ``cumsum[i-1] <= u < cumsum[i]`` for ``u : (n,)`` in ``[0, 1)``."""
+    idx = np.searchsorted(cumsum, u, side="right")
+    np.minimum(idx, cumsum.shape[0] - 1, out=idx)
+    return idx
+
+
+def multinomial(weights: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+    """``n`` independent draws ``(n,) int64`` (the paper's "resampling with substitution")."""
+    return _pick(_cumulative(weights), rng.random(n))
+
+
+def stratified(weights: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+    """One draw in each stratum ``[k/n, (k+1)/n)``; ``(n,) int64``, sorted."""
+    u = (np.arange(n, dtype=np.float64) + rng.random(n)) / n
+    return _pick(_cumulative(weights), u)
+
+
+def systematic(weights: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+    """One shared offset for all strata; ``(n,) int64``, sorted."""
+    u = (np.arange(n, dtype=np.float64) + rng.random()) / n
+    return _pick(_cumulative(weights), u)
+
+
+def residual(weights: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+    """``floor(n w_i)`` copies of each sample, the remainder drawn multinomially; ``(n,) int64``."""
+    w = np.asarray(weights, dtype=np.float64)
+    scaled = n * w / w.sum()
+    counts = np.floor(scaled).astype(np.int64)
+    rest = n - int(counts.sum())
+    fixed = np.repeat(np.arange(w.shape[0]), counts)
+    if rest <= 0:
+        return fixed[:n]
+    remainder = scaled - counts
+    if remainder.sum() <= 0.0:  # only by round-off: spread the rest by the weights themselves
+        remainder = w
+    return np.concatenate([fixed, _pick(_cumulative(remainder), rng.random(rest))])
+
+
+#: The schemes by parameter name.
+SCHEMES: dict[str, Callable[[np.ndarray, int, np.random.Generator], np.ndarray]] = {
+    "multinomial": multinomial,
+    "systematic": systematic,
+    "stratified": stratified,
+    "residual": residual,
+}
+
+
+def resample_indices(scheme: str, weights: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+    """Parents ``(n,) int64`` drawn by the named scheme (one of :data:`SCHEMES`)."""
+    return SCHEMES[scheme](weights, n, rng)
