@@ -23,7 +23,7 @@ from typing import Any
 
 from vizloc_msgs_py.errors import ParameterError
 
-__all__ = ["ParamInfo", "check_ranges", "param", "param_infos"]
+__all__ = ["ParamInfo", "check_ranges", "param", "param_infos", "params_from_dict"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -68,3 +68,53 @@ def check_ranges(instance: Any) -> None:
             lo = "-inf" if info.lo is None else f"{info.lo:g}"
             hi = "inf" if info.hi is None else f"{info.hi:g}"
             raise ParameterError(f"{info.name}: must be in [{lo}, {hi}], got {value:g}")
+
+
+def params_from_dict(cls: type, values: dict[str, Any], prefix: str = "") -> Any:
+    """Build a (possibly nested) parameter dataclass from a flat or nested dict.
+
+    Keys are field names; a nested dataclass field ``camera`` takes either a dict or
+    dotted keys (``camera.alpha``). Unknown keys raise :class:`ParameterError`.
+    """
+    flat = _flatten(values)
+    known: dict[str, Any] = {}
+    used: set[str] = set()
+    for f in dataclasses.fields(cls):
+        name = f"{prefix}{f.name}"
+        default = f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
+        if dataclasses.is_dataclass(default):
+            sub = {k[len(name) + 1 :]: v for k, v in flat.items() if k.startswith(name + ".")}
+            used.update(k for k in flat if k.startswith(name + "."))
+            known[f.name] = params_from_dict(type(default), sub, prefix=f"{name}.") if sub else default
+        elif f.name in flat:
+            used.add(f.name)
+            known[f.name] = _coerce(flat[f.name], default, name)
+    unknown = sorted(set(flat) - used - {f.name for f in dataclasses.fields(cls) if f.name in flat})
+    if unknown:
+        raise ParameterError(f"{prefix}{unknown[0]}: unknown parameter")
+    instance = cls(**known)
+    check_ranges(instance)
+    return instance
+
+
+def _flatten(values: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    flat: dict[str, Any] = {}
+    for key, value in values.items():
+        if isinstance(value, dict):
+            flat.update(_flatten(value, f"{prefix}{key}."))
+        else:
+            flat[f"{prefix}{key}"] = value
+    return flat
+
+
+def _coerce(value: Any, default: Any, name: str) -> Any:
+    """Accept an int for a float parameter; refuse other type mismatches."""
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ParameterError(f"{name}: expected true or false, got {value!r}")
+        return value
+    if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    if default is not None and not isinstance(value, type(default)):
+        raise ParameterError(f"{name}: expected {type(default).__name__}, got {value!r}")
+    return value

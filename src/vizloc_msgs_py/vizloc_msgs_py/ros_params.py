@@ -1,0 +1,125 @@
+"""ROS 2 parameters declared from vizloc's documented parameter dataclasses, and the node main().
+
+:func:`declare_params` declares one ROS parameter per :func:`~vizloc_msgs_py.params.param`
+field (nested dataclasses as ``camera.alpha``), each with its description and range,
+so ``ros2 param describe`` shows the sentence from the code; the values read back
+(from ``--params-file`` or ``-p``) build the dataclass, whose own check refuses bad
+values. :func:`run_node` is the Jazzy ``main()`` every vizloc node shares: ``--help``
+without starting ROS, a one-line error for bad parameters, clean shutdown on Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import rclpy
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import (
+    InvalidParameterTypeException,
+    InvalidParameterValueException,
+    ParameterUninitializedException,
+)
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from vizloc_msgs_py.errors import ParameterError, VizlocError
+from vizloc_msgs_py.params import param_infos, params_from_dict
+
+__all__ = ["declare_params", "describe_params", "run_node"]
+
+_BIG = sys.float_info.max
+
+
+def _descriptor(info: Any) -> ParameterDescriptor:
+    descriptor = ParameterDescriptor(description=info.description)
+    if isinstance(info.default, bool) or (info.lo is None and info.hi is None):
+        return descriptor
+    if isinstance(info.default, int):
+        lo = int(info.lo) if info.lo is not None else -(2**62)
+        hi = int(info.hi) if info.hi is not None else 2**62
+        descriptor.integer_range = [IntegerRange(from_value=lo, to_value=hi, step=1)]
+    elif isinstance(info.default, float):
+        lo = float(info.lo) if info.lo is not None else -_BIG
+        hi = float(info.hi) if info.hi is not None else _BIG
+        descriptor.floating_point_range = [FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]
+    return descriptor
+
+
+def _walk(cls: type, prefix: str = "") -> list[tuple[str, Any]]:
+    """``(ros_name, ParamInfo)`` for every documented field, nested dataclasses flattened."""
+    out: list[tuple[str, Any]] = []
+    infos = {info.name: info for info in param_infos(cls)}
+    for f in dataclasses.fields(cls):
+        default = f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
+        if dataclasses.is_dataclass(default):
+            out.extend(_walk(type(default), f"{prefix}{f.name}."))
+        elif f.name in infos:
+            out.append((f"{prefix}{f.name}", infos[f.name]))
+    return out
+
+
+def describe_params(cls: type, prefix: str = "") -> str:
+    """One line per parameter: name, default, description and range (for ``--help``)."""
+    lines = []
+    for name, info in _walk(cls, prefix):
+        rng = ""
+        if info.lo is not None or info.hi is not None:
+            lo = "-inf" if info.lo is None else f"{info.lo:g}"
+            hi = "inf" if info.hi is None else f"{info.hi:g}"
+            rng = f" [{lo}, {hi}]"
+        lines.append(f"  {name} (default {info.default!r}){rng}: {info.description}")
+    return "\n".join(lines)
+
+
+def declare_params(node: Node, cls: type, prefix: str = "") -> Any:
+    """Declare ``cls``'s documented fields as ROS parameters and build ``cls`` from their values."""
+    values: dict[str, Any] = {}
+    for name, info in _walk(cls, prefix):
+        try:
+            parameter = node.declare_parameter(name, info.default, _descriptor(info))
+            values[name[len(prefix) :]] = parameter.value
+        except InvalidParameterValueException:
+            raise ParameterError(f"{name}: value outside its range (see --help)") from None
+        except (InvalidParameterTypeException, ParameterUninitializedException):
+            kind = type(info.default).__name__
+            raise ParameterError(f"{name}: expected a {kind} (default {info.default!r})") from None
+    return params_from_dict(cls, values)
+
+
+def run_node(
+    make_node: Callable[[], Node],
+    description: str,
+    param_classes: Sequence[tuple[type, str]] = (),
+    args: list[str] | None = None,
+) -> int:
+    """The shared ``main()`` of vizloc nodes; returns the exit status.
+
+    ``--help`` prints ``description`` and every parameter of ``param_classes``
+    (``(cls, prefix)`` pairs) without starting ROS.
+    """
+    argv = sys.argv[1:] if args is None else args
+    user_args = argv[: argv.index("--ros-args")] if "--ros-args" in argv else argv
+    if "-h" in user_args or "--help" in user_args:
+        print(description)
+        print("\nParameters (set with --ros-args -p name:=value or --params-file FILE):")
+        for cls, prefix in param_classes:
+            print(describe_params(cls, prefix))
+        return 0
+    rclpy.init(args=argv)
+    node = None
+    try:
+        node = make_node()
+        rclpy.spin(node)
+    except VizlocError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 1
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
