@@ -55,6 +55,18 @@ def _qos(latched: bool) -> Qos:
     )
 
 
+def _canonical_cdr(data: bytes, msgtype: str) -> bytes:
+    """CDR with zeroed alignment padding.
+
+    rclpy's serializer leaves padding bytes uninitialised, so one message can give
+    different bytes on two runs; re-encoding through rosbags' typestore zeroes them,
+    which makes bags byte-for-byte reproducible.
+    """
+    if msgtype not in _TYPESTORE.fielddefs:
+        return data
+    return bytes(_TYPESTORE.serialize_cdr(_TYPESTORE.deserialize_cdr(data, msgtype), msgtype))
+
+
 def message_class(msgtype: str) -> type:
     """The rclpy message class of a rosbag2 type name such as ``sensor_msgs/msg/Image``."""
     try:
@@ -116,8 +128,11 @@ class BagWriter:
         connection = self._connections.get(topic)
         if connection is None:
             raise BagError(f"{self.path}: topic {topic} was not declared with add_topic")
-        data = msg if isinstance(msg, (bytes, bytearray, memoryview)) else serialize_message(msg)
-        self._writer.write(connection, int(stamp_ns), bytes(data))
+        if isinstance(msg, (bytes, bytearray, memoryview)):
+            data = bytes(msg)
+        else:
+            data = _canonical_cdr(serialize_message(msg), connection.msgtype)
+        self._writer.write(connection, int(stamp_ns), data)
         self.count += 1
 
     def set_metadata(self, key: str, value: str) -> None:
