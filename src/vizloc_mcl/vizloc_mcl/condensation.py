@@ -70,6 +70,7 @@ __all__ = [
     "McParams",
     "circular_mean",
     "kld_bound",
+    "make_condensation",
     "preset",
     "weighted_pose_stats",
 ]
@@ -139,6 +140,13 @@ class McParams:
         math.pi,
     )
 
+    seed: int = param(
+        0,
+        "Seed of the random generator the node and localize_bag give the core (the core takes an rng).",
+        0,
+        2**31 - 1,
+    )
+
     def __post_init__(self) -> None:
         check_ranges(self)
         if self.resampling not in SCHEMES:
@@ -192,6 +200,11 @@ def preset(name: str) -> McParams:
         return PRESETS[name]
     except KeyError:
         raise ParameterError(f"preset: must be one of {', '.join(PRESETS)}, got {name!r}") from None
+
+
+def make_condensation(field: FieldMap, camera: Camera, params: McParams) -> Condensation:
+    """A :class:`Condensation` whose rng is seeded from ``params.seed`` (for the node and tools)."""
+    return Condensation(field, camera, params, np.random.default_rng(params.seed))
 
 
 def circular_mean(theta: np.ndarray, weights: np.ndarray | None = None) -> float:

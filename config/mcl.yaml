@@ -1,0 +1,66 @@
+# mcl_node parameters: the paper-faithful configuration (section 2.2): multinomial resampling every
+# step, omega = exp(-d^2/256) clamped to [0.30, 0.95], 15% random movement, no injection, fixed N.
+# Use: mcl_node --ros-args --params-file config/mcl.yaml   (or localize_bag --params-file).
+# The other preset: config/mcl.yaml (paper) / config/mcl_robust.yaml (robust).
+mcl_node:
+  ros__parameters:
+    # Map: a shipped map name or a YAML path.
+    map: robocup
+    # Camera field of view alpha, radians (0, 2 pi].
+    camera.alpha: 1.0471975511965976
+    # Camera scope L: beacons at range r >= L metres are not seen.
+    camera.L: 2.5
+    # Image width in pixels (the paper's 80).
+    camera.width: 80
+    # Most poses published on <method>/particles.
+    max_particles: 500
+    # Seconds an image waits for the odometry of its stamp before the latest is used.
+    odom_wait: 0.5
+    # Number of samples N (the paper: 1000, at least 500).
+    n_samples: 1000
+    # Prediction noise deviation as a fraction of the motion (the paper's random movement).
+    random_movement: 0.15
+    # Floor of the prediction noise deviation in x and y, metres (samples never stall).
+    min_sigma_xy: 0.01
+    # Floor of the prediction noise deviation in theta, radians.
+    min_sigma_theta: 0.02
+    # Observation model omega = exp(-d^2 / sensor_scale), d in pixels (the paper: 256).
+    sensor_scale: 256.0
+    # Lower clamp of the observation likelihood (the paper: 0.30).
+    omega_min: 0.3
+    # Upper clamp of the observation likelihood (the paper: 0.95).
+    omega_max: 0.95
+    # Resampling scheme: multinomial (the paper), systematic, stratified or residual.
+    resampling: multinomial
+    # Resample only when ESS < ess_threshold * N; 0 resamples every step (the paper).
+    ess_threshold: 0.0
+    # Augmented MCL: rate of the slow likelihood average; 0 disables injection (the paper).
+    alpha_slow: 0.0
+    # Augmented MCL: rate of the fast likelihood average (must exceed alpha_slow).
+    alpha_fast: 0.0
+    # Augmented MCL: largest fraction of uniform random samples injected per step.
+    injection_max: 0.5
+    # KLD-adaptive sample size (Fox 2003) instead of a fixed N.
+    kld: false
+    # KLD sampling: fewest samples.
+    kld_min: 500
+    # KLD sampling: most samples.
+    kld_max: 20000
+    # KLD sampling: bound on the Kullback-Leibler error.
+    kld_epsilon: 0.05
+    # KLD sampling: upper standard-normal quantile (2.326: 99 %).
+    kld_z: 2.326
+    # KLD sampling: histogram bin size in x and y, metres.
+    kld_bin_xy: 0.1
+    # KLD sampling: histogram bin size in theta, radians.
+    kld_bin_theta: 0.17453292519943295
+    # A sample is likely when p(phi | v_t) exceeds this (the paper's Fig. 5: 0.8).
+    likely_threshold: 0.8
+    # Estimate: cell of the coarse histogram that finds the main cluster, metres.
+    cluster_cell: 0.25
+    # Estimate: radius around the main mode whose samples are averaged, metres.
+    cluster_radius: 0.35
+    # Estimate: half-width of the heading window around the mode, radians.
+    cluster_heading_window: 0.7853981633974483
+    # Seed of the random generator the node and localize_bag give the core (the core takes an rng).
+    seed: 0

@@ -1,0 +1,263 @@
+"""Re-runnable experiments for the paper's Monte Carlo claims (section 4), offline and ROS-free.
+
+Each *condition* is a map, a simulator configuration (:mod:`vizloc_sim.simulator`), a
+scenario and a localizer configuration; each is run over ``--seeds`` seeds (the seed
+drives both the simulator and the filter's rng). Per run:
+
+- ``iterations``: the first step (1-based, counting the first image as 1) from which the
+  estimate stays within 10 cm and 10 degrees of the truth until the end; ``None``
+  (counted as "not localized") when the last estimate is outside;
+- ``final_err`` (m), ``final_dtheta`` (deg), ``final_dcos`` = ``|cos theta_est - cos theta|``,
+  ``final_std_cos`` (the paper's Fig. 4 spread) at the last step;
+- ``ms``: median wall-clock milliseconds of ``core.step``.
+
+For the kidnap scenario the counts start at the kidnap step (iterations to *recover*).
+Run ``python -m vizloc_mcl.experiments --help``; ``--workers`` is at most 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass, field, replace
+from multiprocessing import Pool
+
+import numpy as np
+
+from vizloc_mcl.condensation import PAPER, ROBUST, Condensation, McParams
+from vizloc_msgs_py.camera import Camera, wrap_angle
+from vizloc_msgs_py.map_model import load_map
+from vizloc_msgs_py.motion import relative_motion
+from vizloc_msgs_py.noise import ImageNoise
+
+__all__ = ["Condition", "RunResult", "conditions", "localized_at", "main", "run_condition", "run_one"]
+
+POS_TOL = 0.10
+ANG_TOL = math.radians(10.0)
+
+
+@dataclass(frozen=True)
+class Condition:
+    """One experimental condition (run over many seeds)."""
+
+    label: str
+    params: McParams
+    map_name: str = "robocup"
+    scenario: str = "random_walk"
+    steps: int = 50
+    motion_noise: float = 0.0
+    p_offset: float = 0.0
+    p_mutation: float = 0.0
+    options: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What one seed of a condition produced."""
+
+    iterations: int | None
+    final_err: float
+    final_dtheta: float
+    final_dcos: float
+    final_std_cos: float
+    ms: float
+
+
+def localized_at(pos_err: np.ndarray, ang_err: np.ndarray, start: int = 0) -> int | None:
+    """1-based count of steps after ``start`` from which both errors stay within tolerance; None if never.
+
+    pos_err, ang_err : (T,) metres and radians (absolute)
+    """
+    ok = (pos_err[start:] <= POS_TOL) & (ang_err[start:] <= ANG_TOL)
+    if ok.size == 0 or not ok[-1]:
+        return None
+    bad = np.flatnonzero(~ok)
+    return 1 if bad.size == 0 else int(bad[-1]) + 2
+
+
+def run_one(condition: Condition, seed: int) -> RunResult:
+    """Simulate ``condition`` with ``seed`` and run the localizer over it."""
+    from vizloc_sim.simulator import SimParams, simulate
+
+    field_map = load_map(condition.map_name)
+    camera = Camera()
+    sim = SimParams(
+        motion_noise_trans=condition.motion_noise,
+        motion_noise_rot=condition.motion_noise,
+        camera=camera,
+        image_noise=ImageNoise(p_offset=condition.p_offset, p_mutation=condition.p_mutation),
+    )
+    steps = simulate(field_map, condition.scenario, sim, seed, condition.steps, **condition.options)
+    core = Condensation(field_map, camera, condition.params, np.random.default_rng(10_000 + seed))
+    previous = steps[0].odom
+    pos_err, ang_err, times = [], [], []
+    start = 0
+    for k, step in enumerate(steps):
+        increment = relative_motion(previous, step.odom)
+        previous = step.odom
+        t0 = time.perf_counter()
+        core.step(increment, step.image)
+        times.append(1000.0 * (time.perf_counter() - t0))
+        pose = core.estimate().pose
+        pos_err.append(math.hypot(pose[0] - step.truth[0], pose[1] - step.truth[1]))
+        ang_err.append(abs(float(wrap_angle(pose[2] - step.truth[2]))))
+        if step.kidnapped:
+            start = k
+    pose = core.estimate().pose
+    truth = steps[-1].truth
+    return RunResult(
+        iterations=localized_at(np.array(pos_err), np.array(ang_err), start),
+        final_err=pos_err[-1],
+        final_dtheta=math.degrees(ang_err[-1]),
+        final_dcos=abs(math.cos(pose[2]) - math.cos(truth[2])),
+        final_std_cos=core.metrics()["std_cos"],
+        ms=float(np.median(times)),
+    )
+
+
+def _job(args: tuple[Condition, int]) -> tuple[str, RunResult]:
+    condition, seed = args
+    return condition.label, run_one(condition, seed)
+
+
+def _summary(label: str, results: list[RunResult]) -> str:
+    its = [r.iterations for r in results if r.iterations is not None]
+    err = np.array([r.final_err for r in results])
+    dth = np.array([r.final_dtheta for r in results])
+    dcos = np.array([r.final_dcos for r in results])
+    ms = np.array([r.ms for r in results])
+    it_text = f"{np.median(its):5.1f} [{min(its)}-{max(its)}]" if its else "    -"
+    return (
+        f"{label:<38} {len(its):>2}/{len(results):<2} {it_text:<16} "
+        f"{np.median(err) * 100:6.1f} {np.percentile(err, 90) * 100:6.1f} {np.median(dth):6.1f} "
+        f"{np.median(dcos):6.3f} {np.median([r.final_std_cos for r in results]):6.3f} {np.median(ms):6.2f}"
+    )
+
+
+HEADER = (
+    f"{'condition':<38} {'loc':>5} {'iters med [min-max]':<16} {'err50':>6} {'err90':>6} "
+    f"{'dth50':>6} {'dcos50':>6} {'sdcos':>6} {'ms':>6}\n"
+    f"{'':<38} {'':>5} {'(localized runs)':<16} {'cm':>6} {'cm':>6} {'deg':>6}"
+)
+
+
+def conditions(group: str) -> list[Condition]:
+    """The named group of conditions (see ``--help``)."""
+    noisy = {"p_offset": 0.2, "p_mutation": 0.001}
+    groups: dict[str, list[Condition]] = {
+        "presets": [
+            Condition("paper  noise-free", PAPER),
+            Condition("robust noise-free", ROBUST),
+            Condition("paper  10% motion, Poff .2, Pmut .001", PAPER, motion_noise=0.10, **noisy),
+            Condition("robust 10% motion, Poff .2, Pmut .001", ROBUST, motion_noise=0.10, **noisy),
+            Condition("paper  30% motion, Poff .2, Pmut .001", PAPER, motion_noise=0.30, **noisy),
+            Condition("robust 30% motion, Poff .2, Pmut .001", ROBUST, motion_noise=0.30, **noisy),
+        ],
+        "random_movement": [
+            Condition(
+                f"paper rm={rm:.2f} 10% motion+img noise",
+                replace(PAPER, random_movement=rm),
+                motion_noise=0.10,
+                **noisy,
+            )
+            for rm in (0.05, 0.10, 0.15, 0.25, 0.40)
+        ],
+        "samples": [
+            Condition(
+                f"paper N={n} 10% motion+img noise", replace(PAPER, n_samples=n), motion_noise=0.10, **noisy
+            )
+            for n in (100, 250, 500, 1000, 2000)
+        ],
+        "beacons": [
+            Condition("paper 12 beacons (robocup)", PAPER, motion_noise=0.10, **noisy),
+            Condition(
+                "paper 6 beacons (robocup_few)", PAPER, map_name="robocup_few", motion_noise=0.10, **noisy
+            ),
+            Condition(
+                "robust 6 beacons (robocup_few)", ROBUST, map_name="robocup_few", motion_noise=0.10, **noisy
+            ),
+        ],
+        "large": [
+            Condition("paper robocup 2.90x2.40", PAPER, motion_noise=0.10, **noisy),
+            Condition("paper large 5.80x4.80", PAPER, map_name="large", motion_noise=0.10, **noisy),
+            Condition("robust robocup 2.90x2.40", ROBUST, motion_noise=0.10, **noisy),
+            Condition("robust large 5.80x4.80", ROBUST, map_name="large", motion_noise=0.10, **noisy),
+        ],
+        "kidnap": [
+            Condition("paper  kidnap (no injection)", PAPER, scenario="kidnap", steps=60, motion_noise=0.10),
+            Condition("robust kidnap (injection)", ROBUST, scenario="kidnap", steps=60, motion_noise=0.10),
+        ],
+        "resampling": [
+            Condition(f"robust resampling={s}", replace(ROBUST, resampling=s), motion_noise=0.30, **noisy)
+            for s in ("multinomial", "systematic", "stratified", "residual")
+        ]
+        + [
+            Condition(
+                "robust ess_threshold=0 (always)",
+                replace(ROBUST, ess_threshold=0.0),
+                motion_noise=0.30,
+                **noisy,
+            ),
+            Condition(
+                "robust KLD on",
+                replace(ROBUST, kld=True, kld_min=500, kld_max=5000),
+                motion_noise=0.30,
+                **noisy,
+            ),
+        ],
+    }
+    if group == "all":
+        return [c for g in groups.values() for c in g]
+    if group not in groups:
+        raise SystemExit(f"error: unknown group {group!r}; one of {', '.join(groups)}, all")
+    return groups[group]
+
+
+def run_condition(conds: Iterable[Condition], seeds: int, workers: int = 2) -> dict[str, list[RunResult]]:
+    """Every condition over seeds ``0 .. seeds-1``; results by label, in seed order."""
+    conds = list(conds)
+    jobs = [(c, s) for c in conds for s in range(seeds)]
+    out: dict[str, list[RunResult]] = {c.label: [] for c in conds}
+    if workers <= 1:
+        results = map(_job, jobs)
+        for label, result in results:
+            out[label].append(result)
+        return out
+    with Pool(min(workers, 2)) as pool:
+        for label, result in pool.imap(_job, jobs, chunksize=2):
+            out[label].append(result)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command line: print one summary row per condition."""
+    parser = argparse.ArgumentParser(
+        prog="python -m vizloc_mcl.experiments", description=__doc__.split("\n")[0]
+    )
+    parser.add_argument(
+        "groups",
+        nargs="*",
+        default=["presets"],
+        help="presets, random_movement, samples, beacons, large, kidnap, resampling, all (default presets)",
+    )
+    parser.add_argument("--seeds", type=int, default=20, help="seeds per condition (default 20)")
+    parser.add_argument("--workers", type=int, default=2, help="worker processes, at most 2 (default 2)")
+    args = parser.parse_args(argv)
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+    conds = [c for g in args.groups for c in conditions(g)]
+    started = time.time()
+    results = run_condition(conds, args.seeds, args.workers)
+    print(HEADER)
+    for c in conds:
+        print(_summary(c.label, results[c.label]))
+    print(f"({args.seeds} seeds per condition, {time.time() - started:.0f} s)", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
