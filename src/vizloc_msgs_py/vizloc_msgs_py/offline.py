@@ -205,8 +205,8 @@ def localize_bag_main(
         core = make_core(field, camera, params)
         startup = time.perf_counter() - started
         with BagWriter(args.out, overwrite=args.overwrite) as writer:
-            writer.add_topic(f"/{method}/pose", topics.TOPIC_TYPES[f"/{method}/pose"])
-            writer.add_topic(f"/{method}/particles", topics.TOPIC_TYPES[f"/{method}/particles"])
+            writer.add_topic(f"/{method}/pose", "geometry_msgs/msg/PoseWithCovarianceStamped")
+            writer.add_topic(f"/{method}/particles", "geometry_msgs/msg/PoseArray")
             writer.add_topic(f"/{method}/metrics", METRICS_TYPE)
             writer.set_metadata("method", method)
             writer.set_metadata("input", str(args.input))
