@@ -33,6 +33,7 @@ from vizloc_msgs_py.params import check_ranges, param
 __all__ = [
     "UNSEEN",
     "Camera",
+    "grid_pixels",
     "ideal_image",
     "ideal_pixel",
     "ideal_pixels",
@@ -44,6 +45,8 @@ __all__ = [
 UNSEEN = -1
 
 _CHUNK = 1 << 16
+# Rounding guard: a bearing exactly on a pixel boundary lands in the pixel it starts.
+_EPS = 1e-9
 
 
 @dataclass(frozen=True)
@@ -82,7 +85,7 @@ def ideal_pixel(beacon_xy: tuple[float, float], pose: tuple[float, float, float]
     half = camera.alpha / 2.0
     if abs(delta) > half:
         return UNSEEN
-    pixel = math.floor(camera.width * (half - delta) / camera.alpha)
+    pixel = math.floor(camera.width * (half - delta) / camera.alpha + _EPS)
     return min(max(pixel, 0), camera.width - 1)
 
 
@@ -119,6 +122,46 @@ def ideal_pixels(beacon_xy: np.ndarray, poses: np.ndarray, camera: Camera) -> np
     return out
 
 
+def grid_pixels(
+    beacon_xy: np.ndarray, xs: np.ndarray, ys: np.ndarray, thetas: np.ndarray, camera: Camera
+) -> np.ndarray:
+    """Eq. 5 with occlusion on a regular grid of poses: equal to :func:`ideal_pixels` on the
+    poses ``(xs[i], ys[j], thetas[h])``, but range, bearing and the near-to-far order of the
+    beacons are computed once per position instead of once per pose.
+
+    beacon_xy : (B, 2) float; xs : (NX,), ys : (NY,), thetas : (NT,) float
+    returns : (NT, NX, NY, B) int16, the pixel of each beacon or -1
+    """
+    beacon_xy = np.asarray(beacon_xy, dtype=np.float64).reshape(-1, 2)
+    xs = np.asarray(xs, dtype=np.float64).ravel()
+    ys = np.asarray(ys, dtype=np.float64).ravel()
+    thetas = np.asarray(thetas, dtype=np.float64).ravel()
+    n_beacons = beacon_xy.shape[0]
+    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    dx = beacon_xy[None, :, 0] - gx.reshape(-1, 1)  # (XY, B), same arithmetic as ideal_pixels
+    dy = beacon_xy[None, :, 1] - gy.reshape(-1, 1)
+    r = np.hypot(dx, dy)
+    beta = np.arctan2(dy, dx)
+    in_range = (r > 0.0) & (r < camera.L)
+    order = np.argsort(np.where(in_range, r, np.inf), axis=1, kind="stable")  # near to far
+    half = camera.alpha / 2.0
+    out = np.empty((thetas.shape[0], xs.shape[0] * ys.shape[0], n_beacons), dtype=np.int16)
+    for h, theta in enumerate(thetas):
+        delta = wrap_angle(beta - theta)
+        visible = in_range & (np.abs(delta) <= half)
+        pixel = np.floor(camera.width * (half - delta) / camera.alpha + _EPS)
+        pixel = np.clip(pixel, 0, camera.width - 1).astype(np.int16)
+        pixel[~visible] = UNSEEN
+        # Occlusion as in _hide_farther: the order depends on the position only.
+        sorted_pixel = np.take_along_axis(pixel, order, axis=1)
+        for k in range(1, n_beacons):
+            column = sorted_pixel[:, k : k + 1]
+            hidden = (column[:, 0] != UNSEEN) & (sorted_pixel[:, :k] == column).any(axis=1)
+            sorted_pixel[hidden, k] = UNSEEN
+        np.put_along_axis(out[h], order, sorted_pixel, axis=1)
+    return out.reshape(thetas.shape[0], xs.shape[0], ys.shape[0], n_beacons)
+
+
 def _ideal_pixels_chunk(beacon_xy: np.ndarray, poses: np.ndarray, camera: Camera) -> np.ndarray:
     dx = beacon_xy[None, :, 0] - poses[:, 0:1]
     dy = beacon_xy[None, :, 1] - poses[:, 1:2]
@@ -126,7 +169,7 @@ def _ideal_pixels_chunk(beacon_xy: np.ndarray, poses: np.ndarray, camera: Camera
     delta = wrap_angle(np.arctan2(dy, dx) - poses[:, 2:3])
     half = camera.alpha / 2.0
     visible = (r > 0.0) & (r < camera.L) & (np.abs(delta) <= half)
-    pixel = np.floor(camera.width * (half - delta) / camera.alpha)
+    pixel = np.floor(camera.width * (half - delta) / camera.alpha + _EPS)
     pixel = np.clip(pixel, 0, camera.width - 1).astype(np.int16)
     pixel[~visible] = UNSEEN
     return _hide_farther(pixel, np.where(visible, r, np.inf))
