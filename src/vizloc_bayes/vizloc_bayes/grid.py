@@ -1,0 +1,566 @@
+"""Grid Bayes localization over the probability cube (paper section 2.1, eq. 1-4).
+
+The cube holds one cell per pose ``(x, y, theta)``: ``NX x NY`` squares of
+``resolution`` metres and ``NT`` headings of ``angle_resolution_deg`` (5 cm x 5 cm x 1
+degree on ``robocup`` gives 58 x 48 x 360 = 1,002,240 cells). Cell ``(h, i, j)`` is the
+pose ``((i + 1/2) res, (j + 1/2) res, h dtheta)``.
+
+Each cell stores its log-odds ``log r_map`` (eq. 2). Every cell starts at probability
+0.5 (``log r_map = 0``), which is also the a-priori probability of eq. 3, so
+``log r_apriori = 0``. The two updates are:
+
+- **observation** (eq. 1-3): ``log r_map += log r_obs - log r_apriori`` with
+  ``r_obs = p / (1 - p)``, ``p = exp(-d^2 / s^2)`` clamped to ``[p_min, p_max]``, and
+  ``d`` the image distance of eq. 4 (pixels) between the cell's ideal image and the
+  received one. ``s`` is in pixels; ``s = 1`` is the paper's ``e^{-d^2}``. The cube is
+  then clamped to ``[logit p_min, logit p_max]`` (the paper's 0.000001 / 0.999999).
+- **motion** (paper: "a forward movement of 10 cells causes the corresponding
+  displacement of the robot's evidence"): each heading slice translates by the
+  odometry increment rotated into that slice's heading, in whole cells; the part
+  smaller than a cell is kept per slice and added to the next motion, so slow motion
+  is not lost. The heading axis then rolls by the rotation, likewise keeping the
+  fraction. Cells entering from outside the map take the prior (log-odds 0). An
+  optional blur (``motion_blur`` > 0) then convolves the odds with a Gaussian whose
+  sigma is that fraction of the motion; 0 reproduces the paper.
+
+Speed. The ideal images of all cells are computed once at start-up
+(:func:`vizloc_msgs_py.camera.grid_pixels`) and kept sparse, per beacon colour: the
+cells that see a beacon of that colour and at which pixel. Eq. 4 then splits into a
+dense baseline ("every beacon unmatched": ``penalty`` each) plus, for each colour
+present in the received image, a correction on the few cells that see that colour.
+Headings are rolled by moving an index offset, not data; equal translations of
+consecutive slices are applied as one block copy.
+
+Estimate (:meth:`BayesGrid.estimate`): the most probable cell, refined by the
+odds-weighted mean of the cells in a window around it (``estimate_window_cells`` in x
+and y, ``estimate_window_deg`` in heading). The odds ``r_map`` are, up to a constant,
+the posterior of "the robot is in this cell" under a uniform prior, so they weigh the
+window's cells; the covariance is their weighted covariance plus the variance of a
+uniform cell (``res^2 / 12``, ``dtheta^2 / 12``).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from vizloc_msgs_py.camera import Camera, grid_pixels, wrap_angle
+from vizloc_msgs_py.distance import image_beacons
+from vizloc_msgs_py.errors import ImageError, ParameterError
+from vizloc_msgs_py.map_model import FieldMap
+from vizloc_msgs_py.motion import PoseEstimate
+from vizloc_msgs_py.params import check_ranges, param
+
+__all__ = ["BayesGrid", "BayesParams", "ColourCells", "ObservationModel", "logit"]
+
+
+@dataclass(frozen=True)
+class BayesParams:
+    """Parameters of the grid Bayes filter."""
+
+    resolution: float = param(0.05, "Cell size in x and y, metres.", 0.005, 1.0)
+    angle_resolution_deg: float = param(
+        1.0, "Cell size in heading, degrees (360 must be a whole multiple of it).", 0.1, 90.0
+    )
+    s: float = param(
+        1.0, "Width s of the sensor model p = exp(-d^2 / s^2), pixels (1 = the paper's e^-d^2).", 1e-3, 1e4
+    )
+    p_min: float = param(
+        1e-6, "Lowest probability of a cell and of p(position|obs) (paper 0.000001).", 1e-12, 0.5
+    )
+    p_max: float = param(
+        0.999999, "Highest probability of a cell and of p(position|obs) (paper 0.999999).", 0.5, 1.0 - 1e-12
+    )
+    penalty: float = param(80.0, "Eq. 4 distance of a beacon with no counterpart, pixels.", 0.0, 1e4)
+    motion_blur: float = param(
+        0.0,
+        "Blur sigma of the motion update as a fraction of the motion (0 = the paper's pure shift).",
+        0.0,
+        5.0,
+    )
+    blur_max_cells: int = param(4, "Largest blur kernel radius, cells (per axis).", 1, 50)
+    estimate_window_cells: int = param(
+        2, "Half-width in x and y, cells, of the window around the mode that refines the estimate.", 0, 50
+    )
+    estimate_window_deg: float = param(
+        3.0,
+        "Half-width in heading, degrees, of the window around the mode that refines the estimate.",
+        0.0,
+        90.0,
+    )
+    top_k: int = param(500, "Most probable cells returned as particles.", 1, 10_000_000)
+
+    def __post_init__(self) -> None:
+        check_ranges(self)
+        if not self.p_min < self.p_max:
+            raise ParameterError(f"p_min: must be below p_max ({self.p_max:g}), got {self.p_min:g}")
+        ratio = 360.0 / self.angle_resolution_deg
+        if abs(ratio - round(ratio)) > 1e-6:
+            raise ParameterError(
+                f"angle_resolution_deg: 360 must be a whole multiple of it, got {self.angle_resolution_deg:g}"
+            )
+
+
+def logit(p: float) -> float:
+    """``log(p / (1 - p))``: the log-odds of a probability."""
+    return math.log(p) - math.log1p(-p)
+
+
+def _cells(extent: float, resolution: float) -> int:
+    """Number of cells covering ``extent`` (a whole number when it divides, else rounded up)."""
+    ratio = extent / resolution
+    return max(1, round(ratio) if abs(ratio - round(ratio)) < 1e-6 else math.ceil(ratio))
+
+
+#: Largest per-colour lookup table (codes x (B + 1) entries) the fast path builds.
+_MAX_CODES = 1 << 20
+
+
+@dataclass(frozen=True)
+class ColourCells:
+    """The cells whose ideal image holds a beacon of one colour.
+
+    cells : (M,) int32, flat indices into the logical cube ``(NT, NX, NY)``
+    pixels : (K, M) uint8, pixel of each of the K map beacons of that colour, ``W`` = unseen
+    count : (M,) float32, how many of them the cell sees
+    inv_n : (M,) float32, ``1 / B_ideal`` of the cell (all colours)
+    codes : (M,) int32 or None: ``(sum_k pixels[k] (W + 1)^k) (B + 1) + B_ideal``, one number
+        per distinct (pixels, B_ideal), when the table of all codes is small
+    """
+
+    colour: int
+    cells: np.ndarray
+    pixels: np.ndarray
+    count: np.ndarray
+    inv_n: np.ndarray
+    codes: np.ndarray | None
+
+
+class ObservationModel:
+    """Eq. 4 between every cell's ideal image and one received image, fast.
+
+    Built once from the pixel representation of the whole cube; :meth:`distance` returns
+    ``d`` for every cell. With ``B_real = n_r`` beacons received and ``B_ideal = n_i`` in a
+    cell, eq. 4 reads ``2 d = S_ideal / n_r + S_real / n_i``. If nothing matched,
+    ``S_ideal = penalty n_i`` and ``S_real = penalty n_r``: that baseline depends on ``n_r``
+    only and is cached per ``n_r``. Each colour present in the received image then
+    corrects it on the cells that see that colour; the correction depends only on the
+    pixels of that colour's beacons and on ``n_i``, so with one or two beacons per colour
+    it is one lookup in a table of all such combinations, built per image.
+    """
+
+    def __init__(self, pixels: np.ndarray, beacon_colour_ids: np.ndarray, width: int, penalty: float) -> None:
+        """pixels : (N, B) int, the ideal images of the N cells (-1 = unseen)."""
+        pixels = np.asarray(pixels)
+        colours = np.asarray(beacon_colour_ids, dtype=np.uint8)
+        self.width = int(width)
+        self.penalty = float(penalty)
+        self.size, self.n_beacons = pixels.shape
+        seen = pixels >= 0
+        n_ideal = seen.sum(axis=1)
+        self.n_ideal = n_ideal.astype(np.float32)
+        self.inv_n = np.zeros(self.size, dtype=np.float32)
+        np.divide(1.0, self.n_ideal, out=self.inv_n, where=n_ideal > 0)
+        self.empty = np.flatnonzero(n_ideal == 0).astype(np.int32)
+        self._inv_n_values = np.array(
+            [0.0] + [1.0 / n for n in range(1, self.n_beacons + 1)], dtype=np.float32
+        )
+        self._positions = np.arange(self.width + 1, dtype=np.float32)
+        self._baselines: dict[int, np.ndarray] = {}
+        self._code_pixels: dict[int, np.ndarray] = {}
+        self.by_colour: dict[int, ColourCells] = {}
+        base = self.width + 1
+        for colour in np.unique(colours):
+            members = np.flatnonzero(colours == colour)
+            cells = np.flatnonzero(seen[:, members].any(axis=1)).astype(np.int32)
+            sub = pixels[cells[:, None], members[None, :]]
+            coded = np.ascontiguousarray(np.where(sub >= 0, sub, self.width).astype(np.uint8).T)
+            k = len(members)
+            codes = None
+            if base**k * (self.n_beacons + 1) <= _MAX_CODES:
+                codes = np.zeros(len(cells), dtype=np.int32)
+                for row in coded[::-1]:
+                    codes = codes * base + row
+                codes = codes * (self.n_beacons + 1) + n_ideal[cells]
+                if k not in self._code_pixels:  # pixels of each member for every code, (K, base^K)
+                    grid = np.indices((base,) * k).reshape(k, -1)[::-1]
+                    self._code_pixels[k] = grid.astype(np.intp)
+            self.by_colour[int(colour)] = ColourCells(
+                int(colour), cells, coded, (sub >= 0).sum(axis=1).astype(np.float32), self.inv_n[cells], codes
+            )
+
+    def _baseline(self, n_r: int) -> np.ndarray:
+        """``d`` of every cell when nothing matches, for ``n_r`` received beacons, ``(N,) float32``."""
+        cached = self._baselines.get(n_r)
+        if cached is not None:
+            return cached
+        if n_r == 0:  # d = 0 where the cell sees nothing either, else the penalty
+            baseline = np.full(self.size, self.penalty, dtype=np.float32)
+            baseline[self.empty] = 0.0
+        else:
+            baseline = self.n_ideal * np.float32(0.5 * self.penalty / n_r)
+            baseline += self.inv_n * np.float32(0.5 * self.penalty * n_r)
+            baseline[self.empty] = self.penalty
+        if len(self._baselines) < 16:
+            self._baselines[n_r] = baseline
+        return baseline
+
+    def distance(self, real: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """``d`` (eq. 4, pixels) of every cell against ``real : (W,) uint8``; ``(N,) float32``."""
+        real = np.asarray(real)
+        if real.shape != (self.width,):
+            raise ImageError(f"image must have shape ({self.width},), got {real.shape}")
+        out = np.empty(self.size, dtype=np.float32) if out is None else out
+        real_px, real_col = image_beacons(real)
+        n_r = len(real_px)
+        np.copyto(out, self._baseline(n_r))
+        for colour in np.unique(real_col):
+            group = self.by_colour.get(int(colour))
+            if group is None:  # a colour the map has not: the baseline penalty stands
+                continue
+            targets = real_px[real_col == colour].astype(np.float32)
+            if group.codes is not None:
+                table = self._correction_table(group.pixels.shape[0], targets, n_r)
+                out[group.cells] += np.take(table, group.codes)
+            else:
+                out[group.cells] += self._correction(group, targets, n_r)
+        return out
+
+    def _member_tables(self, targets: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
+        """Per-pixel tables ``(W + 1,)``: nearest target (ideal -> real, unseen -> 0), and for
+        each target ``|p - t| - penalty`` (real -> ideal, unseen -> 0)."""
+        positions = self._positions
+        to_real = np.min(np.abs(positions[:, None] - targets[None, :]), axis=1)
+        to_real[self.width] = 0.0
+        to_ideal = []
+        for target in targets:
+            table = np.abs(positions - target) - np.float32(self.penalty)
+            table[self.width] = 0.0
+            to_ideal.append(table)
+        return to_real, to_ideal
+
+    def _correction_table(self, k: int, targets: np.ndarray, n_r: int) -> np.ndarray:
+        """The correction of ``d`` for every code of a colour with ``k`` beacons."""
+        members = self._code_pixels[k]  # (K, C) pixel of each member per code
+        to_real, to_ideal = self._member_tables(targets)
+        count = (members != self.width).sum(axis=0)
+        s_ideal = to_real[members].sum(axis=0) - np.float32(self.penalty) * count
+        s_real = np.zeros(members.shape[1], dtype=np.float32)
+        for table in to_ideal:
+            s_real += table[members].min(axis=0)
+        table = (s_ideal * np.float32(0.5 / n_r))[:, None] + (0.5 * s_real)[:, None] * self._inv_n_values[
+            None, :
+        ]
+        return table.astype(np.float32).reshape(-1)
+
+    def _correction(self, group: ColourCells, targets: np.ndarray, n_r: int) -> np.ndarray:
+        """The correction of ``d`` on ``group.cells``, column by column (colours seen 3+ times)."""
+        to_real, to_ideal = self._member_tables(targets)
+        s_ideal = np.take(to_real, group.pixels[0])
+        for row in group.pixels[1:]:
+            s_ideal += np.take(to_real, row)
+        corr = (s_ideal - np.float32(self.penalty) * group.count) * np.float32(0.5 / n_r)
+        s_real = np.zeros(len(group.cells), dtype=np.float32)
+        for table in to_ideal:
+            nearest = np.take(table, group.pixels[0])
+            for row in group.pixels[1:]:
+                np.minimum(nearest, np.take(table, row), out=nearest)
+            s_real += nearest
+        corr += s_real * (np.float32(0.5) * group.inv_n)
+        return corr
+
+
+class BayesGrid:
+    """The probability cube of grid Bayes localization; implements the Localizer protocol.
+
+    Storage: ``logodds : (NT, NX, NY) float32`` in *physical* heading order; physical slice
+    ``k`` holds logical heading ``(k + offset) mod NT``, so a rotation moves ``offset``, not
+    data. :meth:`logical_logodds` gives the cube in logical order.
+    """
+
+    def __init__(
+        self, field: FieldMap, camera: Camera | None = None, params: BayesParams | None = None
+    ) -> None:
+        self.field = field
+        self.camera = Camera() if camera is None else camera
+        self.params = BayesParams() if params is None else params
+        p = self.params
+        self.resolution = p.resolution
+        self.dtheta = math.radians(p.angle_resolution_deg)
+        self.nx = _cells(field.width, p.resolution)
+        self.ny = _cells(field.height, p.resolution)
+        self.nt = round(360.0 / p.angle_resolution_deg)
+        self.shape = (self.nt, self.nx, self.ny)
+        self.size = self.nt * self.nx * self.ny
+        self.xs = (np.arange(self.nx) + 0.5) * p.resolution
+        self.ys = (np.arange(self.ny) + 0.5) * p.resolution
+        self.thetas = np.asarray(wrap_angle(np.arange(self.nt) * self.dtheta))
+        self.l_min = np.float32(logit(p.p_min))
+        self.l_max = np.float32(logit(p.p_max))
+        self.log_p_min = math.log(p.p_min)
+        self.log_p_max = math.log(p.p_max)
+        self.log_r_apriori = 0.0  # the prior 0.5: r_apriori = 1
+        pixels = grid_pixels(field.beacon_xy, self.xs, self.ys, self.thetas, self.camera)
+        self.observation = ObservationModel(
+            pixels.reshape(self.size, -1), field.beacon_colour_ids, self.camera.width, p.penalty
+        )
+        del pixels
+        self.logodds = np.zeros(self.shape, dtype=np.float32)
+        self._buffer = np.empty(self.size, dtype=np.float32)
+        self._offset = 0
+        self._residual_xy = np.zeros((self.nt, 2))
+        self._residual_theta = 0.0
+        self._last_d_min = float("nan")
+
+    # -- Localizer protocol ---------------------------------------------------------------
+    def reset(self) -> None:
+        """Position unknown: every cell back to probability 0.5."""
+        self.logodds.fill(0.0)
+        self._offset = 0
+        self._residual_xy[:] = 0.0
+        self._residual_theta = 0.0
+
+    def initialize(self, pose: np.ndarray, cov: np.ndarray) -> None:
+        """Concentrate the cube around ``pose (3,)``: log-odds ``l_max - m^2 / 2`` (``m`` the
+        Mahalanobis distance under ``cov (3, 3)`` plus the cell variance), clamped."""
+        self.reset()
+        pose = np.asarray(pose, dtype=np.float64).reshape(3)
+        cov = np.asarray(cov, dtype=np.float64).reshape(3, 3)
+        cov = cov + np.diag([self.resolution**2 / 12, self.resolution**2 / 12, self.dtheta**2 / 12])
+        info = np.linalg.inv(cov)
+        dx = (self.xs - pose[0])[None, :, None]
+        dy = (self.ys - pose[1])[None, None, :]
+        dt = np.asarray(wrap_angle(self.thetas - pose[2]))[:, None, None]
+        m2 = (
+            info[0, 0] * dx * dx
+            + info[1, 1] * dy * dy
+            + info[2, 2] * dt * dt
+            + 2 * info[0, 1] * dx * dy
+            + 2 * info[0, 2] * dx * dt
+            + 2 * info[1, 2] * dy * dt
+        )
+        self.logodds[:] = np.clip(self.l_max - 0.5 * m2, self.l_min, self.l_max)
+
+    def step(self, increment: np.ndarray, image: np.ndarray) -> None:
+        """Motion ``increment (forward, lateral, rotation)`` then the observation ``image (W,) uint8``."""
+        self.predict(increment)
+        self.update(image)
+
+    def estimate(self) -> PoseEstimate:
+        """Mode refined by the odds-weighted window around it (see the module docstring)."""
+        k, i, j = np.unravel_index(int(np.argmax(self.logodds)), self.shape)
+        w_xy = self.params.estimate_window_cells
+        w_t = round(self.params.estimate_window_deg / self.params.angle_resolution_deg)
+        w_t = min(w_t, (self.nt - 1) // 2)
+        i0, i1 = max(0, i - w_xy), min(self.nx, i + w_xy + 1)
+        j0, j1 = max(0, j - w_xy), min(self.ny, j + w_xy + 1)
+        ks = (k + np.arange(-w_t, w_t + 1)) % self.nt
+        window = self.logodds[ks, i0:i1, j0:j1].astype(np.float64)
+        weights = np.exp(window - window.max())
+        weights /= weights.sum()
+        dt = np.arange(-w_t, w_t + 1) * self.dtheta
+        gx = self.xs[i0:i1][None, :, None]
+        gy = self.ys[j0:j1][None, None, :]
+        gt = dt[:, None, None]
+        mean = np.array([(weights * gx).sum(), (weights * gy).sum(), (weights * gt).sum()])
+        devs = [gx - mean[0], gy - mean[1], gt - mean[2]]
+        cov = np.empty((3, 3))
+        for a in range(3):
+            for b in range(a, 3):
+                cov[a, b] = cov[b, a] = float((weights * devs[a] * devs[b]).sum())
+        cov += np.diag([self.resolution**2 / 12, self.resolution**2 / 12, self.dtheta**2 / 12])
+        h = (k + self._offset) % self.nt
+        theta = float(wrap_angle(h * self.dtheta + mean[2]))
+        return PoseEstimate(np.array([mean[0], mean[1], theta]), cov)
+
+    def particles(self, max_count: int) -> np.ndarray:
+        """The ``min(max_count, top_k)`` most probable cells as poses ``(K, 3)``, most probable first."""
+        count = min(int(max_count), self.params.top_k, self.size)
+        if count <= 0:
+            return np.zeros((0, 3))
+        flat = self.logodds.reshape(-1)
+        top = _top_indices(flat, count)
+        k, i, j = np.unravel_index(top, self.shape)
+        h = (k + self._offset) % self.nt
+        return np.stack([self.xs[i], self.ys[j], self.thetas[h]], axis=1)
+
+    def metrics(self) -> dict[str, float]:
+        """``max_probability`` of the cube, ``mode_cells`` (cells within 1e-3 log-odds of the
+        maximum), ``floor_fraction`` (cells at p_min) and ``d_min`` (smallest eq. 4 distance of
+        the last image over all cells, pixels)."""
+        top = float(self.logodds.max())
+        return {
+            "max_probability": 1.0 / (1.0 + math.exp(-top)),
+            "mode_cells": float(np.count_nonzero(self.logodds >= top - 1e-3)),
+            "floor_fraction": float(np.count_nonzero(self.logodds <= self.l_min + 1e-3)) / self.size,
+            "d_min": self._last_d_min,
+        }
+
+    # -- the two updates ------------------------------------------------------------------
+    def predict(self, increment: np.ndarray) -> None:
+        """Motion update: shift each heading slice by ``increment`` rotated into its heading,
+        then roll the headings by the rotation (sub-cell remainders kept)."""
+        forward, lateral, rotation = (float(v) for v in np.asarray(increment, dtype=np.float64).reshape(3))
+        if forward == 0.0 and lateral == 0.0 and rotation == 0.0:
+            return
+        heading = ((np.arange(self.nt) + self._offset) % self.nt + self._residual_theta) * self.dtheta
+        c, s = np.cos(heading), np.sin(heading)
+        move = self._residual_xy + np.stack(
+            [c * forward - s * lateral, s * forward + c * lateral], axis=1
+        ) / (self.resolution)
+        shift = np.rint(move).astype(np.int64)
+        self._residual_xy = move - shift
+        if shift.any():
+            changes = np.flatnonzero(np.any(shift[1:] != shift[:-1], axis=1)) + 1
+            bounds = [0, *changes.tolist(), self.nt]
+            for a, b in itertools.pairwise(bounds):
+                if shift[a, 0] or shift[a, 1]:
+                    _shift_block(self.logodds[a:b], int(shift[a, 0]), int(shift[a, 1]))
+        turn = self._residual_theta + rotation / self.dtheta
+        whole = round(turn)
+        self._residual_theta = turn - whole
+        self._offset = (self._offset + whole) % self.nt
+        if self.params.motion_blur > 0.0:
+            self._blur(math.hypot(forward, lateral) / self.resolution, abs(rotation) / self.dtheta)
+
+    def update(self, image: np.ndarray) -> None:
+        """Observation update (eq. 1-3) with the received ``image (W,) uint8``."""
+        image = np.asarray(image)
+        if image.dtype != np.uint8:
+            raise ImageError(f"image must be uint8 colour ids, got {image.dtype}")
+        d = self.observation.distance(image, out=self._buffer)
+        self._last_d_min = float(d.min())
+        increment = self.log_r_obs(d, out=d)
+        if self.log_r_apriori != 0.0:
+            increment -= np.float32(self.log_r_apriori)
+        cube = self.logodds.reshape(self.nt, -1)
+        increment = increment.reshape(self.nt, -1)
+        o = self._offset  # physical k holds logical (k + o) mod NT
+        cube[: self.nt - o] += increment[o:]
+        if o:
+            cube[self.nt - o :] += increment[:o]
+        np.clip(self.logodds, self.l_min, self.l_max, out=self.logodds)
+
+    def log_r_obs(self, d: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """``log(p / (1 - p))`` with ``p = clamp(exp(-d^2 / s^2))``; ``d`` in pixels, float32."""
+        out = np.multiply(d, d, out=out)
+        out *= np.float32(-1.0 / self.params.s**2)  # log p
+        np.clip(out, np.float32(self.log_p_min), np.float32(self.log_p_max), out=out)
+        tail = np.expm1(out)  # p - 1, accurate near p = 1
+        np.negative(tail, out=tail)
+        np.log(tail, out=tail)
+        out -= tail
+        return out
+
+    # -- views ----------------------------------------------------------------------------
+    def logical_logodds(self) -> np.ndarray:
+        """A copy of the cube in logical heading order, ``(NT, NX, NY) float32``."""
+        return np.roll(self.logodds, self._offset, axis=0)
+
+    def belief_slice(self, theta: float) -> np.ndarray:
+        """Probabilities ``(NX, NY) float64`` of the slice at the heading nearest ``theta``."""
+        h = round(float(wrap_angle(theta)) / self.dtheta) % self.nt
+        k = (h - self._offset) % self.nt
+        return 1.0 / (1.0 + np.exp(-self.logodds[k].astype(np.float64)))
+
+    def _blur(self, move_cells: float, turn_cells: float) -> None:
+        """Convolve the odds with a Gaussian of sigma ``motion_blur`` x the motion (cells)."""
+        sigma_xy = self.params.motion_blur * move_cells
+        sigma_t = self.params.motion_blur * turn_cells
+        if max(sigma_xy, sigma_t) < 0.2:
+            return
+        odds = np.exp(self.logodds)
+        for axis, sigma in ((1, sigma_xy), (2, sigma_xy), (0, sigma_t)):
+            if sigma >= 0.2:
+                odds = _convolve_axis(
+                    odds, _gaussian(sigma, self.params.blur_max_cells), axis, circular=axis == 0
+                )
+        np.log(odds, out=self.logodds)
+        np.clip(self.logodds, self.l_min, self.l_max, out=self.logodds)
+
+
+def _top_indices(values: np.ndarray, count: int) -> np.ndarray:
+    """Indices of ``count`` largest of ``values : (N,)``, largest first.
+
+    A threshold from a strided sample keeps the exact selection to few candidates. Where
+    many values tie at the threshold (a cube mostly at the floor), the tied ones are taken
+    evenly spread over the cube.
+    """
+    n = values.shape[0]
+    stride = 64 if n > 4096 else 1
+    sample = values[::stride]
+    rank = min(len(sample) - 1, 2 * (count // stride) + 4)
+    threshold = np.partition(sample, len(sample) - 1 - rank)[len(sample) - 1 - rank]
+    above = np.flatnonzero(values > threshold)
+    while len(above) >= 4 * count + 4096:  # the sample misjudged: raise the threshold
+        threshold = np.partition(values[above], len(above) - count)[len(above) - count]
+        above = np.flatnonzero(values > threshold)
+        if len(above) < count:
+            break
+    if len(above) < count:
+        ties = np.flatnonzero(values == threshold)
+        need = count - len(above)
+        picked = (
+            ties[np.linspace(0, len(ties) - 1, need).round().astype(np.int64)] if need < len(ties) else ties
+        )
+        above = np.concatenate([above, picked])
+        if len(above) < count:  # values below the threshold are needed too
+            rest = np.flatnonzero(values < threshold)
+            rest = rest[np.argsort(-values[rest], kind="stable")[: count - len(above)]]
+            above = np.concatenate([above, rest])
+    elif len(above) > count:
+        above = above[np.argpartition(values[above], len(above) - count)[len(above) - count :]]
+    return above[np.argsort(-values[above], kind="stable")]
+
+
+def _shift_block(block: np.ndarray, sx: int, sy: int) -> None:
+    """Move the content of ``block : (K, NX, NY)`` by ``(sx, sy)`` cells in place; the cells
+    entering from outside take the prior (log-odds 0)."""
+    nx, ny = block.shape[1], block.shape[2]
+    if abs(sx) >= nx or abs(sy) >= ny:
+        block.fill(0.0)
+        return
+    dst_x, src_x = slice(max(0, sx), nx + min(0, sx)), slice(max(0, -sx), nx - max(0, sx))
+    dst_y, src_y = slice(max(0, sy), ny + min(0, sy)), slice(max(0, -sy), ny - max(0, sy))
+    block[:, dst_x, dst_y] = block[:, src_x, src_y]  # numpy copies when views overlap
+    if sx > 0:
+        block[:, :sx, :] = 0.0
+    elif sx < 0:
+        block[:, nx + sx :, :] = 0.0
+    if sy > 0:
+        block[:, :, :sy] = 0.0
+    elif sy < 0:
+        block[:, :, ny + sy :] = 0.0
+
+
+def _gaussian(sigma: float, max_radius: int) -> np.ndarray:
+    """A normalised Gaussian kernel ``(2R + 1,)``, ``R = min(ceil(2 sigma), max_radius)``."""
+    radius = min(math.ceil(2.0 * sigma), max_radius)
+    taps = np.exp(-0.5 * (np.arange(-radius, radius + 1) / sigma) ** 2)
+    return taps / taps.sum()
+
+
+def _convolve_axis(values: np.ndarray, kernel: np.ndarray, axis: int, circular: bool) -> np.ndarray:
+    """Convolve along ``axis``; outside the map the odds are the prior's (1), unless circular."""
+    radius = len(kernel) // 2
+    moved = np.moveaxis(values, axis, 0)
+    out = moved * kernel[radius]
+    n = moved.shape[0]
+    for offset in range(1, radius + 1):
+        weight = kernel[radius + offset]  # symmetric kernel
+        if offset >= n:
+            if not circular:
+                out += 2.0 * weight
+            continue
+        if circular:
+            out += weight * np.roll(moved, offset, axis=0)
+            out += weight * np.roll(moved, -offset, axis=0)
+        else:
+            out[offset:] += weight * moved[:-offset]
+            out[:offset] += weight
+            out[:-offset] += weight * moved[offset:]
+            out[n - offset :] += weight
+    return np.ascontiguousarray(np.moveaxis(out, 0, axis))
