@@ -25,9 +25,9 @@ mcl_node:
     # Floor of the prediction noise deviation in theta, radians.
     min_sigma_theta: 0.02
     # Observation model omega = exp(-d^2 / sensor_scale), d in pixels (the paper: 256).
-    sensor_scale: 256.0
+    sensor_scale: 16.0
     # Lower clamp of the observation likelihood (the paper: 0.30).
-    omega_min: 0.05
+    omega_min: 0.01
     # Upper clamp of the observation likelihood (the paper: 0.95).
     omega_max: 1.0
     # Resampling scheme: multinomial (the paper), systematic, stratified or residual.

@@ -173,15 +173,17 @@ class McParams:
 PAPER = McParams()
 
 #: The robust configuration: low-variance resampling, selective resampling, recovery by
-#: injection, a wider prediction noise for 30 % motion noise, a less flattened likelihood.
+#: injection, a wider prediction noise for 30 % motion noise, and a sharper likelihood
+#: (scale 16 instead of 256, clamps [0.01, 1]); chosen on the robust 30 %-noise condition
+#: of :mod:`vizloc_mcl.experiments` (see the lead's note for the numbers).
 ROBUST = replace(
     PAPER,
     n_samples=2000,
     random_movement=0.30,
     min_sigma_xy=0.01,
     min_sigma_theta=0.02,
-    sensor_scale=256.0,
-    omega_min=0.05,
+    sensor_scale=16.0,
+    omega_min=0.01,
     omega_max=1.0,
     resampling="systematic",
     ess_threshold=0.5,

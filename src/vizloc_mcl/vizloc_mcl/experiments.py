@@ -7,6 +7,7 @@ drives both the simulator and the filter's rng). Per run:
 - ``iterations``: the first step (1-based, counting the first image as 1) from which the
   estimate stays within 10 cm and 10 degrees of the truth until the end; ``None``
   (counted as "not localized") when the last estimate is outside;
+- ``first_within``: the first step within both tolerances (may leave them again);
 - ``final_err`` (m), ``final_dtheta`` (deg), ``final_dcos`` = ``|cos theta_est - cos theta|``,
   ``final_std_cos`` (the paper's Fig. 4 spread) at the last step;
 - ``ms``: median wall-clock milliseconds of ``core.step``.
@@ -34,7 +35,16 @@ from vizloc_msgs_py.map_model import load_map
 from vizloc_msgs_py.motion import relative_motion
 from vizloc_msgs_py.noise import ImageNoise
 
-__all__ = ["Condition", "RunResult", "conditions", "localized_at", "main", "run_condition", "run_one"]
+__all__ = [
+    "Condition",
+    "RunResult",
+    "conditions",
+    "first_within",
+    "localized_at",
+    "main",
+    "run_condition",
+    "run_one",
+]
 
 POS_TOL = 0.10
 ANG_TOL = math.radians(10.0)
@@ -60,6 +70,7 @@ class RunResult:
     """What one seed of a condition produced."""
 
     iterations: int | None
+    first_within: int | None
     final_err: float
     final_dtheta: float
     final_dcos: float
@@ -77,6 +88,12 @@ def localized_at(pos_err: np.ndarray, ang_err: np.ndarray, start: int = 0) -> in
         return None
     bad = np.flatnonzero(~ok)
     return 1 if bad.size == 0 else int(bad[-1]) + 2
+
+
+def first_within(pos_err: np.ndarray, ang_err: np.ndarray, start: int = 0) -> int | None:
+    """1-based count of steps after ``start`` until both errors are first within tolerance; None if never."""
+    ok = np.flatnonzero((pos_err[start:] <= POS_TOL) & (ang_err[start:] <= ANG_TOL))
+    return int(ok[0]) + 1 if ok.size else None
 
 
 def run_one(condition: Condition, seed: int) -> RunResult:
@@ -111,6 +128,7 @@ def run_one(condition: Condition, seed: int) -> RunResult:
     truth = steps[-1].truth
     return RunResult(
         iterations=localized_at(np.array(pos_err), np.array(ang_err), start),
+        first_within=first_within(np.array(pos_err), np.array(ang_err), start),
         final_err=pos_err[-1],
         final_dtheta=math.degrees(ang_err[-1]),
         final_dcos=abs(math.cos(pose[2]) - math.cos(truth[2])),
@@ -131,17 +149,19 @@ def _summary(label: str, results: list[RunResult]) -> str:
     dcos = np.array([r.final_dcos for r in results])
     ms = np.array([r.ms for r in results])
     it_text = f"{np.median(its):5.1f} [{min(its)}-{max(its)}]" if its else "    -"
+    firsts = [r.first_within for r in results if r.first_within is not None]
+    first_text = f"{np.median(firsts):5.1f}" if firsts else "    -"
     return (
-        f"{label:<38} {len(its):>2}/{len(results):<2} {it_text:<16} "
+        f"{label:<38} {len(its):>2}/{len(results):<2} {it_text:<16} {first_text:>6} "
         f"{np.median(err) * 100:6.1f} {np.percentile(err, 90) * 100:6.1f} {np.median(dth):6.1f} "
         f"{np.median(dcos):6.3f} {np.median([r.final_std_cos for r in results]):6.3f} {np.median(ms):6.2f}"
     )
 
 
 HEADER = (
-    f"{'condition':<38} {'loc':>5} {'iters med [min-max]':<16} {'err50':>6} {'err90':>6} "
+    f"{'condition':<38} {'loc':>5} {'iters med [min-max]':<16} {'first':>6} {'err50':>6} {'err90':>6} "
     f"{'dth50':>6} {'dcos50':>6} {'sdcos':>6} {'ms':>6}\n"
-    f"{'':<38} {'':>5} {'(localized runs)':<16} {'cm':>6} {'cm':>6} {'deg':>6}"
+    f"{'':<38} {'':>5} {'(localized runs)':<16} {'':>6} {'cm':>6} {'cm':>6} {'deg':>6}"
 )
 
 

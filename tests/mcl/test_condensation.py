@@ -1,0 +1,251 @@
+"""The CONDENSATION core: estimate statistics, prediction, convergence, kidnap recovery, determinism."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from vizloc_mcl.condensation import (
+    PAPER,
+    ROBUST,
+    Condensation,
+    McParams,
+    circular_mean,
+    kld_bound,
+    preset,
+    weighted_pose_stats,
+)
+from vizloc_msgs_py.camera import Camera, ideal_image, wrap_angle
+from vizloc_msgs_py.errors import ParameterError
+from vizloc_msgs_py.map_model import load_map
+from vizloc_msgs_py.motion import compose
+
+FIELD = load_map("robocup")
+CAMERA = Camera()
+
+
+def make(params: McParams = PAPER, seed: int = 0) -> Condensation:
+    return Condensation(FIELD, CAMERA, params, np.random.default_rng(seed))
+
+
+def sweep_commands(n: int) -> list[np.ndarray]:
+    """A noise-free run: first image, 12 turns of 30 degrees in place, then forward 0.15 m / turn 30."""
+    out = [np.zeros(3)]
+    for k in range(1, n):
+        out.append(
+            np.array([0.0, 0.0, math.radians(30.0)]) if k <= 12 or k % 2 else np.array([0.15, 0.0, 0.0])
+        )
+    return out
+
+
+def run_noise_free(
+    core: Condensation, start: tuple[float, float, float], n: int
+) -> list[tuple[float, float]]:
+    """Errors (metres, radians) after each step; the robot moves exactly as commanded."""
+    truth = np.array(start)
+    errors = []
+    for increment in sweep_commands(n):
+        truth = compose(truth, increment)
+        core.step(increment, ideal_image(FIELD, tuple(truth), CAMERA))
+        pose = core.estimate().pose
+        errors.append((math.hypot(*(pose[:2] - truth[:2])), abs(float(wrap_angle(pose[2] - truth[2])))))
+    return errors
+
+
+# -- statistics -------------------------------------------------------------------------------
+
+
+def test_circular_mean_across_the_seam() -> None:
+    theta = np.radians([179.0, -179.0, 178.0, -178.0])
+    mean = circular_mean(theta)
+    assert abs(abs(mean) - math.pi) < 1e-9  # 180 degrees, not 0
+    weighted = circular_mean(np.radians([170.0, -170.0]), np.array([3.0, 1.0]))
+    assert math.degrees(weighted) == pytest.approx(175.0, abs=0.6)
+
+
+def test_circular_spread_across_the_seam() -> None:
+    rng = np.random.default_rng(1)
+    sigma = math.radians(5.0)
+    theta = wrap_angle(math.pi + sigma * rng.standard_normal(20000))
+    samples = np.column_stack([np.full(20000, 1.0), np.full(20000, 2.0), theta])
+    mean, cov = weighted_pose_stats(samples, np.ones(20000))
+    assert abs(wrap_angle(mean[2] - math.pi)) < math.radians(0.2)
+    assert math.sqrt(cov[2, 2]) == pytest.approx(sigma, rel=0.03)  # naive variance would be ~pi^2
+    assert cov[0, 0] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_estimate_takes_the_main_cluster() -> None:
+    core = make()
+    rng = np.random.default_rng(2)
+    a = np.column_stack(
+        [
+            0.5 + 0.02 * rng.standard_normal(700),
+            0.5 + 0.02 * rng.standard_normal(700),
+            wrap_angle(math.pi + 0.05 * rng.standard_normal(700)),
+        ]
+    )
+    b = np.column_stack(
+        [
+            2.4 + 0.02 * rng.standard_normal(300),
+            1.9 + 0.02 * rng.standard_normal(300),
+            0.05 * rng.standard_normal(300),
+        ]
+    )
+    core.samples = np.vstack([a, b])
+    core.weights = np.full(1000, 1e-3)
+    estimate = core.estimate()
+    assert np.hypot(*(estimate.pose[:2] - 0.5)) < 0.01  # the plain mean would be ~(1.07, 0.92)
+    assert abs(wrap_angle(estimate.pose[2] - math.pi)) < math.radians(1.0)
+    assert estimate.cov.shape == (3, 3) and np.all(np.linalg.eigvalsh(estimate.cov) >= -1e-12)
+    metrics = core.metrics()
+    assert metrics["cluster_mass"] == pytest.approx(0.7, abs=1e-9)
+    assert metrics["std_x"] > 0.5  # the spread is over the whole set (paper Fig. 4)
+
+
+# -- prediction -------------------------------------------------------------------------------
+
+
+def test_zero_noise_prediction_moves_by_the_rotated_increment() -> None:
+    core = make(replace(PAPER, random_movement=0.0, min_sigma_xy=0.0, min_sigma_theta=0.0))
+    core.samples = np.array([[1.0, 1.0, 0.0], [1.0, 1.0, math.pi / 2], [2.0, 1.5, -3.0], [1.5, 1.2, math.pi]])
+    increment = np.array([0.2, 0.05, 0.4])
+    expected = compose(core.samples.copy(), increment)
+    core.predict(increment)
+    np.testing.assert_allclose(core.samples, expected, atol=1e-12)
+    np.testing.assert_allclose(core.samples[1, :2], [1.0 - 0.05, 1.2], atol=1e-12)
+
+
+def test_prediction_noise_is_the_random_movement_fraction() -> None:
+    core = make(replace(PAPER, n_samples=20000, random_movement=0.15, min_sigma_xy=0.0, min_sigma_theta=0.0))
+    core.samples = np.tile([1.0, 1.0, 0.0], (20000, 1))
+    core.predict(np.array([0.5, 0.0, 0.0]))
+    assert np.mean(core.samples[:, 0]) == pytest.approx(1.5, abs=0.003)
+    assert np.std(core.samples[:, 0]) == pytest.approx(0.075, rel=0.03)  # 15 % of 0.5 m
+    assert np.std(core.samples[:, 2]) == 0.0  # no rotation, no floor: heading untouched
+
+
+def test_samples_stay_on_the_field() -> None:
+    core = make()
+    core.predict(np.array([5.0, 0.0, 0.0]))
+    assert core.samples[:, 0].min() >= 0.0 and core.samples[:, 0].max() <= FIELD.width
+    assert core.samples[:, 1].min() >= 0.0 and core.samples[:, 1].max() <= FIELD.height
+
+
+# -- update and resampling --------------------------------------------------------------------
+
+
+def test_update_weights_follow_the_clamped_model() -> None:
+    core = make()
+    truth = (1.2, 1.0, 0.3)
+    core.samples[0] = truth
+    core.update(ideal_image(FIELD, truth, CAMERA))
+    omega = core.weights * (1.0 / core.weights.max())
+    assert core.weights.sum() == pytest.approx(1.0)
+    assert core.weights[0] == pytest.approx(core.weights.max())  # d = 0 -> 0.95, the top clamp
+    assert omega.min() >= 0.30 / 0.95 - 1e-9  # the bottom clamp
+    assert 1.0 <= core.metrics()["ess"] <= PAPER.n_samples
+    assert core.metrics()["likely"] >= 1
+
+
+def test_initialize_concentrates_around_the_pose() -> None:
+    core = make(replace(PAPER, n_samples=5000))
+    cov = np.diag([0.05**2, 0.02**2, math.radians(3.0) ** 2])
+    core.initialize(np.array([1.0, 1.5, math.pi - 0.01]), cov)
+    estimate = core.estimate()
+    assert np.hypot(estimate.pose[0] - 1.0, estimate.pose[1] - 1.5) < 0.01
+    np.testing.assert_allclose(np.sqrt(np.diag(estimate.cov)), np.sqrt(np.diag(cov)), rtol=0.1)
+    with pytest.raises(ParameterError):
+        core.initialize(np.zeros(3), -np.eye(3))
+
+
+def test_kld_shrinks_a_concentrated_set() -> None:
+    params = replace(PAPER, kld=True, kld_min=100, kld_max=5000)
+    core = make(params)
+    assert core.samples.shape[0] == 5000  # position unknown: the most samples
+    core.resample()
+    spread = core.samples.shape[0]
+    core.initialize(np.array([1.0, 1.0, 0.0]), np.diag([1e-4, 1e-4, 1e-4]))
+    core.resample()
+    assert core.samples.shape[0] < spread
+    assert 100 <= core.samples.shape[0] <= 5000
+    assert kld_bound(np.array([1, 2, 100]), 0.05, 2.326)[2] > kld_bound(np.array([1, 2, 100]), 0.05, 2.326)[1]
+
+
+def test_parameters_are_checked() -> None:
+    with pytest.raises(ParameterError, match="resampling"):
+        McParams(resampling="bogus")
+    with pytest.raises(ParameterError, match="omega_min"):
+        McParams(omega_min=0.9, omega_max=0.5)
+    with pytest.raises(ParameterError, match="n_samples"):
+        McParams(n_samples=0)
+    with pytest.raises(ParameterError, match="alpha_fast"):
+        McParams(alpha_slow=0.1, alpha_fast=0.05)
+    assert preset("paper") == PAPER and preset("robust") == ROBUST
+    with pytest.raises(ParameterError, match="preset"):
+        preset("fast")
+
+
+# -- behaviour --------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("params", "tolerance"), [(PAPER, 0.30), (ROBUST, 0.05)], ids=["paper", "robust"])
+def test_converges_from_uniform_on_noise_free_images(params: McParams, tolerance: float) -> None:
+    # 40 noise-free steps from a uniform start. Worst final error over seeds 0-9: paper 0.27 m
+    # (seed 3; the paper's flat clamped likelihood converges slowly), robust 0.018 m; heading < 5 deg.
+    for seed in (0, 1, 2, 3):
+        errors = run_noise_free(make(params, seed), (1.2, 1.0, 0.3), 40)
+        assert errors[0][0] > 0.1  # not localized by luck at the first image
+        assert errors[-1][0] < tolerance and errors[-1][1] < math.radians(10.0), (seed, errors[-1])
+
+
+def kidnap_errors(params: McParams, seed: int) -> list[float]:
+    """Localized at (1.2, 1.0), then carried to (2.2, 1.8) at step 25 without odometry."""
+    core = make(params, seed)
+    core.initialize(np.array([1.2, 1.0, 0.3]), np.diag([0.02**2, 0.02**2, math.radians(2.0) ** 2]))
+    truth = np.array([1.2, 1.0, 0.3])
+    errors = []
+    for k, increment in enumerate(sweep_commands(70)):
+        if k == 25:
+            truth = np.array([2.2, 1.8, -2.0])
+            increment = np.zeros(3)
+        else:
+            truth = compose(truth, increment)
+            truth[:2] = np.clip(truth[:2], 0.3, [FIELD.width - 0.3, FIELD.height - 0.3])
+        core.step(increment, ideal_image(FIELD, tuple(truth), CAMERA))
+        errors.append(float(np.hypot(*(core.estimate().pose[:2] - truth[:2]))))
+    return errors
+
+
+def test_kidnap_recovery_needs_injection() -> None:
+    # Tried seeds 0-5; worst seen: with injection 0.052 m over steps 55-69, the paper preset (no
+    # injection) never closer than 1.19 m after the kidnap, robust without injection 0.48 m.
+    for seed in (0, 1, 2):
+        with_injection = kidnap_errors(ROBUST, seed)
+        paper = kidnap_errors(PAPER, seed)
+        without = kidnap_errors(replace(ROBUST, alpha_slow=0.0, alpha_fast=0.0), seed)
+        assert max(with_injection[:25]) < 0.10 and max(paper[:25]) < 0.10  # tracking before the kidnap
+        assert max(with_injection[55:]) < 0.10, (seed, with_injection[55:])
+        assert min(paper[30:]) > 0.8, seed  # the documented failure without injection
+        assert min(without[30:]) > 0.3, seed
+
+
+def test_same_seed_same_estimates() -> None:
+    a = run_noise_free(make(ROBUST, 7), (1.0, 1.5, -2.0), 12)
+    b = run_noise_free(make(ROBUST, 7), (1.0, 1.5, -2.0), 12)
+    c = run_noise_free(make(ROBUST, 8), (1.0, 1.5, -2.0), 12)
+    assert a == b
+    assert a != c
+
+
+def test_core_imports_without_ros() -> None:
+    code = (
+        "import sys, vizloc_mcl.condensation, vizloc_mcl.resampling;"
+        "bad = [m for m in sys.modules if m.startswith(('rclpy', 'geometry_msgs', 'sensor_msgs'))];"
+        "assert not bad, bad"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
