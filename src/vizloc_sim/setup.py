@@ -27,6 +27,7 @@ setup(
             "make_bag = vizloc_sim.make_bag:main",
             "record = vizloc_sim.record:main",
             "bag_player = vizloc_sim.bag_player:main",
+            "evaluate = vizloc_sim.evaluate:main",
         ],
     },
 )
