@@ -1,0 +1,45 @@
+# sim_node parameters (vizloc_sim.sim_node). Every key is a ROS parameter declared from the
+# documented dataclasses SimNodeParams and SimParams; each comment is its description.
+# Use: sim_node --ros-args --params-file config/sim.yaml   (-p name:=value overrides).
+# use_sim_time (standard ROS parameter): true = publish /clock and stamp with simulated time.
+sim_node:
+  ros__parameters:
+    use_sim_time: false
+    # Map: a shipped map name (robocup, robocup_symmetric, robocup_few, large) or a path.
+    map: robocup
+    # Scenario: paper, random_walk, kidnap, or a scenario file (path or bare name).
+    scenario: random_walk
+    # Seed of every random draw of the run. Range [0, 2.14748e+09].
+    seed: 0
+    # Steps per run, step 0 included; 0 = the scenario's own length. Range [0, 1e+06].
+    steps: 0
+    # Steps published per second of wall-clock time, Hz. Range [0.001, 1000].
+    rate: 2.0
+    # At the scenario's end, run it again instead of stopping.
+    loop: false
+    # Log one line every this many steps (0 = never). Range [0, 1e+06].
+    log_every: 10
+    # Std of the translation actuation noise as a fraction of the commanded distance (0.30 = the paper's 30%). Range [0, 2].
+    motion_noise_trans: 0.1
+    # Std of the rotation actuation noise as a fraction of the commanded rotation. Range [0, 2].
+    motion_noise_rot: 0.1
+    # Absolute floor of the translation noise std on every motion step, metres. Range [0, 1].
+    noise_floor_trans: 0.005
+    # Absolute floor of the rotation noise std on every motion step, radians. Range [0, 1].
+    noise_floor_rot: 0.008726646259971648
+    # The true pose never comes closer than this to the field's edge, metres. Range [0, 1].
+    field_margin: 0.05
+    # Simulated time between two steps (images), seconds. Range [0.001, 3600].
+    period: 1.0
+    # Camera field of view alpha, radians (0, 2 pi]. Range [1e-06, 6.28319].
+    camera.alpha: 1.0471975511965976
+    # Camera scope L: beacons at range r >= L metres are not seen. Range [1e-06, inf].
+    camera.L: 2.5
+    # Image width in pixels (the paper's 80). Range [1, 4096].
+    camera.width: 80
+    # Probability that an image is displaced (the paper's P_offset). Range [0, 1].
+    image_noise.p_offset: 0.0
+    # Largest displacement in pixels when an offset happens. Range [1, 4096].
+    image_noise.max_offset: 4
+    # Per-pixel flip probability (the paper's P_mutation). Range [0, 1].
+    image_noise.p_mutation: 0.0
