@@ -197,7 +197,9 @@ def localize_bag_main(
         values = _read_params_file(args.params_file, method) if args.params_file else {}
         values.update(_parse_sets(args.param))
         values = {
-            k: v for k, v in values.items() if k.split(".")[0] not in ("map", "camera", "max_particles")
+            k: v
+            for k, v in values.items()
+            if k.split(".")[0] not in ("map", "camera", "max_particles", "odom_wait")
         }
         params = params_from_dict(params_cls, values)
         odom_stamps, odom_poses, images = load_inputs(args.input)
