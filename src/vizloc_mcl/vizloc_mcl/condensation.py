@@ -252,9 +252,31 @@ class Condensation:
         self.rng = rng
         self._beacon_xy = np.ascontiguousarray(field.beacon_xy, dtype=np.float64)
         self._colour_ids = field.beacon_colour_ids
-        self.samples = np.empty((0, 3))
-        self.weights = np.empty(0)
+        self._samples = np.empty((0, 3))
+        self._weights = np.empty(0)
+        self._version = 0
+        self._cluster: tuple[int, np.ndarray] | None = None
         self.reset()
+
+    @property
+    def samples(self) -> np.ndarray:
+        """The sample poses ``phi : (N, 3)``."""
+        return self._samples
+
+    @samples.setter
+    def samples(self, value: np.ndarray) -> None:
+        self._samples = value
+        self._version += 1
+
+    @property
+    def weights(self) -> np.ndarray:
+        """The sample weights ``omega : (N,)``, summing to 1."""
+        return self._weights
+
+    @weights.setter
+    def weights(self, value: np.ndarray) -> None:
+        self._weights = value
+        self._version += 1
 
     # -- the Localizer protocol ------------------------------------------------------------
 
@@ -335,6 +357,7 @@ class Condensation:
         sigma_xy = max(p.random_movement * math.hypot(forward, lateral), p.min_sigma_xy)
         sigma_theta = max(p.random_movement * abs(rotation), p.min_sigma_theta)
         s = self.samples
+        self._version += 1  # moved in place
         n = s.shape[0]
         theta = s[:, 2]
         c, si = np.cos(theta), np.sin(theta)
@@ -455,8 +478,7 @@ class Condensation:
         """KLD sampling: ``kld_max`` parents in random order, cut at Fox's bound; ``(n,) int64``."""
         p = self.params
         parents = resample_indices(p.resampling, self.weights, p.kld_max, self.rng)
-        if p.resampling != "multinomial":
-            parents = self.rng.permutation(parents)
+        parents = self.rng.permutation(parents)
         s = self.samples[parents]
         ix = np.floor(s[:, 0] / p.kld_bin_xy).astype(np.int64)
         iy = np.floor(s[:, 1] / p.kld_bin_xy).astype(np.int64)
@@ -472,7 +494,12 @@ class Condensation:
         return parents[:count]
 
     def _main_cluster(self) -> np.ndarray:
-        """Boolean mask ``(N,)`` of the samples in the main cluster (see the module docstring)."""
+        """Boolean mask ``(N,)`` of the samples in the main cluster (cached until the set changes)."""
+        if self._cluster is None or self._cluster[0] != self._version:
+            self._cluster = (self._version, self._find_main_cluster())
+        return self._cluster[1]
+
+    def _find_main_cluster(self) -> np.ndarray:
         p = self.params
         s, w = self.samples, self.weights
         cell = p.cluster_cell

@@ -12,8 +12,9 @@ variance (Douc & Cappé 2005):
 - ``residual``: ``floor(n w_i)`` copies deterministically, the rest multinomially from the
   residual weights.
 
-The returned indices are in no particular order except that ``stratified`` and ``systematic``
-give them sorted (callers that need an i.i.d. ordering, as KLD sampling does, shuffle).
+``multinomial``, ``stratified`` and ``systematic`` return sorted indices, ``residual`` a sorted
+deterministic part then random draws; callers that need an exchangeable ordering (KLD
+sampling, which stops part-way through) shuffle.
 """
 
 from __future__ import annotations
@@ -41,8 +42,16 @@ def _pick(cumsum: np.ndarray, u: np.ndarray) -> np.ndarray:
 
 
 def multinomial(weights: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
-    """``n`` independent draws ``(n,) int64`` (the paper's "resampling with substitution")."""
-    return _pick(_cumulative(weights), rng.random(n))
+    """``n`` independent draws ``(n,) int64``, sorted (the paper's "resampling with substitution").
+
+    The ``n`` uniforms are drawn directly in sorted order (normalised cumulative sums of
+    ``n + 1`` exponentials are the order statistics of ``n`` uniforms), so the search runs
+    through the cumulative weights in order: the same distribution as unsorted draws,
+    several times faster for large ``n``.
+    """
+    spacings = np.cumsum(rng.standard_exponential(n + 1))
+    u = spacings[:n] / spacings[n]
+    return _pick(_cumulative(weights), u)
 
 
 def stratified(weights: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:

@@ -1,0 +1,29 @@
+"""config/mcl.yaml and config/mcl_robust.yaml document every parameter and match the presets."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from vizloc_mcl.condensation import PAPER, ROBUST, McParams
+from vizloc_msgs_py.params import param_infos, params_from_dict
+
+CONFIG = Path(__file__).resolve().parents[2] / "config"
+
+
+@pytest.mark.parametrize(("name", "preset"), [("mcl.yaml", PAPER), ("mcl_robust.yaml", ROBUST)])
+def test_config_file_is_the_documented_preset(name: str, preset: McParams) -> None:
+    text = (CONFIG / name).read_text(encoding="utf-8")
+    values = yaml.safe_load(text)["mcl_node"]["ros__parameters"]
+    core = {
+        k: v
+        for k, v in values.items()
+        if k.split(".")[0] not in ("map", "camera", "max_particles", "odom_wait")
+    }
+    assert params_from_dict(McParams, core) == preset
+    lines = text.splitlines()
+    for info in param_infos(McParams):
+        index = next(i for i, line in enumerate(lines) if line.strip().startswith(f"{info.name}:"))
+        assert lines[index - 1].strip() == f"# {info.description}", info.name
