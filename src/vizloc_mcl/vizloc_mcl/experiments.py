@@ -124,8 +124,13 @@ def run_one(condition: Condition, seed: int) -> RunResult:
         ang_err.append(abs(float(wrap_angle(pose[2] - step.truth[2]))))
         if step.kidnapped:
             start = k
+    return _errors_result(pos_err, ang_err, times, start=start, core=core, truth=steps[-1].truth)
+
+
+def _errors_result(
+    pos_err: list[float], ang_err: list[float], times: list[float], *, start: int, core, truth
+) -> RunResult:
     pose = core.estimate().pose
-    truth = steps[-1].truth
     return RunResult(
         iterations=localized_at(np.array(pos_err), np.array(ang_err), start),
         first_within=first_within(np.array(pos_err), np.array(ang_err), start),
@@ -137,8 +142,37 @@ def run_one(condition: Condition, seed: int) -> RunResult:
     )
 
 
+def run_bag(path: str, params: McParams, seed: int) -> RunResult:
+    """Run the localizer (rng seeded by ``seed``) over a reference bag and score it against /ground_truth.
+
+    For a kidnap bag (a ground-truth jump above 0.5 m) the counts start at the jump.
+    """
+    from vizloc_msgs_py import conversions
+    from vizloc_msgs_py.bagio import bag_metadata, read_messages
+    from vizloc_msgs_py.offline import load_inputs, localize
+
+    field_map = load_map(bag_metadata(path).get("map", "robocup"))
+    truth = {
+        conversions.stamp_to_ns(m.msg.header.stamp): conversions.odometry_to_pose(m.msg)
+        for m in read_messages(path, ["/ground_truth"])
+    }
+    odom_stamps, odom_poses, images = load_inputs(path)
+    core = Condensation(field_map, Camera(), params, np.random.default_rng(10_000 + seed))
+    run = localize(core, odom_stamps, odom_poses, images)
+    true = np.array([truth[stamp] for stamp in run.stamps])
+    pos_err = np.hypot(run.poses[:, 0] - true[:, 0], run.poses[:, 1] - true[:, 1])
+    ang_err = np.abs(wrap_angle(run.poses[:, 2] - true[:, 2]))
+    jumps = np.flatnonzero(np.hypot(*np.diff(true[:, :2], axis=0).T) > 0.5)
+    start = int(jumps[0]) + 1 if jumps.size else 0
+    return _errors_result(
+        list(pos_err), list(ang_err), list(run.compute_ms), start=start, core=core, truth=true[-1]
+    )
+
+
 def _job(args: tuple[Condition, int]) -> tuple[str, RunResult]:
     condition, seed = args
+    if condition.scenario.startswith("bag:"):
+        return condition.label, run_bag(condition.scenario[4:], condition.params, seed)
     return condition.label, run_one(condition, seed)
 
 
@@ -230,6 +264,11 @@ def conditions(group: str) -> list[Condition]:
             ),
         ],
     }
+    groups["bags"] = [
+        Condition(f"{name} {bag}", params, scenario=f"bag:bags/{bag}")
+        for bag in ("fig2", "walk_noise10", "walk_noise30", "kidnap", "few_beacons", "symmetric", "large")
+        for name, params in (("paper ", PAPER), ("robust", ROBUST))
+    ]
     if group == "all":
         return [c for g in groups.values() for c in g]
     if group not in groups:
@@ -262,7 +301,8 @@ def main(argv: list[str] | None = None) -> int:
         "groups",
         nargs="*",
         default=["presets"],
-        help="presets, random_movement, samples, beacons, large, kidnap, resampling, all (default presets)",
+        help="presets, random_movement, samples, beacons, large, kidnap, resampling, bags (the reference "
+        "bags in bags/, run from the repository root; the seed drives the filter only), all (default presets)",
     )
     parser.add_argument("--seeds", type=int, default=20, help="seeds per condition (default 20)")
     parser.add_argument("--workers", type=int, default=2, help="worker processes, at most 2 (default 2)")
