@@ -19,7 +19,8 @@ Each cell stores its log-odds ``log r_map`` (eq. 2). Every cell starts at probab
   odometry increment rotated into that slice's heading, in whole cells; the part
   smaller than a cell is kept per slice and added to the next motion, so slow motion
   is not lost. The heading axis then rolls by the rotation, likewise keeping the
-  fraction. Cells entering from outside the map take the prior (log-odds 0). An
+  fraction. Cells entering from outside the map take the prior (log-odds 0; the
+  parameter ``entering_probability`` changes that). An
   optional blur (``motion_blur`` > 0) then convolves the odds with a Gaussian whose
   sigma is that fraction of the motion; 0 reproduces the paper.
 
@@ -74,6 +75,16 @@ class BayesParams:
     p_max: float = param(
         0.999999, "Highest probability of a cell and of p(position|obs) (paper 0.999999).", 0.5, 1.0 - 1e-12
     )
+    p_obs_min: float = param(1e-6, "Lowest p(position|obs) of one image (paper 0.000001).", 1e-12, 0.5)
+    p_obs_max: float = param(
+        0.999999, "Highest p(position|obs) of one image (paper 0.999999).", 0.5, 1.0 - 1e-12
+    )
+    entering_probability: float = param(
+        0.5,
+        "Probability of the cells the motion shift brings in from outside the map (0.5 = the prior).",
+        1e-12,
+        1.0 - 1e-12,
+    )
     penalty: float = param(80.0, "Eq. 4 distance of a beacon with no counterpart, pixels.", 0.0, 1e4)
     motion_blur: float = param(
         0.0,
@@ -97,6 +108,10 @@ class BayesParams:
         check_ranges(self)
         if not self.p_min < self.p_max:
             raise ParameterError(f"p_min: must be below p_max ({self.p_max:g}), got {self.p_min:g}")
+        if not self.p_obs_min < self.p_obs_max:
+            raise ParameterError(
+                f"p_obs_min: must be below p_obs_max ({self.p_obs_max:g}), got {self.p_obs_min:g}"
+            )
         ratio = 360.0 / self.angle_resolution_deg
         if abs(ratio - round(ratio)) > 1e-6:
             raise ParameterError(
@@ -300,8 +315,9 @@ class BayesGrid:
         self.thetas = np.asarray(wrap_angle(np.arange(self.nt) * self.dtheta))
         self.l_min = np.float32(logit(p.p_min))
         self.l_max = np.float32(logit(p.p_max))
-        self.log_p_min = math.log(p.p_min)
-        self.log_p_max = math.log(p.p_max)
+        self.log_p_min = math.log(p.p_obs_min)
+        self.log_p_max = math.log(p.p_obs_max)
+        self.l_enter = float(np.clip(logit(p.entering_probability), self.l_min, self.l_max))
         self.log_r_apriori = 0.0  # the prior 0.5: r_apriori = 1
         pixels = grid_pixels(field.beacon_xy, self.xs, self.ys, self.thetas, self.camera)
         self.observation = ObservationModel(
@@ -351,7 +367,7 @@ class BayesGrid:
 
     def estimate(self) -> PoseEstimate:
         """Mode refined by the odds-weighted window around it (see the module docstring)."""
-        k, i, j = np.unravel_index(int(np.argmax(self.logodds)), self.shape)
+        k, i, j = self._mode()
         w_xy = self.params.estimate_window_cells
         w_t = round(self.params.estimate_window_deg / self.params.angle_resolution_deg)
         w_t = min(w_t, (self.nt - 1) // 2)
@@ -375,6 +391,32 @@ class BayesGrid:
         h = (k + self._offset) % self.nt
         theta = float(wrap_angle(h * self.dtheta + mean[2]))
         return PoseEstimate(np.array([mean[0], mean[1], theta]), cov)
+
+    def _mode(self) -> tuple[int, int, int]:
+        """The most probable cell (physical index). The clamps make many cells tie at the
+        ceiling; among the tied ones (at most 20,000, evenly sampled) the one whose 3 x 3 x 3
+        neighbourhood holds the most odds wins."""
+        flat = self.logodds.reshape(-1)
+        top = flat.max()
+        tied = np.flatnonzero(flat >= top - 1e-3)
+        if len(tied) > 20_000:
+            tied = tied[np.linspace(0, len(tied) - 1, 20_000).round().astype(np.int64)]
+        if len(tied) == 1:
+            return tuple(int(v) for v in np.unravel_index(int(tied[0]), self.shape))
+        k, i, j = np.unravel_index(tied, self.shape)
+        score = np.zeros(len(tied))
+        for dk in (-1, 0, 1):
+            kk = (k + dk) % self.nt
+            for di in (-1, 0, 1):
+                ii = i + di
+                inside_i = (ii >= 0) & (ii < self.nx)
+                for dj in (-1, 0, 1):
+                    jj = j + dj
+                    inside = inside_i & (jj >= 0) & (jj < self.ny)
+                    values = self.logodds[kk, np.clip(ii, 0, self.nx - 1), np.clip(jj, 0, self.ny - 1)]
+                    score += np.where(inside, np.exp(values.astype(np.float64) - top), 0.0)
+        best = int(np.argmax(score))
+        return int(k[best]), int(i[best]), int(j[best])
 
     def particles(self, max_count: int) -> np.ndarray:
         """The ``min(max_count, top_k)`` most probable cells as poses ``(K, 3)``, most probable first."""
@@ -418,7 +460,7 @@ class BayesGrid:
             bounds = [0, *changes.tolist(), self.nt]
             for a, b in itertools.pairwise(bounds):
                 if shift[a, 0] or shift[a, 1]:
-                    _shift_block(self.logodds[a:b], int(shift[a, 0]), int(shift[a, 1]))
+                    _shift_block(self.logodds[a:b], int(shift[a, 0]), int(shift[a, 1]), self.l_enter)
         turn = self._residual_theta + rotation / self.dtheta
         whole = round(turn)
         self._residual_theta = turn - whole
@@ -516,24 +558,24 @@ def _top_indices(values: np.ndarray, count: int) -> np.ndarray:
     return above[np.argsort(-values[above], kind="stable")]
 
 
-def _shift_block(block: np.ndarray, sx: int, sy: int) -> None:
+def _shift_block(block: np.ndarray, sx: int, sy: int, entering: float = 0.0) -> None:
     """Move the content of ``block : (K, NX, NY)`` by ``(sx, sy)`` cells in place; the cells
-    entering from outside take the prior (log-odds 0)."""
+    entering from outside take the log-odds ``entering`` (0 = the prior)."""
     nx, ny = block.shape[1], block.shape[2]
     if abs(sx) >= nx or abs(sy) >= ny:
-        block.fill(0.0)
+        block.fill(entering)
         return
     dst_x, src_x = slice(max(0, sx), nx + min(0, sx)), slice(max(0, -sx), nx - max(0, sx))
     dst_y, src_y = slice(max(0, sy), ny + min(0, sy)), slice(max(0, -sy), ny - max(0, sy))
     block[:, dst_x, dst_y] = block[:, src_x, src_y]  # numpy copies when views overlap
     if sx > 0:
-        block[:, :sx, :] = 0.0
+        block[:, :sx, :] = entering
     elif sx < 0:
-        block[:, nx + sx :, :] = 0.0
+        block[:, nx + sx :, :] = entering
     if sy > 0:
-        block[:, :, :sy] = 0.0
+        block[:, :, :sy] = entering
     elif sy < 0:
-        block[:, :, ny + sy :] = 0.0
+        block[:, :, ny + sy :] = entering
 
 
 def _gaussian(sigma: float, max_radius: int) -> np.ndarray:
@@ -543,8 +585,10 @@ def _gaussian(sigma: float, max_radius: int) -> np.ndarray:
     return taps / taps.sum()
 
 
-def _convolve_axis(values: np.ndarray, kernel: np.ndarray, axis: int, circular: bool) -> np.ndarray:
-    """Convolve along ``axis``; outside the map the odds are the prior's (1), unless circular."""
+def _convolve_axis(
+    values: np.ndarray, kernel: np.ndarray, axis: int, circular: bool, outside: float = 1.0
+) -> np.ndarray:
+    """Convolve along ``axis``; outside the map the odds are ``outside``, unless circular."""
     radius = len(kernel) // 2
     moved = np.moveaxis(values, axis, 0)
     out = moved * kernel[radius]
@@ -553,14 +597,14 @@ def _convolve_axis(values: np.ndarray, kernel: np.ndarray, axis: int, circular: 
         weight = kernel[radius + offset]  # symmetric kernel
         if offset >= n:
             if not circular:
-                out += 2.0 * weight
+                out += 2.0 * weight * outside
             continue
         if circular:
             out += weight * np.roll(moved, offset, axis=0)
             out += weight * np.roll(moved, -offset, axis=0)
         else:
             out[offset:] += weight * moved[:-offset]
-            out[:offset] += weight
+            out[:offset] += weight * outside
             out[:-offset] += weight * moved[offset:]
-            out[n - offset :] += weight
+            out[n - offset :] += weight * outside
     return np.ascontiguousarray(np.moveaxis(out, 0, axis))

@@ -1,0 +1,79 @@
+"""The grid Bayes filter written plainly: the reference the fast core is tested against.
+
+Everything is in logical order ``(NT, NX, NY)``, float64, one cell at a time where that
+reads best. Slow: for cubes of a few thousand cells only.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from vizloc_msgs_py.camera import Camera, ideal_pixels, render_images, wrap_angle
+from vizloc_msgs_py.distance import image_distance
+from vizloc_msgs_py.map_model import FieldMap
+
+
+class ReferenceGrid:
+    """Paper eq. 1-4 and the shift-by-odometry motion update, without any speed trick."""
+
+    def __init__(self, field: FieldMap, camera: Camera, params) -> None:
+        self.params = params
+        res = params.resolution
+        self.res = res
+        self.nx = round(field.width / res)
+        self.ny = round(field.height / res)
+        self.nt = round(360.0 / params.angle_resolution_deg)
+        self.dtheta = math.radians(params.angle_resolution_deg)
+        self.xs = (np.arange(self.nx) + 0.5) * res
+        self.ys = (np.arange(self.ny) + 0.5) * res
+        self.thetas = np.asarray(wrap_angle(np.arange(self.nt) * self.dtheta))
+        poses = np.array([(x, y, t) for t in self.thetas for x in self.xs for y in self.ys])
+        pixels = ideal_pixels(field.beacon_xy, poses, camera)
+        self.ideal = render_images(pixels, field.beacon_colour_ids, camera.width).reshape(
+            self.nt, self.nx, self.ny, camera.width
+        )
+        self.lo = math.log(params.p_min / (1 - params.p_min))
+        self.hi = math.log(params.p_max / (1 - params.p_max))
+        self.logodds = np.zeros((self.nt, self.nx, self.ny))
+        self.residual = np.zeros((self.nt, 2))
+        self.residual_theta = 0.0
+
+    def update(self, image: np.ndarray) -> None:
+        r_apriori = 0.5 / (1 - 0.5)
+        for h in range(self.nt):
+            for i in range(self.nx):
+                for j in range(self.ny):
+                    d = image_distance(self.ideal[h, i, j], image, self.params.penalty)
+                    p = math.exp(-(d**2) / self.params.s**2)
+                    p = min(max(p, self.params.p_min), self.params.p_max)
+                    r_obs = p / (1 - p)
+                    r_map = math.exp(self.logodds[h, i, j]) * r_obs / r_apriori
+                    self.logodds[h, i, j] = min(max(math.log(r_map), self.lo), self.hi)
+
+    def predict(self, increment) -> None:
+        forward, lateral, rotation = increment
+        if forward == 0 and lateral == 0 and rotation == 0:
+            return
+        for h in range(self.nt):
+            heading = (h + self.residual_theta) * self.dtheta
+            move_x = (
+                self.residual[h, 0] + (forward * math.cos(heading) - lateral * math.sin(heading)) / self.res
+            )
+            move_y = (
+                self.residual[h, 1] + (forward * math.sin(heading) + lateral * math.cos(heading)) / self.res
+            )
+            sx, sy = int(np.rint(move_x)), int(np.rint(move_y))
+            self.residual[h] = (move_x - sx, move_y - sy)
+            moved = np.zeros((self.nx, self.ny))  # cells from outside: the prior, log-odds 0
+            for i in range(self.nx):
+                for j in range(self.ny):
+                    if 0 <= i - sx < self.nx and 0 <= j - sy < self.ny:
+                        moved[i, j] = self.logodds[h, i - sx, j - sy]
+            self.logodds[h] = moved
+        turn = self.residual_theta + rotation / self.dtheta
+        whole = int(np.rint(turn))
+        self.residual_theta = turn - whole
+        self.logodds = np.roll(self.logodds, whole, axis=0)
+        self.residual = np.roll(self.residual, whole, axis=0)

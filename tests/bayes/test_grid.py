@@ -1,0 +1,324 @@
+"""The grid Bayes core: odds arithmetic, the motion shift, the fast path against the reference."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from vizloc_bayes.grid import BayesGrid, BayesParams, ObservationModel, _top_indices, logit
+from vizloc_msgs_py.camera import Camera, grid_pixels, ideal_image, ideal_pixels
+from vizloc_msgs_py.distance import distances_to_image, image_distance
+from vizloc_msgs_py.errors import ImageError, ParameterError
+from vizloc_msgs_py.map_model import load_map, map_from_dict
+from vizloc_msgs_py.motion import compose, relative_motion
+from vizloc_msgs_py.noise import ImageNoise, apply_noise
+
+from .reference import ReferenceGrid
+
+PALETTE = {f"c{k}": {"id": k, "rgb": [10 * k, 0, 0]} for k in range(1, 7)}
+
+
+def random_map(rng: np.random.Generator, n_beacons: int, n_colours: int, size=(1.0, 0.8)) -> object:
+    """Beacons on the border and inside; colours reused so that some appear 1, 2 or 3+ times."""
+    beacons = []
+    for k in range(n_beacons):
+        beacons.append(
+            {
+                "id": k + 1,
+                "position": [float(rng.uniform(0, size[0])), float(rng.uniform(0, size[1]))],
+                "colour": f"c{1 + k % n_colours}",
+            }
+        )
+    return map_from_dict({"name": "random", "size": list(size), "colours": PALETTE, "beacons": beacons})
+
+
+def tiny_map() -> object:
+    """0.2 m x 0.1 m, one beacon on the right edge, at the height of the cell centres."""
+    return map_from_dict(
+        {
+            "name": "tiny",
+            "size": [0.2, 0.1],
+            "colours": {"red": {"id": 7, "rgb": [255, 0, 0]}},
+            "beacons": [{"id": 1, "position": [0.2, 0.05], "colour": "red"}],
+        }
+    )
+
+
+def image_with(pixels: dict[int, int], width: int = 80) -> np.ndarray:
+    image = np.zeros(width, dtype=np.uint8)
+    for pixel, colour in pixels.items():
+        image[pixel] = colour
+    return image
+
+
+# -- camera fast path ---------------------------------------------------------------------
+@pytest.mark.parametrize("seed", range(5))
+def test_grid_pixels_equals_ideal_pixels(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    field = random_map(rng, int(rng.integers(1, 16)), int(rng.integers(1, 7)))
+    camera = Camera(alpha=math.radians(rng.uniform(20, 120)), L=float(rng.uniform(0.3, 1.5)))
+    xs, ys = rng.uniform(0, 1.0, 7), rng.uniform(0, 0.8, 5)
+    thetas = rng.uniform(-4, 4, 11)
+    thetas[:3] = [0.0, math.pi, -math.pi / 2]
+    grid = grid_pixels(field.beacon_xy, xs, ys, thetas, camera)
+    t, x, y = np.meshgrid(thetas, xs, ys, indexing="ij")
+    plain = ideal_pixels(field.beacon_xy, np.stack([x.ravel(), y.ravel(), t.ravel()], axis=1), camera)
+    assert grid.shape == (11, 7, 5, len(field.beacons))
+    assert np.array_equal(grid.reshape(-1, len(field.beacons)), plain)
+    assert (grid >= 0).any()
+
+
+# -- eq. 4, fast ---------------------------------------------------------------------------
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("penalty", [80.0, 20.0, 3.5])
+def test_observation_model_equals_eq4(seed: int, penalty: float) -> None:
+    rng = np.random.default_rng(seed)
+    field = random_map(rng, 14, int(rng.integers(2, 7)))  # some colours 3+ times: the column path
+    camera = Camera(L=1.2)
+    poses = np.column_stack([rng.uniform(0, 1, 3000), rng.uniform(0, 0.8, 3000), rng.uniform(-4, 4, 3000)])
+    pixels = ideal_pixels(field.beacon_xy, poses, camera)
+    model = ObservationModel(pixels, field.beacon_colour_ids, camera.width, penalty)
+    assert any(g.codes is None for g in model.by_colour.values()) or len(field.colours) >= 5
+    for trial in range(25):
+        image = ideal_image(field, tuple(poses[rng.integers(len(poses))]), camera)
+        image = apply_noise(image, ImageNoise(0.5, 6, 0.03), field.colour_ids, rng)
+        if trial == 0:
+            image[:] = 0
+        expected = distances_to_image(pixels, field.beacon_colour_ids, image, penalty=penalty)
+        got = model.distance(image)
+        np.testing.assert_allclose(got, expected, rtol=1e-5, atol=1e-4)
+    plain = [image_distance(ideal_image(field, tuple(p), camera), image, penalty) for p in poses[:50]]
+    if penalty >= camera.width:  # image_distance and the vectorised form agree there
+        np.testing.assert_allclose(got[:50], plain, rtol=1e-5, atol=1e-4)
+
+
+def test_bad_image_is_refused() -> None:
+    grid = BayesGrid(tiny_map(), params=BayesParams(resolution=0.1, angle_resolution_deg=90))
+    with pytest.raises(ImageError, match="shape"):
+        grid.update(np.zeros(79, dtype=np.uint8))
+    with pytest.raises(ImageError, match="uint8"):
+        grid.update(np.zeros(80, dtype=np.int64))
+
+
+# -- odds arithmetic by hand -------------------------------------------------------------------
+def test_odds_arithmetic_on_a_tiny_cube() -> None:
+    # 2 x 1 cells (centres (0.05, 0.05), (0.15, 0.05)) x 4 headings (0, 90, 180, 270 degrees).
+    # Heading 0 sees the beacon dead ahead: pixel floor(80 * 30/60) = 40. The others see nothing.
+    grid = BayesGrid(tiny_map(), params=BayesParams(resolution=0.1, angle_resolution_deg=90))
+    assert grid.shape == (4, 2, 1)
+    floor, ceiling = logit(1e-6), logit(0.999999)
+    assert ceiling == pytest.approx(13.815510, abs=1e-5)
+
+    grid.update(image_with({41: 7}))  # d = 1 at heading 0: p = e^-1; elsewhere d = 80: p clamps to 1e-6
+    r_obs = math.exp(-1) / (1 - math.exp(-1))
+    cube = grid.logical_logodds()
+    np.testing.assert_allclose(cube[0], math.log(r_obs), rtol=1e-5)
+    np.testing.assert_allclose(cube[1:], floor, rtol=1e-5)
+
+    grid.update(image_with({40: 7}))  # d = 0: p clamps to 0.999999; elsewhere once more 1e-6
+    cube = grid.logical_logodds()
+    np.testing.assert_allclose(cube[0], math.log(r_obs) + ceiling, rtol=1e-5)
+    np.testing.assert_allclose(cube[1:], floor, rtol=1e-5)  # clamped, not 2 * floor
+
+    grid.update(np.zeros(80, dtype=np.uint8))  # empty image: d = 0 where nothing is seen
+    cube = grid.logical_logodds()
+    np.testing.assert_allclose(cube[0], math.log(r_obs) + ceiling + floor, rtol=1e-4, atol=1e-4)
+    np.testing.assert_allclose(cube[1:], 0.0, atol=1e-5)  # floor + ceiling
+
+    wide = BayesGrid(tiny_map(), params=BayesParams(resolution=0.1, angle_resolution_deg=90, s=2.0))
+    wide.update(image_with({41: 7}))
+    p = math.exp(-1 / 4)
+    np.testing.assert_allclose(wide.logical_logodds()[0], math.log(p / (1 - p)), rtol=1e-5)
+
+
+# -- motion ------------------------------------------------------------------------------
+def hot_grid(h: int, i: int, j: int, **kw) -> BayesGrid:
+    grid = BayesGrid(load_map("robocup"), params=BayesParams(**kw))
+    grid.logodds.fill(-5.0)
+    grid.logodds[h, i, j] = 5.0
+    return grid
+
+
+def hot_cell(grid: BayesGrid) -> tuple[int, int, int]:
+    cube = grid.logical_logodds()
+    h, i, j = np.unravel_index(int(np.argmax(cube)), cube.shape)
+    assert cube[h, i, j] == 5.0 and np.count_nonzero(cube == 5.0) == 1
+    return int(h), int(i), int(j)
+
+
+@pytest.mark.parametrize("heading_deg", [0, 90, 180, 270, 30, 135, 225, 333])
+def test_shift_moves_a_hot_cell_where_the_motion_says(heading_deg: int) -> None:
+    start = (20, 24)
+    grid = hot_grid(heading_deg, *start)
+    theta = math.radians(heading_deg)
+    forward, lateral = 0.10, 0.05  # 2 cells forward, 1 to the left
+    grid.predict((forward, lateral, 0.0))
+    expected_x = start[0] + (forward * math.cos(theta) - lateral * math.sin(theta)) / 0.05
+    expected_y = start[1] + (forward * math.sin(theta) + lateral * math.cos(theta)) / 0.05
+    assert hot_cell(grid) == (heading_deg, round(expected_x), round(expected_y))
+
+
+@pytest.mark.parametrize("heading_deg", [0, 60, 200])
+def test_sub_cell_steps_are_not_lost(heading_deg: int) -> None:
+    grid = hot_grid(heading_deg, 10, 10)
+    theta = math.radians(heading_deg)
+    step = 0.3 * 0.05  # 0.3 cell per step: a plain rounding shift would never move
+    for n in range(1, 21):
+        grid.predict((step, 0.0, 0.0))
+        _, i, j = hot_cell(grid)
+        assert abs(i - (10 + 0.3 * n * math.cos(theta))) <= 0.5 + 1e-9
+        assert abs(j - (10 + 0.3 * n * math.sin(theta))) <= 0.5 + 1e-9
+    assert (i, j) != (10, 10)
+
+
+def test_rotation_rolls_headings_with_remainder_then_translation_uses_the_new_heading() -> None:
+    grid = hot_grid(10, 20, 20)
+    for n in range(1, 9):
+        grid.predict((0.0, 0.0, math.radians(2.5)))  # 2.5 cells of heading per step
+        h, i, j = hot_cell(grid)
+        assert abs(h - (10 + 2.5 * n)) <= 0.5 and (i, j) == (20, 20)
+    assert h == 30
+    grid.predict((0.0, 0.0, math.radians(60.0)))
+    grid.predict((0.25, 0.0, 0.0))  # heading 90 degrees: +5 cells in y
+    assert hot_cell(grid) == (90, 20, 25)
+    grid.predict((-0.25, 0.0, math.radians(-450.0)))  # back down, then -450 = -90 degrees
+    assert hot_cell(grid) == (0, 20, 20)
+
+
+def test_cells_entering_from_outside_take_the_prior() -> None:
+    grid = BayesGrid(load_map("robocup"))
+    grid.logodds.fill(-7.0)
+    grid.predict((0.10, 0.0, 0.0))  # heading 0: +2 cells in x
+    cube = grid.logical_logodds()
+    np.testing.assert_array_equal(cube[0, :2, :], 0.0)
+    np.testing.assert_array_equal(cube[0, 2:, :], -7.0)
+    np.testing.assert_array_equal(cube[180, -2:, :], 0.0)  # heading 180 moves -x
+    np.testing.assert_array_equal(cube[90, :, :2], 0.0)
+    floor = BayesGrid(load_map("robocup"), params=BayesParams(entering_probability=1e-6))
+    floor.logodds.fill(-7.0)
+    floor.predict((0.10, 0.0, 0.0))
+    np.testing.assert_allclose(floor.logical_logodds()[0, :2], logit(1e-6))
+
+
+# -- fast == reference ------------------------------------------------------------------------
+@pytest.mark.parametrize("seed", range(3))
+def test_fast_path_equals_reference_on_random_runs(seed: int) -> None:
+    rng = np.random.default_rng(100 + seed)
+    field = random_map(rng, int(rng.integers(3, 10)), int(rng.integers(1, 5)), size=(0.8, 0.6))
+    camera = Camera(L=1.0)
+    params = BayesParams(
+        resolution=0.1,
+        angle_resolution_deg=15.0,
+        s=float(rng.choice([1.0, 3.0])),
+        penalty=float(rng.choice([80.0, 25.0])),
+    )
+    fast = BayesGrid(field, camera, params)
+    slow = ReferenceGrid(field, camera, params)
+    assert fast.shape == slow.logodds.shape
+    pose = np.array([0.4, 0.3, 0.0])
+    spread = 0.0
+    for _ in range(6):
+        increment = np.array([rng.uniform(-0.15, 0.25), rng.uniform(-0.05, 0.05), rng.uniform(-1.0, 1.0)])
+        pose = compose(pose, increment)
+        image = apply_noise(
+            ideal_image(field, tuple(pose), camera), ImageNoise(0.3, 3, 0.005), field.colour_ids, rng
+        )
+        fast.step(increment, image)
+        slow.predict(increment)
+        slow.update(image)
+        np.testing.assert_allclose(fast.logical_logodds(), slow.logodds, rtol=1e-4, atol=2e-4)
+        spread = max(spread, float(np.ptp(slow.logodds)))
+    assert spread > 1.0  # the run did something
+
+
+# -- localization ---------------------------------------------------------------------------
+@pytest.mark.parametrize("p_max", [0.999999, 1.0 - 1e-12])
+def test_fig2_run_noise_free_true_cell_most_probable_within_4_images(p_max: float) -> None:
+    """The paper's Fig. 2: observe, forward 10 cells, turn 45 degrees until a new beacon shows.
+
+    The start pose and motions are exact cell multiples, so the true cell is a cell of the
+    cube. With the paper's ceiling (0.999999) one perfect image saturates a cell, so the true
+    cell is *a* most probable cell, tied with a few; with a higher ceiling, with fewer.
+    """
+    field, camera = load_map("robocup"), Camera()
+    grid = BayesGrid(field, camera, BayesParams(p_max=p_max))
+    pose = np.array([1.225, 1.175, math.pi])  # cell (24, 23), heading 180: facing beacon L
+    commands = [(0.0, 0.0), (0.50, 0.0), (0.0, math.radians(45.0)), (0.0, math.radians(45.0))]
+    ties = []
+    for forward, turn in commands:
+        new = compose(pose, (forward, 0.0, turn))
+        grid.step(relative_motion(pose, new), ideal_image(field, tuple(new), camera))
+        pose = new
+        cube = grid.logical_logodds()
+        truth = (round(math.degrees(pose[2])) % 360, int(pose[0] / 0.05), int(pose[1] / 0.05))
+        ties.append(int(np.count_nonzero(cube >= cube[truth])) if cube[truth] >= cube.max() else None)
+    assert ties[-1] is not None, "the true cell is not the most probable after 4 images"
+    assert ties[-1] <= (20 if p_max < 0.9999999 else 5), ties
+    if p_max > 0.9999999:
+        estimate = grid.estimate()
+        assert math.hypot(*(estimate.pose[:2] - pose[:2])) < 0.05
+        assert abs(math.remainder(estimate.pose[2] - pose[2], 2 * math.pi)) < math.radians(3)
+
+
+# -- estimate, particles, reset, views ----------------------------------------------------------
+def test_initialize_estimate_particles_reset() -> None:
+    grid = BayesGrid(load_map("robocup"))
+    pose = np.array([1.02, 0.73, math.radians(-100.0)])
+    grid.initialize(pose, np.diag([0.05**2, 0.05**2, math.radians(5) ** 2]))
+    estimate = grid.estimate()
+    assert math.hypot(*(estimate.pose[:2] - pose[:2])) < 0.03
+    assert abs(math.remainder(estimate.pose[2] - pose[2], 2 * math.pi)) < math.radians(1.0)
+    assert np.all(np.linalg.eigvalsh(estimate.cov) > 0)
+    particles = grid.particles(300)
+    assert particles.shape == (300, 3)
+    assert np.all(np.hypot(particles[:, 0] - pose[0], particles[:, 1] - pose[1]) < 0.15)
+    assert len(grid.particles(10**9)) == grid.params.top_k
+    slice_ = grid.belief_slice(pose[2])
+    assert slice_.shape == (grid.nx, grid.ny) and 0.0 < slice_.min() <= slice_.max() < 1.0
+    assert np.unravel_index(np.argmax(slice_), slice_.shape) == (int(pose[0] / 0.05), int(pose[1] / 0.05))
+    metrics = grid.metrics()
+    assert metrics["max_probability"] > 0.99 and metrics["floor_fraction"] > 0.9
+    grid.reset()
+    assert not grid.logodds.any()
+    assert grid.metrics()["mode_cells"] == grid.size
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_top_indices_are_the_largest(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 200_000))
+    count = int(rng.integers(1, min(n, 3000) + 1))
+    values = np.round(rng.normal(size=n) * rng.choice([0.1, 3.0, 100.0])).astype(np.float32)
+    if seed % 3 == 0:
+        values[:] = -13.8
+        values[rng.integers(0, n, 5)] = 1.0
+    top = _top_indices(values, count)
+    assert len(np.unique(top)) == count
+    np.testing.assert_array_equal(values[top], np.sort(values)[::-1][:count])
+
+
+@pytest.mark.parametrize(
+    ("kw", "message"),
+    [
+        ({"angle_resolution_deg": 7.0}, "angle_resolution_deg"),
+        ({"resolution": 0.0}, "resolution"),
+        ({"p_min": 0.3, "p_max": 0.2}, "p_"),
+        ({"s": -1.0}, "s: must be"),
+    ],
+)
+def test_bad_parameters_are_refused(kw: dict, message: str) -> None:
+    with pytest.raises(ParameterError, match=message):
+        BayesParams(**kw)
+
+
+def test_core_imports_without_ros() -> None:
+    code = (
+        "import sys; import vizloc_bayes.grid; "
+        "bad = [m for m in sys.modules if m.startswith(('rclpy', 'geometry_msgs', 'sensor_msgs', 'nav_msgs'))]; "
+        "assert not bad, bad"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
