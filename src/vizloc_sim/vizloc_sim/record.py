@@ -113,6 +113,11 @@ def main(argv: list[str] | None = None) -> int:
     if args.duration is not None and args.duration <= 0:
         print("record: error: --duration: must be positive", file=sys.stderr)
         return 1
+    if args.output.exists() and not args.overwrite:
+        print(
+            f"record: error: {args.output}: already exists (use --overwrite to replace it)", file=sys.stderr
+        )
+        return 1
     try:
         writer = BagWriter(args.output, overwrite=args.overwrite)
     except VizlocError as error:
