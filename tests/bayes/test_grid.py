@@ -258,11 +258,13 @@ def test_fig2_run_noise_free_true_cell_most_probable_within_4_images(p_max: floa
         ties.append(int(np.count_nonzero(cube >= cube[truth])) if cube[truth] >= cube.max() else None)
     assert ties[-1] is not None, "the true cell is not the most probable after 4 images"
     assert ties[-1] <= (20 if p_max < 0.9999999 else 5), ties
-    # The estimate is one of the tied cells: all fit every image seen so far.
+    # The estimate is (within its window refinement) one of the tied cells: all fit every image.
     estimate = grid.estimate()
     cube = grid.logical_logodds()
-    h = round(math.degrees(estimate.pose[2])) % 360
-    assert cube[h, int(estimate.pose[0] / 0.05), int(estimate.pose[1] / 0.05)] >= cube.max() - 0.5
+    h, i, j = np.nonzero(cube >= cube.max() - 1e-3)
+    near = np.hypot(grid.xs[i] - estimate.pose[0], grid.ys[j] - estimate.pose[1]) <= 0.075
+    turn = np.abs(np.remainder(grid.thetas[h] - estimate.pose[2] + math.pi, 2 * math.pi) - math.pi)
+    assert np.any(near & (turn <= math.radians(3.0)))
 
 
 # -- estimate, particles, reset, views ----------------------------------------------------------
