@@ -69,11 +69,9 @@ class BayesParams:
     s: float = param(
         1.0, "Width s of the sensor model p = exp(-d^2 / s^2), pixels (1 = the paper's e^-d^2).", 1e-3, 1e4
     )
-    p_min: float = param(
-        1e-6, "Lowest probability of a cell and of p(position|obs) (paper 0.000001).", 1e-12, 0.5
-    )
+    p_min: float = param(1e-6, "Lowest probability of a cell of the cube (paper 0.000001).", 1e-12, 0.5)
     p_max: float = param(
-        0.999999, "Highest probability of a cell and of p(position|obs) (paper 0.999999).", 0.5, 1.0 - 1e-12
+        0.999999, "Highest probability of a cell of the cube (paper 0.999999).", 0.5, 1.0 - 1e-12
     )
     p_obs_min: float = param(1e-6, "Lowest p(position|obs) of one image (paper 0.000001).", 1e-12, 0.5)
     p_obs_max: float = param(

@@ -1,0 +1,46 @@
+# bayes_node parameters: the paper-faithful configuration (section 2.1): 5 cm x 5 cm x 1 degree cells,
+# p(position|obs) = exp(-d^2), cells and p clamped to [0.000001, 0.999999], motion by pure shift (no blur),
+# cells entering the map at the prior 0.5.
+# Use: bayes_node --ros-args --params-file config/bayes.yaml   (or localize_bag --params-file).
+bayes_node:
+  ros__parameters:
+    # Map: a shipped map name or a YAML path.
+    map: robocup
+    # Camera field of view alpha, radians (0, 2 pi].
+    camera.alpha: 1.0471975511965976
+    # Camera scope L: beacons at range r >= L metres are not seen.
+    camera.L: 2.5
+    # Image width in pixels (the paper's 80).
+    camera.width: 80
+    # Most poses published on <method>/particles.
+    max_particles: 500
+    # Seconds an image waits for the odometry of its stamp before the latest is used.
+    odom_wait: 0.5
+    # Cell size in x and y, metres.
+    resolution: 0.05
+    # Cell size in heading, degrees (360 must be a whole multiple of it).
+    angle_resolution_deg: 1.0
+    # Width s of the sensor model p = exp(-d^2 / s^2), pixels (1 = the paper's e^-d^2).
+    s: 1.0
+    # Lowest probability of a cell of the cube (paper 0.000001).
+    p_min: 1.0e-06
+    # Highest probability of a cell of the cube (paper 0.999999).
+    p_max: 0.999999
+    # Lowest p(position|obs) of one image (paper 0.000001).
+    p_obs_min: 1.0e-06
+    # Highest p(position|obs) of one image (paper 0.999999).
+    p_obs_max: 0.999999
+    # Probability of the cells the motion shift brings in from outside the map (0.5 = the prior).
+    entering_probability: 0.5
+    # Eq. 4 distance of a beacon with no counterpart, pixels.
+    penalty: 80.0
+    # Blur sigma of the motion update as a fraction of the motion (0 = the paper's pure shift).
+    motion_blur: 0.0
+    # Largest blur kernel radius, cells (per axis).
+    blur_max_cells: 4
+    # Half-width in x and y, cells, of the window around the mode that refines the estimate.
+    estimate_window_cells: 2
+    # Half-width in heading, degrees, of the window around the mode that refines the estimate.
+    estimate_window_deg: 3.0
+    # Most probable cells returned as particles.
+    top_k: 500
