@@ -19,6 +19,8 @@ sim_node:
     loop: false
     # Log one line every this many steps (0 = never). Range [0, 1e+06].
     log_every: 10
+    # Seconds between start-up and the first step (time for subscribers to connect). Range [0, 3600].
+    start_delay: 0.0
     # Std of the translation actuation noise as a fraction of the commanded distance (0.30 = the paper's 30%). Range [0, 2].
     motion_noise_trans: 0.1
     # Std of the rotation actuation noise as a fraction of the commanded rotation. Range [0, 2].

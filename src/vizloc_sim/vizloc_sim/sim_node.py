@@ -59,6 +59,9 @@ class SimNodeParams:
     rate: float = param(2.0, "Steps published per second of wall-clock time, Hz.", 1e-3, 1000.0)
     loop: bool = param(False, "At the scenario's end, run it again instead of stopping.")
     log_every: int = param(10, "Log one line every this many steps (0 = never).", 0, 1_000_000)
+    start_delay: float = param(
+        0.0, "Seconds between start-up and the first step (time for subscribers to connect).", 0.0, 3600.0
+    )
 
     def __post_init__(self) -> None:
         check_ranges(self)
@@ -97,13 +100,24 @@ class SimNode(Node):
             self._clock_pub.publish(ClockMsg(clock=conversions.ns_to_stamp(first_stamp)))
         self._markers.publish(conversions.map_to_markers(self.field, first_stamp))
         # the timer runs on the steady clock: with use_sim_time the ROS clock is the one we publish
-        self._step_timer = self.create_timer(
-            1.0 / self.node_params.rate, self._tick, clock=Clock(clock_type=ClockType.STEADY_TIME)
-        )
+        self._step_timer = None
+        if self.node_params.start_delay > 0.0:
+            self._delay_timer = self.create_timer(
+                self.node_params.start_delay, self._begin, clock=Clock(clock_type=ClockType.STEADY_TIME)
+            )
+        else:
+            self._begin()
         p = self.node_params
         self.get_logger().info(
             f"simulating {p.scenario} on {self.field.name}, seed {p.seed}, {p.rate:g} Hz, "
             f"{'simulated' if self.sim_time else 'wall-clock'} time{', looping' if p.loop else ''}"
+        )
+
+    def _begin(self) -> None:
+        if self.node_params.start_delay > 0.0:
+            self._delay_timer.cancel()
+        self._step_timer = self.create_timer(
+            1.0 / self.node_params.rate, self._tick, clock=Clock(clock_type=ClockType.STEADY_TIME)
         )
 
     def _lap(self, t0_ns: int) -> Iterator[Step]:
