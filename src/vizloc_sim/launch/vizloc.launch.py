@@ -1,0 +1,97 @@
+"""The vizloc graph for a real ROS 2 install: ``ros2 launch vizloc_sim vizloc.launch.py``.
+
+Starts the simulator, both localizers and (optionally) a recorder, the same graph as
+``make demo`` (which runs it here without ``ros2 launch``, via vizloc_sim.launch_graph):
+
+- ``sim_node`` (vizloc_sim), the paper's scenario on the chosen map,
+- ``bayes_node`` (vizloc_bayes) and ``mcl_node`` (vizloc_mcl),
+- ``record`` (vizloc_sim) into ``bag:=DIR`` when ``record:=true``.
+
+Arguments: ``map`` (default robocup), ``scenario`` (paper), ``steps`` (40), ``rate`` (2.0),
+``seed`` (1), ``start_delay`` (4.0 s before the first step, so the localizers and the
+recorder are connected), ``record`` (false), ``bag`` (vizloc_run). Visualise with RViz:
+``/field_markers``, ``/mcl/particles``, ``/bayes/belief``, ``/bayes/pose``, ``/mcl/pose``
+in frame ``map``. Evaluate a recording with ``ros2 run vizloc_sim evaluate DIR --out report``.
+"""
+
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument, ExecuteProcess
+from launch.conditions import IfCondition
+from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
+from launch_ros.actions import Node
+from launch_ros.substitutions import FindPackagePrefix
+
+RECORDED = [
+    "/odom",
+    "/camera/image",
+    "/camera/image_color",
+    "/ground_truth",
+    "/field_markers",
+    "/bayes/pose",
+    "/bayes/particles",
+    "/bayes/belief",
+    "/mcl/pose",
+    "/mcl/particles",
+]
+
+
+def generate_launch_description() -> LaunchDescription:
+    arguments = {
+        "map": ("robocup", "Map: a shipped map name or a YAML path."),
+        "scenario": ("paper", "Simulator scenario: paper, random_walk, kidnap, or a scenario file."),
+        "steps": ("40", "Images in the run (0 = the scenario's own length)."),
+        "rate": ("2.0", "Simulator steps per second of wall-clock time."),
+        "seed": ("1", "Seed of the simulator and of the MCL sampler."),
+        "start_delay": ("4.0", "Seconds before the simulator's first step."),
+        "record": ("false", "Record every vizloc topic into an MCAP bag."),
+        "bag": ("vizloc_run", "Bag directory written when record is true."),
+    }
+    declared = [DeclareLaunchArgument(k, default_value=v, description=d) for k, (v, d) in arguments.items()]
+    map_name = LaunchConfiguration("map")
+    seed = LaunchConfiguration("seed")
+    record_exe = PathJoinSubstitution([FindPackagePrefix("vizloc_sim"), "lib", "vizloc_sim", "record"])
+    return LaunchDescription(
+        [
+            *declared,
+            ExecuteProcess(
+                cmd=[record_exe, LaunchConfiguration("bag"), *RECORDED],
+                condition=IfCondition(LaunchConfiguration("record")),
+                output="screen",
+                sigterm_timeout="10",
+            ),
+            Node(
+                package="vizloc_bayes",
+                executable="bayes_node",
+                name="bayes_node",
+                parameters=[{"map": map_name}],
+                output="screen",
+            ),
+            Node(
+                package="vizloc_mcl",
+                executable="mcl_node",
+                name="mcl_node",
+                parameters=[{"map": map_name, "seed": seed}],
+                output="screen",
+            ),
+            Node(
+                package="vizloc_sim",
+                executable="sim_node",
+                name="sim_node",
+                parameters=[
+                    {
+                        "map": map_name,
+                        "scenario": LaunchConfiguration("scenario"),
+                        "steps": LaunchConfiguration("steps"),
+                        "rate": LaunchConfiguration("rate"),
+                        "seed": seed,
+                        "start_delay": LaunchConfiguration("start_delay"),
+                        "motion_noise_trans": 0.1,
+                        "motion_noise_rot": 0.1,
+                        "image_noise.p_offset": 0.2,
+                        "image_noise.p_mutation": 0.001,
+                    }
+                ],
+                output="screen",
+            ),
+        ]
+    )
