@@ -163,16 +163,40 @@ def grid_pixels(
 
 
 def _ideal_pixels_chunk(beacon_xy: np.ndarray, poses: np.ndarray, camera: Camera) -> np.ndarray:
+    """Eq. 5 on the pose x beacon pairs that can be in view, then occlusion where pixels clash.
+
+    A cheap, conservative test (squared range, and the cosine of the bearing from the
+    rotated offset) selects the candidate pairs; eq. 5 and the exact visibility test then
+    run on those only, with the same arithmetic as :func:`ideal_pixel`. Occlusion is
+    resolved only on the poses where two visible beacons share a pixel.
+    """
+    n_poses, n_beacons = poses.shape[0], beacon_xy.shape[0]
+    half = camera.alpha / 2.0
     dx = beacon_xy[None, :, 0] - poses[:, 0:1]
     dy = beacon_xy[None, :, 1] - poses[:, 1:2]
-    r = np.hypot(dx, dy)
-    delta = wrap_angle(np.arctan2(dy, dx) - poses[:, 2:3])
-    half = camera.alpha / 2.0
+    r2 = dx * dx + dy * dy
+    forward = np.cos(poses[:, 2:3]) * dx + np.sin(poses[:, 2:3]) * dy  # |offset| cos(beta - theta)
+    reach = (camera.L * (1.0 + 1e-9)) ** 2
+    candidate = (r2 > 0.0) & (r2 < reach) & (forward >= np.sqrt(r2) * math.cos(min(half + 1e-6, math.pi)))
+    rows, cols = np.nonzero(candidate)
+    cdx, cdy = dx[rows, cols], dy[rows, cols]
+    r = np.hypot(cdx, cdy)
+    delta = wrap_angle(np.arctan2(cdy, cdx) - poses[rows, 2])
     visible = (r > 0.0) & (r < camera.L) & (np.abs(delta) <= half)
-    pixel = np.floor(camera.width * (half - delta) / camera.alpha + _EPS)
-    pixel = np.clip(pixel, 0, camera.width - 1).astype(np.int16)
-    pixel[~visible] = UNSEEN
-    return _hide_farther(pixel, np.where(visible, r, np.inf))
+    pixel = np.floor(camera.width * (half - delta[visible]) / camera.alpha + _EPS)
+    out = np.full((n_poses, n_beacons), UNSEEN, dtype=np.int16)
+    out[rows[visible], cols[visible]] = np.clip(pixel, 0, camera.width - 1).astype(np.int16)
+
+    several = np.flatnonzero((out != UNSEEN).sum(axis=1) >= 2)
+    if several.size:
+        block = out[several]
+        unique_unseen = -2 - np.arange(n_beacons, dtype=np.int16)  # never equal to a pixel or each other
+        keys = np.sort(np.where(block != UNSEEN, block, unique_unseen[None, :]), axis=1)
+        clash = several[(keys[:, 1:] == keys[:, :-1]).any(axis=1)]
+        if clash.size:
+            r_clash = np.where(out[clash] != UNSEEN, np.hypot(dx[clash], dy[clash]), np.inf)
+            out[clash] = _hide_farther(out[clash], r_clash)
+    return out
 
 
 def _hide_farther(pixel: np.ndarray, r: np.ndarray) -> np.ndarray:
