@@ -99,3 +99,21 @@ def test_wrap_angle_range():
 def test_camera_refuses_bad_parameters(kwargs):
     with pytest.raises(ParameterError):
         Camera(**kwargs)
+
+
+@pytest.mark.parametrize(("alpha_deg", "L"), [(5.0, 1.0), (120.0, 3.0), (300.0, 7.0), (360.0, 2.0)])
+def test_vectorised_equals_scalar_for_other_cameras(alpha_deg, L):
+    # The vectorised form pre-filters candidate pairs with margins; other cones must agree too.
+    field = load_map("large")
+    camera = Camera(alpha=math.radians(alpha_deg), L=L)
+    rng = np.random.default_rng(int(alpha_deg))
+    poses = np.column_stack(
+        [
+            rng.uniform(0, field.width, 1500),
+            rng.uniform(0, field.height, 1500),
+            rng.uniform(-np.pi, np.pi, 1500),
+        ]
+    )
+    images = render_images(ideal_pixels(field.beacon_xy, poses, camera), field.beacon_colour_ids)
+    expected = np.array([ideal_image(field, tuple(p), camera) for p in poses])
+    np.testing.assert_array_equal(images, expected)

@@ -165,36 +165,58 @@ def grid_pixels(
 def _ideal_pixels_chunk(beacon_xy: np.ndarray, poses: np.ndarray, camera: Camera) -> np.ndarray:
     """Eq. 5 on the pose x beacon pairs that can be in view, then occlusion where pixels clash.
 
-    A cheap, conservative test (squared range, and the cosine of the bearing from the
-    rotated offset) selects the candidate pairs; eq. 5 and the exact visibility test then
-    run on those only, with the same arithmetic as :func:`ideal_pixel`. Occlusion is
-    resolved only on the poses where two visible beacons share a pixel.
+    A cheap conservative test, one beacon at a time on float32 buffers (squared range,
+    and the offset's component along the heading against ``r cos(alpha/2)`` with a
+    margin), selects the candidate pairs; eq. 5 and the exact visibility test then run
+    on those only, in float64 and with the arithmetic of :func:`ideal_pixel`. Occlusion
+    is resolved only on the poses where two visible beacons share a pixel.
     """
     n_poses, n_beacons = poses.shape[0], beacon_xy.shape[0]
     half = camera.alpha / 2.0
-    dx = beacon_xy[None, :, 0] - poses[:, 0:1]
-    dy = beacon_xy[None, :, 1] - poses[:, 1:2]
-    r2 = dx * dx + dy * dy
-    forward = np.cos(poses[:, 2:3]) * dx + np.sin(poses[:, 2:3]) * dy  # |offset| cos(beta - theta)
-    reach = (camera.L * (1.0 + 1e-9)) ** 2
-    candidate = (r2 > 0.0) & (r2 < reach) & (forward >= np.sqrt(r2) * math.cos(min(half + 1e-6, math.pi)))
-    rows, cols = np.nonzero(candidate)
-    cdx, cdy = dx[rows, cols], dy[rows, cols]
+    x = poses[:, 0].astype(np.float32)
+    y = poses[:, 1].astype(np.float32)
+    theta32 = poses[:, 2].astype(np.float32)
+    cos_t, sin_t = np.cos(theta32), np.sin(theta32)
+    reach = np.float32((camera.L * (1.0 + 1e-4)) ** 2)
+    cos_half = np.float32(math.cos(min(half + 1e-3, math.pi)))
+    dx, dy, r2, forward, tmp = (np.empty(n_poses, dtype=np.float32) for _ in range(5))
+    rows_of, cols_of = [], []
+    for b in range(n_beacons):
+        np.subtract(np.float32(beacon_xy[b, 0]), x, out=dx)
+        np.subtract(np.float32(beacon_xy[b, 1]), y, out=dy)
+        np.multiply(dx, dx, out=r2)
+        np.multiply(dy, dy, out=tmp)
+        r2 += tmp
+        np.multiply(cos_t, dx, out=forward)  # |offset| cos(beta - theta)
+        np.multiply(sin_t, dy, out=tmp)
+        forward += tmp
+        np.sqrt(r2, out=tmp)
+        tmp *= cos_half
+        tmp -= np.float32(1e-5)
+        found = np.flatnonzero((r2 < reach) & (forward >= tmp))
+        rows_of.append(found)
+        cols_of.append(np.full(found.size, b, dtype=np.intp))
+    rows, cols = np.concatenate(rows_of), np.concatenate(cols_of)
+
+    cdx = beacon_xy[cols, 0] - poses[rows, 0]
+    cdy = beacon_xy[cols, 1] - poses[rows, 1]
     r = np.hypot(cdx, cdy)
     delta = wrap_angle(np.arctan2(cdy, cdx) - poses[rows, 2])
     visible = (r > 0.0) & (r < camera.L) & (np.abs(delta) <= half)
     pixel = np.floor(camera.width * (half - delta[visible]) / camera.alpha + _EPS)
     out = np.full((n_poses, n_beacons), UNSEEN, dtype=np.int16)
-    out[rows[visible], cols[visible]] = np.clip(pixel, 0, camera.width - 1).astype(np.int16)
+    seen_rows = rows[visible]
+    out[seen_rows, cols[visible]] = np.clip(pixel, 0, camera.width - 1).astype(np.int16)
 
-    several = np.flatnonzero((out != UNSEEN).sum(axis=1) >= 2)
+    several = np.flatnonzero(np.bincount(seen_rows, minlength=n_poses) >= 2)
     if several.size:
         block = out[several]
         unique_unseen = -2 - np.arange(n_beacons, dtype=np.int16)  # never equal to a pixel or each other
         keys = np.sort(np.where(block != UNSEEN, block, unique_unseen[None, :]), axis=1)
         clash = several[(keys[:, 1:] == keys[:, :-1]).any(axis=1)]
         if clash.size:
-            r_clash = np.where(out[clash] != UNSEEN, np.hypot(dx[clash], dy[clash]), np.inf)
+            offset = beacon_xy[None, :, :] - poses[clash, None, :2]
+            r_clash = np.where(out[clash] != UNSEEN, np.hypot(offset[..., 0], offset[..., 1]), np.inf)
             out[clash] = _hide_farther(out[clash], r_clash)
     return out
 
