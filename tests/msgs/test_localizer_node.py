@@ -100,3 +100,17 @@ def test_initial_pose_and_global_localization(graph):
     future = client.call_async(Empty.Request())
     assert wait_for(future.done)
     assert node.core.pose[0] == pytest.approx(0.0)
+
+
+def test_metrics_published_per_image(graph):
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    _node, probe = graph
+    metrics: list[DiagnosticStatus] = []
+    probe.create_subscription(DiagnosticStatus, "/dr/metrics", metrics.append, SENSOR_QOS)
+    image_pub = probe.create_publisher(Image, "/camera/image", SENSOR_QOS)
+    assert wait_for(lambda: image_pub.get_subscription_count() > 0)
+    image_pub.publish(image_to_msg(np.zeros(80, np.uint8), 5))
+    assert wait_for(lambda: len(metrics) == 1)
+    values = {kv.key: float(kv.value) for kv in metrics[0].values}
+    assert metrics[0].name == "dr" and values["images"] == 1.0 and values["compute_ms"] >= 0.0

@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, Pose, PoseArray, PoseWithCovarianceStamped, Quaternion
 from nav_msgs.msg import OccupancyGrid, Odometry
 from sensor_msgs.msg import Image
@@ -31,6 +32,7 @@ __all__ = [
     "image_to_color_msg",
     "image_to_msg",
     "map_to_markers",
+    "metrics_to_status",
     "msg_to_image",
     "msg_to_pose",
     "ns_to_stamp",
@@ -254,3 +256,14 @@ def belief_to_grid(
     # OccupancyGrid is row-major with x fastest: index = y * width + x.
     msg.data = np.round(100.0 * scaled.T).astype(np.int8).reshape(-1).tolist()
     return msg
+
+
+def metrics_to_status(method: str, compute_ms: float, metrics: dict[str, float]) -> DiagnosticStatus:
+    """A localizer's per-step figures as ``diagnostic_msgs/DiagnosticStatus`` (``name`` = method).
+
+    ``values`` holds ``compute_ms`` (wall-clock milliseconds of the step) and then the
+    core's own metrics, as key/value strings (``repr`` of the float).
+    """
+    values = [KeyValue(key="compute_ms", value=f"{compute_ms:.4f}")]
+    values += [KeyValue(key=k, value=repr(float(v))) for k, v in metrics.items()]
+    return DiagnosticStatus(level=DiagnosticStatus.OK, name=method, message="", values=values)

@@ -3,7 +3,9 @@
 Subscribes ``/odom`` and ``/camera/image``; on each image it takes the odometry at
 the image's stamp (waiting briefly for it when the image arrives first), applies the
 motion since the previous image and the observation, and publishes
-``/<method>/pose`` (transient-local) and ``/<method>/particles``, stamped as the image.
+``/<method>/pose`` (transient-local), ``/<method>/particles`` and ``/<method>/metrics``
+(``diagnostic_msgs/DiagnosticStatus``: ``compute_ms`` of the step and the core's metrics),
+all stamped as (published after) the image.
 ``/initialpose`` re-initialises around the given pose, ``/<method>/global_localization``
 resets to "position unknown". A stamp earlier than the last one processed (a simulator
 or bag restart) resets the filter, as AMCL does on a time jump. Bad messages are
@@ -20,6 +22,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseArray, PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor
@@ -90,6 +93,7 @@ class LocalizerNode(Node):
 
         self.pose_pub = self.create_publisher(PoseWithCovarianceStamped, f"/{method}/pose", POSE_QOS)
         self.particles_pub = self.create_publisher(PoseArray, f"/{method}/particles", SENSOR_QOS)
+        self.metrics_pub = self.create_publisher(DiagnosticStatus, f"/{method}/metrics", SENSOR_QOS)
         self.create_subscription(Odometry, topics.ODOM, self._on_odom, SENSOR_QOS)
         self.create_subscription(Image, topics.CAMERA_IMAGE, self._on_image, SENSOR_QOS)
         self.create_subscription(
@@ -160,13 +164,16 @@ class LocalizerNode(Node):
         if odom is not None:
             self._last_odom = odom
         self._last_stamp = stamp
+        started = time.perf_counter()
         self.core.step(increment, image)
+        compute_ms = 1000.0 * (time.perf_counter() - started)
         self.steps += 1
         estimate = self.core.estimate()
         self.pose_pub.publish(conversions.pose_to_msg(estimate.pose, estimate.cov, stamp))
         if self.driver.max_particles > 0:
             poses = self.core.particles(self.driver.max_particles)
             self.particles_pub.publish(conversions.poses_to_pose_array(poses, stamp))
+        self.metrics_pub.publish(conversions.metrics_to_status(self.method, compute_ms, self.core.metrics()))
         self.on_estimate(stamp, estimate)
         if self.steps % 20 == 1:
             x, y, theta = estimate.pose

@@ -30,20 +30,23 @@ from typing import Any
 
 import numpy as np
 import yaml
-from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 
 from vizloc_msgs_py import conversions, topics
 from vizloc_msgs_py.bagio import BagWriter, bag_metadata, bag_topics, read_messages
 from vizloc_msgs_py.camera import Camera
 from vizloc_msgs_py.errors import BagError, ParameterError, VizlocError
 from vizloc_msgs_py.localizer import Localizer
+from vizloc_msgs_py.localizer_node import DriverParams
 from vizloc_msgs_py.map_model import FieldMap, load_map
 from vizloc_msgs_py.motion import relative_motion
-from vizloc_msgs_py.params import params_from_dict
+from vizloc_msgs_py.params import param_infos, params_from_dict
 
 __all__ = ["LocalizationRun", "load_inputs", "localize", "localize_bag_main"]
 
 METRICS_TYPE = "diagnostic_msgs/msg/DiagnosticStatus"
+
+#: Keys of a node parameter file that configure the node, not the core (ignored here).
+_NODE_ONLY = {"map", "camera", "use_sim_time"} | {info.name for info in param_infos(DriverParams)}
 
 
 @dataclasses.dataclass
@@ -122,12 +125,6 @@ def localize(
     return run
 
 
-def _metrics_msg(method: str, compute_ms: float, metrics: dict[str, float]) -> DiagnosticStatus:
-    values = [KeyValue(key="compute_ms", value=f"{compute_ms:.4f}")]
-    values += [KeyValue(key=k, value=repr(float(v))) for k, v in metrics.items()]
-    return DiagnosticStatus(level=DiagnosticStatus.OK, name=method, message="", values=values)
-
-
 def _read_params_file(path: str, method: str) -> dict[str, Any]:
     try:
         data = yaml.safe_load(Path(path).read_text(encoding="utf-8")) or {}
@@ -196,11 +193,7 @@ def localize_bag_main(
         )
         values = _read_params_file(args.params_file, method) if args.params_file else {}
         values.update(_parse_sets(args.param))
-        values = {
-            k: v
-            for k, v in values.items()
-            if k.split(".")[0] not in ("map", "camera", "max_particles", "odom_wait")
-        }
+        values = {k: v for k, v in values.items() if k.split(".")[0] not in _NODE_ONLY}
         params = params_from_dict(params_cls, values)
         odom_stamps, odom_poses, images = load_inputs(args.input)
         started = time.perf_counter()
@@ -224,7 +217,11 @@ def localize_bag_main(
                 if args.max_particles > 0:
                     poses = core.particles(args.max_particles)
                     writer.write(f"/{method}/particles", stamp, conversions.poses_to_pose_array(poses, stamp))
-                writer.write(f"/{method}/metrics", stamp, _metrics_msg(method, elapsed, core.metrics()))
+                writer.write(
+                    f"/{method}/metrics",
+                    stamp,
+                    conversions.metrics_to_status(method, elapsed, core.metrics()),
+                )
                 if not args.quiet and sys.stderr.isatty():
                     print(f"\r{method}: image {index + 1}/{len(images)}", end="", file=sys.stderr)
 
