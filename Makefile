@@ -24,6 +24,8 @@ help:
 	@echo "make test    set up, then lint and run the whole test suite"
 	@echo "make bench   speed benchmarks (single-threaded, medians)"
 	@echo "make bags    regenerate the reference bags in bags/"
+	@echo "make paper   regenerate the paper's claims table and figures in reports/paper/"
+	@echo "make soak    long live run (SOAK_MINUTES, default 30): memory, drops, latency"
 	@echo "make format  apply ruff formatting"
 	@echo "make clean   remove the venv and the colcon build"
 
@@ -64,6 +66,15 @@ bench: setup
 
 bags: setup
 	$(PY) -m vizloc_sim.reference_bags --out bags
+
+# The paper's section 4, regenerated: claims table and figures into reports/paper/.
+paper: setup
+	$(PY) -m vizloc_sim.paper --out reports/paper
+
+# Long run of sim_node at 10 Hz with both localizers; SOAK_MINUTES=2 make soak for a short one.
+SOAK_MINUTES ?= 30
+soak: setup
+	$(PY) -m vizloc_sim.soak --minutes $(SOAK_MINUTES)
 
 clean:
 	rm -rf $(VENV) $(COLCON_BUILD)
