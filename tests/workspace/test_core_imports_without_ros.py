@@ -19,6 +19,7 @@ CORE_MODULES = [
     "vizloc_msgs_py.motion",
     "vizloc_msgs_py.noise",
     "vizloc_msgs_py.params",
+    "vizloc_msgs_py.paths",
     "vizloc_msgs_py.localizer",
     "vizloc_msgs_py.topics",
     "vizloc_sim.simulator",

@@ -29,6 +29,7 @@ import numpy as np
 import yaml
 
 from vizloc_msgs_py.errors import MapError
+from vizloc_msgs_py.paths import resolve_named_yaml, shipped_dir
 
 __all__ = [
     "Arc",
@@ -127,33 +128,15 @@ def maps_dir() -> Path:
     The installed share directory (``share/vizloc_msgs_py/maps``) when the package
     is installed in an ament prefix, else the source tree's ``config/maps``.
     """
-    try:
-        from ament_index_python.packages import (
-            PackageNotFoundError,
-            get_package_share_directory,
-        )
-
-        try:
-            shared = Path(get_package_share_directory("vizloc_msgs_py")) / "maps"
-            if shared.is_dir():
-                return shared
-        except PackageNotFoundError:
-            pass
-    except ImportError:
-        pass
-    for parent in Path(__file__).resolve().parents:
-        candidate = parent / "config" / "maps"
-        if candidate.is_dir():
-            return candidate
-    raise MapError("no maps directory found: install vizloc_msgs_py or run from the source tree")
+    directory = shipped_dir("vizloc_msgs_py", "maps", "config/maps")
+    if directory is None:
+        raise MapError("no maps directory found: install vizloc_msgs_py or run from the source tree")
+    return directory
 
 
 def resolve_map_path(name_or_path: str | Path) -> Path:
     """A map given as a file path, or as the bare name of a shipped map (``robocup``)."""
-    path = Path(name_or_path)
-    if path.suffix in (".yaml", ".yml") or path.parent != Path("."):
-        return path
-    return maps_dir() / f"{name_or_path}.yaml"
+    return resolve_named_yaml(name_or_path, maps_dir)
 
 
 def load_map(name_or_path: str | Path) -> FieldMap:

@@ -107,6 +107,7 @@ from vizloc_msgs_py.map_model import FieldMap
 from vizloc_msgs_py.motion import compose
 from vizloc_msgs_py.noise import ImageNoise, apply_noise
 from vizloc_msgs_py.params import check_ranges, param
+from vizloc_msgs_py.paths import resolve_named_yaml, shipped_dir
 
 __all__ = [
     "BUILTIN_SCENARIOS",
@@ -208,30 +209,15 @@ class ScenarioFile:
 
 def scenarios_dir() -> Path:
     """The shipped scenario files: ``share/vizloc_sim/scenarios`` when installed, else ``config/scenarios``."""
-    try:
-        from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
-
-        try:
-            shared = Path(get_package_share_directory("vizloc_sim")) / "scenarios"
-            if shared.is_dir() and any(shared.glob("*.yaml")):
-                return shared
-        except (PackageNotFoundError, OSError):  # OSError: AMENT_PREFIX_PATH unset
-            pass
-    except ImportError:
-        pass
-    for parent in Path(__file__).resolve().parents:
-        candidate = parent / "config" / "scenarios"
-        if candidate.is_dir():
-            return candidate
-    raise ScenarioError("no scenarios directory found: install vizloc_sim or run from the source tree")
+    directory = shipped_dir("vizloc_sim", "scenarios", "config/scenarios")
+    if directory is None:
+        raise ScenarioError("no scenarios directory found: install vizloc_sim or run from the source tree")
+    return directory
 
 
 def resolve_scenario_path(name_or_path: str | Path) -> Path:
     """A scenario file given as a path, or as the bare name of a shipped one (``square``)."""
-    path = Path(name_or_path)
-    if path.suffix in (".yaml", ".yml") or path.parent != Path("."):
-        return path
-    return scenarios_dir() / f"{name_or_path}.yaml"
+    return resolve_named_yaml(name_or_path, scenarios_dir)
 
 
 def _number(value: Any, source: str, key: str) -> float:
