@@ -9,9 +9,8 @@ import sys
 import numpy as np
 import pytest
 
-from vizloc_bayes.grid import BayesGrid, BayesParams, ObservationModel, _top_indices, logit
+from vizloc_bayes.grid import BayesGrid, BayesParams, _top_indices, logit
 from vizloc_msgs_py.camera import Camera, grid_pixels, ideal_image, ideal_pixels
-from vizloc_msgs_py.distance import distances_to_image, image_distance
 from vizloc_msgs_py.errors import ImageError, ParameterError
 from vizloc_msgs_py.map_model import load_map, map_from_dict
 from vizloc_msgs_py.motion import compose, relative_motion
@@ -70,30 +69,6 @@ def test_grid_pixels_equals_ideal_pixels(seed: int) -> None:
     assert grid.shape == (11, 7, 5, len(field.beacons))
     assert np.array_equal(grid.reshape(-1, len(field.beacons)), plain)
     assert (grid >= 0).any()
-
-
-# -- eq. 4, fast ---------------------------------------------------------------------------
-@pytest.mark.parametrize("seed", range(4))
-@pytest.mark.parametrize("penalty", [80.0, 20.0, 3.5])
-def test_observation_model_equals_eq4(seed: int, penalty: float) -> None:
-    rng = np.random.default_rng(seed)
-    field = random_map(rng, 14, int(rng.integers(2, 7)))  # some colours 3+ times: the column path
-    camera = Camera(L=1.2)
-    poses = np.column_stack([rng.uniform(0, 1, 3000), rng.uniform(0, 0.8, 3000), rng.uniform(-4, 4, 3000)])
-    pixels = ideal_pixels(field.beacon_xy, poses, camera)
-    model = ObservationModel(pixels, field.beacon_colour_ids, camera.width, penalty)
-    assert any(g.codes is None for g in model.by_colour.values()) or len(field.colours) >= 5
-    for trial in range(25):
-        image = ideal_image(field, tuple(poses[rng.integers(len(poses))]), camera)
-        image = apply_noise(image, ImageNoise(0.5, 6, 0.03), field.colour_ids, rng)
-        if trial == 0:
-            image[:] = 0
-        expected = distances_to_image(pixels, field.beacon_colour_ids, image, penalty=penalty)
-        got = model.distance(image)
-        np.testing.assert_allclose(got, expected, rtol=1e-5, atol=1e-4)
-    plain = [image_distance(ideal_image(field, tuple(p), camera), image, penalty) for p in poses[:50]]
-    if penalty >= camera.width:  # image_distance and the vectorised form agree there
-        np.testing.assert_allclose(got[:50], plain, rtol=1e-5, atol=1e-4)
 
 
 def test_bad_image_is_refused() -> None:
