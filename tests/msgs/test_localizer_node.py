@@ -18,6 +18,7 @@ from vizloc_msgs_py.conversions import image_to_msg, msg_to_pose, pose_to_msg, p
 from vizloc_msgs_py.localizer_node import LocalizerNode
 from vizloc_msgs_py.qos import POSE_QOS, SENSOR_QOS
 
+from ..rostools import wait_for
 from .dead_reckoning import DeadReckoning, DeadReckoningParams
 
 pytestmark = pytest.mark.ros
@@ -40,15 +41,6 @@ def graph():
         probe.destroy_node()
         node.destroy_node()
         rclpy.try_shutdown()
-
-
-def wait_for(predicate, timeout=10.0):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(0.02)
-    return False
 
 
 def test_image_in_pose_out_stamped_as_image(graph):

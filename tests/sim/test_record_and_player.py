@@ -18,7 +18,7 @@ from vizloc_msgs_py import conversions, topics
 from vizloc_msgs_py.bagio import bag_topics, read_messages, read_raw
 from vizloc_msgs_py.qos import SENSOR_QOS
 
-from .rostools import executable, probe_node, wait_for
+from ..rostools import executable, probe_node, wait_for
 
 pytestmark = pytest.mark.ros
 

@@ -14,7 +14,7 @@ from visualization_msgs.msg import MarkerArray
 from vizloc_msgs_py import conversions, topics
 from vizloc_msgs_py.qos import LATCHED_QOS, SENSOR_QOS
 
-from .rostools import executable, probe_node, wait_for
+from ..rostools import executable, probe_node, wait_for
 
 pytestmark = pytest.mark.ros
 

@@ -1,4 +1,4 @@
-"""Helpers of the vizloc_sim node tests: start an installed executable, a probe node over DDS."""
+"""Helpers of the node tests: start an installed executable, a probe node over DDS."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from pathlib import Path
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 
-LIB = Path(sys.prefix) / "lib" / "vizloc_sim"
+LIB = Path(sys.prefix) / "lib"
 
 
 def wait_for(predicate: Callable[[], bool], timeout: float = 15.0) -> bool:
@@ -27,10 +27,10 @@ def wait_for(predicate: Callable[[], bool], timeout: float = 15.0) -> bool:
 
 
 @contextlib.contextmanager
-def executable(name: str, *args: str) -> Iterator[subprocess.Popen]:
-    """Run ``.venv/lib/vizloc_sim/<name> args``; always stopped (SIGTERM, then SIGKILL) on exit."""
+def executable(name: str, *args: str, package: str = "vizloc_sim") -> Iterator[subprocess.Popen]:
+    """Run ``.venv/lib/<package>/<name> args``; always stopped (SIGTERM, then SIGKILL) on exit."""
     process = subprocess.Popen(
-        [str(LIB / name), *args],
+        [str(LIB / package / name), *args],
         env=dict(os.environ),
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
