@@ -7,10 +7,21 @@ motion since the previous image and the observation, and publishes
 (``diagnostic_msgs/DiagnosticStatus``: ``compute_ms`` of the step and the core's metrics),
 all stamped as (published after) the image.
 ``/initialpose`` re-initialises around the given pose, ``/<method>/global_localization``
-resets to "position unknown". A stamp earlier than the last one processed (a simulator
-or bag restart) resets the filter, as AMCL does on a time jump. Bad messages are
-logged (once per kind of problem until a good one arrives) and dropped; the node
-keeps running.
+resets to "position unknown". Bad messages are logged (once per kind of problem until a
+good one arrives) and dropped; the node keeps running. The cases decided here (the same
+in :mod:`vizloc_msgs_py.offline`, see :func:`guard_image` and :func:`is_odom_jump`):
+
+- an image stamp earlier than the last one processed (a simulator or bag restart):
+  the filter is reset (position unknown), as AMCL does on a time jump;
+- an image with the same stamp as the last one processed (a duplicate delivery):
+  dropped, no pose is published for it;
+- pixels holding a colour id that is not in the map's palette: treated as "no beacon"
+  (set to 0) and the rest of the image is used; an unknown colour can correspond to no
+  beacon of the map, and eq. 4 would otherwise charge it the full penalty against
+  every pose, biasing the belief toward poses that see many beacons;
+- an odometry translation between two images longer than ``max_odom_jump`` metres
+  (odometry reset, wheel slip, a teleported robot): treated as a kidnap, the filter is
+  reset (position unknown) and the image is observed without motion.
 """
 
 from __future__ import annotations
@@ -40,7 +51,7 @@ from vizloc_msgs_py.params import param
 from vizloc_msgs_py.qos import POSE_QOS, SENSOR_QOS
 from vizloc_msgs_py.ros_params import declare_params
 
-__all__ = ["DriverParams", "LocalizerNode"]
+__all__ = ["DriverParams", "LocalizerNode", "guard_image", "is_odom_jump"]
 
 #: Covariance used for an ``/initialpose`` that gives none: 10 cm, 10 degrees.
 _DEFAULT_INITIAL_COV = np.diag([0.1**2, 0.1**2, np.radians(10.0) ** 2])
@@ -55,6 +66,35 @@ class DriverParams:
     odom_wait: float = param(
         0.5, "Seconds an image waits for the odometry of its stamp before the latest is used.", 0.0, 10.0
     )
+    max_odom_jump: float = param(
+        2.0,
+        "Odometry translation between two images beyond which the filter resets (a kidnap), m; 0 = never.",
+        0.0,
+        1000.0,
+    )
+
+
+def guard_image(image: np.ndarray, colour_ids: np.ndarray) -> tuple[np.ndarray, list[int]]:
+    """``(image with unknown colour ids set to 0, sorted unknown ids)`` for an ``(W,) uint8`` image.
+
+    ``colour_ids`` is the map's palette (``FieldMap.colour_ids``); 0 is "no beacon".
+    """
+    image = np.asarray(image, dtype=np.uint8)
+    known = np.zeros(256, dtype=bool)
+    known[0] = True
+    known[np.asarray(colour_ids, dtype=np.int64)] = True
+    unknown = ~known[image]
+    if not unknown.any():
+        return image, []
+    ids = sorted(int(v) for v in np.unique(image[unknown]))
+    cleaned = image.copy()
+    cleaned[unknown] = 0
+    return cleaned, ids
+
+
+def is_odom_jump(increment: np.ndarray, max_jump: float) -> bool:
+    """Whether a robot-frame increment ``(3,)`` moves farther than ``max_jump`` metres (0 = never)."""
+    return max_jump > 0.0 and float(np.hypot(increment[0], increment[1])) > max_jump
 
 
 class LocalizerNode(Node):
@@ -108,6 +148,11 @@ class LocalizerNode(Node):
             self._warned.add(kind)
             self.get_logger().warning(f"{text} (dropped; further ones are not logged)")
 
+    def _warn_once(self, kind: str, text: str) -> None:
+        if kind not in self._warned:
+            self._warned.add(kind)
+            self.get_logger().warning(f"{text} (further ones are not logged)")
+
     # -- callbacks ------------------------------------------------------------------------
     def _on_odom(self, msg: Odometry) -> None:
         try:
@@ -131,6 +176,12 @@ class LocalizerNode(Node):
         except VizlocError as error:
             self._warn("image", f"bad /camera/image message: {error}")
             return
+        image, unknown = guard_image(image, self.field.colour_ids)
+        if unknown:
+            self._warn_once(
+                "colour",
+                f"/camera/image holds colour ids {unknown} not in map {self.field.name}: treated as no beacon",
+            )
         self._warned.discard("image")
         self._pending.append((conversions.stamp_to_ns(msg.header.stamp), image, time.monotonic()))
         self._flush_pending()
@@ -152,6 +203,10 @@ class LocalizerNode(Node):
         return self._odom_poses[-1] if self._odom_poses else None
 
     def _process(self, stamp: int, image: np.ndarray) -> None:
+        if self._last_stamp is not None and stamp == self._last_stamp:
+            self._warn("duplicate", f"/camera/image stamp {stamp} ns repeats the last one processed")
+            return
+        self._warned.discard("duplicate")
         if self._last_stamp is not None and stamp < self._last_stamp:
             self.get_logger().warning("image stamp went backwards: time jump, resetting the filter")
             self.core.reset()
@@ -161,6 +216,13 @@ class LocalizerNode(Node):
             increment = np.zeros(3)
         else:
             increment = relative_motion(self._last_odom, odom)
+        if is_odom_jump(increment, self.driver.max_odom_jump):
+            self.get_logger().warning(
+                f"odometry jumped {np.hypot(increment[0], increment[1]):.2f} m between two images "
+                f"(max_odom_jump {self.driver.max_odom_jump:g} m): treated as a kidnap, resetting the filter"
+            )
+            self.core.reset()
+            increment = np.zeros(3)
         if odom is not None:
             self._last_odom = odom
         self._last_stamp = stamp

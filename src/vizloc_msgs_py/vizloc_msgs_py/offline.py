@@ -36,7 +36,7 @@ from vizloc_msgs_py.bagio import BagWriter, bag_metadata, bag_topics, read_messa
 from vizloc_msgs_py.camera import Camera
 from vizloc_msgs_py.errors import BagError, ParameterError, VizlocError
 from vizloc_msgs_py.localizer import Localizer
-from vizloc_msgs_py.localizer_node import DriverParams
+from vizloc_msgs_py.localizer_node import DriverParams, guard_image, is_odom_jump
 from vizloc_msgs_py.map_model import FieldMap, load_map
 from vizloc_msgs_py.motion import relative_motion
 from vizloc_msgs_py.params import param_infos, params_from_dict
@@ -94,12 +94,40 @@ def localize(
     odom_poses: np.ndarray,
     images: list[tuple[int, np.ndarray]],
     on_step: Callable[[int, int, float], None] | None = None,
+    *,
+    colour_ids: np.ndarray | None = None,
+    max_odom_jump: float = 0.0,
+    warn: Callable[[str], None] | None = None,
 ) -> LocalizationRun:
-    """Run ``core`` over the images; ``on_step(index, stamp, compute_ms)`` is called after each."""
+    """Run ``core`` over the images; ``on_step(index, stamp, compute_ms)`` is called after each.
+
+    The node's guards (:mod:`vizloc_msgs_py.localizer_node`) apply: an image with the stamp
+    of the previous one is skipped; with ``colour_ids`` (the map's palette) unknown colour
+    ids are treated as no beacon; an odometry translation longer than ``max_odom_jump``
+    (0 = never) resets the core (a kidnap). ``warn(text)`` is told once per kind.
+    """
     run = LocalizationRun([], np.zeros((0, 3)), np.zeros((0, 3, 3)), np.zeros(0), [])
     poses, covs, times = [], [], []
     previous = None
+    last_stamp = None
+    warned: set[str] = set()
+
+    def tell(kind: str, text: str) -> None:
+        if warn is not None and kind not in warned:
+            warned.add(kind)
+            warn(text)
+
     for index, (stamp, image) in enumerate(images):
+        if stamp == last_stamp:
+            tell("duplicate", f"skipping /camera/image at {stamp}: same stamp as the previous image")
+            continue
+        last_stamp = stamp
+        if colour_ids is not None:
+            image, unknown = guard_image(image, colour_ids)
+            if unknown:
+                tell(
+                    "colour", f"/camera/image at {stamp} holds colour ids {unknown} not in the map: no beacon"
+                )
         at = int(np.searchsorted(odom_stamps, stamp, side="right")) - 1
         current = odom_poses[at] if at >= 0 else None
         if previous is None or current is None:
@@ -108,6 +136,14 @@ def localize(
             increment = relative_motion(previous, current)
         if current is not None:
             previous = current
+        if is_odom_jump(increment, max_odom_jump):
+            tell(
+                f"jump{index}",
+                f"odometry jumped {np.hypot(increment[0], increment[1]):.2f} m before the image at {stamp}: "
+                "treated as a kidnap, resetting",
+            )
+            core.reset()
+            increment = np.zeros(3)
         started = time.perf_counter()
         core.step(increment, image)
         elapsed = 1000.0 * (time.perf_counter() - started)
@@ -193,6 +229,9 @@ def localize_bag_main(
         )
         values = _read_params_file(args.params_file, method) if args.params_file else {}
         values.update(_parse_sets(args.param))
+        max_jump = values.get("max_odom_jump", DriverParams.max_odom_jump)
+        if not isinstance(max_jump, (int, float)) or isinstance(max_jump, bool) or max_jump < 0:
+            raise ParameterError(f"max_odom_jump: must be a non-negative number, got {max_jump!r}")
         values = {k: v for k, v in values.items() if k.split(".")[0] not in _NODE_ONLY}
         params = params_from_dict(params_cls, values)
         odom_stamps, odom_poses, images = load_inputs(args.input)
@@ -227,7 +266,16 @@ def localize_bag_main(
 
             times: list[float] = []
             try:
-                run = localize(core, odom_stamps, odom_poses, images, on_step=write_step)
+                run = localize(
+                    core,
+                    odom_stamps,
+                    odom_poses,
+                    images,
+                    on_step=write_step,
+                    colour_ids=field.colour_ids,
+                    max_odom_jump=float(max_jump),
+                    warn=lambda text: print(f"warning: {args.input}: {text}", file=sys.stderr),
+                )
                 times = list(run.compute_ms)
             except KeyboardInterrupt:
                 interrupted = True
