@@ -6,12 +6,23 @@ the ``mcap`` library. Messages are serialized with rclpy's own CDR serializer, s
 bag holds the bytes a ROS 2 publisher would send, and the same messages always give
 the same bytes. Every problem with a bag raises :class:`~vizloc_msgs_py.errors.BagError`
 with a one-line message naming the bag.
+
+rosbags keeps the pending MCAP chunk (up to 1 MiB) in memory until it is full or the
+bag is closed, so a process killed with SIGKILL would leave an empty file: a writer
+made with ``flush_period`` (``record`` uses 1 s) writes the pending chunk to disk at
+least that often (:meth:`BagWriter.flush`). Such a bag has no summary, footer or
+``metadata.yaml``; :func:`recover` (``python -m vizloc_msgs_py.bagio recover BAG``)
+reads every complete record with the ``mcap`` stream reader and writes them into a new,
+finalised bag.
 """
 
 from __future__ import annotations
 
+import argparse
 import importlib
 import shutil
+import sys
+import time
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,6 +45,7 @@ __all__ = [
     "message_class",
     "read_messages",
     "read_raw",
+    "recover",
 ]
 
 _TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
@@ -93,8 +105,12 @@ class BagWriter:
     ``BagWriter(path)`` refuses an existing path unless ``overwrite=True``.
     """
 
-    def __init__(self, path: str | Path, *, overwrite: bool = False) -> None:
+    def __init__(
+        self, path: str | Path, *, overwrite: bool = False, flush_period: float | None = None
+    ) -> None:
         self.path = Path(path)
+        self.flush_period = flush_period
+        self._last_flush = time.monotonic()
         if self.path.exists():
             if not overwrite:
                 raise BagError(f"{self.path}: already exists (pass overwrite to replace it)")
@@ -134,6 +150,23 @@ class BagWriter:
             data = _canonical_cdr(serialize_message(msg), connection.msgtype)
         self._writer.write(connection, int(stamp_ns), data)
         self.count += 1
+        if self.flush_period is not None and time.monotonic() - self._last_flush >= self.flush_period:
+            self.flush()
+
+    def flush(self) -> None:
+        """Write the messages so far to disk as a complete MCAP chunk (what a SIGKILL cannot take back).
+
+        Relies on rosbags' MCAP storage internals (``storage.chunk``, ``close_chunk``, ``bio``);
+        without them it does nothing (the bag is still written on :meth:`close`).
+        """
+        self._last_flush = time.monotonic()
+        storage = getattr(self._writer, "storage", None)
+        chunk = getattr(storage, "chunk", None)
+        if storage is None or chunk is None or not hasattr(storage, "close_chunk"):
+            return
+        if chunk.msgs:
+            storage.close_chunk()
+        storage.bio.flush()
 
     def set_metadata(self, key: str, value: str) -> None:
         """Store a string in the bag's ``metadata.yaml`` (rosbag2 ``custom_data``)."""
@@ -225,3 +258,134 @@ def read_messages(path: str | Path, topics: Iterable[str] | None = None) -> Iter
                 f"{path}: message on {raw.topic} at {raw.stamp_ns} does not deserialize: {_first_line(error)}"
             ) from None
         yield BagMessage(raw.topic, raw.stamp_ns, raw.msgtype, msg=msg)
+
+
+@dataclass(frozen=True)
+class Recovery:
+    """What :func:`recover` found: messages written, per topic, and the records it could not use."""
+
+    out: Path
+    messages: int
+    per_topic: dict[str, int]
+    skipped: int  # messages of unknown channels or that do not deserialize
+    stopped_at: str  # "end of file" or why the stream reader stopped
+
+
+def _mcap_file(path: Path) -> Path:
+    if path.is_file():
+        return path
+    if path.is_dir():
+        files = sorted(path.glob("*.mcap"))
+        if len(files) == 1:
+            return files[0]
+        raise BagError(f"{path}: expected one .mcap file in the directory, found {len(files)}")
+    raise BagError(f"{path}: no such bag")
+
+
+def _latched(metadata: dict[str, str]) -> bool:
+    try:
+        profiles = yaml.safe_load(metadata.get("offered_qos_profiles", "") or "[]") or []
+        return any(int(p.get("durability", 0)) == 1 for p in profiles if isinstance(p, dict))
+    except (yaml.YAMLError, TypeError, ValueError, AttributeError):
+        return False
+
+
+def recover(path: str | Path, out: str | Path, *, overwrite: bool = False) -> Recovery:
+    """Rewrite what can be read of a damaged bag (killed writer, truncated or corrupted file) as a new bag.
+
+    ``path`` is a bag directory or its ``.mcap`` file; ``out`` the new bag directory. Every
+    complete record up to the first unreadable one is read with the ``mcap`` stream reader
+    (no summary, footer or ``metadata.yaml`` needed); messages whose bytes do not
+    deserialize into their type are skipped. The new bag's metadata records
+    ``recovered_from`` and ``recovery_stopped_at``. BagError when nothing can be read.
+    """
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+
+    source = _mcap_file(Path(path))
+    if Path(out).resolve() in (source.parent.resolve(), source.resolve()):
+        raise BagError(f"{out}: the recovered bag must not replace the damaged one")
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    messages: list[tuple[int, int, bytes]] = []  # (channel id, log time, data)
+    stopped_at = "end of file"
+    try:
+        with open(source, "rb") as stream:
+            for record in StreamReader(stream, record_size_limit=1 << 30).records:
+                if isinstance(record, Schema):
+                    schemas[record.id] = record
+                elif isinstance(record, Channel):
+                    channels[record.id] = record
+                elif isinstance(record, Message):
+                    messages.append((record.channel_id, record.log_time, bytes(record.data)))
+    except OSError as error:
+        raise BagError(f"{source}: cannot read: {error.strerror}") from None
+    except Exception as error:  # the stream reader's errors for a cut or damaged file vary
+        if type(error).__name__ == "EndOfFile":
+            stopped_at = "file cut short (no footer)"
+        else:
+            stopped_at = f"unreadable record ({type(error).__name__}: {_first_line(error)})"
+    if not channels:
+        raise BagError(f"{source}: nothing recoverable (no complete channel record; {stopped_at})")
+    per_topic: dict[str, int] = {}
+    skipped = 0
+    classes: dict[str, type | None] = {}
+    with BagWriter(out, overwrite=overwrite) as writer:
+        for channel in channels.values():
+            schema = schemas.get(channel.schema_id)
+            if schema is None:
+                continue
+            msgdef = None if schema.name in _TYPESTORE.fielddefs else schema.data.decode("utf-8", "replace")
+            writer.add_topic(channel.topic, schema.name, latched=_latched(channel.metadata), msgdef=msgdef)
+            per_topic[channel.topic] = 0
+        for channel_id, log_time, data in messages:
+            channel = channels.get(channel_id)
+            if channel is None or channel.topic not in per_topic:
+                skipped += 1
+                continue
+            msgtype = schemas[channel.schema_id].name
+            if msgtype not in classes:
+                try:
+                    classes[msgtype] = message_class(msgtype)
+                except BagError:
+                    classes[msgtype] = None
+            cls = classes[msgtype]
+            if cls is not None:
+                try:
+                    deserialize_message(data, cls)
+                except Exception:
+                    skipped += 1
+                    continue
+            writer.write(channel.topic, log_time, data)
+            per_topic[channel.topic] += 1
+        writer.set_metadata("recovered_from", str(path))
+        writer.set_metadata("recovery_stopped_at", stopped_at)
+    return Recovery(Path(out), sum(per_topic.values()), per_topic, skipped, stopped_at)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m vizloc_msgs_py.bagio recover BAG [--out OUT]``; returns the exit status."""
+    parser = argparse.ArgumentParser(prog="python -m vizloc_msgs_py.bagio", description="vizloc bag tools")
+    sub = parser.add_subparsers(dest="command", required=True)
+    rec = sub.add_parser("recover", help="rewrite what can be read of a damaged bag into a new bag")
+    rec.add_argument("bag", type=Path, help="damaged bag directory or .mcap file")
+    rec.add_argument("--out", type=Path, help="new bag directory (default: BAG_recovered)")
+    rec.add_argument("--overwrite", action="store_true", help="replace an existing OUT")
+    args = parser.parse_args(argv)
+    bag = args.bag.parent if args.bag.is_file() else args.bag
+    out = args.out or bag.with_name(bag.name + "_recovered")
+    try:
+        result = recover(args.bag, out, overwrite=args.overwrite)
+    except BagError as error:
+        print(f"recover: error: {error}", file=sys.stderr)
+        return 1
+    topics = ", ".join(f"{t} {n}" for t, n in result.per_topic.items()) or "none"
+    print(
+        f"recover: wrote {out}: {result.messages} messages ({topics}); skipped {result.skipped}; "
+        f"stopped at: {result.stopped_at}"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -7,7 +7,9 @@ simulated with ``use_sim_time``) as log time. A topic that has no publisher yet 
 picked up as soon as one appears. A topic published transient-local (``/field_markers``,
 the localizers' poses) is subscribed transient-local, so its last message is recorded
 even if it was sent before ``record`` started. SIGINT (Ctrl-C) or SIGTERM finalizes the
-bag with everything received; so does ``--duration``.
+bag with everything received; so does ``--duration``. Messages reach the disk at least
+once a second, so after a SIGKILL ``python -m vizloc_msgs_py.bagio recover BAG`` rebuilds
+a readable bag from all but the last second.
 """
 
 from __future__ import annotations
@@ -28,6 +30,9 @@ from vizloc_msgs_py.errors import VizlocError
 __all__ = ["Recorder", "main"]
 
 _DISCOVERY_PERIOD = 0.2
+#: Seconds between writes of the pending MCAP chunk to disk: at most this much is lost to
+#: a SIGKILL (then ``python -m vizloc_msgs_py.bagio recover`` reads the rest).
+_FLUSH_PERIOD = 1.0
 
 
 class Recorder(Node):
@@ -41,6 +46,7 @@ class Recorder(Node):
         self._subs: dict[str, Any] = {}
         self._skipped: set[str] = set()
         self.create_timer(_DISCOVERY_PERIOD, self._discover)
+        self.create_timer(_FLUSH_PERIOD, self.writer.flush)  # also when messages stop coming
         if duration is not None:
             self.create_timer(duration, self._stop)
         self._discover()
@@ -119,7 +125,7 @@ def main(argv: list[str] | None = None) -> int:
         )
         return 1
     try:
-        writer = BagWriter(args.output, overwrite=args.overwrite)
+        writer = BagWriter(args.output, overwrite=args.overwrite, flush_period=_FLUSH_PERIOD)
     except VizlocError as error:
         print(f"record: error: {error}", file=sys.stderr)
         return 1
