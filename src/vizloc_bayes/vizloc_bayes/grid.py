@@ -22,7 +22,25 @@ Each cell stores its log-odds ``log r_map`` (eq. 2). Every cell starts at probab
   fraction. Cells entering from outside the map take the prior (log-odds 0; the
   parameter ``entering_probability`` changes that). An
   optional blur (``motion_blur`` > 0) then convolves the odds with a Gaussian whose
-  sigma is that fraction of the motion; 0 reproduces the paper.
+  sigma is that fraction of the motion (plus ``blur_floor_cells`` / ``blur_floor_deg``);
+  0 reproduces the paper.
+
+Beyond the paper: the **normalised-posterior mode** (``normalised = true``, Markov
+localization proper; the ``robust`` preset). The cube then holds ``log bel``, the log of
+the posterior of each cell up to a constant, kept with its maximum at 0:
+
+- observation: ``log bel += clamp(-d^2 / s^2, log p_obs_min, log p_obs_max)`` (Bayes'
+  rule with the likelihood ``p = exp(-d^2 / s^2)`` itself, not its odds), then the maximum
+  is subtracted and every cell is held at least at ``log belief_floor`` (a floor relative
+  to the most probable cell, so that no pose is ever excluded: recovery from a kidnap).
+  No saturating clamp: the evidence of many images keeps ordering the cells. With
+  ``memory < 1`` the log-belief is first multiplied by ``memory`` (old evidence fades).
+- motion: the same shift; cells entering from outside take the floor (the robot was not
+  off the map); the blur convolves the probabilities ``exp(log bel)`` (not odds).
+
+The blur is separable: 1-D Gaussian kernels along x and y of each heading slice and
+along the (circular) heading axis, each a few shifted in-place multiply-adds; the kernel
+radius is at most ``blur_max_cells`` (x, y) and ``blur_max_heading_cells`` (heading).
 
 Speed. The ideal images of all cells are computed once at start-up
 (:func:`vizloc_msgs_py.camera.grid_pixels`) and handed to
@@ -54,7 +72,7 @@ from vizloc_msgs_py.map_model import FieldMap
 from vizloc_msgs_py.motion import PoseEstimate
 from vizloc_msgs_py.params import check_ranges, param
 
-__all__ = ["BayesGrid", "BayesParams", "logit"]
+__all__ = ["PAPER", "PRESETS", "ROBUST", "BayesGrid", "BayesParams", "convolve_axis", "logit", "preset"]
 
 
 @dataclass(frozen=True)
@@ -89,7 +107,31 @@ class BayesParams:
         0.0,
         5.0,
     )
-    blur_max_cells: int = param(4, "Largest blur kernel radius, cells (per axis).", 1, 50)
+    blur_max_cells: int = param(4, "Largest blur kernel radius in x and y, cells.", 1, 50)
+    blur_floor_cells: float = param(
+        0.0, "Blur sigma in x and y added (in quadrature) on every step with motion, cells.", 0.0, 20.0
+    )
+    blur_floor_deg: float = param(
+        0.0, "Blur sigma in heading added (in quadrature) on every step with motion, degrees.", 0.0, 90.0
+    )
+    blur_max_heading_cells: int = param(8, "Largest blur kernel radius in heading, cells.", 1, 90)
+    normalised: bool = param(
+        False,
+        "Normalised-posterior mode: keep log p(pose | data) with its maximum at 0, add "
+        "log clamp(exp(-d^2 / s^2)), no cube clamp (false = the paper's clamped log-odds).",
+    )
+    belief_floor: float = param(
+        1e-12,
+        "Normalised mode: lowest belief of a cell relative to the most probable one (entering cells take it).",
+        1e-30,
+        0.5,
+    )
+    memory: float = param(
+        1.0,
+        "Normalised mode: the log-belief is multiplied by this before each observation (1 = keep all evidence).",
+        0.0,
+        1.0,
+    )
     estimate_window_cells: int = param(
         2, "Half-width in x and y, cells, of the window around the mode that refines the estimate.", 0, 50
     )
@@ -116,6 +158,33 @@ class BayesParams:
             )
 
 
+#: The paper-faithful configuration (section 2.1; config/bayes.yaml).
+PAPER = BayesParams()
+
+#: The robust configuration (config/bayes_robust.yaml): the normalised-posterior mode, a
+#: softer sensor model with a likelihood floor, motion blur in probability space.
+ROBUST = BayesParams(
+    normalised=True,
+    s=3.0,
+    p_obs_min=1e-3,
+    motion_blur=0.3,
+    blur_floor_cells=0.5,
+    blur_floor_deg=1.0,
+    blur_max_heading_cells=30,
+)
+
+#: Presets by name.
+PRESETS: dict[str, BayesParams] = {"paper": PAPER, "robust": ROBUST}
+
+
+def preset(name: str) -> BayesParams:
+    """The named preset (``paper`` or ``robust``)."""
+    try:
+        return PRESETS[name]
+    except KeyError:
+        raise ParameterError(f"preset: must be one of {', '.join(PRESETS)}, got {name!r}") from None
+
+
 def logit(p: float) -> float:
     """``log(p / (1 - p))``: the log-odds of a probability."""
     return math.log(p) - math.log1p(-p)
@@ -136,8 +205,14 @@ class BayesGrid:
     """
 
     def __init__(
-        self, field: FieldMap, camera: Camera | None = None, params: BayesParams | None = None
+        self,
+        field: FieldMap,
+        camera: Camera | None = None,
+        params: BayesParams | None = None,
+        observation: ObservationModel | None = None,
     ) -> None:
+        """``observation``: the eq. 4 model of an equal cube (same map, camera, cells and
+        penalty) to share instead of building one; see :meth:`observation_key`."""
         self.field = field
         self.camera = Camera() if camera is None else camera
         self.params = BayesParams() if params is None else params
@@ -157,18 +232,45 @@ class BayesGrid:
         self.log_p_min = math.log(p.p_obs_min)
         self.log_p_max = math.log(p.p_obs_max)
         self.l_enter = float(np.clip(logit(p.entering_probability), self.l_min, self.l_max))
+        self.log_floor = np.float32(math.log(p.belief_floor))
+        if p.normalised:  # the floor bounds the cube from below; there is no ceiling
+            self.l_min, self.l_max = self.log_floor, np.float32(0.0)
+            self.l_enter = float(self.log_floor)
         self.log_r_apriori = 0.0  # the prior 0.5: r_apriori = 1
-        pixels = grid_pixels(field.beacon_xy, self.xs, self.ys, self.thetas, self.camera)
-        self.observation = ObservationModel(
-            pixels.reshape(self.size, -1), field.beacon_colour_ids, self.camera.width, p.penalty
-        )
-        del pixels
+        if observation is None:
+            pixels = grid_pixels(field.beacon_xy, self.xs, self.ys, self.thetas, self.camera)
+            observation = ObservationModel(
+                pixels.reshape(self.size, -1), field.beacon_colour_ids, self.camera.width, p.penalty
+            )
+            del pixels
+        elif observation.size != self.size or observation.penalty != p.penalty:
+            raise ParameterError(
+                f"observation: built for {observation.size} cells and penalty {observation.penalty:g}, "
+                f"the cube has {self.size} and {p.penalty:g}"
+            )
+        self.observation = observation
         self.logodds = np.zeros(self.shape, dtype=np.float32)
         self._buffer = np.empty(self.size, dtype=np.float32)
         self._offset = 0
         self._residual_xy = np.zeros((self.nt, 2))
         self._residual_theta = 0.0
         self._last_d_min = float("nan")
+        self._blur_buffer: np.ndarray | None = None
+
+    @staticmethod
+    def observation_key(field: FieldMap, camera: Camera, params: BayesParams) -> tuple:
+        """What the eq. 4 model depends on: cubes with equal keys can share one."""
+        return (
+            field.name,
+            field.width,
+            field.height,
+            field.beacon_xy.tobytes(),
+            field.beacon_colour_ids.tobytes(),
+            camera,
+            params.resolution,
+            params.angle_resolution_deg,
+            params.penalty,
+        )
 
     # -- Localizer protocol ---------------------------------------------------------------
     def reset(self) -> None:
@@ -269,12 +371,18 @@ class BayesGrid:
         return np.stack([self.xs[i], self.ys[j], self.thetas[h]], axis=1)
 
     def metrics(self) -> dict[str, float]:
-        """``max_probability`` of the cube, ``mode_cells`` (cells within 1e-3 log-odds of the
-        maximum), ``floor_fraction`` (cells at p_min) and ``d_min`` (smallest eq. 4 distance of
-        the last image over all cells, pixels)."""
+        """``max_probability`` of the cube (normalised mode: the posterior probability of the
+        most probable cell, the cube summing to 1), ``mode_cells`` (cells within 1e-3 of the
+        maximum), ``floor_fraction`` (cells at the floor: p_min, or the belief floor) and
+        ``d_min`` (smallest eq. 4 distance of the last image over all cells, pixels)."""
         top = float(self.logodds.max())
+        if self.params.normalised:
+            total = float(np.exp(self.logodds - np.float32(top), dtype=np.float32).sum(dtype=np.float64))
+            max_probability = 1.0 / total
+        else:
+            max_probability = 1.0 / (1.0 + math.exp(-top))
         return {
-            "max_probability": 1.0 / (1.0 + math.exp(-top)),
+            "max_probability": max_probability,
             "mode_cells": float(np.count_nonzero(self.logodds >= top - 1e-3)),
             "floor_fraction": float(np.count_nonzero(self.logodds <= self.l_min + 1e-3)) / self.size,
             "d_min": self._last_d_min,
@@ -304,8 +412,15 @@ class BayesGrid:
         whole = round(turn)
         self._residual_theta = turn - whole
         self._offset = (self._offset + whole) % self.nt
-        if self.params.motion_blur > 0.0:
-            self._blur(math.hypot(forward, lateral) / self.resolution, abs(rotation) / self.dtheta)
+        p = self.params
+        if p.motion_blur > 0.0 or p.blur_floor_cells > 0.0 or p.blur_floor_deg > 0.0:
+            sigma_xy = math.hypot(
+                p.motion_blur * math.hypot(forward, lateral) / self.resolution, p.blur_floor_cells
+            )
+            sigma_t = math.hypot(
+                p.motion_blur * abs(rotation) / self.dtheta, p.blur_floor_deg / p.angle_resolution_deg
+            )
+            self.blur(sigma_xy, sigma_t)
 
     def update(self, image: np.ndarray) -> None:
         """Observation update (eq. 1-3) with the received ``image (W,) uint8``."""
@@ -314,6 +429,9 @@ class BayesGrid:
             raise ImageError(f"image must be uint8 colour ids, got {image.dtype}")
         d = self.observation.distance(image, out=self._buffer)
         self._last_d_min = float(d.min())
+        if self.params.normalised:
+            self._update_normalised(self.log_p_obs(d, out=d))
+            return
         increment = self.log_r_obs(d, out=d)
         if self.log_r_apriori != 0.0:
             increment -= np.float32(self.log_r_apriori)
@@ -324,6 +442,30 @@ class BayesGrid:
         if o:
             cube[self.nt - o :] += increment[:o]
         np.clip(self.logodds, self.l_min, self.l_max, out=self.logodds)
+
+    def _update_normalised(self, log_p: np.ndarray) -> None:
+        """``log bel = memory log bel + log p``, then the maximum to 0 and the floor."""
+        if self.params.memory < 1.0:
+            self.logodds *= np.float32(self.params.memory)
+        self._add_logical(log_p)
+        self.logodds -= self.logodds.max()
+        np.maximum(self.logodds, self.log_floor, out=self.logodds)
+
+    def _add_logical(self, values: np.ndarray) -> None:
+        """Add ``values : (N,)`` in logical cell order to the (physically rolled) cube."""
+        cube = self.logodds.reshape(self.nt, -1)
+        values = values.reshape(self.nt, -1)
+        o = self._offset  # physical k holds logical (k + o) mod NT
+        cube[: self.nt - o] += values[o:]
+        if o:
+            cube[self.nt - o :] += values[:o]
+
+    def log_p_obs(self, d: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """``log clamp(exp(-d^2 / s^2), p_obs_min, p_obs_max)``; ``d`` in pixels, float32."""
+        out = np.multiply(d, d, out=out)
+        out *= np.float32(-1.0 / self.params.s**2)
+        np.clip(out, np.float32(self.log_p_min), np.float32(self.log_p_max), out=out)
+        return out
 
     def log_r_obs(self, d: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """``log(p / (1 - p))`` with ``p = clamp(exp(-d^2 / s^2))``; ``d`` in pixels, float32."""
@@ -347,19 +489,28 @@ class BayesGrid:
         k = (h - self._offset) % self.nt
         return 1.0 / (1.0 + np.exp(-self.logodds[k].astype(np.float64)))
 
-    def _blur(self, move_cells: float, turn_cells: float) -> None:
-        """Convolve the odds with a Gaussian of sigma ``motion_blur`` x the motion (cells)."""
-        sigma_xy = self.params.motion_blur * move_cells
-        sigma_t = self.params.motion_blur * turn_cells
+    def blur(self, sigma_xy: float, sigma_t: float) -> None:
+        """Convolve the belief with a Gaussian of sigma ``sigma_xy`` cells in x and y and
+        ``sigma_t`` cells in heading: the probabilities ``exp(log bel)`` in the normalised
+        mode (nothing outside the map), else the odds (the prior odds 1 outside)."""
+        p = self.params
         if max(sigma_xy, sigma_t) < 0.2:
             return
-        odds = np.exp(self.logodds)
-        for axis, sigma in ((1, sigma_xy), (2, sigma_xy), (0, sigma_t)):
+        if self._blur_buffer is None:
+            self._blur_buffer = np.empty_like(self.logodds)
+        values = np.exp(self.logodds, out=self._blur_buffer)
+        scratch = self.logodds  # rebuilt from the blurred values below
+        outside = 0.0 if p.normalised else 1.0
+        passes = ((1, sigma_xy, p.blur_max_cells), (2, sigma_xy, p.blur_max_cells))
+        for axis, sigma, radius in (*passes, (0, sigma_t, p.blur_max_heading_cells)):
             if sigma >= 0.2:
-                odds = _convolve_axis(
-                    odds, _gaussian(sigma, self.params.blur_max_cells), axis, circular=axis == 0
-                )
-        np.log(odds, out=self.logodds)
+                kernel = _gaussian(sigma, radius)
+                convolve_axis(values, kernel, axis, circular=axis == 0, outside=outside, out=scratch)
+                values, scratch = scratch, values
+        np.maximum(values, np.exp(self.l_min), out=values)
+        np.log(values, out=self.logodds)
+        if p.normalised:
+            self.logodds -= self.logodds.max()
         np.clip(self.logodds, self.l_min, self.l_max, out=self.logodds)
 
 
@@ -418,32 +569,60 @@ def _shift_block(block: np.ndarray, sx: int, sy: int, entering: float = 0.0) -> 
 
 
 def _gaussian(sigma: float, max_radius: int) -> np.ndarray:
-    """A normalised Gaussian kernel ``(2R + 1,)``, ``R = min(ceil(2 sigma), max_radius)``."""
+    """A normalised Gaussian kernel ``(2R + 1,)``, ``R = min(ceil(2 sigma), max_radius)``; sigma
+    is first capped at ``max_radius / 2`` so that the kernel stays a (2-sigma) Gaussian."""
+    sigma = min(sigma, 0.5 * max_radius)
     radius = min(math.ceil(2.0 * sigma), max_radius)
     taps = np.exp(-0.5 * (np.arange(-radius, radius + 1) / sigma) ** 2)
     return taps / taps.sum()
 
 
-def _convolve_axis(
-    values: np.ndarray, kernel: np.ndarray, axis: int, circular: bool, outside: float = 1.0
-) -> np.ndarray:
-    """Convolve along ``axis``; outside the map the odds are ``outside``, unless circular."""
+def convolution_matrix(n: int, kernel: np.ndarray, circular: bool) -> np.ndarray:
+    """``K : (n, n) float32`` with ``(K v)[i] = sum_k kernel[R + k] v[i - k]``: the
+    convolution of a line of ``n`` values with a symmetric ``kernel : (2R + 1,)``, either
+    circular or with the values beyond the ends left out."""
     radius = len(kernel) // 2
-    moved = np.moveaxis(values, axis, 0)
-    out = moved * kernel[radius]
-    n = moved.shape[0]
-    for offset in range(1, radius + 1):
-        weight = kernel[radius + offset]  # symmetric kernel
-        if offset >= n:
-            if not circular:
-                out += 2.0 * weight * outside
-            continue
-        if circular:
-            out += weight * np.roll(moved, offset, axis=0)
-            out += weight * np.roll(moved, -offset, axis=0)
-        else:
-            out[offset:] += weight * moved[:-offset]
-            out[:offset] += weight * outside
-            out[:-offset] += weight * moved[offset:]
-            out[n - offset :] += weight * outside
-    return np.ascontiguousarray(np.moveaxis(out, 0, axis))
+    lag = np.arange(n)[:, None] - np.arange(n)[None, :]
+    if circular:
+        lag = (lag + n // 2) % n - n // 2  # the shortest signed lag around the circle
+    matrix = np.zeros((n, n), dtype=np.float64)
+    if circular and 2 * radius + 1 > n:  # taps that wrap more than once: sum them per lag
+        for k in range(-radius, radius + 1):
+            matrix[(np.arange(n) + k) % n, np.arange(n)] += kernel[radius + k]
+        return matrix.astype(np.float32)
+    band = np.abs(lag) <= radius
+    matrix[band] = kernel[radius + lag[band]]
+    return matrix.astype(np.float32)
+
+
+def convolve_axis(
+    values: np.ndarray,
+    kernel: np.ndarray,
+    axis: int,
+    *,
+    circular: bool,
+    outside: float = 0.0,
+    out: np.ndarray | None = None,
+) -> np.ndarray:
+    """Convolve ``values : (NT, NX, NY) float32`` with a symmetric ``kernel`` along ``axis``.
+
+    Circular along that axis, or with the constant ``outside`` beyond its ends. One matrix
+    product with the banded :func:`convolution_matrix` (BLAS: about 1 ms per axis of the
+    million-cell cube, whatever the kernel's width). ``out`` must not be ``values``.
+    """
+    n = values.shape[axis]
+    matrix = convolution_matrix(n, kernel, circular)
+    out = np.empty_like(values) if out is None else out
+    if axis == 0:
+        np.matmul(matrix, values.reshape(n, -1), out=out.reshape(n, -1))
+    elif axis == values.ndim - 1:
+        np.matmul(values.reshape(-1, n), matrix.T, out=out.reshape(-1, n))
+    else:
+        moved_out = np.moveaxis(out, axis, -2)
+        np.matmul(matrix, np.moveaxis(values, axis, -2), out=moved_out)
+    if outside and not circular:
+        missing = (1.0 - matrix.sum(axis=1, dtype=np.float64)) * outside
+        shape = [1] * values.ndim
+        shape[axis] = n
+        out += missing.astype(values.dtype).reshape(shape)
+    return out
