@@ -208,20 +208,30 @@ def bayes_robust_path() -> Path | None:
     return None
 
 
-def bayes_robust_params() -> Any | None:
-    """The robust Bayes settings of ``config/bayes_robust.yaml`` (``bayes_node: ros__parameters:``), or None."""
+def bayes_robust_params() -> tuple[Any, str] | tuple[None, None]:
+    """The robust Bayes settings and where they came from, or ``(None, None)``.
+
+    ``config/bayes_robust.yaml`` (``bayes_node: ros__parameters:``, node-only keys ignored)
+    when it exists, else the ``robust`` preset of :mod:`vizloc_bayes.grid` when it has one.
+    """
     import yaml
 
-    from vizloc_bayes.grid import BayesParams
+    from vizloc_bayes import grid
     from vizloc_msgs_py.params import params_from_dict
 
     path = bayes_robust_path()
-    if path is None:
-        return None
-    data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
-    values = (data.get("bayes_node") or {}).get("ros__parameters") or {}
-    names = {f.name for f in dataclasses.fields(BayesParams)}
-    return params_from_dict(BayesParams, {k: v for k, v in values.items() if k in names})
+    if path is not None:
+        data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+        values = (data.get("bayes_node") or {}).get("ros__parameters") or {}
+        names = {f.name for f in dataclasses.fields(grid.BayesParams)}
+        params = params_from_dict(grid.BayesParams, {k: v for k, v in values.items() if k in names})
+        return params, str(path.name)
+    presets = getattr(grid, "PRESETS", {})
+    if "robust" in presets:
+        return presets[
+            "robust"
+        ], 'vizloc_bayes.grid.preset("robust") (config/bayes_robust.yaml does not exist yet)'
+    return None, None
 
 
 def _conditions() -> list[Condition]:
@@ -308,7 +318,7 @@ def _conditions() -> list[Condition]:
                     **noisy10,
                 )
             )
-    robust_bayes = bayes_robust_params()
+    robust_bayes, _ = bayes_robust_params()
     if robust_bayes is not None:
         out += [
             b(
@@ -526,6 +536,11 @@ def run_conditions(
 # -- statistics and verdicts -------------------------------------------------------------
 
 
+def _median(values: np.ndarray) -> float:
+    """Median, NaN for no values."""
+    return float(np.median(values)) if len(values) else float("nan")
+
+
 @dataclass
 class Stats:
     """What the verdict rules read of one condition: per-run arrays ``(R,)``.
@@ -599,15 +614,15 @@ class Stats:
 
     @property
     def median_final_pos(self) -> float:
-        return float(np.median(self.final_pos))
+        return _median(self.final_pos)
 
     @property
     def median_final_head_deg(self) -> float:
-        return math.degrees(float(np.median(self.final_head)))
+        return math.degrees(_median(self.final_head))
 
     @property
     def median_ms(self) -> float:
-        return float(np.median(self.ms)) if len(self.ms) else float("nan")
+        return _median(self.ms)
 
     def metric(self, name: str, final: bool = False) -> float:
         """Median over runs of a metric's mean over the run (or its last value)."""
@@ -655,13 +670,12 @@ def _cm(metres: float) -> str:
 
 
 def range_verdict(values: np.ndarray, lo: float, hi: float) -> str:
-    """``holds`` if the median of ``values`` lies in ``[lo, hi]``, ``partly`` if only the
-    interquartile range overlaps it, else ``does not hold``."""
-    median = float(np.median(values))
-    q1, q3 = _quantile(values, 25), _quantile(values, 75)
-    if lo <= median <= hi:
+    """``holds`` if the median of ``values`` lies in ``[lo, hi]``, ``partly`` if at least a
+    quarter of the values do, else ``does not hold``."""
+    values = np.asarray(values, float)
+    if lo <= float(np.median(values)) <= hi:
         return HOLDS
-    if q1 <= hi and q3 >= lo:
+    if np.mean((values >= lo) & (values <= hi)) >= 0.25:
         return PARTLY
     return FAILS
 
@@ -703,7 +717,7 @@ def rule_bayes_iterations(s: dict[str, Stats]) -> Verdict:
     return Verdict(
         _iter_text(b),
         range_verdict(b.iterations, 2, 4),
-        "median iterations in [2, 4]; partly if only the IQR overlaps",
+        "median iterations in [2, 4]; partly if >= 25% of runs are",
     )
 
 
@@ -812,7 +826,7 @@ def rule_mcl_iterations(s: dict[str, Stats]) -> Verdict:
     return Verdict(
         _iter_text(m),
         range_verdict(m.iterations, 13, 16),
-        "median iterations in [13, 16]; partly if only the IQR overlaps",
+        "median iterations in [13, 16]; partly if >= 25% of runs are",
     )
 
 
@@ -1193,8 +1207,8 @@ def evaluate_claims(stats: dict[str, Stats], claims: Sequence[Claim] = CLAIMS) -
         missing = [c for c in claim.conditions if c not in stats]
         if missing:
             reason = "condition(s) not run: " + ", ".join(missing)
-            if any(c.startswith("bayes_robust") for c in missing) and bayes_robust_path() is None:
-                reason = "config/bayes_robust.yaml does not exist yet"
+            if any(c.startswith("bayes_robust") for c in missing) and bayes_robust_params()[0] is None:
+                reason = "no robust Bayes settings: config/bayes_robust.yaml does not exist yet"
             out.append((claim, Verdict("—", NOT_RUN, reason)))
         else:
             out.append((claim, claim.rule(stats)))
@@ -1448,8 +1462,11 @@ def write_report(
         "extra beacons at midpoints), `robocup:scale=F` (the field scaled).",
         "",
     ]
-    if bayes_robust_path() is None:
+    robust_source = bayes_robust_params()[1]
+    if robust_source is None:
         lines += ["Not run: the robust Bayes conditions (`config/bayes_robust.yaml` does not exist yet).", ""]
+    else:
+        lines += [f"Robust Bayes settings from {robust_source}.", ""]
     if figures:
         lines += ["## Figures", ""]
         for name, caption in figures:
