@@ -197,8 +197,11 @@ def _open_reader(path: str | Path) -> Reader:
         reader = Reader(path)
         reader.open()
     except Exception as error:  # rosbags raises several types for bad bags
-        raise BagError(f"{path}: cannot open bag: {_first_line(error)}") from None
+        raise BagError(f"{path}: cannot open bag: {_first_line(error)}{_RECOVER_HINT}") from None
     return reader
+
+
+_RECOVER_HINT = " (python -m vizloc_msgs_py.bagio recover BAG rebuilds what is readable)"
 
 
 def _first_line(error: BaseException) -> str:
@@ -239,7 +242,9 @@ def read_raw(path: str | Path, topics: Iterable[str] | None = None) -> Iterator[
         except BagError:
             raise
         except Exception as error:
-            raise BagError(f"{path}: bag is truncated or corrupted: {_first_line(error)}") from None
+            raise BagError(
+                f"{path}: bag is truncated or corrupted: {_first_line(error)}{_RECOVER_HINT}"
+            ) from None
     finally:
         reader.close()
 

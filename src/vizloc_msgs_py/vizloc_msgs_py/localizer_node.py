@@ -19,6 +19,9 @@ in :mod:`vizloc_msgs_py.offline`, see :func:`guard_image` and :func:`is_odom_jum
   (set to 0) and the rest of the image is used; an unknown colour can correspond to no
   beacon of the map, and eq. 4 would otherwise charge it the full penalty against
   every pose, biasing the belief toward poses that see many beacons;
+- ``/odom`` in another frame than its first message's (two odometry sources mixed):
+  dropped, as the increment between poses of two frames means nothing; ``/initialpose``
+  in a frame other than ``map`` (or empty): dropped;
 - an odometry translation between two images longer than ``max_odom_jump`` metres
   (odometry reset, wheel slip, a teleported robot): treated as a kidnap, the filter is
   reset (position unknown) and the image is observed without motion.
@@ -127,6 +130,7 @@ class LocalizerNode(Node):
         self._odom_poses: list[np.ndarray] = []
         self._pending: list[tuple[int, np.ndarray, float]] = []
         self._last_odom: np.ndarray | None = None
+        self._odom_frame: str | None = None
         self._last_stamp: int | None = None
         self._warned: set[str] = set()
         self.steps = 0
@@ -159,6 +163,13 @@ class LocalizerNode(Node):
             pose = conversions.odometry_to_pose(msg)
         except VizlocError as error:
             self._warn("odom", f"bad /odom message: {error}")
+            return
+        if self._odom_frame is None:
+            self._odom_frame = msg.header.frame_id
+        elif msg.header.frame_id != self._odom_frame:
+            self._warn(
+                "odom_frame", f"/odom in frame {msg.header.frame_id!r}, earlier ones in {self._odom_frame!r}"
+            )
             return
         self._warned.discard("odom")
         stamp = conversions.stamp_to_ns(msg.header.stamp)

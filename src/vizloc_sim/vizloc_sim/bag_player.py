@@ -129,6 +129,10 @@ def main(argv: list[str] | None = None) -> int:
             wanted.discard(topics.CLOCK)
         classes = {topic: message_class(available[topic]) for topic in sorted(wanted)}
         messages = list(read_raw(args.bag, wanted))
+        if not messages:
+            raise VizlocError(
+                f"{args.bag}: holds no messages to play (topics: {', '.join(sorted(wanted)) or 'none'})"
+            )
         latched = latched_topics(args.bag)
     except VizlocError as error:
         print(f"bag_player: error: {error}", file=sys.stderr)
