@@ -37,6 +37,7 @@ __all__ = [
     "ideal_image",
     "ideal_pixel",
     "ideal_pixels",
+    "ideal_pixels_by_beacon",
     "render_images",
     "wrap_angle",
 ]
@@ -44,7 +45,9 @@ __all__ = [
 #: Pixel value of the pixel representation for a beacon that is not in view.
 UNSEEN = -1
 
-_CHUNK = 1 << 16
+_CHUNK = 8192  # poses per chunk: the (B, chunk) float32 buffers stay in cache
+# Squared ranges (m^2) below this are recomputed exactly (float32 squares underflow near 1e-38).
+_TINY_R2 = 1e-20
 # Rounding guard: a bearing exactly on a pixel boundary lands in the pixel it starts.
 _EPS = 1e-9
 
@@ -109,16 +112,27 @@ def ideal_pixels(beacon_xy: np.ndarray, poses: np.ndarray, camera: Camera) -> np
 
     beacon_xy : (B, 2) float, metres
     poses : (P, 3) float, ``(x, y, theta)``
-    returns : (P, B) int16, the pixel of each beacon or -1 (unseen or hidden by a nearer beacon)
+    returns : (P, B) int16, the pixel of each beacon or -1 (unseen or hidden by a nearer beacon);
+        a transposed view of a beacon-major ``(B, P)`` array (see :func:`ideal_pixels_by_beacon`)
 
-    Poses are processed in chunks, so memory stays bounded for a million poses.
+    Equal, pair for pair, to :func:`ideal_pixel` with the occlusion of :func:`ideal_image`.
+    """
+    return ideal_pixels_by_beacon(beacon_xy, poses, camera).T
+
+
+def ideal_pixels_by_beacon(beacon_xy: np.ndarray, poses: np.ndarray, camera: Camera) -> np.ndarray:
+    """:func:`ideal_pixels` laid out beacon-major: ``(B, P) int16``, C-contiguous.
+
+    Each row (one beacon over all poses) is contiguous, which is what a per-beacon lookup
+    (eq. 4 tables) reads. Poses are processed in chunks that keep the float32 work
+    buffers in cache; memory stays bounded for a million poses.
     """
     beacon_xy = np.asarray(beacon_xy, dtype=np.float64).reshape(-1, 2)
     poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
-    out = np.empty((poses.shape[0], beacon_xy.shape[0]), dtype=np.int16)
+    out = np.empty((beacon_xy.shape[0], poses.shape[0]), dtype=np.int16)
     for start in range(0, poses.shape[0], _CHUNK):
         chunk = poses[start : start + _CHUNK]
-        out[start : start + chunk.shape[0]] = _ideal_pixels_chunk(beacon_xy, chunk, camera)
+        out[:, start : start + chunk.shape[0]] = _ideal_pixels_chunk(beacon_xy, chunk, camera)
     return out
 
 
@@ -162,62 +176,126 @@ def grid_pixels(
     return out.reshape(thetas.shape[0], xs.shape[0], ys.shape[0], n_beacons)
 
 
-def _ideal_pixels_chunk(beacon_xy: np.ndarray, poses: np.ndarray, camera: Camera) -> np.ndarray:
-    """Eq. 5 on the pose x beacon pairs that can be in view, then occlusion where pixels clash.
+def _exact_pairs(
+    beacon_xy: np.ndarray, poses: np.ndarray, cols: np.ndarray, rows: np.ndarray, camera: Camera
+) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 5 on pose ``rows`` x beacon ``cols`` pairs with the arithmetic of :func:`ideal_pixel`.
 
-    A cheap conservative test, one beacon at a time on float32 buffers (squared range,
-    and the offset's component along the heading against ``r cos(alpha/2)`` with a
-    margin), selects the candidate pairs; eq. 5 and the exact visibility test then run
-    on those only, in float64 and with the arithmetic of :func:`ideal_pixel`. Occlusion
-    is resolved only on the poses where two visible beacons share a pixel.
+    numpy's ``hypot``/``arctan2`` may differ from ``math``'s in the last bit; the pairs whose
+    range, view test or floor sits within ``1e-12`` of its threshold (where one bit could
+    matter) are recomputed by :func:`ideal_pixel` itself.
+
+    returns : (visible (K,) bool, pixel (K,) int16, meaningful where visible)
     """
-    n_poses, n_beacons = poses.shape[0], beacon_xy.shape[0]
-    half = camera.alpha / 2.0
-    x = poses[:, 0].astype(np.float32)
-    y = poses[:, 1].astype(np.float32)
-    theta32 = poses[:, 2].astype(np.float32)
-    cos_t, sin_t = np.cos(theta32), np.sin(theta32)
-    reach = np.float32((camera.L * (1.0 + 1e-4)) ** 2)
-    cos_half = np.float32(math.cos(min(half + 1e-3, math.pi)))
-    dx, dy, r2, forward, tmp = (np.empty(n_poses, dtype=np.float32) for _ in range(5))
-    rows_of, cols_of = [], []
-    for b in range(n_beacons):
-        np.subtract(np.float32(beacon_xy[b, 0]), x, out=dx)
-        np.subtract(np.float32(beacon_xy[b, 1]), y, out=dy)
-        np.multiply(dx, dx, out=r2)
-        np.multiply(dy, dy, out=tmp)
-        r2 += tmp
-        np.multiply(cos_t, dx, out=forward)  # |offset| cos(beta - theta)
-        np.multiply(sin_t, dy, out=tmp)
-        forward += tmp
-        np.sqrt(r2, out=tmp)
-        tmp *= cos_half
-        tmp -= np.float32(1e-5)
-        found = np.flatnonzero((r2 < reach) & (forward >= tmp))
-        rows_of.append(found)
-        cols_of.append(np.full(found.size, b, dtype=np.intp))
-    rows, cols = np.concatenate(rows_of), np.concatenate(cols_of)
-
     cdx = beacon_xy[cols, 0] - poses[rows, 0]
     cdy = beacon_xy[cols, 1] - poses[rows, 1]
     r = np.hypot(cdx, cdy)
+    half = camera.alpha / 2.0
     delta = wrap_angle(np.arctan2(cdy, cdx) - poses[rows, 2])
     visible = (r > 0.0) & (r < camera.L) & (np.abs(delta) <= half)
-    pixel = np.floor(camera.width * (half - delta[visible]) / camera.alpha + _EPS)
-    out = np.full((n_poses, n_beacons), UNSEEN, dtype=np.int16)
-    seen_rows = rows[visible]
-    out[seen_rows, cols[visible]] = np.clip(pixel, 0, camera.width - 1).astype(np.int16)
+    value = camera.width * (half - delta) / camera.alpha + _EPS
+    pixel = np.floor(value)
+    fragile = np.abs(r - camera.L) <= 1e-12 * camera.L
+    fragile |= np.abs(np.abs(delta) - half) <= 1e-12
+    fragile |= np.abs(value - np.rint(value)) <= 1e-12 * camera.width
+    pixel = np.clip(np.where(visible, pixel, 0.0), 0, camera.width - 1).astype(np.int16)
+    for k in np.flatnonzero(fragile):
+        b, i = cols[k], rows[k]
+        exact = ideal_pixel((beacon_xy[b, 0], beacon_xy[b, 1]), tuple(poses[i]), camera)
+        visible[k] = exact != UNSEEN
+        pixel[k] = max(exact, 0)
+    return visible, pixel
 
-    several = np.flatnonzero(np.bincount(seen_rows, minlength=n_poses) >= 2)
-    if several.size:
-        block = out[several]
-        unique_unseen = -2 - np.arange(n_beacons, dtype=np.int16)  # never equal to a pixel or each other
-        keys = np.sort(np.where(block != UNSEEN, block, unique_unseen[None, :]), axis=1)
-        clash = several[(keys[:, 1:] == keys[:, :-1]).any(axis=1)]
-        if clash.size:
-            offset = beacon_xy[None, :, :] - poses[clash, None, :2]
-            r_clash = np.where(out[clash] != UNSEEN, np.hypot(offset[..., 0], offset[..., 1]), np.inf)
-            out[clash] = _hide_farther(out[clash], r_clash)
+
+def _ideal_pixels_chunk(beacon_xy: np.ndarray, poses: np.ndarray, camera: Camera) -> np.ndarray:
+    """Eq. 5 with occlusion for one chunk of poses, ``(B, n) int16``.
+
+    A fast path in float32, then the exact float64 form where the fast one could differ:
+
+    1. dense over all ``(B, n)`` pairs: the bearing ``beta = atan2(dy, dx)``,
+       ``x = beta - theta`` (in ``(-2 pi, 2 pi)`` for a wrapped heading) and
+       ``|wrap(x)| = min(|x|, 2 pi - |x|)``; the candidates are the pairs within the
+       half-cone plus a margin;
+    2. on the candidates: the squared range and the real-valued pixel
+       ``v = W (alpha/2 - wrap(x)) / alpha``. Where ``v`` lies within ``band`` pixels of an
+       integer (a pixel boundary, or the edges 0 and ``W`` of the view), the squared range
+       within ``band_r2`` of ``L^2``, or the beacon (almost) at the pose, the pair is recomputed in
+       float64 exactly as :func:`ideal_pixel` does. ``band`` and ``band_r2`` are a few
+       times the worst float32 error, so on every other pair the floor, the view test and
+       the range test agree with the exact form: the result is identical;
+    3. occlusion (the nearer beacon wins a shared pixel) only on the poses where two
+       visible beacons share a pixel, with exact float64 ranges.
+    """
+    n_poses, n_beacons = poses.shape[0], beacon_xy.shape[0]
+    width, alpha, L = camera.width, camera.alpha, camera.L
+    half = alpha / 2.0
+    theta = poses[:, 2].astype(np.float32)
+    pi32 = np.float32(math.pi)
+    if not (float(theta.max(initial=0.0)) <= pi32 and float(theta.min(initial=0.0)) >= -pi32):
+        theta = np.asarray(wrap_angle(poses[:, 2])).astype(np.float32)  # also catches NaN
+    # The offsets are taken in float64 and only then rounded, so the float32 bearing is
+    # within a few ulps whatever the range; the worst errors (bearing, the difference with
+    # the heading, the pixel value) set the border bands.
+    eps_angle = 1e-5
+    band = 4.0 * (eps_angle * width / alpha + width * 2.0**-21)
+    band_r2 = L * L * 2.0**-18
+
+    dx = (beacon_xy[:, 0:1] - poses[:, 0]).astype(np.float32)  # (B, n)
+    dy = (beacon_xy[:, 1:2] - poses[:, 1]).astype(np.float32)
+    off = np.arctan2(dy, dx)
+    at_robot = off == 0.0  # includes atan2(0, 0) of a beacon at the pose: never skip those
+    off -= theta  # beta - theta
+    mag = np.abs(off)
+    np.minimum(mag, np.float32(2.0 * math.pi) - mag, out=mag)  # |wrap(beta - theta)|
+    cand = mag < np.float32(half + band * alpha / width)
+    cand |= at_robot
+    flat = np.flatnonzero(cand)
+    dxc = dx.reshape(-1)[flat]
+    dyc = dy.reshape(-1)[flat]
+    r2c = dxc * dxc
+    r2c += dyc * dyc
+    xc = off.reshape(-1)[flat]
+    xc[xc > pi32] -= np.float32(2.0 * math.pi)
+    xc[xc <= -pi32] += np.float32(2.0 * math.pi)
+    vc = np.float32(half) - xc
+    vc *= np.float32(width / alpha)
+    near_int = np.floor(vc + np.float32(0.5))
+    near_int -= vc
+    border = np.abs(near_int, out=near_int) < np.float32(band)
+    border |= np.abs(r2c - np.float32(L * L)) < np.float32(band_r2)
+    border |= r2c < np.float32(_TINY_R2)  # float32 underflow
+    sure = ~border
+    sure &= vc > 0.0
+    sure &= vc < np.float32(width)
+    sure &= r2c < np.float32(L * L)
+
+    out = np.full((n_beacons, n_poses), UNSEEN, dtype=np.int16)
+    flat_out = out.reshape(-1)
+    seen = flat[sure]
+    flat_out[seen] = vc[sure].astype(np.int16)  # v > 0: truncation is the floor
+    redo = flat[border]
+    if redo.size:
+        cols, rows = np.divmod(redo, n_poses)
+        visible, pixel = _exact_pairs(beacon_xy, poses, cols, rows, camera)
+        flat_out[redo] = np.where(visible, pixel, np.int16(UNSEEN))
+        seen = np.concatenate([seen, redo[visible]])
+    if seen.size < 2:
+        return out
+    # Clashes: two visible beacons of one pose on one pixel; key = pose * W + pixel.
+    seen32 = seen.astype(np.int32)  # B * n < 2^31: n is at most _CHUNK
+    keys = seen32 // n_poses  # beacon; integer division by a scalar is fast, % is not
+    keys *= -n_poses
+    keys += seen32  # pose
+    keys *= width
+    keys += flat_out[seen]
+    keys.sort()
+    dup = keys[1:][keys[1:] == keys[:-1]]
+    if dup.size:
+        clash = np.unique(dup // width)
+        block = np.ascontiguousarray(out[:, clash].T)  # (C, B)
+        offset = beacon_xy[None, :, :] - poses[clash, None, :2]
+        r_clash = np.where(block != UNSEEN, np.hypot(offset[..., 0], offset[..., 1]), np.inf)
+        out[:, clash] = _hide_farther(block, r_clash).T
     return out
 
 
