@@ -55,7 +55,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from vizloc_mcl.resampling import SCHEMES, resample_indices
-from vizloc_msgs_py.camera import Camera, ideal_pixels, wrap_angle
+from vizloc_msgs_py.camera import Camera, ideal_pixels_by_beacon, wrap_angle
 from vizloc_msgs_py.distance import distances_to_image
 from vizloc_msgs_py.errors import ParameterError
 from vizloc_msgs_py.map_model import FieldMap
@@ -76,6 +76,17 @@ __all__ = [
 ]
 
 _HEADING_BINS = 16
+_TWO_PI = 2.0 * math.pi
+
+
+def _wrap_near(theta: np.ndarray) -> np.ndarray:
+    """:func:`wrap_angle` in place for angles within one turn of ``(-pi, pi]`` (``(N,)``, the
+    heading plus a step's rotation), by adding or subtracting 2 pi; any other input the general way."""
+    if theta.size and not (-3.0 * math.pi < float(theta.min()) and float(theta.max()) <= 3.0 * math.pi):
+        return np.asarray(wrap_angle(theta))
+    theta[theta > math.pi] -= _TWO_PI
+    theta[theta <= -math.pi] += _TWO_PI
+    return theta
 
 
 @dataclass(frozen=True)
@@ -315,7 +326,7 @@ class Condensation:
     def estimate(self) -> PoseEstimate:
         """Weighted mean and covariance of the main cluster (see the module docstring)."""
         mask = self._main_cluster()
-        pose, cov = weighted_pose_stats(self.samples[mask], self.weights[mask])
+        pose, cov = weighted_pose_stats(self.samples[mask], self.weights[mask])  # boolean: copies
         return PoseEstimate(pose=pose, cov=cov)
 
     def particles(self, max_count: int) -> np.ndarray:
@@ -330,7 +341,8 @@ class Condensation:
     def metrics(self) -> dict[str, float]:
         """Per-step metrics (paper Fig. 4 and 5); see the module docstring."""
         w = self.weights
-        x, y, c = self.samples[:, 0], self.samples[:, 1], np.cos(self.samples[:, 2])
+        x, y = self.samples[:, 0], self.samples[:, 1]
+        c = np.cos(self.samples[:, 2].astype(np.float32)).astype(np.float64)  # a metric: float32 is plenty
 
         def std(v: np.ndarray) -> float:
             m = float(w @ v)
@@ -351,7 +363,12 @@ class Condensation:
     # -- the three phases ------------------------------------------------------------------
 
     def predict(self, increment: np.ndarray) -> None:
-        """Move every sample by ``increment = (forward, lateral, rotation)`` in its own frame, plus noise."""
+        """Move every sample by ``increment = (forward, lateral, rotation)`` in its own frame, plus noise.
+
+        With noise the heading's cos/sin are taken in float32 (a relative error of 1e-7 of a
+        motion that is blurred by a deviation of at least ``min_sigma_xy``); without noise the
+        motion is exact (float64).
+        """
         p = self.params
         forward, lateral, rotation = (float(v) for v in np.asarray(increment, dtype=np.float64).reshape(3))
         sigma_xy = max(p.random_movement * math.hypot(forward, lateral), p.min_sigma_xy)
@@ -360,22 +377,27 @@ class Condensation:
         self._version += 1  # moved in place
         n = s.shape[0]
         theta = s[:, 2]
-        c, si = np.cos(theta), np.sin(theta)
         if sigma_xy > 0.0 or sigma_theta > 0.0:
-            noise = self.rng.standard_normal((n, 3))
-            df = noise[:, 0]
+            theta32 = theta.astype(np.float32)
+            c, si = np.cos(theta32), np.sin(theta32)
+            noise = self.rng.standard_normal((3, n))
+            df, dl, dr = noise
             df *= sigma_xy
             df += forward
-            dl = noise[:, 1]
             dl *= sigma_xy
             dl += lateral
-            dr = noise[:, 2]
             dr *= sigma_theta
             dr += rotation
-            s[:, 0] += c * df - si * dl
-            s[:, 1] += si * df + c * dl
-            s[:, 2] = wrap_angle(theta + dr)
+            move = c * df
+            move -= si * dl
+            s[:, 0] += move
+            np.multiply(si, df, out=move)
+            move += c * dl
+            s[:, 1] += move
+            dr += theta
+            s[:, 2] = _wrap_near(dr)
         else:
+            c, si = np.cos(theta), np.sin(theta)
             s[:, 0] += c * forward - si * lateral
             s[:, 1] += si * forward + c * lateral
             s[:, 2] = wrap_angle(theta + rotation)
@@ -383,7 +405,9 @@ class Condensation:
 
     def likelihood(self, image: np.ndarray) -> np.ndarray:
         """Unclamped ``p(phi_i | v) = exp(-d_i^2 / sensor_scale)`` of every sample, ``(N,) float64``."""
-        pixels = ideal_pixels(self._beacon_xy, self.samples, self.camera)
+        # Beacon-major pixels, passed as the (N, B) transposed view: each beacon's column is
+        # contiguous for the per-beacon lookups of eq. 4.
+        pixels = ideal_pixels_by_beacon(self._beacon_xy, self.samples, self.camera).T
         d = distances_to_image(pixels, self._colour_ids, image, width=self.camera.width).astype(np.float64)
         d *= d
         d *= -1.0 / self.params.sensor_scale
@@ -424,7 +448,7 @@ class Condensation:
             parents = candidates[: n_out - n_random]
         else:
             parents = resample_indices(p.resampling, self.weights, n_out - n_random, self.rng)
-        new = self.samples[parents]
+        new = np.take(self.samples, parents, axis=0)
         if n_random:
             new = np.concatenate([new, self._uniform(n_random)])
         self.samples = new
@@ -502,38 +526,50 @@ class Condensation:
     def _find_main_cluster(self) -> np.ndarray:
         p = self.params
         s, w = self.samples, self.weights
+        x, y = s[:, 0], s[:, 1]
         cell = p.cluster_cell
         nx = max(1, math.ceil(self.field.width / cell))
         ny = max(1, math.ceil(self.field.height / cell))
-        ix = np.clip((s[:, 0] / cell).astype(np.int64), 0, nx - 1)
-        iy = np.clip((s[:, 1] / cell).astype(np.int64), 0, ny - 1)
-        mass = np.bincount(ix * ny + iy, weights=w, minlength=nx * ny).reshape(nx, ny)
+        ix = (x * (1.0 / cell)).astype(np.int64)
+        np.clip(ix, 0, nx - 1, out=ix)
+        iy = (y * (1.0 / cell)).astype(np.int64)
+        np.clip(iy, 0, ny - 1, out=iy)
+        ix *= ny
+        ix += iy
+        mass = np.bincount(ix, weights=w, minlength=nx * ny).reshape(nx, ny)
         padded = np.pad(mass, 1)
         smooth = sum(padded[i : i + nx, j : j + ny] for i in range(3) for j in range(3))
         mx, my = np.unravel_index(int(np.argmax(smooth)), smooth.shape)
         cx, cy = (mx + 0.5) * cell, (my + 0.5) * cell
+        radius2 = p.cluster_radius**2
         near = np.ones(s.shape[0], dtype=bool)
         for _ in range(2):  # mean shift towards the cluster's centre of mass
-            candidate = np.hypot(s[:, 0] - cx, s[:, 1] - cy) <= p.cluster_radius
+            ddx = x - cx
+            ddx *= ddx
+            ddy = y - cy
+            ddy *= ddy
+            ddx += ddy
+            candidate = ddx <= radius2
             wn = w[candidate]
-            if wn.sum() <= 0.0:
+            total = float(wn.sum())
+            if total <= 0.0:
                 break
             near = candidate
-            cx = float(wn @ s[candidate, 0] / wn.sum())
-            cy = float(wn @ s[candidate, 1] / wn.sum())
+            cx = float(wn @ x[candidate]) / total
+            cy = float(wn @ y[candidate]) / total
         # Heading mode among the near samples (circular histogram, smoothed over 3 bins).
         theta = s[near, 2]
-        bins = np.clip(
-            ((theta + math.pi) / (2 * math.pi) * _HEADING_BINS).astype(np.int64), 0, _HEADING_BINS - 1
-        )
-        hist = np.bincount(bins, weights=w[near], minlength=_HEADING_BINS)
+        w_near = w[near]
+        bins = ((theta + math.pi) * (_HEADING_BINS / _TWO_PI)).astype(np.int64)
+        np.clip(bins, 0, _HEADING_BINS - 1, out=bins)
+        hist = np.bincount(bins, weights=w_near, minlength=_HEADING_BINS)
         smooth_h = hist + np.roll(hist, 1) + np.roll(hist, -1)
-        mode = -math.pi + (int(np.argmax(smooth_h)) + 0.5) * 2 * math.pi / _HEADING_BINS
-        centre = circular_mean(
-            theta, w[near] * (np.abs(wrap_angle(theta - mode)) <= p.cluster_heading_window)
-        )
+        mode = -math.pi + (int(np.argmax(smooth_h)) + 0.5) * _TWO_PI / _HEADING_BINS
+        window = np.abs(_wrap_near(theta - mode)) <= p.cluster_heading_window
+        centre = circular_mean(theta[window], w_near[window])
+        inside = np.abs(_wrap_near(theta - centre)) <= p.cluster_heading_window
         mask = near.copy()
-        mask[near] = np.abs(wrap_angle(theta - centre)) <= p.cluster_heading_window
-        if w[mask].sum() <= 0.0:
+        mask[near] = inside
+        if float(w_near @ inside) <= 0.0:
             return near
         return mask
