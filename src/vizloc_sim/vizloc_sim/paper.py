@@ -368,6 +368,7 @@ class RunResult:
     pos_err, head_err, compute_ms : (T,) metres, radians, milliseconds per image
     metrics : name -> (T,) the core's per-step metrics
     start : the index the iterations count from (the kidnap step, else 0)
+    first_within : images until the estimate is first within 10 cm and 10 degrees (may leave again)
     final_dcos : ``|cos theta_est - cos theta|`` at the last image
     startup_s : seconds to build the core (NaN when a cached core was reused)
     """
@@ -375,6 +376,7 @@ class RunResult:
     condition: str
     seed: int
     iterations: int | None
+    first_within: int | None
     pos_err: np.ndarray
     head_err: np.ndarray
     compute_ms: np.ndarray
@@ -402,6 +404,14 @@ def _bayes_core(condition: Condition, field_map: FieldMap, camera: Camera) -> tu
     elapsed = time.perf_counter() - started
     _CORE_CACHE[key] = core
     return core, elapsed
+
+
+def _first_within(pos_err: np.ndarray, head_err: np.ndarray) -> int | None:
+    """1-based image at which both errors are first within the tolerances, None if never."""
+    from vizloc_sim.evaluation import HEADING_TOLERANCE, POSITION_TOLERANCE
+
+    inside = np.flatnonzero((pos_err <= POSITION_TOLERANCE) & (head_err <= HEADING_TOLERANCE))
+    return int(inside[0]) + 1 if inside.size else None
 
 
 def run_one(condition: Condition, seed: int, steps: int | None = None) -> RunResult:
@@ -438,6 +448,7 @@ def run_one(condition: Condition, seed: int, steps: int | None = None) -> RunRes
         condition=condition.name,
         seed=int(seed),
         iterations=iterations_to_localize(pos_err[start:], head_err[start:]),
+        first_within=_first_within(pos_err[start:], head_err[start:]),
         pos_err=pos_err,
         head_err=head_err,
         compute_ms=np.asarray(result.compute_ms, dtype=np.float64),
@@ -546,6 +557,7 @@ class Stats:
     """What the verdict rules read of one condition: per-run arrays ``(R,)``.
 
     iterations : iterations to localize, ``inf`` for a run never localized
+    first_within : images until first within the tolerances, ``inf`` if never
     final_pos, final_head : metres, radians at the last image
     final_dcos : ``|cos theta_est - cos theta|`` at the last image
     ms : median milliseconds per image of each run
@@ -565,6 +577,7 @@ class Stats:
     curves: dict[str, np.ndarray] = field(default_factory=dict)
     startup_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
     start: int = 0
+    first_within: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @classmethod
     def from_runs(cls, runs: Sequence[RunResult]) -> Stats:
@@ -589,6 +602,9 @@ class Stats:
             curves=curves,
             startup_s=startup[np.isfinite(startup)],
             start=runs[0].start,
+            first_within=np.array(
+                [np.inf if r.first_within is None else r.first_within for r in runs], float
+            ),
         )
 
     @property
@@ -823,8 +839,13 @@ def rule_bayes_growth(s: dict[str, Stats]) -> Verdict:
 
 def rule_mcl_iterations(s: dict[str, Stats]) -> Verdict:
     m = s["mcl_base"]
+    first = (
+        f"; first within 10 cm / 10° at image {_iters(_median(m.first_within))} (median)"
+        if len(m.first_within)
+        else ""
+    )
     return Verdict(
-        _iter_text(m),
+        _iter_text(m) + first,
         range_verdict(m.iterations, 13, 16),
         "median iterations in [13, 16]; partly if >= 25% of runs are",
     )
@@ -1246,8 +1267,10 @@ def _figures(out: Path, stats: dict[str, Stats]) -> list[tuple[str, str]]:
         for n in present:
             curves = stats[n].curves
             it = np.arange(1, curves["pos_err"].shape[1] + 1)
-            axes[0].plot(it, 100 * _median_curve(curves["pos_err"]), label=table[n].label)
-            axes[1].plot(it, np.degrees(_median_curve(curves["head_err"])), label=table[n].label)
+            axes[0].plot(it, np.maximum(100 * _median_curve(curves["pos_err"]), 0.1), label=table[n].label)
+            axes[1].plot(
+                it, np.maximum(np.degrees(_median_curve(curves["head_err"])), 0.1), label=table[n].label
+            )
             if kidnap:
                 for ax in axes:
                     ax.axvline(stats[n].start + 1, color="0.6", ls=":", lw=1)
@@ -1255,7 +1278,7 @@ def _figures(out: Path, stats: dict[str, Stats]) -> list[tuple[str, str]]:
         axes[1].set_ylabel("heading error, degrees (median)")
         for ax in axes:
             ax.set_xlabel("iteration (image)")
-            ax.set_yscale("symlog", linthresh=10)
+            ax.set_yscale("log")
             ax.grid(alpha=0.3)
         axes[0].axhline(10, color="k", lw=0.8, ls="--")
         axes[1].axhline(10, color="k", lw=0.8, ls="--")
@@ -1396,15 +1419,16 @@ def _condition_rows(stats: dict[str, Stats]) -> list[str]:
     table = conditions_by_name()
     rows = [
         "| condition | method, settings | map, scenario, noise | runs | localized | iterations median (IQR) "
-        "| final error median / p90 | final heading median | ms / image |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| first within (median) | final error median / p90 | final heading median | ms / image |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, s in stats.items():
         c = table[name]
         lo, hi = s.iqr()
         rows.append(
             f"| `{name}` | {c.label} | {c.describe()} | {s.runs} | {s.localized} | "
-            f"{_iters(s.median_iterations)} ({_iters(lo)}-{_iters(hi)}) | {_cm(s.median_final_pos)} / "
+            f"{_iters(s.median_iterations)} ({_iters(lo)}-{_iters(hi)}) | {_iters(_median(s.first_within))} | "
+            f"{_cm(s.median_final_pos)} / "
             f"{_cm(float(np.percentile(s.final_pos, 90)))} | {s.median_final_head_deg:.1f}° | {s.median_ms:.2f} |"
         )
     return rows
@@ -1436,8 +1460,9 @@ def write_report(
         f"{info['load']:.2f} at the start. Every number except the times is deterministic for the same seeds. "
         "A run is *localized* when its estimate stays within 10 cm and 10° of the truth from some image on to "
         "the end; its *iterations* count images up to that one (the first image is 1; for a kidnap, counted "
-        "from the kidnap). Medians are over runs, a run never localized counting as infinitely many "
-        'iterations ("never"). Times are wall-clock milliseconds of `core.step` on this machine '
+        "from the kidnap); *first within* is the first image inside both tolerances (the estimate may leave "
+        "them again). Medians are over runs, a run never localized counting as infinitely many "
+        'iterations ("never"); IQRs are nearest-rank. Times are wall-clock milliseconds of `core.step` on this machine '
         "(2 cores shared with other jobs), so only their ratios compare with the paper's Pentium-III seconds.",
         "",
         f"**{counts[HOLDS]} hold, {counts[PARTLY]} partly, {counts[FAILS]} do not hold, {counts[NOT_RUN]} not run.**",
@@ -1467,6 +1492,13 @@ def write_report(
         lines += ["Not run: the robust Bayes conditions (`config/bayes_robust.yaml` does not exist yet).", ""]
     else:
         lines += [f"Robust Bayes settings from {robust_source}.", ""]
+    lines += [
+        'Not regenerated: "the localization improvement after a new observation depends more on the '
+        'discriminative power of the last image than on the previous history of the cells" (Bayes) and "more '
+        "beacons or more samples don't always help\" (MCL; the sweeps show it qualitatively): the paper "
+        "gives no measure to reproduce.",
+        "",
+    ]
     if figures:
         lines += ["## Figures", ""]
         for name, caption in figures:
@@ -1484,6 +1516,7 @@ def write_report(
                 "runs": s.runs,
                 "localized": s.localized,
                 "iterations": [None if not math.isfinite(i) else int(i) for i in s.iterations],
+                "first_within": [None if not math.isfinite(i) else int(i) for i in s.first_within],
                 "final_pos_m": [round(float(v), 6) for v in s.final_pos],
                 "final_heading_deg": [round(math.degrees(float(v)), 4) for v in s.final_head],
                 "final_dcos": [round(float(v), 6) for v in s.final_dcos],
