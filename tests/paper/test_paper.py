@@ -27,19 +27,35 @@ def synthetic(iterations, final_pos=None, **kw) -> Stats:
 def test_reduced_run_writes_the_claims_table(tmp_path, capsys):
     out = tmp_path / "paper"
     status = paper.main(
-        ["--out", str(out), "--seeds", "2", "--only", "mcl_base", "--steps", "6", "--workers", "1", "--quiet"]
+        [
+            "--out",
+            str(out),
+            "--seeds",
+            "2",
+            "--only",
+            "mcl_ideal",
+            "--steps",
+            "6",
+            "--workers",
+            "1",
+            "--quiet",
+        ]
     )
     assert status == 0
     text = (out / "report.md").read_text(encoding="utf-8")
     assert "| claim | paper's figure | measured | verdict |" in text
-    row = next(line for line in text.splitlines() if line.startswith("| MCL needs 13-16 iterations"))
+    row = next(
+        line
+        for line in text.splitlines()
+        if line.startswith("| MCL needs 13-16 iterations to locate the robot (no noise)")
+    )
     assert any(f"**{v}**" in row for v in (HOLDS, PARTLY, FAILS))
     assert "/2 localized" in row
     # every other claim needs a condition that was not run
     assert text.count(f"**{NOT_RUN}**") == len(paper.CLAIMS) - 1
     results = json.loads((out / "results.json").read_text(encoding="utf-8"))
-    assert results["conditions"]["mcl_base"]["runs"] == 2
-    assert len(results["conditions"]["mcl_base"]["final_pos_m"]) == 2
+    assert results["conditions"]["mcl_ideal"]["runs"] == 2
+    assert len(results["conditions"]["mcl_ideal"]["final_pos_m"]) == 2
     assert (out / "mcl_errors.png").stat().st_size > 1000
     assert "mcl_iterations" in capsys.readouterr().out
 
@@ -125,11 +141,23 @@ def test_minimum_sufficient_and_growth():
 
 
 def test_iteration_rules():
-    assert paper.rule_bayes_iterations({"bayes_base": synthetic([2, 3, 3, 4])}).verdict == HOLDS
-    assert paper.rule_bayes_iterations({"bayes_base": synthetic([None, None, 9])}).verdict == FAILS
-    assert paper.rule_mcl_iterations({"mcl_base": synthetic([13, 14, 15, 20])}).verdict == HOLDS
-    verdict = paper.rule_mcl_iterations({"mcl_base": synthetic([5, 6, None])})
-    assert verdict.verdict == FAILS and "1/3" not in verdict.measured and "2/3 localized" in verdict.measured
+    assert paper.rule_bayes_iterations({"bayes_ideal": synthetic([2, 3, 3, 4])}).verdict == HOLDS
+    assert paper.rule_bayes_iterations({"bayes_ideal": synthetic([None, None, 9])}).verdict == FAILS
+    # never staying localized, but first within at 2-4 images: partly
+    first = synthetic([None, None, 9], first_within=np.array([2.0, 3.0, 9.0]))
+    assert paper.rule_bayes_iterations({"bayes_ideal": first}).verdict == PARTLY
+    assert paper.rule_mcl_iterations({"mcl_ideal": synthetic([13, 14, 15, 20])}).verdict == HOLDS
+    verdict = paper.rule_mcl_iterations({"mcl_ideal": synthetic([5, 6, None])})
+    assert verdict.verdict == FAILS and "2/3 localized" in verdict.measured
+    stats = {
+        "bayes_beacons_6": synthetic([None, 9, 12]),
+        "bayes_ideal": synthetic([3, 4, 5]),
+        "bayes_beacons_24": synthetic([2, 2, 3]),
+    }
+    assert paper.rule_more_beacons(stats).verdict == HOLDS
+    assert paper.rule_fewer_beacons(stats).verdict == HOLDS  # 2/3 vs 3/3
+    stats["bayes_beacons_24"] = synthetic([9, 9, 9])
+    assert paper.rule_more_beacons(stats).verdict == FAILS
 
 
 def test_accuracy_rules():
@@ -193,7 +221,7 @@ def test_kidnap_goal_and_comparison_rules():
 
 
 def test_missing_conditions_are_not_run():
-    verdicts = paper.evaluate_claims({"mcl_base": synthetic([14, 15])})
+    verdicts = paper.evaluate_claims({"mcl_ideal": synthetic([14, 15])})
     by_key = {claim.key: verdict for claim, verdict in verdicts}
     assert by_key["mcl_iterations"].verdict == HOLDS
-    assert by_key["bayes_iterations"].verdict == NOT_RUN and "bayes_base" in by_key["bayes_iterations"].rule
+    assert by_key["bayes_iterations"].verdict == NOT_RUN and "bayes_ideal" in by_key["bayes_iterations"].rule

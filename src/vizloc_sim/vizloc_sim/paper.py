@@ -37,6 +37,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import functools
+import itertools
 import json
 import math
 import os
@@ -166,6 +167,7 @@ class Condition:
 
     params : ``vizloc_bayes.grid.BayesParams`` or ``vizloc_mcl.condensation.McParams``
     max_seeds : run at most this many seeds (the timing-only conditions), None = all
+    noise_floors : keep the simulator's absolute motion-noise floors (False: exact motion)
     """
 
     name: str
@@ -179,11 +181,14 @@ class Condition:
     p_offset: float = 0.0
     p_mutation: float = 0.0
     max_seeds: int | None = None
+    noise_floors: bool = True
 
     def sim_params(self, camera: Camera) -> Any:
         from vizloc_sim.simulator import SimParams
 
+        floors = {} if self.noise_floors else {"noise_floor_trans": 0.0, "noise_floor_rot": 0.0}
         return SimParams(
+            **floors,
             motion_noise_trans=self.motion_noise,
             motion_noise_rot=self.motion_noise,
             camera=camera,
@@ -192,7 +197,9 @@ class Condition:
 
     def describe(self) -> str:
         """Map, scenario and noise in words."""
-        noise = f"{self.motion_noise:.0%} motion"
+        noise = (
+            f"{self.motion_noise:.0%} motion" if self.noise_floors or self.motion_noise else "no motion noise"
+        )
         if self.p_offset or self.p_mutation:
             noise += f", P_offset {self.p_offset:g}, P_mutation {self.p_mutation:g}"
         return f"{self.map_spec}, {self.scenario} x {self.steps}, {noise}"
@@ -243,12 +250,29 @@ def _conditions() -> list[Condition]:
     m = functools.partial(Condition, method="mcl", params=paper, steps=MCL_STEPS)
     hard = {"motion_noise": 0.30, **COMBINED_IMAGE}
     noisy10 = {"motion_noise": 0.10, **COMBINED_IMAGE}
+    exact = {"motion_noise": 0.0, "noise_floors": False}
     out = [
+        b(name="bayes_ideal", label="Bayes (paper), no noise", **exact),
         b(name="bayes_base", label="Bayes (paper), 10% motion noise"),
         b(name="bayes_combined", label="Bayes (paper), combined noise", **hard),
-        b(name="bayes_symmetric", label="Bayes (paper), symmetric colours", map_spec="robocup_symmetric"),
-        b(name="bayes_beacons_6", label="Bayes (paper), 6 beacons", map_spec="robocup_few"),
-        b(name="bayes_beacons_24", label="Bayes (paper), 24 beacons", map_spec="robocup:beacons=24"),
+        b(
+            name="bayes_symmetric",
+            label="Bayes (paper), symmetric colours, no noise",
+            map_spec="robocup_symmetric",
+            **exact,
+        ),
+        b(
+            name="bayes_beacons_6",
+            label="Bayes (paper), 6 beacons, no noise",
+            map_spec="robocup_few",
+            **exact,
+        ),
+        b(
+            name="bayes_beacons_24",
+            label="Bayes (paper), 24 beacons, no noise",
+            map_spec="robocup:beacons=24",
+            **exact,
+        ),
         b(
             name="bayes_size_1.5",
             label="Bayes (paper), 1.5x field (timing)",
@@ -264,6 +288,7 @@ def _conditions() -> list[Condition]:
             max_seeds=TIMING_SEEDS,
         ),
         b(name="bayes_kidnap", label="Bayes (paper), kidnap", scenario="kidnap", steps=KIDNAP_STEPS),
+        m(name="mcl_ideal", label="MCL (paper), no noise", **exact),
         m(name="mcl_base", label="MCL (paper), 10% motion noise"),
         m(name="mcl_noise10", label="MCL (paper), 10% motion + image noise", **noisy10),
         m(name="mcl_noise30", label="MCL (paper), combined noise (30%)", **hard),
@@ -617,6 +642,11 @@ class Stats:
         return float(np.mean(np.isfinite(self.iterations))) if self.runs else float("nan")
 
     @property
+    def ever_within(self) -> float:
+        """Fraction of runs whose estimate was within the tolerances at some image (NaN if unknown)."""
+        return float(np.mean(np.isfinite(self.first_within))) if len(self.first_within) else float("nan")
+
+    @property
     def localized(self) -> int:
         return int(np.isfinite(self.iterations).sum())
 
@@ -728,13 +758,34 @@ def _neighbours(values: Sequence[float], target: float) -> list[float]:
 # Each rule below: the docstring's first line is the rule as printed in the report.
 
 
-def rule_bayes_iterations(s: dict[str, Stats]) -> Verdict:
-    b = s["bayes_base"]
-    return Verdict(
-        _iter_text(b),
-        range_verdict(b.iterations, 2, 4),
-        "median iterations in [2, 4]; partly if >= 25% of runs are",
-    )
+def _iteration_verdict(r: Stats, lo: float, hi: float) -> str:
+    verdict = range_verdict(r.iterations, lo, hi)
+    if verdict == FAILS and len(r.first_within) and lo <= _median(r.first_within) <= hi:
+        return PARTLY
+    return verdict
+
+
+def _iteration_rule(name: str, lo: float, hi: float) -> Callable[[dict[str, Stats]], Verdict]:
+    """Iterations to localize of condition ``name`` against the paper's ``[lo, hi]``."""
+
+    def rule(s: dict[str, Stats]) -> Verdict:
+        r = s[name]
+        first = (
+            f"; first within at image {_iters(_median(r.first_within))} (median)"
+            if len(r.first_within)
+            else ""
+        )
+        return Verdict(
+            _iter_text(r) + first,
+            _iteration_verdict(r, lo, hi),
+            f"median iterations in [{lo:g}, {hi:g}]; partly if >= 25% of runs are, or the median first-within is",
+        )
+
+    return rule
+
+
+rule_bayes_iterations = _iteration_rule("bayes_ideal", 2, 4)
+rule_mcl_iterations = _iteration_rule("mcl_ideal", 13, 16)
 
 
 def rule_bayes_combined(s: dict[str, Stats]) -> Verdict:
@@ -750,20 +801,25 @@ def rule_bayes_combined(s: dict[str, Stats]) -> Verdict:
 
 
 def rule_symmetric_iterations(s: dict[str, Stats]) -> Verdict:
-    base, sym = s["bayes_base"], s["bayes_symmetric"]
+    base, sym = s["bayes_ideal"], s["bayes_symmetric"]
     a, b = base.median_iterations, sym.median_iterations
+    fa, fb = _median(base.first_within), _median(sym.first_within)
     same = math.isfinite(a) and math.isfinite(b) and abs(a - b) <= 1
-    verdict = HOLDS if same else PARTLY if abs(base.success - sym.success) <= 0.1 else FAILS
-    measured = f"robocup: {_iter_text(base)}; symmetric: {_iter_text(sym)}"
+    same_first = math.isfinite(fa) and math.isfinite(fb) and abs(fa - fb) <= 1
+    verdict = HOLDS if same else PARTLY if same_first else FAILS
+    measured = (
+        f"robocup: {_iter_text(base)}, first within {_iters(fa)}; symmetric: {_iter_text(sym)}, "
+        f"first within {_iters(fb)}"
+    )
     return Verdict(
         measured,
         verdict,
-        "median iterations differ by at most 1; partly if the localized fractions differ by <= 10 points",
+        "median iterations differ by at most 1; partly if the median first-within images do",
     )
 
 
 def rule_symmetric_likelihood(s: dict[str, Stats]) -> Verdict:
-    base, sym = s["bayes_base"], s["bayes_symmetric"]
+    base, sym = s["bayes_ideal"], s["bayes_symmetric"]
     tied = (base.metric("mode_cells"), sym.metric("mode_cells"))
     floor = (base.metric("floor_fraction"), sym.metric("floor_fraction"))
     votes = int(tied[1] > tied[0]) + int(floor[1] < floor[0])
@@ -777,30 +833,41 @@ def rule_symmetric_likelihood(s: dict[str, Stats]) -> Verdict:
     )
 
 
+def _decreasing(values: Sequence[float]) -> bool:
+    """Non-increasing and the first strictly above the last."""
+    return all(x >= y for x, y in itertools.pairwise(values)) and values[0] > values[-1]
+
+
 def rule_more_beacons(s: dict[str, Stats]) -> Verdict:
-    runs = [s["bayes_beacons_6"], s["bayes_base"], s["bayes_beacons_24"]]
+    runs = [s["bayes_beacons_6"], s["bayes_ideal"], s["bayes_beacons_24"]]
     med = [r.median_iterations for r in runs]
-    monotone = med[0] >= med[1] >= med[2] and med[0] > med[2]
-    mean_its = [float(np.mean(np.minimum(r.iterations, r.curves["pos_err"].shape[1] + 1))) for r in runs]
-    verdict = HOLDS if monotone else PARTLY if mean_its[0] > mean_its[1] > mean_its[2] else FAILS
-    measured = "; ".join(f"{n} beacons: {_iter_text(r)}" for n, r in zip((6, 12, 24), runs, strict=True))
+    first = [_median(r.first_within) for r in runs]
+    verdict = HOLDS if _decreasing(med) else PARTLY if _decreasing(first) else FAILS
+    measured = "; ".join(
+        f"{n} beacons: {_iter_text(r)}, first within {_iters(f)}"
+        for n, r, f in zip((6, 12, 24), runs, first, strict=True)
+    )
     return Verdict(
         measured,
         verdict,
-        "median iterations 6 >= 12 >= 24 beacons, 6 > 24; partly if only the means "
-        "(never = steps + 1) decrease",
+        "median iterations 6 >= 12 >= 24 beacons and 6 > 24; partly if the median first-within images are",
     )
 
 
 def rule_fewer_beacons(s: dict[str, Stats]) -> Verdict:
-    few, base = s["bayes_beacons_6"], s["bayes_base"]
+    few, base = s["bayes_beacons_6"], s["bayes_ideal"]
     ok = few.success > 0 and few.success >= 0.5 * base.success
+    ever = (few.ever_within, base.ever_within)
+    verdict = HOLDS if ok else PARTLY if ever[0] > 0 and ever[0] >= 0.5 * ever[1] else FAILS
     measured = (
-        f"localized {few.localized}/{few.runs} with 6 beacons vs {base.localized}/{base.runs} with 12; "
-        f"final error median {_cm(few.median_final_pos)} vs {_cm(base.median_final_pos)}"
+        f"localized {few.localized}/{few.runs} with 6 beacons vs {base.localized}/{base.runs} with 12 "
+        f"(ever within: {ever[0]:.0%} vs {ever[1]:.0%}); final error median {_cm(few.median_final_pos)} vs "
+        f"{_cm(base.median_final_pos)}"
     )
     return Verdict(
-        measured, HOLDS if ok else FAILS, "6 beacons localize at least half as often as 12 (and > 0)"
+        measured,
+        verdict,
+        "6 beacons localize at least half as often as 12 (and > 0); partly if they are ever within that often",
     )
 
 
@@ -834,20 +901,6 @@ def rule_bayes_growth(s: dict[str, Stats]) -> Verdict:
         verdict,
         "k > 1.2 in ms ∝ cells^k (faster than the cells); partly if 0.8 <= k <= 1.2 "
         "(grows with the cells, i.e. the area, not exponentially)",
-    )
-
-
-def rule_mcl_iterations(s: dict[str, Stats]) -> Verdict:
-    m = s["mcl_base"]
-    first = (
-        f"; first within 10 cm / 10° at image {_iters(_median(m.first_within))} (median)"
-        if len(m.first_within)
-        else ""
-    )
-    return Verdict(
-        _iter_text(m) + first,
-        range_verdict(m.iterations, 13, 16),
-        "median iterations in [13, 16]; partly if >= 25% of runs are",
     )
 
 
@@ -1029,10 +1082,18 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "bayes_iterations",
         _BAYES,
-        "Bayes locates the robot in 2-4 iterations",
+        "Bayes locates the robot in 2-4 iterations (no noise)",
+        "2-4 iterations",
+        ("bayes_ideal",),
+        rule_bayes_iterations,
+    ),
+    Claim(
+        "bayes_iterations_noisy",
+        _BAYES,
+        "Bayes locates the robot in 2-4 iterations (10% motion noise)",
         "2-4 iterations",
         ("bayes_base",),
-        rule_bayes_iterations,
+        _iteration_rule("bayes_base", 2, 4),
     ),
     Claim(
         "bayes_combined",
@@ -1047,7 +1108,7 @@ CLAIMS: tuple[Claim, ...] = (
         _BAYES,
         "Bottom-up symmetric colours: same number of iterations",
         "same iterations",
-        ("bayes_base", "bayes_symmetric"),
+        ("bayes_ideal", "bayes_symmetric"),
         rule_symmetric_iterations,
     ),
     Claim(
@@ -1055,7 +1116,7 @@ CLAIMS: tuple[Claim, ...] = (
         _BAYES,
         "Symmetric colours: smaller likelihood differences among cells",
         "smaller differences",
-        ("bayes_base", "bayes_symmetric"),
+        ("bayes_ideal", "bayes_symmetric"),
         rule_symmetric_likelihood,
     ),
     Claim(
@@ -1063,7 +1124,7 @@ CLAIMS: tuple[Claim, ...] = (
         _BAYES,
         "The more beacons, the shorter it takes to locate the robot",
         "more -> faster",
-        ("bayes_beacons_6", "bayes_base", "bayes_beacons_24"),
+        ("bayes_beacons_6", "bayes_ideal", "bayes_beacons_24"),
         rule_more_beacons,
     ),
     Claim(
@@ -1071,7 +1132,7 @@ CLAIMS: tuple[Claim, ...] = (
         _BAYES,
         "Bayes degrades gracefully with fewer beacons",
         "graceful",
-        ("bayes_beacons_6", "bayes_base"),
+        ("bayes_beacons_6", "bayes_ideal"),
         rule_fewer_beacons,
     ),
     Claim(
@@ -1085,10 +1146,18 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "mcl_iterations",
         _MCL,
-        "MCL needs 13-16 iterations to locate the robot",
+        "MCL needs 13-16 iterations to locate the robot (no noise)",
+        "13-16 iterations",
+        ("mcl_ideal",),
+        rule_mcl_iterations,
+    ),
+    Claim(
+        "mcl_iterations_noisy",
+        _MCL,
+        "MCL needs 13-16 iterations to locate the robot (10% motion noise)",
         "13-16 iterations",
         ("mcl_base",),
-        rule_mcl_iterations,
+        _iteration_rule("mcl_base", 13, 16),
     ),
     Claim(
         "mcl_noise",
@@ -1287,6 +1356,7 @@ def _figures(out: Path, stats: dict[str, Stats]) -> list[tuple[str, str]]:
 
     error_plot(
         [
+            "bayes_ideal",
             "bayes_base",
             "bayes_combined",
             "bayes_symmetric",
@@ -1298,7 +1368,7 @@ def _figures(out: Path, stats: dict[str, Stats]) -> list[tuple[str, str]]:
         "Bayes: median error against iteration per condition (dashed: 10 cm / 10°).",
     )
     error_plot(
-        ["mcl_base", "mcl_noise10", "mcl_noise30", "mcl_large", "mcl_robust_combined"],
+        ["mcl_ideal", "mcl_base", "mcl_noise10", "mcl_noise30", "mcl_large", "mcl_robust_combined"],
         "mcl_errors.png",
         "MCL: median error against iteration per condition (dashed: 10 cm / 10°).",
     )
@@ -1374,18 +1444,28 @@ def _figures(out: Path, stats: dict[str, Stats]) -> list[tuple[str, str]]:
             ax.grid(alpha=0.3)
         save(fig, "mcl_sweeps.png", "MCL (paper preset, 10% motion + image noise): the parameter sweeps.")
 
-    beacon_names = ["bayes_beacons_6", "bayes_base", "bayes_beacons_24"]
+    beacon_names = ["bayes_beacons_6", "bayes_ideal", "bayes_beacons_24"]
     if all(n in stats for n in beacon_names):
         fig, ax = plt.subplots(figsize=(5, 3.5))
-        steps = stats["bayes_base"].curves["pos_err"].shape[1]
+        steps = stats["bayes_ideal"].curves["pos_err"].shape[1]
         for n, count in zip(beacon_names, (6, 12, 24), strict=True):
-            its = np.where(np.isfinite(stats[n].iterations), stats[n].iterations, steps + 1)
-            ax.boxplot([its], positions=[count], widths=2.5)
+            for values, dx, colour in ((stats[n].iterations, -0.8, "C0"), (stats[n].first_within, 0.8, "C2")):
+                shown = np.where(np.isfinite(values), values, steps + 1)
+                ax.boxplot(
+                    [shown],
+                    positions=[count + dx],
+                    widths=1.2,
+                    boxprops={"color": colour},
+                    medianprops={"color": colour},
+                )
+        ax.plot([], [], color="C0", label="iterations to localize (stays within)")
+        ax.plot([], [], color="C2", label="first image within 10 cm / 10°")
+        ax.legend(fontsize=7)
         ax.set_xlim(3, 27)
-        ax.set_xticks([6, 12, 24])
+        ax.set_xticks([6, 12, 24], ["6", "12", "24"])
         ax.set_xlabel("beacons")
-        ax.set_ylabel(f"iterations to localize ({steps + 1} = never)")
-        ax.set_title("Bayes (paper settings), 10% motion noise")
+        ax.set_ylabel(f"images ({steps + 1} = never)")
+        ax.set_title("Bayes (paper settings), no noise")
         ax.grid(alpha=0.3)
         save(fig, "bayes_beacons.png", "Bayes: iterations to localize against the number of beacons.")
 
