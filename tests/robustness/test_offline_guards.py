@@ -48,3 +48,14 @@ def test_odometry_jump_resets_offline_and_small_moves_do_not():
     assert len(warnings) == 1 and "kidnap" in warnings[0]
     same = localize(_core(), stamps, odom, images)  # max_odom_jump 0: never
     assert same.poses[3, 0] == pytest.approx(5.5)
+
+
+@pytest.mark.parametrize("method", ["bayes", "mcl"])
+def test_localize_bag_refuses_a_negative_max_odom_jump(tmp_path, capsys, method):
+    import importlib
+
+    from tests.robustness.helpers import REFERENCE_BAG, one_line_refusal
+
+    main = importlib.import_module(f"vizloc_{method}.localize_bag").main
+    argv = [str(REFERENCE_BAG), "--out", str(tmp_path / "o"), "-p", "max_odom_jump=-1", "--quiet"]
+    one_line_refusal(main, argv, capsys, "max_odom_jump")
