@@ -36,8 +36,20 @@ bayes_node:
     penalty: 80.0
     # Blur sigma of the motion update as a fraction of the motion (0 = the paper's pure shift).
     motion_blur: 0.0
-    # Largest blur kernel radius, cells (per axis).
+    # Largest blur kernel radius in x and y, cells.
     blur_max_cells: 4
+    # Blur sigma in x and y added (in quadrature) on every step with motion, cells.
+    blur_floor_cells: 0.0
+    # Blur sigma in heading added (in quadrature) on every step with motion, degrees.
+    blur_floor_deg: 0.0
+    # Largest blur kernel radius in heading, cells.
+    blur_max_heading_cells: 8
+    # Normalised-posterior mode: keep log p(pose | data) with its maximum at 0, add log clamp(exp(-d^2 / s^2)), no cube clamp (false = the paper's clamped log-odds).
+    normalised: false
+    # Normalised mode: lowest belief of a cell relative to the most probable one (entering cells take it).
+    belief_floor: 1.0e-12
+    # Normalised mode: the log-belief is multiplied by this before each observation (1 = keep all evidence).
+    memory: 1.0
     # Half-width in x and y, cells, of the window around the mode that refines the estimate.
     estimate_window_cells: 2
     # Half-width in heading, degrees, of the window around the mode that refines the estimate.

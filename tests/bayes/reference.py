@@ -36,21 +36,76 @@ class ReferenceGrid:
         )
         self.lo = math.log(params.p_min / (1 - params.p_min))
         self.hi = math.log(params.p_max / (1 - params.p_max))
+        self.entering = 0.0  # cells from outside: the prior, log-odds 0
+        if params.normalised:  # log-belief in [log floor, 0]; cells from outside at the floor
+            self.lo, self.hi = math.log(params.belief_floor), 0.0
+            self.entering = self.lo
         self.logodds = np.zeros((self.nt, self.nx, self.ny))
         self.residual = np.zeros((self.nt, 2))
         self.residual_theta = 0.0
 
     def update(self, image: np.ndarray) -> None:
+        if self.params.normalised:
+            self.update_normalised(image)
+            return
         r_apriori = 0.5 / (1 - 0.5)
         for h in range(self.nt):
             for i in range(self.nx):
                 for j in range(self.ny):
                     d = image_distance(self.ideal[h, i, j], image, self.params.penalty)
+                    d = max(d - self.params.d_tolerance, 0.0)
                     p = math.exp(-(d**2) / self.params.s**2)
                     p = min(max(p, self.params.p_min), self.params.p_max)
                     r_obs = p / (1 - p)
                     r_map = math.exp(self.logodds[h, i, j]) * r_obs / r_apriori
                     self.logodds[h, i, j] = min(max(math.log(r_map), self.lo), self.hi)
+
+    def update_normalised(self, image: np.ndarray) -> None:
+        """Bayes' rule on the log-belief with the clamped likelihood, then max to 0 and the floor."""
+        p = self.params
+        for h in range(self.nt):
+            for i in range(self.nx):
+                for j in range(self.ny):
+                    d = max(image_distance(self.ideal[h, i, j], image, p.penalty) - p.d_tolerance, 0.0)
+                    likelihood = min(max(math.exp(-(d**2) / p.s**2), p.p_obs_min), p.p_obs_max)
+                    self.logodds[h, i, j] = p.memory * self.logodds[h, i, j] + math.log(likelihood)
+        self.logodds -= self.logodds.max()
+        self.logodds = np.maximum(self.logodds, self.lo)
+
+    def blur(self, sigma_xy: float, sigma_t: float) -> None:
+        """Gaussian blur of the probabilities (normalised) or odds, tap by tap."""
+        p = self.params
+        values = np.exp(self.logodds)
+        outside = 0.0 if p.normalised else 1.0
+        for axis, sigma, max_radius in (
+            (1, sigma_xy, p.blur_max_cells),
+            (2, sigma_xy, p.blur_max_cells),
+            (0, sigma_t, p.blur_max_heading_cells),
+        ):
+            if sigma < 0.2:
+                continue
+            sigma = min(sigma, max_radius / 2)
+            radius = min(math.ceil(2 * sigma), max_radius)
+            taps = [math.exp(-0.5 * (k / sigma) ** 2) for k in range(-radius, radius + 1)]
+            taps = [w / sum(taps) for w in taps]
+            n = values.shape[axis]
+            lines = np.moveaxis(values, axis, -1)
+            out = np.zeros_like(lines)
+            for index in np.ndindex(lines.shape[:-1]):
+                for c in range(n):
+                    for k in range(-radius, radius + 1):
+                        src = c - k
+                        if axis == 0:
+                            out[(*index, c)] += taps[k + radius] * lines[(*index, src % n)]
+                        elif 0 <= src < n:
+                            out[(*index, c)] += taps[k + radius] * lines[(*index, src)]
+                        else:
+                            out[(*index, c)] += taps[k + radius] * outside
+            values = np.moveaxis(out, -1, axis)
+        self.logodds = np.log(np.maximum(values, math.exp(self.lo)))
+        if p.normalised:
+            self.logodds -= self.logodds.max()
+        self.logodds = np.clip(self.logodds, self.lo, self.hi)
 
     def predict(self, increment) -> None:
         forward, lateral, rotation = increment
@@ -66,7 +121,7 @@ class ReferenceGrid:
             )
             sx, sy = int(np.rint(move_x)), int(np.rint(move_y))
             self.residual[h] = (move_x - sx, move_y - sy)
-            moved = np.zeros((self.nx, self.ny))  # cells from outside: the prior, log-odds 0
+            moved = np.full((self.nx, self.ny), self.entering)
             for i in range(self.nx):
                 for j in range(self.ny):
                     if 0 <= i - sx < self.nx and 0 <= j - sy < self.ny:
@@ -77,3 +132,11 @@ class ReferenceGrid:
         self.residual_theta = turn - whole
         self.logodds = np.roll(self.logodds, whole, axis=0)
         self.residual = np.roll(self.residual, whole, axis=0)
+        p = self.params
+        if p.motion_blur > 0 or p.blur_floor_cells > 0 or p.blur_floor_deg > 0:
+            move = math.hypot(forward, lateral) / self.res
+            turn_cells = abs(rotation) / self.dtheta
+            self.blur(
+                math.hypot(p.motion_blur * move, p.blur_floor_cells),
+                math.hypot(p.motion_blur * turn_cells, p.blur_floor_deg / p.angle_resolution_deg),
+            )

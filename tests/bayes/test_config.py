@@ -1,27 +1,31 @@
-"""config/bayes.yaml documents every parameter and holds the paper-faithful defaults."""
+"""config/bayes.yaml (paper-faithful defaults) and config/bayes_robust.yaml (the robust preset)
+document every parameter and hold exactly the preset's values."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
 import yaml
 
-from vizloc_bayes.grid import BayesParams
+from vizloc_bayes.grid import BayesParams, preset
 from vizloc_msgs_py.camera import Camera
 from vizloc_msgs_py.params import param_infos, params_from_dict
 
-CONFIG = Path(__file__).resolve().parents[2] / "config" / "bayes.yaml"
+CONFIG = Path(__file__).resolve().parents[2] / "config"
 
 
-def test_config_file_documents_every_parameter_with_the_defaults() -> None:
-    text = CONFIG.read_text(encoding="utf-8")
+@pytest.mark.parametrize(("name", "file"), [("paper", "bayes.yaml"), ("robust", "bayes_robust.yaml")])
+def test_config_file_documents_every_parameter_with_the_preset(name: str, file: str) -> None:
+    text = (CONFIG / file).read_text(encoding="utf-8")
     values = yaml.safe_load(text)["bayes_node"]["ros__parameters"]
     core = {
         k: v
         for k, v in values.items()
         if k.split(".")[0] not in ("map", "camera", "max_particles", "odom_wait")
     }
-    assert params_from_dict(BayesParams, core) == BayesParams()
+    assert params_from_dict(BayesParams, core) == preset(name)
+    assert set(core) == {info.name for info in param_infos(BayesParams)}
     lines = text.splitlines()
     names = [info.name for info in param_infos(BayesParams)] + [
         f"camera.{i.name}" for i in param_infos(Camera)
@@ -29,6 +33,17 @@ def test_config_file_documents_every_parameter_with_the_defaults() -> None:
     descriptions = [info.description for info in param_infos(BayesParams)] + [
         i.description for i in param_infos(Camera)
     ]
-    for name, description in zip(names, descriptions, strict=True):
-        index = next(i for i, line in enumerate(lines) if line.strip().startswith(f"{name}:"))
-        assert lines[index - 1].strip() == f"# {description}", name
+    for key, description in zip(names, descriptions, strict=True):
+        index = next(i for i, line in enumerate(lines) if line.strip().startswith(f"{key}:"))
+        assert lines[index - 1].strip() == f"# {description}", key
+
+
+def test_paper_defaults_are_the_paper() -> None:
+    paper = BayesParams()
+    assert (paper.s, paper.p_min, paper.p_max, paper.motion_blur, paper.normalised) == (
+        1.0,
+        1e-6,
+        0.999999,
+        0.0,
+        False,
+    )

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from vizloc_bayes.grid import BayesGrid, BayesParams, _top_indices, logit
+from vizloc_bayes.grid import BayesGrid, BayesParams, _gaussian, _top_indices, convolve_axis, logit, preset
 from vizloc_msgs_py.camera import Camera, grid_pixels, ideal_image, ideal_pixels
 from vizloc_msgs_py.errors import ImageError, ParameterError
 from vizloc_msgs_py.map_model import load_map, map_from_dict
@@ -300,3 +300,111 @@ def test_core_imports_without_ros() -> None:
         "assert not bad, bad"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+# -- beyond the paper: the normalised-posterior mode and the blur -----------------------------
+def test_normalised_arithmetic_on_a_tiny_cube() -> None:
+    # Heading 0 sees the beacon at pixel 40; the others see nothing (d = penalty = 80).
+    params = BayesParams(resolution=0.1, angle_resolution_deg=90, normalised=True, belief_floor=1e-12)
+    grid = BayesGrid(tiny_map(), params=params)
+    log_p_min, floor = math.log(1e-6), math.log(1e-12)
+    grid.update(image_with({41: 7}))  # d = 1: log p = -1; elsewhere log p clamps to log 1e-6
+    cube = grid.logical_logodds()
+    np.testing.assert_allclose(cube[0], 0.0, atol=1e-6)  # the maximum is moved to 0
+    np.testing.assert_allclose(cube[1:], log_p_min + 1.0, rtol=1e-5)
+    grid.update(image_with({41: 7}))
+    np.testing.assert_allclose(grid.logical_logodds()[1:], 2 * (log_p_min + 1.0), rtol=1e-5)  # no clamp
+    grid.update(image_with({41: 7}))
+    np.testing.assert_allclose(grid.logical_logodds()[1:], floor, rtol=1e-5)  # 3 x -12.8 < the floor
+    metrics = grid.metrics()
+    assert metrics["max_probability"] == pytest.approx(0.5, rel=1e-4)  # two tied cells, the rest ~0
+    assert metrics["floor_fraction"] == pytest.approx(6 / 8)
+
+    faded = BayesGrid(tiny_map(), params=BayesParams(**{**params.__dict__, "memory": 0.5}))
+    faded.update(image_with({41: 7}))
+    faded.update(image_with({41: 7}))  # 0.5 x (-12.8) - 12.8
+    np.testing.assert_allclose(faded.logical_logodds()[1:], 1.5 * (log_p_min + 1.0), rtol=1e-5)
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [
+        {"normalised": True, "s": 3.0, "p_obs_min": 1e-3, "motion_blur": 0.4, "blur_floor_cells": 0.5},
+        {"normalised": True, "s": 2.0, "memory": 0.8, "blur_floor_deg": 20.0, "blur_max_heading_cells": 30},
+        {"motion_blur": 0.3, "blur_floor_deg": 10.0},  # the paper's odds with a blur
+    ],
+)
+def test_fast_path_equals_reference_with_normalised_mode_and_blur(kw: dict) -> None:
+    rng = np.random.default_rng(7)
+    field = random_map(rng, 8, 4, size=(0.8, 0.6))
+    camera = Camera(L=1.0)
+    params = BayesParams(resolution=0.1, angle_resolution_deg=15.0, penalty=25.0, **kw)
+    fast, slow = BayesGrid(field, camera, params), ReferenceGrid(field, camera, params)
+    pose = np.array([0.4, 0.3, 0.0])
+    spread = 0.0
+    for _ in range(5):
+        increment = np.array([rng.uniform(0.0, 0.3), rng.uniform(-0.05, 0.05), rng.uniform(-1.0, 1.0)])
+        pose = compose(pose, increment)
+        image = apply_noise(
+            ideal_image(field, tuple(pose), camera), ImageNoise(0.3, 3, 0.005), field.colour_ids, rng
+        )
+        fast.step(increment, image)
+        slow.predict(increment)
+        slow.update(image)
+        # float32 odds span 1e-6..1e6 in the paper's mode: a blurred cell next to saturated ones
+        # carries their rounding (measured up to 1e-3 in log-odds)
+        atol = 5e-4 if params.normalised else 2e-3
+        np.testing.assert_allclose(fast.logical_logodds(), slow.logodds, rtol=1e-4, atol=atol)
+        spread = max(spread, float(np.ptp(slow.logodds)))
+    assert spread > 1.0
+
+
+@pytest.mark.parametrize(("n", "sigma", "circular"), [(48, 1.3, False), (360, 12.0, True), (5, 3.0, True)])
+def test_convolve_axis_is_a_convolution(n: int, sigma: float, circular: bool) -> None:
+    rng = np.random.default_rng(n)
+    values = rng.random((n, 3, 4)).astype(np.float32)
+    kernel = _gaussian(sigma, 40)
+    for axis in (0, 1, 2):
+        lines = np.moveaxis(values, axis, 0).astype(np.float64)
+        m, radius = lines.shape[0], len(kernel) // 2
+        expected = np.zeros_like(lines)
+        for k in range(-radius, radius + 1):
+            if circular:
+                expected += kernel[radius + k] * np.roll(lines, k, axis=0)
+            else:
+                shifted = np.full_like(lines, 0.25)  # the outside value
+                if abs(k) < m:
+                    src = lines[max(0, -k) : m - max(0, k)]
+                    shifted[max(0, k) : m - max(0, -k)] = src
+                expected += kernel[radius + k] * shifted
+        got = convolve_axis(values, kernel, axis, circular=circular, outside=0.25)
+        np.testing.assert_allclose(np.moveaxis(got, axis, 0), expected, rtol=1e-5, atol=1e-6)
+    assert abs(float(convolve_axis(values, kernel, 0, circular=True).sum() - values.sum())) < 1e-2
+
+
+def test_normalised_mode_recovers_from_a_kidnap_the_paper_mode_is_slower() -> None:
+    """Belief concentrated on a wrong pose; noise-free images from the true one. The floor
+    keeps the true cell alive, and each image costs the wrong one at most log p_obs_min."""
+    field, camera = load_map("robocup"), Camera()
+    truth = np.array([0.725, 1.525, 0.3])
+    wrong = (np.array([2.2, 0.6, 2.5]), np.diag([0.05**2, 0.05**2, math.radians(3) ** 2]))
+    recovered = {}
+    for name in ("robust", "paper"):
+        grid = BayesGrid(field, camera, preset(name))
+        grid.initialize(*wrong)
+        pose = truth.copy()
+        recovered[name] = None
+        for n in range(1, 13):
+            new = compose(pose, (0.05, 0.0, math.radians(10.0)))
+            grid.step(relative_motion(pose, new), ideal_image(field, tuple(new), camera))
+            pose = new
+            estimate = grid.estimate().pose
+            if math.hypot(*(estimate[:2] - pose[:2])) < 0.10 and recovered[name] is None:
+                recovered[name] = n
+    assert recovered["robust"] is not None and recovered["robust"] <= 8, recovered
+
+
+def test_presets() -> None:
+    assert preset("paper") == BayesParams() and preset("robust").normalised
+    with pytest.raises(ParameterError, match="preset: must be one of paper, robust"):
+        preset("fast")

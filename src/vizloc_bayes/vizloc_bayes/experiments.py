@@ -85,25 +85,49 @@ SETTINGS: dict[str, BayesParams] = {
     "norm": replace(PAPER, normalised=True),
     "norm+s3+pmin1e-3": replace(PAPER, normalised=True, s=3.0, p_obs_min=1e-3),
 }
+#: Candidates for the robust preset, from the screening sweep (``--sweep``, 8 seeds).
+_BASE = replace(
+    PAPER,
+    normalised=True,
+    p_obs_min=1e-3,
+    blur_floor_cells=0.3,
+    blur_floor_deg=0.5,
+    blur_max_heading_cells=30,
+)
+SETTINGS.update(
+    {
+        "cand s1.5 blur0.2": replace(_BASE, s=1.5, motion_blur=0.2),
+        "cand s1.5 blur0.3": replace(_BASE, s=1.5, motion_blur=0.3),
+        "cand s2 blur0.3": replace(_BASE, s=2.0, motion_blur=0.3),
+        "cand s2 blur0.3 mem0.9": replace(_BASE, s=2.0, motion_blur=0.3, memory=0.9),
+        "cand s2 blur0.3 floor1e-6": replace(_BASE, s=2.0, motion_blur=0.3, belief_floor=1e-6),
+        "cand s1 blur0.3": replace(_BASE, s=1.0, motion_blur=0.3),
+        "cand s0.7 blur0.3": replace(_BASE, s=0.7, motion_blur=0.3),
+        "cand s1 blur0.2": replace(_BASE, s=1.0, motion_blur=0.2),
+        "cand s1 blur0.45": replace(_BASE, s=1.0, motion_blur=0.45),
+        "cand s1 blur0.3 pmin1e-2": replace(_BASE, s=1.0, motion_blur=0.3, p_obs_min=1e-2),
+    }
+)
 
 
 def _sweep() -> dict[str, BayesParams]:
     """The normalised-mode grid searched for the robust preset."""
     grid = {}
-    for s, p_obs_min, blur, memory in itertools.product(
-        (2.0, 3.0, 4.0), (1e-2, 1e-3, 1e-4), (0.0, 0.3, 0.5), (1.0, 0.8)
+    for s, p_obs_min, blur, window in itertools.product(
+        (1.5, 2.0, 3.0), (1e-2, 1e-3), (0.2, 0.3, 0.5), (2, 5)
     ):
-        name = f"norm s{s:g} pmin{p_obs_min:g} blur{blur:g} mem{memory:g}"
+        name = f"norm s{s:g} pmin{p_obs_min:g} blur{blur:g} win{window}"
         grid[name] = replace(
             PAPER,
             normalised=True,
             s=s,
             p_obs_min=p_obs_min,
             motion_blur=blur,
-            blur_floor_cells=0.5 if blur else 0.0,
-            blur_floor_deg=1.0 if blur else 0.0,
+            blur_floor_cells=0.3,
+            blur_floor_deg=0.5,
             blur_max_heading_cells=30,
-            memory=memory,
+            estimate_window_cells=window,
+            estimate_window_deg=2.0 * window,
         )
     return grid
 

@@ -86,6 +86,13 @@ class BayesParams:
     s: float = param(
         1.0, "Width s of the sensor model p = exp(-d^2 / s^2), pixels (1 = the paper's e^-d^2).", 1e-3, 1e4
     )
+    d_tolerance: float = param(
+        0.0,
+        "Pixels taken off d before the sensor model, d -> max(d - tolerance, 0): the ideal image of a "
+        "cell's centre differs from that of poses elsewhere in the cell (0 = the paper).",
+        0.0,
+        80.0,
+    )
     p_min: float = param(1e-6, "Lowest probability of a cell of the cube (paper 0.000001).", 1e-12, 0.5)
     p_max: float = param(
         0.999999, "Highest probability of a cell of the cube (paper 0.999999).", 0.5, 1.0 - 1e-12
@@ -461,14 +468,26 @@ class BayesGrid:
             cube[self.nt - o :] += values[:o]
 
     def log_p_obs(self, d: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """``log clamp(exp(-d^2 / s^2), p_obs_min, p_obs_max)``; ``d`` in pixels, float32."""
+        """``log clamp(exp(-d^2 / s^2), p_obs_min, p_obs_max)``; ``d`` in pixels (less
+        ``d_tolerance``, at least 0), float32."""
+        d = self._tolerant(d, out)
         out = np.multiply(d, d, out=out)
         out *= np.float32(-1.0 / self.params.s**2)
         np.clip(out, np.float32(self.log_p_min), np.float32(self.log_p_max), out=out)
         return out
 
+    def _tolerant(self, d: np.ndarray, out: np.ndarray | None) -> np.ndarray:
+        """``max(d - d_tolerance, 0)`` (into ``out``), or ``d`` itself when the tolerance is 0."""
+        tolerance = self.params.d_tolerance
+        if tolerance <= 0.0:
+            return d
+        out = np.subtract(d, np.float32(tolerance), out=out)
+        return np.maximum(out, np.float32(0.0), out=out)
+
     def log_r_obs(self, d: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """``log(p / (1 - p))`` with ``p = clamp(exp(-d^2 / s^2))``; ``d`` in pixels, float32."""
+        """``log(p / (1 - p))`` with ``p = clamp(exp(-d^2 / s^2))``; ``d`` in pixels (less
+        ``d_tolerance``, at least 0), float32."""
+        d = self._tolerant(d, out)
         out = np.multiply(d, d, out=out)
         out *= np.float32(-1.0 / self.params.s**2)  # log p
         np.clip(out, np.float32(self.log_p_min), np.float32(self.log_p_max), out=out)
