@@ -171,3 +171,23 @@ def test_localize_bag_stopped_by_a_signal_keeps_every_estimate_so_far(long_bag, 
     assert 0 < len(poses) < len(images)
     assert poses == images[: len(poses)], "every estimate so far, in order, stamped as its image"
     assert bag_metadata(out)["method"] == method
+
+
+@pytest.mark.parametrize("damage", ["cut", "corrupted"])
+def test_recover_reads_into_a_damaged_single_chunk(bad_bags, tmp_path, damage):
+    """The reference bags are one MCAP chunk: the stream reader drops it whole, the salvage walk does not."""
+    if damage == "cut":
+        damaged = tmp_path / "cut"
+        shutil.copytree(REFERENCE_BAG, damaged)
+        mcap = next(damaged.glob("*.mcap"))
+        mcap.write_bytes(mcap.read_bytes()[: int(mcap.stat().st_size * 0.7)])
+    else:
+        damaged = bad_bags["corrupted"]
+    result = recover(damaged, tmp_path / "fixed")
+    original = {(m.topic, m.stamp_ns, m.data) for m in read_raw(REFERENCE_BAG)}
+    got = [(m.topic, m.stamp_ns, m.data) for m in read_raw(tmp_path / "fixed")]
+    assert len(got) > len(original) // 4, result
+    # rosbags writes no CRCs: a message hit by the damage that still deserializes cannot be told
+    # from an intact one; at most the one the damage starts in is kept
+    assert len(set(got) - original) <= (0 if damage == "cut" else 1)
+    assert "/camera/image" in {topic for topic, _, _ in got}

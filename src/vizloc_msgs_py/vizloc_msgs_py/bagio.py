@@ -295,12 +295,87 @@ def _latched(metadata: dict[str, str]) -> bool:
         return False
 
 
+_MAGIC = b"\x89MCAP0\r\n"
+
+
+def _salvage(data: bytes) -> tuple[dict, dict, list, str]:
+    """Schemas, channels, ``(channel id, log time, data)`` messages and why it stopped, from raw MCAP bytes.
+
+    Walks the records like the stream reader but also reads the complete records inside a
+    chunk that is cut short (uncompressed chunks only, as rosbags writes them).
+    """
+    import struct
+
+    from mcap.records import Channel, Schema
+
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    messages: list[tuple[int, int, bytes]] = []
+
+    def string(buf: bytes, pos: int) -> tuple[str, int]:
+        (n,) = struct.unpack_from("<I", buf, pos)
+        if pos + 4 + n > len(buf):
+            raise ValueError("string past the end")
+        return buf[pos + 4 : pos + 4 + n].decode("utf-8"), pos + 4 + n
+
+    def walk(start: int, end: int) -> str | None:
+        pos = start
+        while pos + 9 <= end:
+            opcode = data[pos]
+            (length,) = struct.unpack_from("<Q", data, pos + 1)
+            body, body_end = pos + 9, pos + 9 + length
+            if opcode == 0x06:  # chunk: header, then its records
+                compression, at = string(data, body + 28)
+                (records_len,) = struct.unpack_from("<Q", data, at)
+                if compression:
+                    return f"compressed chunk ({compression})"
+                reason = walk(at + 8, min(at + 8 + records_len, end))
+                if reason is not None or body_end > end:
+                    return reason or "file cut short inside a chunk"
+            elif body_end > end:
+                return "file cut short"
+            elif opcode == 0x03:
+                (sid,) = struct.unpack_from("<H", data, body)
+                name, at = string(data, body + 2)
+                encoding, at = string(data, at)
+                (n,) = struct.unpack_from("<I", data, at)
+                schemas[sid] = Schema(id=sid, name=name, encoding=encoding, data=data[at + 4 : at + 4 + n])
+            elif opcode == 0x04:
+                cid, schema_id = struct.unpack_from("<HH", data, body)
+                topic, at = string(data, body + 4)
+                encoding, at = string(data, at)
+                (n,) = struct.unpack_from("<I", data, at)
+                meta, at, stop = {}, at + 4, at + 4 + n
+                while at < stop:
+                    key, at = string(data, at)
+                    meta[key], at = string(data, at)
+                channels[cid] = Channel(
+                    id=cid, topic=topic, message_encoding=encoding, metadata=meta, schema_id=schema_id
+                )
+            elif opcode == 0x05:
+                (cid,) = struct.unpack_from("<H", data, body)
+                (log_time,) = struct.unpack_from("<Q", data, body + 6)
+                messages.append((cid, log_time, bytes(data[body + 22 : body_end])))
+            pos = body_end
+        return None if pos == end else "file cut short"
+
+    if not data.startswith(_MAGIC):
+        return schemas, channels, messages, "not an MCAP file"
+    try:
+        reason = walk(len(_MAGIC), len(data))
+    except (struct.error, ValueError, UnicodeDecodeError) as error:
+        reason = f"unreadable record ({_first_line(error)})"
+    return schemas, channels, messages, reason or "end of file"
+
+
 def recover(path: str | Path, out: str | Path, *, overwrite: bool = False) -> Recovery:
     """Rewrite what can be read of a damaged bag (killed writer, truncated or corrupted file) as a new bag.
 
     ``path`` is a bag directory or its ``.mcap`` file; ``out`` the new bag directory. Every
     complete record up to the first unreadable one is read with the ``mcap`` stream reader
-    (no summary, footer or ``metadata.yaml`` needed); messages whose bytes do not
+    (no summary, footer or ``metadata.yaml`` needed); when it stops early, the records are
+    walked again by :func:`_salvage`, which also reads the complete messages of a chunk
+    that is cut short, and the larger harvest is kept. Messages whose bytes do not
     deserialize into their type are skipped. The new bag's metadata records
     ``recovered_from`` and ``recovery_stopped_at``. BagError when nothing can be read.
     """
@@ -330,6 +405,11 @@ def recover(path: str | Path, out: str | Path, *, overwrite: bool = False) -> Re
             stopped_at = "file cut short (no footer)"
         else:
             stopped_at = f"unreadable record ({type(error).__name__}: {_first_line(error)})"
+    if stopped_at != "end of file":
+        # the stream reader drops a cut chunk whole: walk the records ourselves, into the cut chunk
+        salvaged = _salvage(source.read_bytes())
+        if len(salvaged[2]) > len(messages):
+            schemas, channels, messages, stopped_at = salvaged
     if not channels:
         raise BagError(f"{source}: nothing recoverable (no complete channel record; {stopped_at})")
     per_topic: dict[str, int] = {}
