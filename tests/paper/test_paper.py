@@ -77,7 +77,8 @@ def test_bayes_cube_is_reused_and_reset_between_seeds():
     first = paper.run_one(condition, seed=3, steps=3)
     paper.run_one(condition, seed=4, steps=3)
     repeat = paper.run_one(condition, seed=3, steps=3)
-    assert first.startup_s > 0 and math.isnan(repeat.startup_s)  # built once, then reused
+    assert len(paper._CORE_CACHE) == 1  # built once, then reused
+    assert first.startup_s > 0 and repeat.startup_s == first.startup_s
     np.testing.assert_array_equal(first.pos_err, repeat.pos_err)  # reset() leaves nothing behind
     assert first.pos_err.shape == (3,) and "mode_cells" in first.metrics
 

@@ -395,7 +395,7 @@ class RunResult:
     start : the index the iterations count from (the kidnap step, else 0)
     first_within : images until the estimate is first within 10 cm and 10 degrees (may leave again)
     final_dcos : ``|cos theta_est - cos theta|`` at the last image
-    startup_s : seconds to build the core (NaN when a cached core was reused)
+    startup_s : seconds it took to build the core (a reused Bayes cube reports its one build)
     """
 
     condition: str
@@ -415,19 +415,21 @@ _CORE_CACHE: dict[str, Any] = {}
 
 
 def _bayes_core(condition: Condition, field_map: FieldMap, camera: Camera) -> tuple[Any, float]:
-    """The condition's Bayes cube, built once per process (one cached at a time: they are large)."""
+    """The condition's Bayes cube and its build time; built once per process and reused (reset) for
+    every seed of every condition with the same map and parameters (one kept at a time: they are large)."""
     from vizloc_bayes.grid import BayesGrid
 
     key = repr((condition.map_spec, condition.params, camera))
-    core = _CORE_CACHE.get(key)
-    if core is not None:
+    cached = _CORE_CACHE.get(key)
+    if cached is not None:
+        core, elapsed = cached
         core.reset()
-        return core, float("nan")
+        return core, elapsed
     _CORE_CACHE.clear()
     started = time.perf_counter()
     core = BayesGrid(field_map, camera, condition.params)
     elapsed = time.perf_counter() - started
-    _CORE_CACHE[key] = core
+    _CORE_CACHE[key] = (core, elapsed)
     return core, elapsed
 
 
@@ -589,7 +591,7 @@ class Stats:
     metric_means : name -> (R,) mean over the run's images of a core metric
     metric_final : name -> (R,) the metric at the last image
     curves : name -> (R, T) per image (``pos_err``, ``head_err`` and the metrics)
-    startup_s : core build times measured (for Bayes, once per worker)
+    startup_s : (R,) core build time of each run, seconds (a reused Bayes cube repeats its build time)
     """
 
     iterations: np.ndarray
@@ -615,7 +617,6 @@ class Stats:
         }
         for k in keys:
             curves[k] = np.array([r.metrics[k][:length] for r in runs])
-        startup = np.array([r.startup_s for r in runs])
         return cls(
             iterations=np.array([np.inf if r.iterations is None else r.iterations for r in runs], float),
             final_pos=np.array([r.pos_err[-1] for r in runs]),
@@ -625,7 +626,7 @@ class Stats:
             metric_means={k: np.array([float(np.nanmean(r.metrics[k])) for r in runs]) for k in keys},
             metric_final={k: np.array([float(r.metrics[k][-1]) for r in runs]) for k in keys},
             curves=curves,
-            startup_s=startup[np.isfinite(startup)],
+            startup_s=np.array([r.startup_s for r in runs]),
             start=runs[0].start,
             first_within=np.array(
                 [np.inf if r.first_within is None else r.first_within for r in runs], float
