@@ -232,7 +232,7 @@ def bayes_robust_params() -> tuple[Any, str] | tuple[None, None]:
         values = (data.get("bayes_node") or {}).get("ros__parameters") or {}
         names = {f.name for f in dataclasses.fields(grid.BayesParams)}
         params = params_from_dict(grid.BayesParams, {k: v for k, v in values.items() if k in names})
-        return params, str(path.name)
+        return params, f"config/{path.name}"
     presets = getattr(grid, "PRESETS", {})
     if "robust" in presets:
         return presets[
