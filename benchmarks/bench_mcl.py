@@ -1,8 +1,11 @@
 """Monte Carlo (CONDENSATION) step time: prediction + update + resampling, median ms, one core.
 
-Targets (issue 5): <= 2 ms median at N = 5,000 and <= 20 ms at N = 50,000. The rows also
-split the step into its parts (prediction, the camera model ``ideal_pixels``, the eq. 4
-``distances_to_image``, resampling, the estimate) so the dominant cost is visible.
+Targets (issue 5): <= 2 ms median at N = 5,000 and <= 20 ms at N = 50,000. Each preset and N is
+timed in two phases: ``spread`` (the step after the first image from a uniform start, samples all
+over the field) and ``tracking`` (samples concentrated around the true pose, as for most of a
+run); each row pair gives the step alone and the step plus the ``estimate()`` and ``metrics()``
+the drivers call after it. The ``paper`` rows also split the step into its parts (prediction,
+the camera model ``ideal_pixels``, the eq. 4 ``distances_to_image``, resampling).
 Run as ``python benchmarks/bench_mcl.py`` or through ``make bench`` (``run()``).
 """
 
@@ -36,33 +39,54 @@ def _median_ms(fn, repeats: int = REPEATS) -> float:
     return 1000.0 * float(np.median(times))
 
 
-def _fresh_estimate(core: Condensation) -> None:
-    core.weights = core.weights  # invalidate the cached main cluster, as after a real step
-    core.estimate()
-    core.metrics()
+def _converged(core: Condensation, pose: tuple[float, float, float]) -> None:
+    """Concentrate the set around ``pose`` (3 cm, 2 degrees): the tracking phase of a run."""
+    core.initialize(np.array(pose), np.diag([0.03**2, 0.03**2, math.radians(2.0) ** 2]))
 
 
 def run() -> list[tuple[str, float]]:
     """``(label, median ms)`` rows."""
     field = load_map("robocup")
     camera = Camera()
-    image = ideal_image(field, (1.2, 1.0, 0.3), camera)
+    truth = (1.2, 1.0, 0.3)
+    image = ideal_image(field, truth, camera)
     increment = np.array([0.1, 0.0, math.radians(10.0)])
     rows = []
     for name, base in (("paper", PAPER), ("robust", ROBUST)):
         for n in (5_000, 50_000):
-            core = Condensation(field, camera, replace(base, n_samples=n), np.random.default_rng(0))
-            core.step(increment, image)  # warm-up
-            rows.append(
-                (
-                    f"mcl {name} step (predict+update+resample) N={n} [ms]",
-                    _median_ms(lambda c=core: c.step(increment, image)),
+            for phase in ("spread", "tracking"):
+                core = Condensation(field, camera, replace(base, n_samples=n), np.random.default_rng(0))
+
+                def step(c: Condensation = core, converge: bool = phase == "tracking") -> None:
+                    if converge:
+                        _converged(c, truth)  # outside the timing below: re-spread before each step
+                    c.step(increment, image)
+
+                times, full = [], []
+                for _ in range(REPEATS):
+                    if phase == "tracking":
+                        _converged(core, truth)
+                    else:
+                        core.reset()
+                        core.step(np.zeros(3), image)  # after one image: still spread, as early on
+                    started = time.perf_counter()
+                    core.step(increment, image)
+                    middle = time.perf_counter()
+                    core.estimate()
+                    core.metrics()
+                    times.append(middle - started)
+                    full.append(time.perf_counter() - started)
+                label = f"mcl {name} N={n} {phase}"
+                rows.append(
+                    (f"{label} step (predict+update+resample) [ms]", 1000.0 * float(np.median(times)))
                 )
-            )
+                rows.append((f"{label} step+estimate+metrics [ms]", 1000.0 * float(np.median(full))))
             if name == "paper":
+                core = Condensation(field, camera, replace(base, n_samples=n), np.random.default_rng(0))
+                core.step(np.zeros(3), image)
                 samples = core.samples.copy()
                 pixels = ideal_pixels(field.beacon_xy, samples, camera)
-                rows.append((f"mcl   predict N={n} [ms]", _median_ms(lambda c=core: c.predict(np.zeros(3)))))
+                rows.append((f"mcl   predict N={n} [ms]", _median_ms(lambda c=core: c.predict(increment))))
                 rows.append(
                     (
                         f"mcl   ideal_pixels N={n} [ms]",
@@ -76,12 +100,6 @@ def run() -> list[tuple[str, float]]:
                     )
                 )
                 rows.append((f"mcl   resample N={n} [ms]", _median_ms(core.resample)))
-                rows.append(
-                    (
-                        f"mcl   estimate+metrics N={n} [ms]",
-                        _median_ms(lambda c=core: (c.estimate(), c.metrics())),
-                    )
-                )
     return rows
 
 

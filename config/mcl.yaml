@@ -40,6 +40,10 @@ mcl_node:
     alpha_fast: 0.0
     # Augmented MCL: largest fraction of uniform random samples injected per step.
     injection_max: 0.5
+    # Sensor resetting: injected samples are drawn from this many uniform candidates each (at most N in all), in proportion to their likelihood for the last image; 0 injects uniform samples (plain augmented MCL).
+    injection_candidates: 0
+    # Prediction: lateral noise deviation as a fraction of the forward one (1: isotropic, the paper).
+    lateral_ratio: 1.0
     # KLD-adaptive sample size (Fox 2003) instead of a fixed N.
     kld: false
     # KLD sampling: fewest samples.

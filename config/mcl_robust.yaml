@@ -1,5 +1,5 @@
 # mcl_node parameters: the robust configuration: systematic and selective resampling, augmented-MCL
-# injection for kidnap recovery, 30% random movement, a less flattened likelihood.
+# injection with sensor resetting for kidnap recovery, 30% random movement, likelihood scale 4, N = 5000.
 # Use: mcl_node --ros-args --params-file config/mcl_robust.yaml   (or localize_bag --params-file).
 # The other preset: config/mcl.yaml (paper) / config/mcl_robust.yaml (robust).
 mcl_node:
@@ -17,15 +17,15 @@ mcl_node:
     # Seconds an image waits for the odometry of its stamp before the latest is used.
     odom_wait: 0.5
     # Number of samples N (the paper: 1000, at least 500).
-    n_samples: 2000
+    n_samples: 5000
     # Prediction noise deviation as a fraction of the motion (the paper's random movement).
     random_movement: 0.3
     # Floor of the prediction noise deviation in x and y, metres (samples never stall).
     min_sigma_xy: 0.01
     # Floor of the prediction noise deviation in theta, radians.
-    min_sigma_theta: 0.02
+    min_sigma_theta: 0.03
     # Observation model omega = exp(-d^2 / sensor_scale), d in pixels (the paper: 256).
-    sensor_scale: 16.0
+    sensor_scale: 4.0
     # Lower clamp of the observation likelihood (the paper: 0.30).
     omega_min: 0.01
     # Upper clamp of the observation likelihood (the paper: 0.95).
@@ -40,6 +40,10 @@ mcl_node:
     alpha_fast: 0.3
     # Augmented MCL: largest fraction of uniform random samples injected per step.
     injection_max: 0.25
+    # Sensor resetting: injected samples are drawn from this many uniform candidates each (at most N in all), in proportion to their likelihood for the last image; 0 injects uniform samples (plain augmented MCL).
+    injection_candidates: 10
+    # Prediction: lateral noise deviation as a fraction of the forward one (1: isotropic, the paper).
+    lateral_ratio: 1.0
     # KLD-adaptive sample size (Fox 2003) instead of a fixed N.
     kld: false
     # KLD sampling: fewest samples.

@@ -249,3 +249,29 @@ def test_core_imports_without_ros() -> None:
         "assert not bad, bad"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_lateral_ratio_scales_the_lateral_noise_only() -> None:
+    params = replace(PAPER, n_samples=20000, lateral_ratio=0.2, min_sigma_xy=0.0, min_sigma_theta=0.0)
+    core = make(params)
+    core.samples = np.tile([1.0, 1.0, math.pi / 2], (20000, 1))  # facing +y: lateral is -x
+    core.predict(np.array([0.5, 0.0, 0.0]))
+    assert np.std(core.samples[:, 1]) == pytest.approx(0.075, rel=0.03)  # forward: 15 % of 0.5 m
+    assert np.std(core.samples[:, 0]) == pytest.approx(0.2 * 0.075, rel=0.03)  # lateral: 0.2 of that
+
+
+def test_sensor_resetting_injects_samples_that_fit_the_image() -> None:
+    # Same injection count both ways; with candidates the injected samples explain the image far
+    # better than uniform ones (mean raw likelihood ratio over seeds 0-4: 56x to 1e7; asserted 2x).
+    truth = (1.2, 1.0, 0.3)
+    image = ideal_image(FIELD, truth, CAMERA)
+    for seed in (0, 1, 2):
+        fits = []
+        for candidates in (0, 10):
+            core = make(replace(ROBUST, injection_candidates=candidates), seed)
+            core.update(image)
+            injected = core._injected_samples(500)
+            assert injected.shape == (500, 3)
+            assert np.all((injected[:, 0] >= 0) & (injected[:, 0] <= FIELD.width))
+            fits.append(float(core._likelihood_of(injected, image).mean()))
+        assert fits[1] > 2.0 * fits[0], (seed, fits)

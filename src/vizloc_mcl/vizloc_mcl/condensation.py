@@ -31,6 +31,12 @@ Beyond the paper, each switched by a parameter (the ``PAPER`` preset has all off
   Kullback-Leibler bound ``(k - 1) / (2 eps) * (1 - 2/(9(k-1)) + sqrt(2/(9(k-1))) z)^3`` for the
   ``k`` histogram bins it occupies, within ``[kld_min, kld_max]``. Bins are taken over the
   parents (the weighted set before prediction of the next step).
+- *sensor resetting* (``injection_candidates > 0``): the injected samples are drawn from
+  ``injection_candidates`` uniform candidates each, in proportion to their clamped likelihood
+  for the current image, instead of uniformly;
+- *anisotropic prediction* (``lateral_ratio``): the lateral noise deviation is that fraction
+  of the forward one (the simulated robot drives along its heading: lateral errors come from
+  the heading).
 
 **Estimate** (:meth:`Condensation.estimate`): the weighted mean of the *main cluster*, so a
 multimodal set does not report a pose between its modes. The main cluster is found by a
@@ -77,6 +83,18 @@ __all__ = [
 
 _HEADING_BINS = 16
 _TWO_PI = 2.0 * math.pi
+#: Samples the main-cluster search looks at (evenly strided); the mask covers them all.
+_SEARCH_SAMPLES = 4096
+
+
+def _within(x: np.ndarray, y: np.ndarray, cx: float, cy: float, radius2: float) -> np.ndarray:
+    """``(x - cx)^2 + (y - cy)^2 <= radius2`` for ``x, y : (N,)``, bool ``(N,)``."""
+    dx = x - cx
+    dx *= dx
+    dy = y - cy
+    dy *= dy
+    dx += dy
+    return dx <= radius2
 
 
 def _wrap_near(theta: np.ndarray) -> np.ndarray:
@@ -125,6 +143,19 @@ class McParams:
     )
     injection_max: float = param(
         0.5, "Augmented MCL: largest fraction of uniform random samples injected per step.", 0.0, 1.0
+    )
+    injection_candidates: int = param(
+        0,
+        "Sensor resetting: injected samples are drawn from this many uniform candidates each (at most N in all), "
+        "in proportion to their likelihood for the last image; 0 injects uniform samples (plain augmented MCL).",
+        0,
+        1000,
+    )
+    lateral_ratio: float = param(
+        1.0,
+        "Prediction: lateral noise deviation as a fraction of the forward one (1: isotropic, the paper).",
+        0.0,
+        10.0,
     )
     kld: bool = param(False, "KLD-adaptive sample size (Fox 2003) instead of a fixed N.")
     kld_min: int = param(500, "KLD sampling: fewest samples.", 1, 1_000_000)
@@ -183,17 +214,21 @@ class McParams:
 #: The paper-faithful configuration (section 2.2).
 PAPER = McParams()
 
-#: The robust configuration: low-variance resampling, selective resampling, recovery by
-#: injection, a wider prediction noise for 30 % motion noise, and a sharper likelihood
-#: (scale 16 instead of 256, clamps [0.01, 1]); chosen on the robust 30 %-noise condition
-#: of :mod:`vizloc_mcl.experiments` (see the lead's note for the numbers).
+#: The robust configuration: low-variance and selective resampling, recovery by injection with
+#: sensor resetting (injected samples drawn from uniform candidates in proportion to their fit to
+#: the image), a wider prediction noise for 30 % motion noise, a sharper likelihood (scale 4
+#: instead of 256, clamps [0.01, 1]) and 5000 samples (a step costs ~2 ms). Chosen on the 30 %
+#: motion-noise condition of :mod:`vizloc_mcl.experiments`; the issue's goal for it (localized
+#: in <= 8 iterations and final error <= 5 cm) is not reached: even an oracle that knows the
+#: previous true pose leaves 10 cm / 10 degrees on ~8 % of the steps at 30 % motion noise
+#: (see the lead's note for the numbers).
 ROBUST = replace(
     PAPER,
-    n_samples=2000,
+    n_samples=5000,
     random_movement=0.30,
     min_sigma_xy=0.01,
-    min_sigma_theta=0.02,
-    sensor_scale=16.0,
+    min_sigma_theta=0.03,
+    sensor_scale=4.0,
     omega_min=0.01,
     omega_max=1.0,
     resampling="systematic",
@@ -201,6 +236,7 @@ ROBUST = replace(
     alpha_slow=0.02,
     alpha_fast=0.3,
     injection_max=0.25,
+    injection_candidates=10,
 )
 
 #: Presets by name.
@@ -230,13 +266,19 @@ def weighted_pose_stats(samples: np.ndarray, weights: np.ndarray) -> tuple[np.nd
     """Weighted mean pose ``(3,)`` (circular in theta) and ``(3, 3)`` covariance.
 
     samples : (N, 3); weights : (N,), any positive scale. Heading deviations from the
-    circular mean are wrapped into ``(-pi, pi]`` before they enter the covariance.
+    circular mean are wrapped into ``(-pi, pi]`` before they enter the covariance. The
+    mean heading's sines and cosines are taken in float32 (summed in float64): ~1e-7 rad.
     """
+    samples = np.ascontiguousarray(samples, dtype=np.float64)
     w = weights / weights.sum()
-    mean = np.array([w @ samples[:, 0], w @ samples[:, 1], circular_mean(samples[:, 2], w)])
+    theta32 = samples[:, 2].astype(np.float32)
+    heading = math.atan2(float(w @ np.sin(theta32)), float(w @ np.cos(theta32)))
+    mean = w @ samples  # one BLAS pass (strided column dots are slow)
+    mean[2] = wrap_angle(heading)
     dev = samples - mean
-    dev[:, 2] = wrap_angle(dev[:, 2])
-    cov = (dev * w[:, None]).T @ dev
+    dev[:, 2] = _wrap_near(dev[:, 2])
+    weighted = dev * w[:, None]
+    cov = weighted.T @ dev
     return mean, 0.5 * (cov + cov.T)
 
 
@@ -326,7 +368,7 @@ class Condensation:
     def estimate(self) -> PoseEstimate:
         """Weighted mean and covariance of the main cluster (see the module docstring)."""
         mask = self._main_cluster()
-        pose, cov = weighted_pose_stats(self.samples[mask], self.weights[mask])  # boolean: copies
+        pose, cov = weighted_pose_stats(self.samples, self.weights * mask)  # no (N, 3) copy
         return PoseEstimate(pose=pose, cov=cov)
 
     def particles(self, max_count: int) -> np.ndarray:
@@ -341,18 +383,17 @@ class Condensation:
     def metrics(self) -> dict[str, float]:
         """Per-step metrics (paper Fig. 4 and 5); see the module docstring."""
         w = self.weights
-        x, y = self.samples[:, 0], self.samples[:, 1]
-        c = np.cos(self.samples[:, 2].astype(np.float32)).astype(np.float64)  # a metric: float32 is plenty
-
-        def std(v: np.ndarray) -> float:
-            m = float(w @ v)
-            return math.sqrt(max(float(w @ (v * v)) - m * m, 0.0))
-
+        values = self.samples.copy()
+        values[:, 2] = np.cos(values[:, 2].astype(np.float32))  # a metric: float32 is plenty
+        first = w @ values  # (3,) weighted means of x, y, cos theta
+        values *= values
+        second = w @ values
+        std_x, std_y, std_cos = np.sqrt(np.maximum(second - first * first, 0.0))
         mask = self._main_cluster()
         return {
-            "std_x": std(x),
-            "std_y": std(y),
-            "std_cos": std(c),
+            "std_x": float(std_x),
+            "std_y": float(std_y),
+            "std_cos": float(std_cos),
             "likely": float(self._likely),
             "n_samples": float(self.samples.shape[0]),
             "ess": float(self._ess),
@@ -384,7 +425,7 @@ class Condensation:
             df, dl, dr = noise
             df *= sigma_xy
             df += forward
-            dl *= sigma_xy
+            dl *= sigma_xy * p.lateral_ratio
             dl += lateral
             dr *= sigma_theta
             dr += rotation
@@ -405,9 +446,12 @@ class Condensation:
 
     def likelihood(self, image: np.ndarray) -> np.ndarray:
         """Unclamped ``p(phi_i | v) = exp(-d_i^2 / sensor_scale)`` of every sample, ``(N,) float64``."""
+        return self._likelihood_of(self.samples, image)
+
+    def _likelihood_of(self, poses: np.ndarray, image: np.ndarray) -> np.ndarray:
         # Beacon-major pixels, passed as the (N, B) transposed view: each beacon's column is
         # contiguous for the per-beacon lookups of eq. 4.
-        pixels = ideal_pixels_by_beacon(self._beacon_xy, self.samples, self.camera).T
+        pixels = ideal_pixels_by_beacon(self._beacon_xy, poses, self.camera).T
         d = distances_to_image(pixels, self._colour_ids, image, width=self.camera.width).astype(np.float64)
         d *= d
         d *= -1.0 / self.params.sensor_scale
@@ -416,6 +460,7 @@ class Condensation:
     def update(self, image: np.ndarray) -> None:
         """Weight every sample by the clamped observation likelihood of ``image : (W,) uint8``."""
         p = self.params
+        self._image = image
         raw = self.likelihood(image)
         self._likely = int(np.count_nonzero(raw > p.likely_threshold))
         omega = np.clip(raw, p.omega_min, p.omega_max, out=raw)
@@ -450,7 +495,7 @@ class Condensation:
             parents = resample_indices(p.resampling, self.weights, n_out - n_random, self.rng)
         new = np.take(self.samples, parents, axis=0)
         if n_random:
-            new = np.concatenate([new, self._uniform(n_random)])
+            new = np.concatenate([new, self._injected_samples(n_random)])
         self.samples = new
         self.weights = np.full(new.shape[0], 1.0 / new.shape[0])
         self._injected = n_random
@@ -469,6 +514,19 @@ class Condensation:
         self._likely = 0
         self._ess = float(n)
         self._injected = 0
+
+    def _injected_samples(self, n: int) -> np.ndarray:
+        """``n`` new samples ``(n, 3)``: uniform, or by sensor resetting (see ``injection_candidates``)."""
+        k = self.params.injection_candidates
+        image = getattr(self, "_image", None)
+        if k <= 0 or image is None:
+            return self._uniform(n)
+        # At most one set's worth of candidates: an injecting step costs at most one more update.
+        candidates = self._uniform(max(n, min(n * k, self.samples.shape[0])))
+        p = self.params
+        raw = self._likelihood_of(candidates, image)
+        omega = np.clip(raw, p.omega_min, p.omega_max, out=raw)
+        return np.take(candidates, resample_indices("systematic", omega, n, self.rng), axis=0)
 
     def _uniform(self, n: int) -> np.ndarray:
         """``n`` poses uniform over the field and headings, ``(n, 3)``."""
@@ -524,8 +582,13 @@ class Condensation:
         return self._cluster[1]
 
     def _find_main_cluster(self) -> np.ndarray:
+        """The mask of the main cluster: its centre and heading are searched on at most
+        ``_SEARCH_SAMPLES`` evenly strided samples (the mode of a weighted histogram needs no
+        more), the mask then tests every sample against them."""
         p = self.params
-        s, w = self.samples, self.weights
+        s_all, w_all = self.samples, self.weights
+        stride = max(1, -(-s_all.shape[0] // _SEARCH_SAMPLES))
+        s, w = s_all[::stride], w_all[::stride]
         x, y = s[:, 0], s[:, 1]
         cell = p.cluster_cell
         nx = max(1, math.ceil(self.field.width / cell))
@@ -543,18 +606,14 @@ class Condensation:
         cx, cy = (mx + 0.5) * cell, (my + 0.5) * cell
         radius2 = p.cluster_radius**2
         near = np.ones(s.shape[0], dtype=bool)
+        tested: tuple[float, float] | None = None  # the centre that selected ``near``
         for _ in range(2):  # mean shift towards the cluster's centre of mass
-            ddx = x - cx
-            ddx *= ddx
-            ddy = y - cy
-            ddy *= ddy
-            ddx += ddy
-            candidate = ddx <= radius2
+            candidate = _within(x, y, cx, cy, radius2)
             wn = w[candidate]
             total = float(wn.sum())
             if total <= 0.0:
                 break
-            near = candidate
+            near, tested = candidate, (cx, cy)
             cx = float(wn @ x[candidate]) / total
             cy = float(wn @ y[candidate]) / total
         # Heading mode among the near samples (circular histogram, smoothed over 3 bins).
@@ -567,9 +626,15 @@ class Condensation:
         mode = -math.pi + (int(np.argmax(smooth_h)) + 0.5) * _TWO_PI / _HEADING_BINS
         window = np.abs(_wrap_near(theta - mode)) <= p.cluster_heading_window
         centre = circular_mean(theta[window], w_near[window])
-        inside = np.abs(_wrap_near(theta - centre)) <= p.cluster_heading_window
-        mask = near.copy()
-        mask[near] = inside
-        if float(w_near @ inside) <= 0.0:
+        # The mask over all samples: within the radius of the centre that selected ``near``,
+        # and within the heading window.
+        if stride > 1:
+            near = (
+                _within(s_all[:, 0], s_all[:, 1], *tested, radius2)
+                if tested is not None
+                else np.ones(s_all.shape[0], dtype=bool)
+            )
+        mask = near & (np.abs(_wrap_near(s_all[:, 2] - centre)) <= p.cluster_heading_window)
+        if float(w_all @ mask) <= 0.0:
             return near
         return mask
