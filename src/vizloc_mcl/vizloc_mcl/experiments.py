@@ -10,7 +10,13 @@ drives both the simulator and the filter's rng). Per run:
 - ``first_within``: the first step within both tolerances (may leave them again);
 - ``final_err`` (m), ``final_dtheta`` (deg), ``final_dcos`` = ``|cos theta_est - cos theta|``,
   ``final_std_cos`` (the paper's Fig. 4 spread) at the last step;
-- ``ms``: median wall-clock milliseconds of ``core.step``.
+- ``ms``: median wall-clock milliseconds of ``core.step``;
+- ``within_after``: the fraction of the steps from ``first_within`` on that are within both
+  tolerances (how well the filter tracks once it has found the robot).
+
+The summary also counts the runs whose final error meets the paper's MCL claim, ``<= 10 cm``
+and ``|cos theta_est - cos theta| <= 0.12`` (``claim``), and those meeting the robust goal,
+localized in ``<= 8`` iterations with a final error ``<= 5 cm`` (``goal``).
 
 For the kidnap scenario the counts start at the kidnap step (iterations to *recover*).
 Run ``python -m vizloc_mcl.experiments --help``; ``--workers`` is at most 2.
@@ -19,6 +25,7 @@ Run ``python -m vizloc_mcl.experiments --help``; ``--workers`` is at most 2.
 from __future__ import annotations
 
 import argparse
+import itertools
 import math
 import os
 import sys
@@ -42,6 +49,7 @@ __all__ = [
     "first_within",
     "localized_at",
     "main",
+    "oracle_bound",
     "run_condition",
     "run_one",
 ]
@@ -76,6 +84,7 @@ class RunResult:
     final_dcos: float
     final_std_cos: float
     ms: float
+    within_after: float = float("nan")
 
 
 def localized_at(pos_err: np.ndarray, ang_err: np.ndarray, start: int = 0) -> int | None:
@@ -131,6 +140,12 @@ def _errors_result(
     pos_err: list[float], ang_err: list[float], times: list[float], *, start: int, core, truth
 ) -> RunResult:
     pose = core.estimate().pose
+    first = first_within(np.array(pos_err), np.array(ang_err), start)
+    if first is None:
+        within_after = 0.0
+    else:
+        ok = (np.array(pos_err) <= POS_TOL) & (np.array(ang_err) <= ANG_TOL)
+        within_after = float(ok[start + first - 1 :].mean())
     return RunResult(
         iterations=localized_at(np.array(pos_err), np.array(ang_err), start),
         first_within=first_within(np.array(pos_err), np.array(ang_err), start),
@@ -139,6 +154,7 @@ def _errors_result(
         final_dcos=abs(math.cos(pose[2]) - math.cos(truth[2])),
         final_std_cos=core.metrics()["std_cos"],
         ms=float(np.median(times)),
+        within_after=within_after,
     )
 
 
@@ -169,6 +185,75 @@ def run_bag(path: str, params: McParams, seed: int) -> RunResult:
     )
 
 
+def oracle_bound(
+    motion_noise: float, seeds: int = 20, draws: int = 20_000, sensor_scale: float = 4.0, steps: int = 50
+) -> dict[str, float]:
+    """How well any filter could track at ``motion_noise`` (random walk, P_offset 0.2, P_mutation 0.001).
+
+    The oracle knows the *previous true pose* and the simulator's true actuation-noise model
+    (translation along the heading, rotation, each with its deviation): it draws ``draws`` poses
+    from that model, weights them by ``max(exp(-d^2 / sensor_scale), 1e-3)`` for the image and
+    takes the weighted mean (circular heading). A real filter never knows the previous pose, so it
+    cannot do better on average. Returns the fraction of motion steps outside 10 cm / 10 degrees
+    (``outside``; split into ``by_position``/``by_heading``), the same for the motion alone
+    (``outside_motion_only``, no image), the median position error (m), and
+    ``p_stay = (1 - outside) ** 42``: the chance that 42 independent steps (from step 9 to 50) all
+    stay inside, i.e. of "localized in <= 8 iterations" over a 50-step run.
+    """
+    from vizloc_mcl.condensation import weighted_pose_stats
+    from vizloc_msgs_py.camera import ideal_pixels
+    from vizloc_msgs_py.distance import distances_to_image
+    from vizloc_sim.simulator import SimParams, simulate
+
+    field_map = load_map("robocup")
+    camera = Camera()
+    sim = SimParams(
+        motion_noise_trans=motion_noise,
+        motion_noise_rot=motion_noise,
+        camera=camera,
+        image_noise=ImageNoise(p_offset=0.2, p_mutation=0.001),
+    )
+    rng = np.random.default_rng(1)
+    rows, motion_rows = [], []
+    for seed in range(seeds):
+        steps_ = simulate(field_map, "random_walk", sim, seed, steps)
+        for prev, cur in itertools.pairwise(steps_):
+            forward, _, rotation = relative_motion(prev.odom, cur.odom)
+            if forward == 0.0 and rotation == 0.0:
+                continue
+            s_f = math.hypot(motion_noise * forward, sim.noise_floor_trans)
+            s_r = math.hypot(motion_noise * rotation, sim.noise_floor_rot)
+            f = forward + s_f * rng.standard_normal(draws)
+            r = rotation + s_r * rng.standard_normal(draws)
+            x0, y0, th0 = prev.truth
+            cand = np.column_stack([x0 + f * np.cos(th0), y0 + f * np.sin(th0), wrap_angle(th0 + r)])
+            pixels = ideal_pixels(field_map.beacon_xy, cand, camera)
+            d = distances_to_image(pixels, field_map.beacon_colour_ids, cur.image).astype(np.float64)
+            for weights, out in (
+                (np.maximum(np.exp(-d * d / sensor_scale), 1e-3), rows),
+                (np.ones(draws), motion_rows),
+            ):
+                mean, _ = weighted_pose_stats(cand, weights)
+                out.append(
+                    (
+                        math.hypot(mean[0] - cur.truth[0], mean[1] - cur.truth[1]),
+                        abs(float(wrap_angle(mean[2] - cur.truth[2]))),
+                    )
+                )
+    err, motion = np.array(rows), np.array(motion_rows)
+    pos_out, ang_out = err[:, 0] > POS_TOL, err[:, 1] > ANG_TOL
+    outside = float(np.mean(pos_out | ang_out))
+    return {
+        "steps": float(len(err)),
+        "outside": outside,
+        "by_position": float(np.mean(pos_out & ~ang_out)),
+        "by_heading": float(np.mean(ang_out & ~pos_out)),
+        "outside_motion_only": float(np.mean((motion[:, 0] > POS_TOL) | (motion[:, 1] > ANG_TOL))),
+        "median_err": float(np.median(err[:, 0])),
+        "p_stay": (1.0 - outside) ** 42,
+    }
+
+
 def _job(args: tuple[Condition, int]) -> tuple[str, RunResult]:
     condition, seed = args
     if condition.scenario.startswith("bag:"):
@@ -185,17 +270,21 @@ def _summary(label: str, results: list[RunResult]) -> str:
     it_text = f"{np.median(its):5.1f} [{min(its)}-{max(its)}]" if its else "    -"
     firsts = [r.first_within for r in results if r.first_within is not None]
     first_text = f"{np.median(firsts):5.1f}" if firsts else "    -"
+    claim = sum(1 for r in results if r.final_err <= POS_TOL and r.final_dcos <= 0.12)
+    goal = sum(1 for r in results if r.iterations is not None and r.iterations <= 8 and r.final_err <= 0.05)
     return (
-        f"{label:<38} {len(its):>2}/{len(results):<2} {it_text:<16} {first_text:>6} "
+        f"{label:<42} {len(its):>2}/{len(results):<2} {it_text:<16} {first_text:>6} "
+        f"{np.median([r.within_after for r in results]):5.2f} "
         f"{np.median(err) * 100:6.1f} {np.percentile(err, 90) * 100:6.1f} {np.median(dth):6.1f} "
-        f"{np.median(dcos):6.3f} {np.median([r.final_std_cos for r in results]):6.3f} {np.median(ms):6.2f}"
+        f"{np.median(dcos):6.3f} {np.median([r.final_std_cos for r in results]):6.3f} "
+        f"{claim:>3}/{len(results):<2} {goal:>3}/{len(results):<2} {np.median(ms):6.2f}"
     )
 
 
 HEADER = (
-    f"{'condition':<38} {'loc':>5} {'iters med [min-max]':<16} {'first':>6} {'err50':>6} {'err90':>6} "
-    f"{'dth50':>6} {'dcos50':>6} {'sdcos':>6} {'ms':>6}\n"
-    f"{'':<38} {'':>5} {'(localized runs)':<16} {'':>6} {'cm':>6} {'cm':>6} {'deg':>6}"
+    f"{'condition':<42} {'loc':>5} {'iters med [min-max]':<16} {'first':>6} {'in':>5} {'err50':>6} "
+    f"{'err90':>6} {'dth50':>6} {'dcos50':>6} {'sdcos':>6} {'claim':>6} {'goal':>6} {'ms':>6}\n"
+    f"{'':<42} {'':>5} {'(localized runs)':<16} {'':>6} {'':>5} {'cm':>6} {'cm':>6} {'deg':>6}"
 )
 
 
@@ -224,7 +313,7 @@ def conditions(group: str) -> list[Condition]:
             Condition(
                 f"paper N={n} 10% motion+img noise", replace(PAPER, n_samples=n), motion_noise=0.10, **noisy
             )
-            for n in (100, 250, 500, 1000, 2000)
+            for n in (100, 250, 500, 1000, 2000, 5000)
         ],
         "beacons": [
             Condition("paper 12 beacons (robocup)", PAPER, motion_noise=0.10, **noisy),
@@ -240,6 +329,19 @@ def conditions(group: str) -> list[Condition]:
             Condition("paper large 5.80x4.80", PAPER, map_name="large", motion_noise=0.10, **noisy),
             Condition("robust robocup 2.90x2.40", ROBUST, motion_noise=0.10, **noisy),
             Condition("robust large 5.80x4.80", ROBUST, map_name="large", motion_noise=0.10, **noisy),
+        ],
+        "sensor": [
+            Condition(
+                f"paper scale={scale:g} 10% motion+img noise",
+                replace(PAPER, sensor_scale=scale),
+                motion_noise=0.10,
+                **noisy,
+            )
+            for scale in (4.0, 16.0, 64.0, 256.0, 1024.0, 4096.0)
+        ],
+        "noise_free": [
+            Condition("paper  10% motion, noise-free images", PAPER, motion_noise=0.10),
+            Condition("robust 10% motion, noise-free images", ROBUST, motion_noise=0.10),
         ],
         "kidnap": [
             Condition("paper  kidnap (no injection)", PAPER, scenario="kidnap", steps=60, motion_noise=0.10),
@@ -301,14 +403,30 @@ def main(argv: list[str] | None = None) -> int:
         "groups",
         nargs="*",
         default=["presets"],
-        help="presets, random_movement, samples, beacons, large, kidnap, resampling, bags (the reference "
+        help="presets, random_movement, samples, beacons, large, sensor, noise_free, kidnap, resampling, bags "
+        "(the reference "
         "bags in bags/, run from the repository root; the seed drives the filter only), all (default presets)",
     )
     parser.add_argument("--seeds", type=int, default=20, help="seeds per condition (default 20)")
     parser.add_argument("--workers", type=int, default=2, help="worker processes, at most 2 (default 2)")
+    parser.add_argument(
+        "--oracle",
+        action="store_true",
+        help="instead: the oracle bound (knows the previous true pose) at 10%% and 30%% motion noise",
+    )
     args = parser.parse_args(argv)
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")
+    if args.oracle:
+        for noise in (0.10, 0.30):
+            b = oracle_bound(noise, args.seeds)
+            print(
+                f"oracle {noise:.0%} motion, Poff .2, Pmut .001: {b['steps']:.0f} motion steps, outside 10 cm/10 deg "
+                f"{b['outside']:.3f} (position {b['by_position']:.3f}, heading {b['by_heading']:.3f}; motion "
+                f"alone {b['outside_motion_only']:.3f}), median error {b['median_err'] * 100:.1f} cm, "
+                f"P(42 steps all inside) {b['p_stay']:.3f}"
+            )
+        return 0
     conds = [c for g in args.groups for c in conditions(g)]
     started = time.time()
     results = run_condition(conds, args.seeds, args.workers)
