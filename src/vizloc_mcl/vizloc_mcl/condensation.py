@@ -87,6 +87,28 @@ _TWO_PI = 2.0 * math.pi
 _SEARCH_SAMPLES = 4096
 
 
+def _standard_normals(rng: np.random.Generator, n: int) -> np.ndarray:
+    """``n`` independent standard normals ``(n,) float32`` by Box-Muller on float32 uniforms.
+
+    About twice as fast as ``rng.standard_normal`` for the prediction noise, where float32 is
+    plenty (24-bit uniforms: the tails end near 5.8 sigma).
+    """
+    h = (n + 1) // 2
+    radius = rng.random(h, dtype=np.float32)
+    np.subtract(np.float32(1.0), radius, out=radius)  # (0, 1]: the log is finite
+    np.log(radius, out=radius)
+    radius *= np.float32(-2.0)
+    np.sqrt(radius, out=radius)
+    angle = rng.random(h, dtype=np.float32)
+    angle *= np.float32(_TWO_PI)
+    out = np.empty(2 * h, dtype=np.float32)
+    np.cos(angle, out=out[:h])
+    out[:h] *= radius
+    np.sin(angle, out=out[h:])
+    out[h:] *= radius
+    return out[:n]
+
+
 def _within(x: np.ndarray, y: np.ndarray, cx: float, cy: float, radius2: float) -> np.ndarray:
     """``(x - cx)^2 + (y - cy)^2 <= radius2`` for ``x, y : (N,)``, bool ``(N,)``."""
     dx = x - cx
@@ -406,9 +428,9 @@ class Condensation:
     def predict(self, increment: np.ndarray) -> None:
         """Move every sample by ``increment = (forward, lateral, rotation)`` in its own frame, plus noise.
 
-        With noise the heading's cos/sin are taken in float32 (a relative error of 1e-7 of a
-        motion that is blurred by a deviation of at least ``min_sigma_xy``); without noise the
-        motion is exact (float64).
+        With noise, the noise draws and the heading's cos/sin are float32 (a relative error of
+        1e-7 of a motion that is blurred by a deviation of at least ``min_sigma_xy``); the poses
+        stay float64. Without noise the motion is exact (float64).
         """
         p = self.params
         forward, lateral, rotation = (float(v) for v in np.asarray(increment, dtype=np.float64).reshape(3))
@@ -421,7 +443,7 @@ class Condensation:
         if sigma_xy > 0.0 or sigma_theta > 0.0:
             theta32 = theta.astype(np.float32)
             c, si = np.cos(theta32), np.sin(theta32)
-            noise = self.rng.standard_normal((3, n))
+            noise = _standard_normals(self.rng, 3 * n).reshape(3, n)
             df, dl, dr = noise
             df *= sigma_xy
             df += forward
@@ -435,8 +457,7 @@ class Condensation:
             np.multiply(si, df, out=move)
             move += c * dl
             s[:, 1] += move
-            dr += theta
-            s[:, 2] = _wrap_near(dr)
+            s[:, 2] = _wrap_near(theta + dr)  # the heading itself stays float64
         else:
             c, si = np.cos(theta), np.sin(theta)
             s[:, 0] += c * forward - si * lateral

@@ -756,7 +756,7 @@ def _neighbours(values: Sequence[float], target: float) -> list[float]:
     return [ordered[j] for j in (i - 1, i + 1) if 0 <= j < len(ordered)]
 
 
-# Each rule below: the docstring's first line is the rule as printed in the report.
+# Each rule below returns its rule in words (Verdict.rule), printed next to the verdict in the report.
 
 
 def _iteration_verdict(r: Stats, lo: float, hi: float) -> str:
