@@ -76,4 +76,7 @@ def test_beacon_major_layout_and_chunks() -> None:
     for i in (0, 8191, 8192, 16383, 16384, n - 1):
         one = ideal_pixels(field.beacon_xy, poses[i : i + 1], camera)[0]
         np.testing.assert_array_equal(one, by_beacon[:, i])
+    wide = ideal_pixels_by_beacon(field.beacon_xy, poses, camera, dtype=np.intp)
+    assert wide.dtype == np.intp
+    np.testing.assert_array_equal(wide, by_beacon)
     assert ideal_pixels(field.beacon_xy, np.empty((0, 3)), camera).shape == (0, len(field.beacons))

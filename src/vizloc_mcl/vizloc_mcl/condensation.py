@@ -470,9 +470,9 @@ class Condensation:
         return self._likelihood_of(self.samples, image)
 
     def _likelihood_of(self, poses: np.ndarray, image: np.ndarray) -> np.ndarray:
-        # Beacon-major pixels, passed as the (N, B) transposed view: each beacon's column is
-        # contiguous for the per-beacon lookups of eq. 4.
-        pixels = ideal_pixels_by_beacon(self._beacon_xy, poses, self.camera).T
+        # Beacon-major intp pixels, passed as the (N, B) transposed view: each beacon's column
+        # is contiguous and already an index array for the per-beacon lookups of eq. 4.
+        pixels = ideal_pixels_by_beacon(self._beacon_xy, poses, self.camera, dtype=np.intp).T
         d = distances_to_image(pixels, self._colour_ids, image, width=self.camera.width).astype(np.float64)
         d *= d
         d *= -1.0 / self.params.sensor_scale

@@ -120,16 +120,19 @@ def ideal_pixels(beacon_xy: np.ndarray, poses: np.ndarray, camera: Camera) -> np
     return ideal_pixels_by_beacon(beacon_xy, poses, camera).T
 
 
-def ideal_pixels_by_beacon(beacon_xy: np.ndarray, poses: np.ndarray, camera: Camera) -> np.ndarray:
-    """:func:`ideal_pixels` laid out beacon-major: ``(B, P) int16``, C-contiguous.
+def ideal_pixels_by_beacon(
+    beacon_xy: np.ndarray, poses: np.ndarray, camera: Camera, dtype: type = np.int16
+) -> np.ndarray:
+    """:func:`ideal_pixels` laid out beacon-major: ``(B, P)``, C-contiguous, ``dtype`` (int16).
 
     Each row (one beacon over all poses) is contiguous, which is what a per-beacon lookup
-    (eq. 4 tables) reads. Poses are processed in chunks that keep the float32 work
-    buffers in cache; memory stays bounded for a million poses.
+    (eq. 4 tables) reads; ``dtype=numpy.intp`` saves the lookups converting their index
+    arrays. Poses are processed in chunks that keep the float32 work buffers in cache;
+    memory stays bounded for a million poses.
     """
     beacon_xy = np.asarray(beacon_xy, dtype=np.float64).reshape(-1, 2)
     poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
-    out = np.empty((beacon_xy.shape[0], poses.shape[0]), dtype=np.int16)
+    out = np.empty((beacon_xy.shape[0], poses.shape[0]), dtype=dtype)
     for start in range(0, poses.shape[0], _CHUNK):
         chunk = poses[start : start + _CHUNK]
         out[:, start : start + chunk.shape[0]] = _ideal_pixels_chunk(beacon_xy, chunk, camera)
