@@ -5,7 +5,8 @@
 (``distances_to_image`` on the pixel representation of every cell, then the same log-odds
 update and a per-slice ``np.roll`` shift) and the ratio, start-up seconds and peak memory.
 Inputs: a 30% motion-noise random walk from the simulator, with image noise. Run alone:
-``OMP_NUM_THREADS=1 python benchmarks/bench_bayes.py``.
+``OMP_NUM_THREADS=1 python benchmarks/bench_bayes.py``. The robust preset (normalised mode,
+motion blur on every moving step) is timed on the same inputs for both cubes.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from vizloc_bayes.grid import BayesGrid  # noqa: E402
+from vizloc_bayes.grid import ROBUST, BayesGrid  # noqa: E402
 from vizloc_msgs_py.camera import Camera, ideal_pixels  # noqa: E402
 from vizloc_msgs_py.distance import distances_to_image  # noqa: E402
 from vizloc_msgs_py.map_model import load_map  # noqa: E402
@@ -84,6 +85,9 @@ def run(steps: int = 40) -> list[tuple[str, float]]:
     inputs = _inputs(small_field, steps)
     small_ms = _time_steps(small, inputs)
     rows.append(("bayes: step ms, robocup 58x48x360 (1,002,240 cells)", small_ms))
+    robust_small = BayesGrid(small_field, camera, ROBUST, observation=small.observation)
+    rows.append(("bayes: robust preset step ms (blur on), robocup", _time_steps(robust_small, inputs)))
+    del robust_small
     rows.append(("bayes: start-up s, robocup", startup_small))
     rows.append(
         ("bayes: peak RSS MB after robocup", resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
@@ -98,8 +102,13 @@ def run(steps: int = 40) -> list[tuple[str, float]]:
     started = time.perf_counter()
     large = BayesGrid(large_field, camera)
     startup_large = time.perf_counter() - started
-    large_ms = _time_steps(large, _inputs(large_field, steps))
+    large_inputs = _inputs(large_field, steps)
+    large_ms = _time_steps(large, large_inputs)
     rows.append(("bayes: step ms, large 116x96x360 (4,008,960 cells)", large_ms))
+    robust_large = BayesGrid(large_field, camera, ROBUST, observation=large.observation)
+    robust_large_ms = _time_steps(robust_large, large_inputs)
+    rows.append(("bayes: robust preset step ms (blur on), large", robust_large_ms))
+    del robust_large
     rows.append(("bayes: large / robocup step time", large_ms / small_ms))
     rows.append(("bayes: start-up s, large", startup_large))
     rows.append(

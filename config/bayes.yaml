@@ -22,6 +22,8 @@ bayes_node:
     angle_resolution_deg: 1.0
     # Width s of the sensor model p = exp(-d^2 / s^2), pixels (1 = the paper's e^-d^2).
     s: 1.0
+    # Pixels taken off d before the sensor model, d -> max(d - tolerance, 0): the ideal image of a cell's centre differs from that of poses elsewhere in the cell (0 = the paper).
+    d_tolerance: 0.0
     # Lowest probability of a cell of the cube (paper 0.000001).
     p_min: 1.0e-06
     # Highest probability of a cell of the cube (paper 0.999999).

@@ -24,7 +24,9 @@ bayes_node:
     # Cell size in heading, degrees (360 must be a whole multiple of it).
     angle_resolution_deg: 1.0
     # Width s of the sensor model p = exp(-d^2 / s^2), pixels (1 = the paper's e^-d^2).
-    s: 3.0
+    s: 1.5
+    # Pixels taken off d before the sensor model, d -> max(d - tolerance, 0): the ideal image of a cell's centre differs from that of poses elsewhere in the cell (0 = the paper).
+    d_tolerance: 0.0
     # Lowest probability of a cell of the cube (paper 0.000001).
     p_min: 1.0e-06
     # Highest probability of a cell of the cube (paper 0.999999).
@@ -38,13 +40,13 @@ bayes_node:
     # Eq. 4 distance of a beacon with no counterpart, pixels.
     penalty: 80.0
     # Blur sigma of the motion update as a fraction of the motion (0 = the paper's pure shift).
-    motion_blur: 0.3
+    motion_blur: 0.6
     # Largest blur kernel radius in x and y, cells.
     blur_max_cells: 4
     # Blur sigma in x and y added (in quadrature) on every step with motion, cells.
-    blur_floor_cells: 0.5
+    blur_floor_cells: 0.3
     # Blur sigma in heading added (in quadrature) on every step with motion, degrees.
-    blur_floor_deg: 1.0
+    blur_floor_deg: 0.5
     # Largest blur kernel radius in heading, cells.
     blur_max_heading_cells: 30
     # Normalised-posterior mode: keep log p(pose | data) with its maximum at 0, add log clamp(exp(-d^2 / s^2)), no cube clamp (false = the paper's clamped log-odds).

@@ -1,4 +1,12 @@
-"""Bag-driven system test: the core over the committed reference bags, no node running."""
+"""Bag-driven system tests: the core over the committed reference bags, no node running.
+
+Each bag is one recorded run (bags/README.md). Tolerances: the measured error on that bag
+(``python -m vizloc_bayes.experiments --bags bags --settings paper,robust``) with a margin;
+the robust preset's numbers are in the comments. *tail* = median position error over the
+last 10 images; *recovered* = images after the kidnap until the estimate stays within
+10 cm and 10 degrees to the end. The ``large`` bag (4 million cells, ~30 s) is left to the
+experiments: the robust preset does not localize it (final 29 cm, 25 degrees).
+"""
 
 from __future__ import annotations
 
@@ -8,16 +16,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vizloc_bayes.grid import BayesGrid, BayesParams
+from vizloc_bayes.grid import BayesGrid, BayesParams, preset
 from vizloc_bayes.localize_bag import main as localize_bag_main
 from vizloc_msgs_py import topics
 from vizloc_msgs_py.bagio import bag_metadata, read_messages
 from vizloc_msgs_py.conversions import odometry_to_pose, stamp_to_ns
+from vizloc_msgs_py.distance import ObservationModel
 from vizloc_msgs_py.map_model import load_map
 from vizloc_msgs_py.offline import load_inputs, localize
-from vizloc_sim.evaluation import pose_errors
+from vizloc_sim.evaluation import iterations_to_localize, pose_errors
 
-BAGS = Path(__file__).resolve().parents[2] / "bags"
+ROOT = Path(__file__).resolve().parents[2]
+BAGS = ROOT / "bags"
+_MODELS: dict[tuple, ObservationModel] = {}  # one eq. 4 model per map for the whole file
 
 
 def truth_of(bag: Path) -> dict[int, np.ndarray]:
@@ -27,17 +38,57 @@ def truth_of(bag: Path) -> dict[int, np.ndarray]:
     }
 
 
-@pytest.mark.parametrize(("bag", "final_cm", "final_deg"), [("fig2", 10.0, 5.0)])
-def test_core_over_reference_bag(bag: str, final_cm: float, final_deg: float) -> None:
-    path = BAGS / bag
+def run_bag(name: str, params: BayesParams) -> tuple[np.ndarray, np.ndarray, dict[str, str]]:
+    """Position (m) and heading (rad) errors per image of ``params`` over bag ``name``."""
+    path = BAGS / name
     if not path.exists():
         pytest.skip(f"{path} not generated")
-    field = load_map(bag_metadata(path).get("map", "robocup"))
+    meta = bag_metadata(path)
+    field = load_map(meta.get("map", "robocup"))
+    key = (meta.get("map", "robocup"), params.resolution, params.angle_resolution_deg, params.penalty)
+    core = BayesGrid(field, params=params, observation=_MODELS.get(key))
+    _MODELS[key] = core.observation
     odom_stamps, odom_poses, images = load_inputs(path)
-    run = localize(BayesGrid(field), odom_stamps, odom_poses, images)
+    run = localize(core, odom_stamps, odom_poses, images)
     truth = truth_of(path)
     position, heading = pose_errors(run.poses, np.array([truth[s] for s in run.stamps]))
-    assert position[-1] * 100 < final_cm and math.degrees(heading[-1]) < final_deg
+    return position, heading, meta
+
+
+@pytest.mark.parametrize(
+    ("bag", "tail_cm", "final_deg"),
+    [
+        ("fig2", 5.0, 5.0),  # robust: tail 2.3 cm, final 0.4 deg
+        ("walk_noise10", 8.0, 5.0),  # 4.4 cm, 0.4 deg
+        ("walk_noise30", 16.0, 5.0),  # 11.3 cm, 0.1 deg: 30 % motion noise, tracked within ~10-15 cm
+        ("symmetric", 7.0, 6.0),  # 3.4 cm, 2.7 deg
+        ("few_beacons", 8.0, 8.0),  # 3.9 cm, 4.3 deg
+    ],
+)
+def test_robust_preset_over_reference_bag(bag: str, tail_cm: float, final_deg: float) -> None:
+    position, heading, _ = run_bag(bag, preset("robust"))
+    assert np.median(position[-10:]) * 100 < tail_cm, np.round(position * 100, 1)
+    assert math.degrees(heading[-1]) < final_deg
+    assert iterations_to_localize(position, heading, 0.20, math.radians(15.0)) is not None
+
+
+def test_robust_preset_recovers_from_the_kidnap() -> None:
+    """The belief floor keeps every pose alive: after the kidnap (odometry does not show it)
+    the estimate comes back (robust: 6 images) and tracks (tail 2.8 cm)."""
+    position, heading, meta = run_bag("kidnap", preset("robust"))
+    kidnap = int(meta["kidnapped_steps"].split(",")[0])
+    assert np.median(position[kidnap - 10 : kidnap] * 100) < 8.0  # tracked before the kidnap
+    assert position[kidnap] > 0.5  # the kidnap itself is a big error
+    recovered = iterations_to_localize(position[kidnap:], heading[kidnap:])
+    assert recovered is not None and recovered <= 12, recovered
+    assert np.median(position[-10:]) * 100 < 6.0
+
+
+def test_paper_preset_over_fig2() -> None:
+    """The paper's own run (noise-free images, 10 % motion noise): paper settings track it
+    (final 3.8 cm, 1.4 deg). On the noisy bags they do not (see the issue note)."""
+    position, heading, _ = run_bag("fig2", preset("paper"))
+    assert position[-1] * 100 < 10.0 and math.degrees(heading[-1]) < 5.0
     assert np.median(position[-10:]) < 0.10
 
 
@@ -46,10 +97,23 @@ def test_localize_bag_writes_poses_and_times(tmp_path: Path, capsys) -> None:
     if not path.exists():
         pytest.skip(f"{path} not generated")
     out = tmp_path / "out"
-    assert localize_bag_main([str(path), "--out", str(out), "-p", "top_k=50", "--quiet"]) == 0
+    robust = str(ROOT / "config" / "bayes_robust.yaml")
+    assert (
+        localize_bag_main(
+            [str(path), "--out", str(out), "--params-file", robust, "-p", "top_k=50", "--quiet"]
+        )
+        == 0
+    )
     assert "step median" in capsys.readouterr().out
     topics_seen = {m.topic for m in read_messages(out)}
     assert topics_seen == {"/bayes/pose", "/bayes/particles", "/bayes/metrics"}
     assert float(bag_metadata(out)["median_compute_ms"]) > 0.0
+    poses = [m.msg for m in read_messages(out, ["/bayes/pose"])]
+    truth = truth_of(path)
+    last = poses[-1]
+    error = math.hypot(
+        last.pose.pose.position.x - truth[stamp_to_ns(last.header.stamp)][0],
+        last.pose.pose.position.y - truth[stamp_to_ns(last.header.stamp)][1],
+    )
+    assert error < 0.05  # the robust file was used: robust's final error on fig2 is 0.6 cm
     assert localize_bag_main([str(tmp_path / "missing"), "--out", str(tmp_path / "o2")]) == 1
-    assert BayesParams().s == 1.0

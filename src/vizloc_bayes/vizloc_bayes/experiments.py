@@ -13,7 +13,8 @@ prints per setting and condition: runs localized, median iterations, runs locali
 runs whose final error is under 2.5 cm and 5 degrees, median ms per step (wall clock, with
 the other workers running). ``--sweep`` runs the grid of :data:`SWEEP` instead of named
 settings. ``--bags`` runs the settings over the reference bags (``bags/*``, needs rclpy for
-the bag reader) and scores them against ``/ground_truth``.
+the bag reader) and scores them against ``/ground_truth`` (on a bag with a kidnap, the
+iterations count from the kidnap: metadata ``kidnapped_steps``).
 
 Conditions (:data:`CONDITIONS`): the simulator's ``random_walk`` (and ``kidnap``) with the
 paper's combined noise on robocup and its variants; for ``kidnap`` the iterations are
@@ -106,6 +107,12 @@ SETTINGS.update(
         "cand s1 blur0.2": replace(_BASE, s=1.0, motion_blur=0.2),
         "cand s1 blur0.45": replace(_BASE, s=1.0, motion_blur=0.45),
         "cand s1 blur0.3 pmin1e-2": replace(_BASE, s=1.0, motion_blur=0.3, p_obs_min=1e-2),
+        "cand s1 blur0.6": replace(_BASE, s=1.0, motion_blur=0.6),
+        "cand s1 blur0.8": replace(_BASE, s=1.0, motion_blur=0.8),
+        "cand s1.5 blur0.6": replace(_BASE, s=1.5, motion_blur=0.6),
+        "cand s1 blur0.45 floors1": replace(
+            _BASE, s=1.0, motion_blur=0.45, blur_floor_cells=1.0, blur_floor_deg=2.0
+        ),
     }
 )
 
@@ -274,7 +281,9 @@ def bag_results(settings: dict[str, BayesParams], bags_dir: Path) -> list[tuple[
         for name, params in settings.items():
             run = localize(_grid(map_name, camera, params), odom_stamps, odom_poses, images)
             position, heading = pose_errors(run.poses, np.array([truth[s] for s in run.stamps]))
-            start = int(meta.get("kidnap_step", 0)) if "kidnap" in bag.name else 0
+            start = (
+                min(int(k) for k in meta["kidnapped_steps"].split(",")) if meta.get("kidnapped_steps") else 0
+            )
             rows.append(
                 (
                     name,

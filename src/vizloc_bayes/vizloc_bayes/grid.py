@@ -168,15 +168,18 @@ class BayesParams:
 #: The paper-faithful configuration (section 2.1; config/bayes.yaml).
 PAPER = BayesParams()
 
-#: The robust configuration (config/bayes_robust.yaml): the normalised-posterior mode, a
-#: softer sensor model with a likelihood floor, motion blur in probability space.
+#: The robust configuration (config/bayes_robust.yaml): the normalised-posterior mode with
+#: the paper's sensor width (s = 1 pixel was too sharp only for the clamped odds; here s 1.5)
+#: and a likelihood floor of 1e-3 per image, and a motion blur in probability space of 0.6 x
+#: the motion (plus 0.3 cell and 0.5 degree). Chosen on the 30 %-motion-noise condition of
+#: :mod:`vizloc_bayes.experiments` (20 seeds per candidate, seeds 100-119; see the issue note).
 ROBUST = BayesParams(
     normalised=True,
-    s=3.0,
+    s=1.5,
     p_obs_min=1e-3,
-    motion_blur=0.3,
-    blur_floor_cells=0.5,
-    blur_floor_deg=1.0,
+    motion_blur=0.6,
+    blur_floor_cells=0.3,
+    blur_floor_deg=0.5,
     blur_max_heading_cells=30,
 )
 
