@@ -486,9 +486,9 @@ def run_one(condition: Condition, seed: int, steps: int | None = None) -> RunRes
     )
 
 
-def _job(args: tuple[str, int, int | None]) -> RunResult:
-    name, seed, steps = args
-    return run_one(conditions_by_name()[name], seed, steps)
+def _job(args: tuple[Condition, int, int | None]) -> RunResult:
+    condition, seed, steps = args
+    return run_one(condition, seed, steps)
 
 
 def _worker_init() -> None:
@@ -537,14 +537,14 @@ def run_conditions(
     (single-threaded numpy); ``workers <= 1`` runs them here.
     """
     table = conditions_by_name()
-    jobs: list[tuple[str, int, int | None]] = []
+    jobs: list[tuple[Condition, int, int | None]] = []
     for name in names:
         condition = table[name]
         count = seeds if condition.max_seeds is None else min(seeds, condition.max_seeds)
-        jobs += [(name, seed, steps) for seed in range(count)]
+        jobs += [(condition, seed, steps) for seed in range(count)]  # the parameters travel with the job
 
-    def cost(job: tuple[str, int, int | None]) -> float:
-        condition = table[job[0]]
+    def cost(job: tuple[Condition, int, int | None]) -> float:
+        condition = job[0]
         return (50.0 if condition.method == "bayes" else 1.0) * (job[2] or condition.steps)
 
     order = sorted(range(len(jobs)), key=lambda i: (-cost(jobs[i]), i))
@@ -1496,6 +1496,60 @@ def _figures(out: Path, stats: dict[str, Stats]) -> list[tuple[str, str]]:
     return written
 
 
+def _preset_lines(stats: dict[str, Stats]) -> list[str]:
+    """One line per robust preset used: the parameters that differ from the paper's."""
+    from vizloc_bayes.grid import BayesParams
+    from vizloc_mcl.condensation import preset
+
+    table = conditions_by_name()
+    shown: dict[str, Any] = {}
+    for name in stats:
+        c = table[name]
+        if "robust" in name:
+            shown.setdefault(f"{c.method} robust", c.params)
+    out = []
+    for label, params in shown.items():
+        paper_params = BayesParams() if label.startswith("bayes") else preset("paper")
+        diff = [
+            f"{f.name}={getattr(params, f.name)!r}"
+            for f in dataclasses.fields(params)
+            if getattr(params, f.name) != getattr(paper_params, f.name)
+        ]
+        out.append(f"- {label}: {', '.join(diff) or 'same as paper'}")
+    return out or ["- (no robust condition run)"]
+
+
+def code_version() -> str:
+    """``git`` commit of the source tree and whether tracked files under src/ or config/ differ from it."""
+    import subprocess
+
+    root = Path(__file__).resolve().parents[3]
+    try:
+        commit = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "--short", "HEAD"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=False,
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no", "--", "src", "config"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=False,
+        ).stdout.split("\n")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown (no git)"
+    if not commit:
+        return "unknown (not a git checkout)"
+    changed = sorted({line[3:] for line in dirty if line.strip()})
+    if not changed:
+        return commit
+    listed = ", ".join(changed[:6]) + (f" and {len(changed) - 6} more" if len(changed) > 6 else "")
+    return f"{commit} with uncommitted changes in {listed}"
+
+
 def _condition_rows(stats: dict[str, Stats]) -> list[str]:
     table = conditions_by_name()
     rows = [
@@ -1538,7 +1592,7 @@ def write_report(
         "",
         f"{info['runs']} simulated runs, {info['seeds']} seeds per condition (timing-only conditions: at most {TIMING_SEEDS}), "
         f"{info['workers']} worker(s), {info['wall_s'] / 60:.1f} min wall time, load average "
-        f"{info['load']:.2f} at the start. Every number except the times is deterministic for the same seeds. "
+        f"{info['load']:.2f} at the start; code: {info['code']}. Every number except the times is deterministic for the same seeds. "
         "A run is *localized* when its estimate stays within 10 cm and 10° of the truth from some image on to "
         "the end; its *iterations* count images up to that one (the first image is 1; for a kidnap, counted "
         "from the kidnap); *first within* is the first image inside both tolerances (the estimate may leave "
@@ -1566,6 +1620,12 @@ def write_report(
         "`config/bayes_robust.yaml`. Scenario `random_walk` from a random start; `kidnap`: the robot is carried "
         "at least 1 m away half-way. Derived maps: `robocup:beacons=N` (a subset of the border beacons, or "
         "extra beacons at midpoints), `robocup:scale=F` (the field scaled).",
+        "",
+    ]
+    lines += [
+        "## Settings of the robust presets (differences from the paper's)",
+        "",
+        *_preset_lines(stats),
         "",
     ]
     robust_source = bayes_robust_params()[1]
@@ -1657,6 +1717,7 @@ def main(argv: list[str] | None = None) -> int:
     command = "python -m vizloc_sim.paper " + " ".join(argv if argv is not None else sys.argv[1:])
     started = time.monotonic()
     load = os.getloadavg()[0]
+    code = code_version()
     try:
         results = run_conditions(names, args.seeds, args.workers, args.steps, progress=not args.quiet)
     except KeyboardInterrupt:
@@ -1674,6 +1735,7 @@ def main(argv: list[str] | None = None) -> int:
         "runs": sum(len(r) for r in results.values()),
         "wall_s": time.monotonic() - started,
         "load": load,
+        "code": code,
     }
     path = write_report(Path(args.out), stats, verdicts, command, info)
     width = max(len(c.key) for c, _ in verdicts)
