@@ -382,9 +382,11 @@ def test_convolve_axis_is_a_convolution(n: int, sigma: float, circular: bool) ->
     assert abs(float(convolve_axis(values, kernel, 0, circular=True).sum() - values.sum())) < 1e-2
 
 
-def test_normalised_mode_recovers_from_a_kidnap_the_paper_mode_is_slower() -> None:
-    """Belief concentrated on a wrong pose; noise-free images from the true one. The floor
-    keeps the true cell alive, and each image costs the wrong one at most log p_obs_min."""
+def test_both_presets_recover_from_a_wrong_initial_pose_on_noise_free_images() -> None:
+    """Belief concentrated on a wrong pose; noise-free images from the true one. Robust: the
+    belief floor keeps the true cell alive and each image costs the wrong one at most
+    log p_obs_min (measured: 5 images). Paper: the clamps do the same (2 images); on the noisy
+    kidnap bag the paper preset does not recover (test_bags)."""
     field, camera = load_map("robocup"), Camera()
     truth = np.array([0.725, 1.525, 0.3])
     wrong = (np.array([2.2, 0.6, 2.5]), np.diag([0.05**2, 0.05**2, math.radians(3) ** 2]))
@@ -401,7 +403,7 @@ def test_normalised_mode_recovers_from_a_kidnap_the_paper_mode_is_slower() -> No
             estimate = grid.estimate().pose
             if math.hypot(*(estimate[:2] - pose[:2])) < 0.10 and recovered[name] is None:
                 recovered[name] = n
-    assert recovered["robust"] is not None and recovered["robust"] <= 8, recovered
+    assert all(n is not None and n <= 8 for n in recovered.values()), recovered
 
 
 def test_presets() -> None:
