@@ -195,8 +195,8 @@ def test_parameters_are_checked() -> None:
 
 @pytest.mark.parametrize(("params", "tolerance"), [(PAPER, 0.30), (ROBUST, 0.05)], ids=["paper", "robust"])
 def test_converges_from_uniform_on_noise_free_images(params: McParams, tolerance: float) -> None:
-    # 40 noise-free steps from a uniform start. Worst final error over seeds 0-9: paper 0.27 m
-    # (seed 3; the paper's flat clamped likelihood converges slowly), robust 0.018 m; heading < 5 deg.
+    # 40 noise-free steps from a uniform start. Worst final error over seeds 0-9: paper 0.15 m
+    # (seed 9; the paper's flat clamped likelihood converges slowly), robust 0.011 m; heading < 5 deg.
     for seed in (0, 1, 2, 3):
         errors = run_noise_free(make(params, seed), (1.2, 1.0, 0.3), 40)
         assert errors[0][0] > 0.1  # not localized by luck at the first image
@@ -222,8 +222,8 @@ def kidnap_errors(params: McParams, seed: int) -> list[float]:
 
 
 def test_kidnap_recovery_needs_injection() -> None:
-    # Tried seeds 0-5; worst seen: with injection 0.052 m over steps 55-69, the paper preset (no
-    # injection) never closer than 1.19 m after the kidnap, robust without injection 0.48 m.
+    # Tried seeds 0-5; worst seen: with injection 0.047 m over steps 55-69, the paper preset (no
+    # injection) never closer than 1.19 m after the kidnap, robust without injection 1.28 m.
     for seed in (0, 1, 2):
         with_injection = kidnap_errors(ROBUST, seed)
         paper = kidnap_errors(PAPER, seed)
