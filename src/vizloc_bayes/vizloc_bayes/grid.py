@@ -38,22 +38,27 @@ the posterior of each cell up to a constant, kept with its maximum at 0:
 - motion: the same shift; cells entering from outside take the floor (the robot was not
   off the map); the blur convolves the probabilities ``exp(log bel)`` (not odds).
 
-The blur is separable: 1-D Gaussian kernels along x and y of each heading slice and
-along the (circular) heading axis, each a few shifted in-place multiply-adds; the kernel
-radius is at most ``blur_max_cells`` (x, y) and ``blur_max_heading_cells`` (heading).
+The blur is separable: 1-D Gaussian kernels (radius 2 sigma, at most ``blur_max_cells``
+in x and y and ``blur_max_heading_cells`` in the circular heading) applied as one matrix
+product per axis with a banded convolution matrix (:func:`convolve_axis`), about 1 ms per
+axis of the million-cell cube for x and y and 9 ms for the heading, whatever the width.
+
+Presets (:func:`preset`): ``paper`` (the defaults, ``config/bayes.yaml``) and ``robust``
+(:data:`ROBUST`, ``config/bayes_robust.yaml``). Which claims of the paper each meets, over
+20 seeds per condition, is in :mod:`vizloc_bayes.experiments` and the issue 4 note.
 
 Speed. The ideal images of all cells are computed once at start-up
 (:func:`vizloc_msgs_py.camera.grid_pixels`) and handed to
 :class:`vizloc_msgs_py.distance.ObservationModel`, which keeps them sparse per beacon
 colour and gives eq. 4 for every cell as a cached dense baseline plus a correction on
-the few cells that see each colour received. Headings are rolled by moving an index offset, not data; equal translations of
-consecutive slices are applied as one block copy.
+the few cells that see each colour received. Headings are rolled by moving an index
+offset, not data; equal translations of consecutive slices are applied as one block copy.
 
 Estimate (:meth:`BayesGrid.estimate`): the most probable cell, refined by the
 odds-weighted mean of the cells in a window around it (``estimate_window_cells`` in x
 and y, ``estimate_window_deg`` in heading). The odds ``r_map`` are, up to a constant,
-the posterior of "the robot is in this cell" under a uniform prior, so they weigh the
-window's cells; the covariance is their weighted covariance plus the variance of a
+the posterior of "the robot is in this cell" under a uniform prior (in the normalised
+mode ``exp(log bel)`` is that posterior up to a constant), so they weigh the window's cells; the covariance is their weighted covariance plus the variance of a
 uniform cell (``res^2 / 12``, ``dtheta^2 / 12``).
 """
 
