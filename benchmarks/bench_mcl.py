@@ -1,6 +1,7 @@
 """Monte Carlo (CONDENSATION) step time: prediction + update + resampling, median ms, one core.
 
-Targets (issue 5): <= 2 ms median at N = 5,000 and <= 20 ms at N = 50,000. Each preset and N is
+Targets (issue 5): one step (predict + update + resample, the "step" rows) <= 2 ms median at
+N = 5,000 and <= 20 ms at N = 50,000. Each preset and N is
 timed in two phases: ``spread`` (the step after the first image from a uniform start, samples all
 over the field) and ``tracking`` (samples concentrated around the true pose, as for most of a
 run); each row pair gives the step alone and the step plus the ``estimate()`` and ``metrics()``
@@ -57,14 +58,9 @@ def run() -> list[tuple[str, float]]:
             for phase in ("spread", "tracking"):
                 core = Condensation(field, camera, replace(base, n_samples=n), np.random.default_rng(0))
 
-                def step(c: Condensation = core, converge: bool = phase == "tracking") -> None:
-                    if converge:
-                        _converged(c, truth)  # outside the timing below: re-spread before each step
-                    c.step(increment, image)
-
                 times, full = [], []
                 for _ in range(REPEATS):
-                    if phase == "tracking":
+                    if phase == "tracking":  # set up outside the timing, before each step
                         _converged(core, truth)
                     else:
                         core.reset()
@@ -77,9 +73,7 @@ def run() -> list[tuple[str, float]]:
                     times.append(middle - started)
                     full.append(time.perf_counter() - started)
                 label = f"mcl {name} N={n} {phase}"
-                rows.append(
-                    (f"{label} step (predict+update+resample) [ms]", 1000.0 * float(np.median(times)))
-                )
+                rows.append((f"{label} step [ms]", 1000.0 * float(np.median(times))))
                 rows.append((f"{label} step+estimate+metrics [ms]", 1000.0 * float(np.median(full))))
             if name == "paper":
                 core = Condensation(field, camera, replace(base, n_samples=n), np.random.default_rng(0))
