@@ -22,5 +22,12 @@ LATCHED_QOS = QoSProfile(
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
 
-#: Pose estimates: transient-local like AMCL's ``amcl_pose``.
-POSE_QOS = LATCHED_QOS
+#: Pose estimates: transient-local like AMCL's ``amcl_pose``, so a late subscriber gets the
+#: latest estimates; kept 10 deep so a reliable subscriber that falls briefly behind (a
+#: recorder, an evaluator under load) still receives every estimate.
+POSE_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
