@@ -19,6 +19,8 @@ bayes_node:
     max_particles: 500
     # Seconds an image waits for the odometry of its stamp before the latest is used.
     odom_wait: 0.5
+    # Odometry translation between two images beyond which the filter resets (a kidnap), m; 0 = never.
+    max_odom_jump: 2.0
     # Cell size in x and y, metres.
     resolution: 0.05
     # Cell size in heading, degrees (360 must be a whole multiple of it).

@@ -16,6 +16,8 @@ mcl_node:
     max_particles: 500
     # Seconds an image waits for the odometry of its stamp before the latest is used.
     odom_wait: 0.5
+    # Odometry translation between two images beyond which the filter resets (a kidnap), m; 0 = never.
+    max_odom_jump: 2.0
     # Number of samples N (the paper: 1000, at least 500).
     n_samples: 1000
     # Prediction noise deviation as a fraction of the motion (the paper's random movement).

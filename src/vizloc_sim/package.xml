@@ -8,6 +8,10 @@
   <license>Apache-2.0</license>
 
   <exec_depend>vizloc_msgs_py</exec_depend>
+  <!-- demo, evaluate (Fig. 2) and make paper run both localizers -->
+  <exec_depend>vizloc_bayes</exec_depend>
+  <exec_depend>vizloc_mcl</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
