@@ -38,6 +38,16 @@ def _script(tmp_path: Path, name: str, body: str) -> Path:
     return path
 
 
+def _all_dead(pids: list[int], timeout: float = 5.0) -> bool:
+    """Whether every process is gone within ``timeout`` (a killed process takes a moment to exit)."""
+    deadline = time.monotonic() + timeout
+    while any(_alive(p) for p in pids):
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.05)
+    return True
+
+
 def _pids(tmp_path: Path) -> list[int]:
     deadline = time.monotonic() + 10
     files: list[Path] = []
@@ -59,7 +69,7 @@ def test_graph_stops_everything_when_one_process_fails(tmp_path):
             pids = _pids(tmp_path)
             assert len(pids) == 2 and all(_alive(p) for p in pids)
             graph.sleep(10.0)  # raises as soon as 'failing' ends
-    assert not any(_alive(p) for p in pids)
+    assert _all_dead(pids)
     assert "boom" in (tmp_path / "logs" / "failing.log").read_text()
 
 
@@ -79,7 +89,7 @@ def test_graph_kills_a_process_that_ignores_sigint_and_its_children(tmp_path):
         started = time.monotonic()
         graph.stop(process, timeout=0.5)
         assert time.monotonic() - started < 10
-    assert not any(_alive(p) for p in pids)
+    assert _all_dead(pids)
     assert graph.failures() == [process]  # killed by SIGTERM: a non-zero status is reported
 
 
@@ -89,7 +99,7 @@ def test_graph_stops_everything_on_an_exception(tmp_path):
             graph.start("a", [sys.executable, "-c", SLEEPER, str(tmp_path / "a.pid")])
             pids = _pids(tmp_path)
             raise RuntimeError("bug")
-    assert pids and not any(_alive(p) for p in pids)
+    assert pids and _all_dead(pids)
 
 
 @pytest.mark.ros
@@ -109,7 +119,7 @@ def test_demo_exits_nonzero_and_leaves_no_process_when_a_node_fails(tmp_path, ca
     pid_files = [tmp_path / "out" / "bag", tmp_path / "--ros-args"]
     pids = [int(p.read_text()) for p in pid_files if p.is_file() and p.read_text()]
     assert pids, "the sleepers never started"
-    assert not any(_alive(p) for p in pids)
+    assert _all_dead(pids)
 
 
 @pytest.mark.ros
@@ -134,7 +144,7 @@ def test_demo_sigterm_stops_every_process(tmp_path):
             child.wait()
     assert child.returncode == 130, err
     assert "interrupted" in err
-    assert not any(_alive(p) for p in pids)
+    assert _all_dead(pids)
 
 
 def test_launch_file_is_installed_parses_and_names_existing_executables():

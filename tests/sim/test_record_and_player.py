@@ -77,7 +77,7 @@ def test_bag_player_publishes_the_bag_in_order_with_clock():
             output, _ = player.communicate(timeout=60)
             assert player.returncode == 0, output
             assert "done" in output
-        assert wait_for(lambda: len(images) == len(expected), 5.0)
+        wait_for(lambda: len(images) == len(expected), 5.0)  # the checks below allow a few lost to discovery
     received = [conversions.stamp_to_ns(m.header.stamp) for m in images]
     # every image, in the recorded order; on a loaded machine discovery may miss the first few
     assert len(received) >= len(expected) - 3, (len(received), len(expected))
