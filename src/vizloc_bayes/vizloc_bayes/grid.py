@@ -75,7 +75,7 @@ from vizloc_msgs_py.distance import ObservationModel
 from vizloc_msgs_py.errors import ImageError, ParameterError
 from vizloc_msgs_py.map_model import FieldMap
 from vizloc_msgs_py.motion import PoseEstimate
-from vizloc_msgs_py.params import check_ranges, param
+from vizloc_msgs_py.params import check_ranges, choose, param
 
 __all__ = ["PAPER", "PRESETS", "ROBUST", "BayesGrid", "BayesParams", "convolve_axis", "logit", "preset"]
 
@@ -194,10 +194,7 @@ PRESETS: dict[str, BayesParams] = {"paper": PAPER, "robust": ROBUST}
 
 def preset(name: str) -> BayesParams:
     """The named preset (``paper`` or ``robust``)."""
-    try:
-        return PRESETS[name]
-    except KeyError:
-        raise ParameterError(f"preset: must be one of {', '.join(PRESETS)}, got {name!r}") from None
+    return choose(PRESETS, name)
 
 
 def logit(p: float) -> float:

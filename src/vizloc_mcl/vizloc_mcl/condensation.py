@@ -66,7 +66,7 @@ from vizloc_msgs_py.distance import distances_to_image
 from vizloc_msgs_py.errors import ParameterError
 from vizloc_msgs_py.map_model import FieldMap
 from vizloc_msgs_py.motion import PoseEstimate
-from vizloc_msgs_py.params import check_ranges, param
+from vizloc_msgs_py.params import check_ranges, choose, param
 
 __all__ = [
     "PAPER",
@@ -267,10 +267,7 @@ PRESETS: dict[str, McParams] = {"paper": PAPER, "robust": ROBUST}
 
 def preset(name: str) -> McParams:
     """The named preset (``paper`` or ``robust``)."""
-    try:
-        return PRESETS[name]
-    except KeyError:
-        raise ParameterError(f"preset: must be one of {', '.join(PRESETS)}, got {name!r}") from None
+    return choose(PRESETS, name)
 
 
 def make_condensation(field: FieldMap, camera: Camera, params: McParams) -> Condensation:

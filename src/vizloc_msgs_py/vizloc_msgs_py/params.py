@@ -23,7 +23,7 @@ from typing import Any
 
 from vizloc_msgs_py.errors import ParameterError
 
-__all__ = ["ParamInfo", "check_ranges", "param", "param_infos", "params_from_dict"]
+__all__ = ["ParamInfo", "check_ranges", "choose", "param", "param_infos", "params_from_dict"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -118,3 +118,11 @@ def _coerce(value: Any, default: Any, name: str) -> Any:
     if default is not None and not isinstance(value, type(default)):
         raise ParameterError(f"{name}: expected {type(default).__name__}, got {value!r}")
     return value
+
+
+def choose(options: dict[str, Any], name: str, what: str = "preset") -> Any:
+    """``options[name]``, or a :class:`ParameterError` listing the names there are."""
+    try:
+        return options[name]
+    except KeyError:
+        raise ParameterError(f"{what}: must be one of {', '.join(options)}, got {name!r}") from None
