@@ -1320,13 +1320,13 @@ def _figures(out: Path, stats: dict[str, Stats]) -> list[tuple[str, str]]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from vizloc_sim.report import save as save_figure
+
     table = conditions_by_name()
     written: list[tuple[str, str]] = []
 
     def save(fig: Any, name: str, caption: str) -> None:
-        fig.tight_layout()
-        fig.savefig(out / name, dpi=100)
-        plt.close(fig)
+        save_figure(fig, out / name, dpi=100)
         written.append((name, caption))
 
     def error_plot(names: list[str], file: str, caption: str, kidnap: bool = False) -> None:

@@ -35,6 +35,14 @@ __all__ = ["pick_iterations", "write_markdown", "write_report"]
 _DPI = 100
 
 
+def save(fig: plt.Figure, path: Path, dpi: int = _DPI) -> Path:
+    """Lay out, write and close a figure; returns its path."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
 def pick_iterations(count: int, wanted: int = 4) -> list[int]:
     """Up to ``wanted`` 1-based iterations to show: the first ones and the last."""
     if count <= 0:
@@ -96,11 +104,7 @@ def fig_errors(out: Path, runs: list, position_tolerance: float, heading_toleran
     top.set_ylim(bottom=0.0)
     top.legend()
     top.set_title("Error against ground truth (dotted: localized tolerance)")
-    path = out / "errors.png"
-    fig.tight_layout()
-    fig.savefig(path, dpi=_DPI)
-    plt.close(fig)
-    return path
+    return save(fig, out / "errors.png")
 
 
 def fig_spread(out: Path, mcl_runs: list, series: dict) -> Path | None:
@@ -117,11 +121,7 @@ def fig_spread(out: Path, mcl_runs: list, series: dict) -> Path | None:
         ax.set_title(title)
         ax.set_xlabel("iteration")
     axes[0].legend()
-    path = out / "fig4_mcl_spread.png"
-    fig.tight_layout()
-    fig.savefig(path, dpi=_DPI)
-    plt.close(fig)
-    return path
+    return save(fig, out / "fig4_mcl_spread.png")
 
 
 def fig_likely(out: Path, mcl_runs: list, series: dict) -> Path | None:
@@ -140,11 +140,7 @@ def fig_likely(out: Path, mcl_runs: list, series: dict) -> Path | None:
     ax.set_ylabel("samples")
     ax.set_title("Likely samples, p(phi|v_t) > 0.8 (Fig. 5)")
     ax.legend()
-    path = out / "fig5_mcl_likely.png"
-    fig.tight_layout()
-    fig.savefig(path, dpi=_DPI)
-    plt.close(fig)
-    return path
+    return save(fig, out / "fig5_mcl_likely.png")
 
 
 def fig_samples(out: Path, run: Any, truth: Any, field: FieldMap) -> Path | None:
@@ -162,11 +158,7 @@ def fig_samples(out: Path, run: Any, truth: Any, field: FieldMap) -> Path | None
         _arrow(ax, run.poses[j], "tab:red", "estimate")
         ax.set_title(f"{run.name}: iteration {iteration} ({samples.shape[0]} shown)")
     axes[0][0].legend(loc="upper right", fontsize=7)
-    path = out / "fig3_mcl_samples.png"
-    fig.tight_layout()
-    fig.savefig(path, dpi=_DPI)
-    plt.close(fig)
-    return path
+    return save(fig, out / "fig3_mcl_samples.png")
 
 
 def bayes_belief_slices(
@@ -237,11 +229,7 @@ def fig_belief(out: Path, slices: list, resolution: float, field: FieldMap) -> P
         draw_field(ax, field)
         _arrow(ax, pose, "tab:green", "truth")
         ax.set_title(f"bayes: iteration {iteration}, slice {math.degrees(pose[2]):.0f} deg")
-    path = out / "fig2_bayes_belief.png"
-    fig.tight_layout()
-    fig.savefig(path, dpi=_DPI)
-    plt.close(fig)
-    return path
+    return save(fig, out / "fig2_bayes_belief.png")
 
 
 def write_report(out: Path, truth: Any, runs: list, lines: list[str], args: Any) -> dict[str, Path]:
