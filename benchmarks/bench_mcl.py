@@ -6,7 +6,8 @@ timed in two phases: ``spread`` (the step after the first image from a uniform s
 over the field) and ``tracking`` (samples concentrated around the true pose, as for most of a
 run); each row pair gives the step alone and the step plus the ``estimate()`` and ``metrics()``
 the drivers call after it. The ``paper`` rows also split the step into its parts (prediction,
-the camera model ``ideal_pixels``, the eq. 4 ``distances_to_image``, resampling).
+the camera model ``ideal_pixels``, the eq. 4 ``distances_to_image``, the robust preset's
+per-beacon ``log_likelihoods_to_image``, resampling).
 Run as ``python benchmarks/bench_mcl.py`` or through ``make bench`` (``run()``).
 """
 
@@ -25,7 +26,7 @@ import numpy as np  # noqa: E402
 
 from vizloc_mcl.condensation import PAPER, ROBUST, Condensation  # noqa: E402
 from vizloc_msgs_py.camera import Camera, ideal_image, ideal_pixels  # noqa: E402
-from vizloc_msgs_py.distance import distances_to_image  # noqa: E402
+from vizloc_msgs_py.distance import BeaconLikelihood, distances_to_image, log_likelihoods_to_image  # noqa: E402
 from vizloc_msgs_py.map_model import load_map  # noqa: E402
 
 REPEATS = 25
@@ -91,6 +92,17 @@ def run() -> list[tuple[str, float]]:
                     (
                         f"mcl   distances_to_image N={n} [ms]",
                         _median_ms(lambda p=pixels: distances_to_image(p, field.beacon_colour_ids, image)),
+                    )
+                )
+                beacons = BeaconLikelihood(ROBUST.beacon_sigma, ROBUST.beacon_p_miss, ROBUST.beacon_p_false)
+                rows.append(
+                    (
+                        f"mcl   log_likelihoods_to_image N={n} [ms]",
+                        _median_ms(
+                            lambda p=pixels, b=beacons: log_likelihoods_to_image(
+                                p, field.beacon_colour_ids, image, b
+                            )
+                        ),
                     )
                 )
                 rows.append((f"mcl   resample N={n} [ms]", _median_ms(core.resample)))

@@ -1,5 +1,6 @@
 # mcl_node parameters: the robust configuration: systematic and selective resampling, augmented-MCL
-# injection with sensor resetting for kidnap recovery, 30% random movement, likelihood scale 4, N = 5000.
+# injection with sensor resetting for kidnap recovery, 30% random movement (lateral a fifth), the per-beacon
+# sensor model (sigma 1 pixel), N = 5000.
 # Use: mcl_node --ros-args --params-file config/mcl_robust.yaml   (or localize_bag --params-file).
 # The other preset: config/mcl.yaml (paper) / config/mcl_robust.yaml (robust).
 mcl_node:
@@ -23,13 +24,21 @@ mcl_node:
     # Prediction noise deviation as a fraction of the motion (the paper's random movement).
     random_movement: 0.3
     # Floor of the prediction noise deviation in x and y, metres (samples never stall).
-    min_sigma_xy: 0.01
+    min_sigma_xy: 0.005
     # Floor of the prediction noise deviation in theta, radians.
-    min_sigma_theta: 0.03
+    min_sigma_theta: 0.01
     # Observation model omega = exp(-d^2 / sensor_scale), d in pixels (the paper: 256).
-    sensor_scale: 4.0
+    sensor_scale: 256.0
+    # Sensor model: eq4 (the paper, exp(-d^2 / sensor_scale)) or beacons (the per-beacon likelihood of vizloc_msgs_py.distance, with beacon_sigma, beacon_p_miss, beacon_p_false; sensor_scale unused).
+    observation_model: beacons
+    # Beacons sensor model: deviation of a beacon's pixel, pixels.
+    beacon_sigma: 1.0
+    # Beacons sensor model: probability that a beacon in view is missing from the image.
+    beacon_p_miss: 0.01
+    # Beacons sensor model: probability of a received beacon the sample's image lacks.
+    beacon_p_false: 0.002
     # Lower clamp of the observation likelihood (the paper: 0.30).
-    omega_min: 0.01
+    omega_min: 1.0e-09
     # Upper clamp of the observation likelihood (the paper: 0.95).
     omega_max: 1.0
     # Resampling scheme: multinomial (the paper), systematic, stratified or residual.
@@ -45,7 +54,7 @@ mcl_node:
     # Sensor resetting: injected samples are drawn from this many uniform candidates each (at most N in all), in proportion to their likelihood for the last image; 0 injects uniform samples (plain augmented MCL).
     injection_candidates: 10
     # Prediction: lateral noise deviation as a fraction of the forward one (1: isotropic, the paper).
-    lateral_ratio: 1.0
+    lateral_ratio: 0.2
     # KLD-adaptive sample size (Fox 2003) instead of a fixed N.
     kld: false
     # KLD sampling: fewest samples.

@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from vizloc_msgs_py.camera import Camera, ideal_pixels, render_images, wrap_angle
-from vizloc_msgs_py.distance import image_distance
+from vizloc_msgs_py.distance import BeaconLikelihood, image_distance, image_log_likelihood
 from vizloc_msgs_py.map_model import FieldMap
 
 
@@ -44,6 +44,17 @@ class ReferenceGrid:
         self.residual = np.zeros((self.nt, 2))
         self.residual_theta = 0.0
 
+    def p_obs(self, ideal: np.ndarray, image: np.ndarray, lo: float, hi: float) -> float:
+        """``p(position | obs)`` of one cell, clamped to ``[lo, hi]``: eq. 4 or the beacons model."""
+        p = self.params
+        if p.observation_model == "beacons":
+            model = BeaconLikelihood(p.beacon_sigma, p.beacon_p_miss, p.beacon_p_false)
+            likelihood = math.exp(image_log_likelihood(ideal, image, model))
+        else:
+            d = max(image_distance(ideal, image, p.penalty) - p.d_tolerance, 0.0)
+            likelihood = math.exp(-(d**2) / p.s**2)
+        return min(max(likelihood, lo), hi)
+
     def update(self, image: np.ndarray) -> None:
         if self.params.normalised:
             self.update_normalised(image)
@@ -52,10 +63,7 @@ class ReferenceGrid:
         for h in range(self.nt):
             for i in range(self.nx):
                 for j in range(self.ny):
-                    d = image_distance(self.ideal[h, i, j], image, self.params.penalty)
-                    d = max(d - self.params.d_tolerance, 0.0)
-                    p = math.exp(-(d**2) / self.params.s**2)
-                    p = min(max(p, self.params.p_min), self.params.p_max)
+                    p = self.p_obs(self.ideal[h, i, j], image, self.params.p_obs_min, self.params.p_obs_max)
                     r_obs = p / (1 - p)
                     r_map = math.exp(self.logodds[h, i, j]) * r_obs / r_apriori
                     self.logodds[h, i, j] = min(max(math.log(r_map), self.lo), self.hi)
@@ -66,8 +74,7 @@ class ReferenceGrid:
         for h in range(self.nt):
             for i in range(self.nx):
                 for j in range(self.ny):
-                    d = max(image_distance(self.ideal[h, i, j], image, p.penalty) - p.d_tolerance, 0.0)
-                    likelihood = min(max(math.exp(-(d**2) / p.s**2), p.p_obs_min), p.p_obs_max)
+                    likelihood = self.p_obs(self.ideal[h, i, j], image, p.p_obs_min, p.p_obs_max)
                     self.logodds[h, i, j] = p.memory * self.logodds[h, i, j] + math.log(likelihood)
         self.logodds -= self.logodds.max()
         self.logodds = np.maximum(self.logodds, self.lo)

@@ -286,6 +286,7 @@ def test_top_indices_are_the_largest(seed: int) -> None:
         ({"resolution": 0.0}, "resolution"),
         ({"p_min": 0.3, "p_max": 0.2}, "p_"),
         ({"s": -1.0}, "s: must be"),
+        ({"observation_model": "gauss"}, "observation_model: must be one of eq4, beacons"),
     ],
 )
 def test_bad_parameters_are_refused(kw: dict, message: str) -> None:
@@ -332,6 +333,8 @@ def test_normalised_arithmetic_on_a_tiny_cube() -> None:
         {"normalised": True, "s": 3.0, "p_obs_min": 1e-3, "motion_blur": 0.4, "blur_floor_cells": 0.5},
         {"normalised": True, "s": 2.0, "memory": 0.8, "blur_floor_deg": 20.0, "blur_max_heading_cells": 30},
         {"motion_blur": 0.3, "blur_floor_deg": 10.0},  # the paper's odds with a blur
+        {"normalised": True, "observation_model": "beacons", "p_obs_min": 1e-10, "beacon_sigma": 2.0},
+        {"observation_model": "beacons", "beacon_p_miss": 0.05, "p_min": 1e-3, "p_max": 0.999},
     ],
 )
 def test_fast_path_equals_reference_with_normalised_mode_and_blur(kw: dict) -> None:

@@ -185,6 +185,8 @@ def test_parameters_are_checked() -> None:
         McParams(n_samples=0)
     with pytest.raises(ParameterError, match="alpha_fast"):
         McParams(alpha_slow=0.1, alpha_fast=0.05)
+    with pytest.raises(ParameterError, match="observation_model: must be one of eq4, beacons"):
+        McParams(observation_model="gauss")
     assert preset("paper") == PAPER and preset("robust") == ROBUST
     with pytest.raises(ParameterError, match="preset"):
         preset("fast")
@@ -275,3 +277,31 @@ def test_sensor_resetting_injects_samples_that_fit_the_image() -> None:
             assert np.all((injected[:, 0] >= 0) & (injected[:, 0] <= FIELD.width))
             fits.append(float(core._likelihood_of(injected, image).mean()))
         assert fits[1] > 2.0 * fits[0], (seed, fits)
+
+
+def test_beacons_sensor_model_weights_by_the_per_beacon_likelihood() -> None:
+    """omega is exp of the shared per-beacon log-likelihood; one false positive costs p_false."""
+    from vizloc_msgs_py.camera import ideal_pixels
+    from vizloc_msgs_py.distance import BeaconLikelihood, log_likelihoods_to_image
+
+    core = make(replace(PAPER, observation_model="beacons", beacon_sigma=1.5), seed=3)
+    truth = (1.0, 1.2, 0.2)
+    image = ideal_image(FIELD, truth, CAMERA)
+    assert np.count_nonzero(image) >= 2
+    expected = np.exp(
+        log_likelihoods_to_image(
+            ideal_pixels(FIELD.beacon_xy, core.samples, CAMERA),
+            FIELD.beacon_colour_ids,
+            image,
+            BeaconLikelihood(1.5, PAPER.beacon_p_miss, PAPER.beacon_p_false),
+        ).astype(np.float64)
+    )
+    np.testing.assert_allclose(core.likelihood(image), expected, rtol=1e-6)
+    core.samples = np.array([truth])
+    noisy = image.copy()
+    noisy[np.flatnonzero(noisy == 0)[0]] = FIELD.colour_ids[0]  # a false positive
+    assert core.likelihood(image)[0] == pytest.approx(1.0)
+    assert core.likelihood(noisy)[0] == pytest.approx(PAPER.beacon_p_false, rel=1e-3)
+    wrong = np.array([[truth[0], truth[1], truth[2] + math.radians(3.0)]])  # every beacon 4 px off
+    core.samples = wrong
+    assert core.likelihood(noisy)[0] < 0.1 * PAPER.beacon_p_false  # the true pose still wins

@@ -71,13 +71,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from vizloc_msgs_py.camera import Camera, grid_pixels, wrap_angle
-from vizloc_msgs_py.distance import ObservationModel
+from vizloc_msgs_py.distance import BeaconLikelihood, ObservationModel
 from vizloc_msgs_py.errors import ImageError, ParameterError
 from vizloc_msgs_py.map_model import FieldMap
 from vizloc_msgs_py.motion import PoseEstimate
 from vizloc_msgs_py.params import check_ranges, choose, param
 
 __all__ = ["PAPER", "PRESETS", "ROBUST", "BayesGrid", "BayesParams", "convolve_axis", "logit", "preset"]
+
+
+#: The sensor models of ``BayesParams.observation_model``.
+OBSERVATION_MODELS = ("eq4", "beacons")
 
 
 @dataclass(frozen=True)
@@ -113,6 +117,20 @@ class BayesParams:
         1.0 - 1e-12,
     )
     penalty: float = param(80.0, "Eq. 4 distance of a beacon with no counterpart, pixels.", 0.0, 1e4)
+    observation_model: str = param(
+        "eq4",
+        "Sensor model: eq4 (the paper, p = exp(-d^2 / s^2)) or beacons (the per-beacon likelihood of "
+        "vizloc_msgs_py.distance, with beacon_sigma, beacon_p_miss and beacon_p_false; s is then unused).",
+    )
+    beacon_sigma: float = param(
+        1.5, "Beacons sensor model: deviation of a beacon's pixel, pixels (covers the cell size).", 1e-3, 1e3
+    )
+    beacon_p_miss: float = param(
+        0.01, "Beacons sensor model: probability that a beacon in view is missing from the image.", 1e-12, 0.5
+    )
+    beacon_p_false: float = param(
+        0.002, "Beacons sensor model: probability of a received beacon the cell's image lacks.", 1e-12, 0.5
+    )
     motion_blur: float = param(
         0.0,
         "Blur sigma of the motion update as a fraction of the motion (0 = the paper's pure shift).",
@@ -162,6 +180,10 @@ class BayesParams:
         if not self.p_obs_min < self.p_obs_max:
             raise ParameterError(
                 f"p_obs_min: must be below p_obs_max ({self.p_obs_max:g}), got {self.p_obs_min:g}"
+            )
+        if self.observation_model not in OBSERVATION_MODELS:
+            raise ParameterError(
+                f"observation_model: must be one of {', '.join(OBSERVATION_MODELS)}, got {self.observation_model!r}"
             )
         ratio = 360.0 / self.angle_resolution_deg
         if abs(ratio - round(ratio)) > 1e-6:
@@ -261,6 +283,7 @@ class BayesGrid:
                 f"the cube has {self.size} and {p.penalty:g}"
             )
         self.observation = observation
+        self.beacon_model = BeaconLikelihood(p.beacon_sigma, p.beacon_p_miss, p.beacon_p_false)
         self.logodds = np.zeros(self.shape, dtype=np.float32)
         self._buffer = np.empty(self.size, dtype=np.float32)
         self._offset = 0
@@ -386,7 +409,8 @@ class BayesGrid:
         """``max_probability`` of the cube (normalised mode: the posterior probability of the
         most probable cell, the cube summing to 1), ``mode_cells`` (cells within 1e-3 of the
         maximum), ``floor_fraction`` (cells at the floor: p_min, or the belief floor) and
-        ``d_min`` (smallest eq. 4 distance of the last image over all cells, pixels)."""
+        ``d_min`` (smallest eq. 4 distance of the last image over all cells, pixels; NaN with the
+        beacons sensor model)."""
         top = float(self.logodds.max())
         if self.params.normalised:
             total = float(np.exp(self.logodds - np.float32(top), dtype=np.float32).sum(dtype=np.float64))
@@ -439,12 +463,18 @@ class BayesGrid:
         image = np.asarray(image)
         if image.dtype != np.uint8:
             raise ImageError(f"image must be uint8 colour ids, got {image.dtype}")
-        d = self.observation.distance(image, out=self._buffer)
-        self._last_d_min = float(d.min())
+        if self.params.observation_model == "beacons":
+            log_p = self.observation.log_likelihood(image, self.beacon_model, out=self._buffer)
+            self._last_d_min = float("nan")
+            np.clip(log_p, np.float32(self.log_p_min), np.float32(self.log_p_max), out=log_p)
+        else:
+            d = self.observation.distance(image, out=self._buffer)
+            self._last_d_min = float(d.min())
+            log_p = self.log_p_obs(d, out=d)
         if self.params.normalised:
-            self._update_normalised(self.log_p_obs(d, out=d))
+            self._update_normalised(log_p)
             return
-        increment = self.log_r_obs(d, out=d)
+        increment = _log_odds_of(log_p)
         if self.log_r_apriori != 0.0:
             increment -= np.float32(self.log_r_apriori)
         cube = self.logodds.reshape(self.nt, -1)
@@ -492,15 +522,7 @@ class BayesGrid:
     def log_r_obs(self, d: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """``log(p / (1 - p))`` with ``p = clamp(exp(-d^2 / s^2))``; ``d`` in pixels (less
         ``d_tolerance``, at least 0), float32."""
-        d = self._tolerant(d, out)
-        out = np.multiply(d, d, out=out)
-        out *= np.float32(-1.0 / self.params.s**2)  # log p
-        np.clip(out, np.float32(self.log_p_min), np.float32(self.log_p_max), out=out)
-        tail = np.expm1(out)  # p - 1, accurate near p = 1
-        np.negative(tail, out=tail)
-        np.log(tail, out=tail)
-        out -= tail
-        return out
+        return _log_odds_of(self.log_p_obs(d, out=out))
 
     # -- views ----------------------------------------------------------------------------
     def logical_logodds(self) -> np.ndarray:
@@ -536,6 +558,15 @@ class BayesGrid:
         if p.normalised:
             self.logodds -= self.logodds.max()
         np.clip(self.logodds, self.l_min, self.l_max, out=self.logodds)
+
+
+def _log_odds_of(log_p: np.ndarray) -> np.ndarray:
+    """``log(p / (1 - p))`` from ``log p`` (``p < 1``), in place, float32."""
+    tail = np.expm1(log_p)  # p - 1, accurate near p = 1
+    np.negative(tail, out=tail)
+    np.log(tail, out=tail)
+    log_p -= tail
+    return log_p
 
 
 def _top_indices(values: np.ndarray, count: int) -> np.ndarray:

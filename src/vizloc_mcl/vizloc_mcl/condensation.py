@@ -36,7 +36,13 @@ Beyond the paper, each switched by a parameter (the ``PAPER`` preset has all off
   for the current image, instead of uniformly;
 - *anisotropic prediction* (``lateral_ratio``): the lateral noise deviation is that fraction
   of the forward one (the simulated robot drives along its heading: lateral errors come from
-  the heading).
+  the heading);
+- *per-beacon sensor model* (``observation_model = "beacons"``): ``omega_i`` is the
+  likelihood of :class:`vizloc_msgs_py.distance.BeaconLikelihood` (``beacon_sigma``,
+  ``beacon_p_miss``, ``beacon_p_false``) instead of ``exp(-d^2 / sensor_scale)``: a product
+  over beacons, so every beacon that agrees adds evidence and one false positive costs
+  ``beacon_p_false`` instead of sending eq. 4 to its penalty. Still clamped to
+  ``[omega_min, omega_max]``.
 
 **Estimate** (:meth:`Condensation.estimate`): the weighted mean of the *main cluster*, so a
 multimodal set does not report a pose between its modes. The main cluster is found by a
@@ -62,7 +68,7 @@ import numpy as np
 
 from vizloc_mcl.resampling import SCHEMES, resample_indices
 from vizloc_msgs_py.camera import Camera, ideal_pixels_by_beacon, wrap_angle
-from vizloc_msgs_py.distance import distances_to_image
+from vizloc_msgs_py.distance import BeaconLikelihood, distances_to_image, log_likelihoods_to_image
 from vizloc_msgs_py.errors import ParameterError
 from vizloc_msgs_py.map_model import FieldMap
 from vizloc_msgs_py.motion import PoseEstimate
@@ -129,6 +135,10 @@ def _wrap_near(theta: np.ndarray) -> np.ndarray:
     return theta
 
 
+#: The sensor models of ``McParams.observation_model``.
+OBSERVATION_MODELS = ("eq4", "beacons")
+
+
 @dataclass(frozen=True)
 class McParams:
     """Parameters of the CONDENSATION localizer (defaults: the paper's)."""
@@ -148,6 +158,20 @@ class McParams:
     )
     sensor_scale: float = param(
         256.0, "Observation model omega = exp(-d^2 / sensor_scale), d in pixels (the paper: 256).", 1e-6, 1e12
+    )
+    observation_model: str = param(
+        "eq4",
+        "Sensor model: eq4 (the paper, exp(-d^2 / sensor_scale)) or beacons (the per-beacon likelihood of "
+        "vizloc_msgs_py.distance, with beacon_sigma, beacon_p_miss, beacon_p_false; sensor_scale unused).",
+    )
+    beacon_sigma: float = param(
+        1.0, "Beacons sensor model: deviation of a beacon's pixel, pixels.", 1e-3, 1e3
+    )
+    beacon_p_miss: float = param(
+        0.01, "Beacons sensor model: probability that a beacon in view is missing from the image.", 1e-12, 0.5
+    )
+    beacon_p_false: float = param(
+        0.002, "Beacons sensor model: probability of a received beacon the sample's image lacks.", 1e-12, 0.5
     )
     omega_min: float = param(0.30, "Lower clamp of the observation likelihood (the paper: 0.30).", 0.0, 1.0)
     omega_max: float = param(0.95, "Upper clamp of the observation likelihood (the paper: 0.95).", 0.0, 1.0)
@@ -215,6 +239,10 @@ class McParams:
         check_ranges(self)
         if self.resampling not in SCHEMES:
             raise ParameterError(f"resampling: must be one of {', '.join(SCHEMES)}, got {self.resampling!r}")
+        if self.observation_model not in OBSERVATION_MODELS:
+            raise ParameterError(
+                f"observation_model: must be one of {', '.join(OBSERVATION_MODELS)}, got {self.observation_model!r}"
+            )
         if self.omega_min > self.omega_max:
             raise ParameterError(
                 f"omega_min: must not exceed omega_max ({self.omega_max:g}), got {self.omega_min:g}"
@@ -238,20 +266,25 @@ PAPER = McParams()
 
 #: The robust configuration: low-variance and selective resampling, recovery by injection with
 #: sensor resetting (injected samples drawn from uniform candidates in proportion to their fit to
-#: the image), a wider prediction noise for 30 % motion noise, a sharper likelihood (scale 4
-#: instead of 256, clamps [0.01, 1]) and 5000 samples (a step costs ~2 ms). Chosen on the 30 %
-#: motion-noise condition of :mod:`vizloc_mcl.experiments`; the issue's goal for it (localized
-#: in <= 8 iterations and final error <= 5 cm) is not reached: even an oracle that knows the
-#: previous true pose leaves 10 cm / 10 degrees on ~8 % of the steps at 30 % motion noise
-#: (see the lead's note for the numbers).
+#: the image), a wider prediction noise for 30 % motion noise with the lateral part a fifth of the
+#: forward one, the per-beacon sensor model (sigma 1 pixel, clamps [1e-9, 1]) and 5000 samples
+#: (a step costs ~1.5 ms). Chosen on the 30 % motion-noise condition of
+#: :mod:`vizloc_mcl.experiments` (seeds 0-19, checked on 200-219). The issue's goal for it
+#: (localized in <= 8 iterations) is not reached: even an oracle that knows the previous true
+#: pose and uses the simulator's exact sensor model leaves 10 cm / 10 degrees on ~3.5 % of the
+#: steps at 30 % motion noise (``--oracle``), so staying inside from image 9 to 50 is rare.
 ROBUST = replace(
     PAPER,
     n_samples=5000,
     random_movement=0.30,
-    min_sigma_xy=0.01,
-    min_sigma_theta=0.03,
-    sensor_scale=4.0,
-    omega_min=0.01,
+    min_sigma_xy=0.005,
+    min_sigma_theta=0.01,
+    lateral_ratio=0.2,
+    observation_model="beacons",
+    beacon_sigma=1.0,
+    beacon_p_miss=0.01,
+    beacon_p_false=0.002,
+    omega_min=1e-9,
     omega_max=1.0,
     resampling="systematic",
     ess_threshold=0.5,
@@ -324,6 +357,9 @@ class Condensation:
         self.rng = rng
         self._beacon_xy = np.ascontiguousarray(field.beacon_xy, dtype=np.float64)
         self._colour_ids = field.beacon_colour_ids
+        self._beacon_model = BeaconLikelihood(
+            params.beacon_sigma, params.beacon_p_miss, params.beacon_p_false
+        )
         self._samples = np.empty((0, 3))
         self._weights = np.empty(0)
         self._version = 0
@@ -463,13 +499,19 @@ class Condensation:
         self._clip_to_field(s)
 
     def likelihood(self, image: np.ndarray) -> np.ndarray:
-        """Unclamped ``p(phi_i | v) = exp(-d_i^2 / sensor_scale)`` of every sample, ``(N,) float64``."""
+        """Unclamped ``p(phi_i | v)`` of every sample (``exp(-d_i^2 / sensor_scale)``, or the
+        per-beacon likelihood), ``(N,) float64``."""
         return self._likelihood_of(self.samples, image)
 
     def _likelihood_of(self, poses: np.ndarray, image: np.ndarray) -> np.ndarray:
         # Beacon-major intp pixels, passed as the (N, B) transposed view: each beacon's column
         # is contiguous and already an index array for the per-beacon lookups of eq. 4.
         pixels = ideal_pixels_by_beacon(self._beacon_xy, poses, self.camera, dtype=np.intp).T
+        if self.params.observation_model == "beacons":
+            log_p = log_likelihoods_to_image(
+                pixels, self._colour_ids, image, self._beacon_model, width=self.camera.width
+            ).astype(np.float64)
+            return np.exp(log_p, out=log_p)
         d = distances_to_image(pixels, self._colour_ids, image, width=self.camera.width).astype(np.float64)
         d *= d
         d *= -1.0 / self.params.sensor_scale

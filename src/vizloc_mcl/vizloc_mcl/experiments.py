@@ -185,36 +185,69 @@ def run_bag(path: str, params: McParams, seed: int) -> RunResult:
     )
 
 
+def exact_log_likelihood(
+    ideal: np.ndarray, real: np.ndarray, noise: ImageNoise, n_colours: int
+) -> np.ndarray:
+    """``log p(real | ideal)`` under the simulator's own image noise (:mod:`vizloc_msgs_py.noise`).
+
+    ideal : (P, W) uint8 noise-free images; real : (W,) uint8; returns (P,) float64. The
+    offset is a mixture over every shift (none with ``1 - P_offset``, each of the ``2 *
+    max_offset`` others equally likely); then each pixel independently keeps its value with
+    ``1 - P_mutation`` or flips (a beacon to empty, empty to one of ``n_colours`` colours).
+    """
+    ideal = np.asarray(ideal)
+    real = np.asarray(real)
+    width = real.shape[0]
+    keep, flip = math.log1p(-noise.p_mutation), math.log(max(noise.p_mutation, 1e-300))
+    to_colour = flip - math.log(n_colours)
+    total = np.full(ideal.shape[0], -np.inf)
+    m = noise.max_offset
+    for shift in range(-m, m + 1):
+        prior = 1.0 - noise.p_offset if shift == 0 else noise.p_offset / (2 * m)
+        if prior <= 0.0:
+            continue
+        shifted = np.zeros_like(ideal)
+        if shift >= 0:
+            shifted[:, shift:] = ideal[:, : width - shift]
+        else:
+            shifted[:, :shift] = ideal[:, -shift:]
+        per_pixel = np.where(shifted == real, keep, np.where(real == 0, flip, to_colour))
+        per_pixel[(shifted != real) & (shifted != 0) & (real != 0)] = -np.inf  # a colour never changes
+        total = np.logaddexp(total, math.log(prior) + per_pixel.sum(axis=1))
+    return total
+
+
 def oracle_bound(
-    motion_noise: float, seeds: int = 20, draws: int = 20_000, sensor_scale: float = 4.0, steps: int = 50
+    motion_noise: float, seeds: int = 20, draws: int = 20_000, steps: int = 50
 ) -> dict[str, float]:
     """How well any filter could track at ``motion_noise`` (random walk, P_offset 0.2, P_mutation 0.001).
 
-    The oracle knows the *previous true pose* and the simulator's true actuation-noise model
-    (translation along the heading, rotation, each with its deviation): it draws ``draws`` poses
-    from that model, weights them by ``max(exp(-d^2 / sensor_scale), 1e-3)`` for the image and
-    takes the weighted mean (circular heading). A real filter never knows the previous pose, so it
-    cannot do better on average. Returns the fraction of motion steps outside 10 cm / 10 degrees
-    (``outside``; split into ``by_position``/``by_heading``), the same for the motion alone
-    (``outside_motion_only``, no image), the median position error (m), and
-    ``p_stay = (1 - outside) ** 42``: the chance that 42 independent steps (from step 9 to 50) all
-    stay inside, i.e. of "localized in <= 8 iterations" over a 50-step run.
+    The oracle knows the *previous true pose*, the simulator's true actuation-noise model
+    (translation along the heading, rotation, each with its deviation) and its true image
+    noise: it draws ``draws`` poses from the motion model, weights them by the exact likelihood
+    of the image (:func:`exact_log_likelihood`) and takes the weighted mean (circular heading).
+    Given the previous pose, older images say nothing more about the current one, so a real
+    filter, which never knows the previous pose, cannot do better on average. Returns the
+    fraction of motion steps outside 10 cm / 10 degrees (``outside``; split into
+    ``by_position``/``by_heading``, and by the number of beacons in the image in
+    ``outside_by_beacons``), the same for the motion alone (``outside_motion_only``, no image),
+    the median position error (m), and ``p_stay = (1 - outside) ** 42``: the chance that 42
+    independent steps (from step 9 to 50) all stay inside, i.e. of "localized in <= 8
+    iterations" over a 50-step run.
     """
     from vizloc_mcl.condensation import weighted_pose_stats
-    from vizloc_msgs_py.camera import ideal_pixels
-    from vizloc_msgs_py.distance import distances_to_image
+    from vizloc_msgs_py.camera import ideal_pixels, render_images
     from vizloc_sim.simulator import SimParams, simulate
 
     field_map = load_map("robocup")
     camera = Camera()
+    image_noise = ImageNoise(p_offset=0.2, p_mutation=0.001)
     sim = SimParams(
-        motion_noise_trans=motion_noise,
-        motion_noise_rot=motion_noise,
-        camera=camera,
-        image_noise=ImageNoise(p_offset=0.2, p_mutation=0.001),
+        motion_noise_trans=motion_noise, motion_noise_rot=motion_noise, camera=camera, image_noise=image_noise
     )
+    n_colours = len(field_map.colour_ids)
     rng = np.random.default_rng(1)
-    rows, motion_rows = [], []
+    rows, motion_rows, beacons = [], [], []
     for seed in range(seeds):
         steps_ = simulate(field_map, "random_walk", sim, seed, steps)
         for prev, cur in itertools.pairwise(steps_):
@@ -227,12 +260,12 @@ def oracle_bound(
             r = rotation + s_r * rng.standard_normal(draws)
             x0, y0, th0 = prev.truth
             cand = np.column_stack([x0 + f * np.cos(th0), y0 + f * np.sin(th0), wrap_angle(th0 + r)])
-            pixels = ideal_pixels(field_map.beacon_xy, cand, camera)
-            d = distances_to_image(pixels, field_map.beacon_colour_ids, cur.image).astype(np.float64)
-            for weights, out in (
-                (np.maximum(np.exp(-d * d / sensor_scale), 1e-3), rows),
-                (np.ones(draws), motion_rows),
-            ):
+            ideal = render_images(
+                ideal_pixels(field_map.beacon_xy, cand, camera), field_map.beacon_colour_ids
+            )
+            log_w = exact_log_likelihood(ideal, cur.image, image_noise, n_colours)
+            beacons.append(int(np.count_nonzero(cur.image)))
+            for weights, out in ((np.exp(log_w - log_w.max()), rows), (np.ones(draws), motion_rows)):
                 mean, _ = weighted_pose_stats(cand, weights)
                 out.append(
                     (
@@ -240,14 +273,18 @@ def oracle_bound(
                         abs(float(wrap_angle(mean[2] - cur.truth[2]))),
                     )
                 )
-    err, motion = np.array(rows), np.array(motion_rows)
+    err, motion, beacons = np.array(rows), np.array(motion_rows), np.array(beacons)
     pos_out, ang_out = err[:, 0] > POS_TOL, err[:, 1] > ANG_TOL
-    outside = float(np.mean(pos_out | ang_out))
+    out = pos_out | ang_out
+    outside = float(np.mean(out))
     return {
         "steps": float(len(err)),
         "outside": outside,
         "by_position": float(np.mean(pos_out & ~ang_out)),
         "by_heading": float(np.mean(ang_out & ~pos_out)),
+        "outside_by_beacons": {
+            int(k): (int(np.sum(beacons == k)), float(np.mean(out[beacons == k]))) for k in np.unique(beacons)
+        },
         "outside_motion_only": float(np.mean((motion[:, 0] > POS_TOL) | (motion[:, 1] > ANG_TOL))),
         "median_err": float(np.median(err[:, 0])),
         "p_stay": (1.0 - outside) ** 42,
@@ -426,6 +463,8 @@ def main(argv: list[str] | None = None) -> int:
                 f"alone {b['outside_motion_only']:.3f}), median error {b['median_err'] * 100:.1f} cm, "
                 f"P(42 steps all inside) {b['p_stay']:.3f}"
             )
+            by = ", ".join(f"{k}: {v:.3f} of {n}" for k, (n, v) in b["outside_by_beacons"].items())
+            print(f"  outside by beacons in the image: {by}")
         return 0
     conds = [c for g in args.groups for c in conditions(g)]
     started = time.time()

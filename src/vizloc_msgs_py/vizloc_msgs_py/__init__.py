@@ -17,7 +17,15 @@ from vizloc_msgs_py.camera import (
     render_images,
     wrap_angle,
 )
-from vizloc_msgs_py.distance import DEFAULT_PENALTY, distances_to_image, image_beacons, image_distance
+from vizloc_msgs_py.distance import (
+    DEFAULT_PENALTY,
+    BeaconLikelihood,
+    distances_to_image,
+    image_beacons,
+    image_distance,
+    image_log_likelihood,
+    log_likelihoods_to_image,
+)
 from vizloc_msgs_py.errors import BagError, ImageError, MapError, ParameterError, VizlocError
 from vizloc_msgs_py.map_model import (
     Arc,
@@ -37,6 +45,7 @@ __all__ = [
     "Arc",
     "BagError",
     "Beacon",
+    "BeaconLikelihood",
     "Camera",
     "Colour",
     "FieldMap",
@@ -53,7 +62,9 @@ __all__ = [
     "ideal_pixels",
     "image_beacons",
     "image_distance",
+    "image_log_likelihood",
     "load_map",
+    "log_likelihoods_to_image",
     "maps_dir",
     "render_images",
     "resolve_map_path",
