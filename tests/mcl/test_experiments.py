@@ -23,10 +23,11 @@ def test_oracle_bound_images_beat_motion_alone() -> None:
     # 2 seeds, 2000 draws: at 30 % motion noise the image-weighted oracle is outside on far fewer
     # steps than the motion alone (0.035 vs ~0.3 over 20 seeds); asserted with a wide margin.
     bound = oracle_bound(0.30, seeds=2, draws=2000)
-    assert bound["steps"] >= 90
+    assert bound["steps"] == 2 * 49
     assert 0.0 <= bound["outside"] < 0.6 * bound["outside_motion_only"]
-    assert bound["p_stay"] == (1.0 - bound["outside"]) ** 42
     assert bound["by_position"] + bound["by_heading"] <= bound["outside"] + 1e-12
+    assert set(bound["stay_from"]) == {5, 9} and bound["stay_from"][5] <= bound["stay_from"][9]
+    assert sum(n for n, _ in bound["outside_by_beacons"].values()) == bound["steps"]
 
 
 def test_exact_likelihood_by_hand() -> None:

@@ -85,6 +85,16 @@ SETTINGS: dict[str, BayesParams] = {
     "paper+s3+pobs1e-3..0.9": replace(PAPER, s=3.0, p_obs_min=1e-3, p_obs_max=0.9),
     "norm": replace(PAPER, normalised=True),
     "norm+s3+pmin1e-3": replace(PAPER, normalised=True, s=3.0, p_obs_min=1e-3),
+    # the robust preset with the per-beacon sensor model of vizloc_msgs_py.distance (the MCL
+    # robust preset's); not adopted: no better than eq. 4 on seeds 0-19 and 200-219
+    "robust+beacons": replace(
+        PRESETS["robust"],
+        observation_model="beacons",
+        p_obs_min=1e-10,
+        beacon_sigma=2.5,
+        beacon_p_miss=0.05,
+        beacon_p_false=0.01,
+    ),
 }
 #: Candidates for the robust preset, from the screening sweep (``--sweep``, 8 seeds).
 _BASE = replace(

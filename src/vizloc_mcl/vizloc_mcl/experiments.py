@@ -217,23 +217,24 @@ def exact_log_likelihood(
     return total
 
 
-def oracle_bound(
-    motion_noise: float, seeds: int = 20, draws: int = 20_000, steps: int = 50
-) -> dict[str, float]:
+def oracle_bound(motion_noise: float, seeds: int = 20, draws: int = 20_000, steps: int = 50) -> dict:
     """How well any filter could track at ``motion_noise`` (random walk, P_offset 0.2, P_mutation 0.001).
 
     The oracle knows the *previous true pose*, the simulator's true actuation-noise model
-    (translation along the heading, rotation, each with its deviation) and its true image
-    noise: it draws ``draws`` poses from the motion model, weights them by the exact likelihood
-    of the image (:func:`exact_log_likelihood`) and takes the weighted mean (circular heading).
-    Given the previous pose, older images say nothing more about the current one, so a real
-    filter, which never knows the previous pose, cannot do better on average. Returns the
-    fraction of motion steps outside 10 cm / 10 degrees (``outside``; split into
-    ``by_position``/``by_heading``, and by the number of beacons in the image in
-    ``outside_by_beacons``), the same for the motion alone (``outside_motion_only``, no image),
-    the median position error (m), and ``p_stay = (1 - outside) ** 42``: the chance that 42
-    independent steps (from step 9 to 50) all stay inside, i.e. of "localized in <= 8
-    iterations" over a 50-step run.
+    (translation along the heading, rotation, each with its deviation, the field's edge
+    stopping the robot) and its true image noise: it draws ``draws`` poses from the motion
+    model, weights them by the exact likelihood of the image (:func:`exact_log_likelihood`)
+    and takes the weighted mean (circular heading). Given the previous pose, older images say
+    nothing more about the current one, so a real filter, which never knows the previous pose,
+    cannot do better on average. The first image (no motion before it) is not scored.
+
+    Returns, over the motion steps: the fraction outside 10 cm / 10 degrees (``outside``; split
+    into ``by_position`` / ``by_heading``, and by the number of beacons in the image in
+    ``outside_by_beacons``: ``{beacons: (steps, fraction)}``), the same for the motion alone
+    (``outside_motion_only``), the median position error (m); over the runs: ``stay_from``,
+    ``{k: fraction of runs inside on every image from image k on}`` for k = 5 and 9 (localized
+    in at most 4 or 8 iterations), and ``final_within_2_5cm_5deg``, the fraction of runs whose
+    last estimate is within 2.5 cm and 5 degrees.
     """
     from vizloc_mcl.condensation import weighted_pose_stats
     from vizloc_msgs_py.camera import ideal_pixels, render_images
@@ -245,27 +246,31 @@ def oracle_bound(
     sim = SimParams(
         motion_noise_trans=motion_noise, motion_noise_rot=motion_noise, camera=camera, image_noise=image_noise
     )
+    margin = sim.field_margin
+    lo, hi = np.array([margin, margin]), np.array([field_map.width - margin, field_map.height - margin])
     n_colours = len(field_map.colour_ids)
     rng = np.random.default_rng(1)
-    rows, motion_rows, beacons = [], [], []
+    rows, motion_rows, beacons, runs = [], [], [], []
     for seed in range(seeds):
-        steps_ = simulate(field_map, "random_walk", sim, seed, steps)
-        for prev, cur in itertools.pairwise(steps_):
+        run = []
+        for prev, cur in itertools.pairwise(simulate(field_map, "random_walk", sim, seed, steps)):
             forward, _, rotation = relative_motion(prev.odom, cur.odom)
             if forward == 0.0 and rotation == 0.0:
-                continue
-            s_f = math.hypot(motion_noise * forward, sim.noise_floor_trans)
-            s_r = math.hypot(motion_noise * rotation, sim.noise_floor_rot)
-            f = forward + s_f * rng.standard_normal(draws)
-            r = rotation + s_r * rng.standard_normal(draws)
-            x0, y0, th0 = prev.truth
-            cand = np.column_stack([x0 + f * np.cos(th0), y0 + f * np.sin(th0), wrap_angle(th0 + r)])
+                cand = np.repeat(prev.truth[None, :], 2, axis=0)  # standing still: the pose is known
+            else:
+                s_f = math.hypot(motion_noise * forward, sim.noise_floor_trans)
+                s_r = math.hypot(motion_noise * rotation, sim.noise_floor_rot)
+                f = forward + s_f * rng.standard_normal(draws)
+                r = rotation + s_r * rng.standard_normal(draws)
+                x0, y0, th0 = prev.truth
+                xy = np.clip(np.column_stack([x0 + f * np.cos(th0), y0 + f * np.sin(th0)]), lo, hi)
+                cand = np.column_stack([xy, wrap_angle(th0 + r)])
             ideal = render_images(
                 ideal_pixels(field_map.beacon_xy, cand, camera), field_map.beacon_colour_ids
             )
             log_w = exact_log_likelihood(ideal, cur.image, image_noise, n_colours)
             beacons.append(int(np.count_nonzero(cur.image)))
-            for weights, out in ((np.exp(log_w - log_w.max()), rows), (np.ones(draws), motion_rows)):
+            for weights, out in ((np.exp(log_w - log_w.max()), rows), (np.ones(len(cand)), motion_rows)):
                 mean, _ = weighted_pose_stats(cand, weights)
                 out.append(
                     (
@@ -273,13 +278,18 @@ def oracle_bound(
                         abs(float(wrap_angle(mean[2] - cur.truth[2]))),
                     )
                 )
+            run.append(rows[-1])
+        runs.append(np.array(run))
     err, motion, beacons = np.array(rows), np.array(motion_rows), np.array(beacons)
     pos_out, ang_out = err[:, 0] > POS_TOL, err[:, 1] > ANG_TOL
     out = pos_out | ang_out
-    outside = float(np.mean(out))
+
+    def inside(run: np.ndarray) -> np.ndarray:  # index k: image k + 2
+        return (run[:, 0] <= POS_TOL) & (run[:, 1] <= ANG_TOL)
+
     return {
         "steps": float(len(err)),
-        "outside": outside,
+        "outside": float(np.mean(out)),
         "by_position": float(np.mean(pos_out & ~ang_out)),
         "by_heading": float(np.mean(ang_out & ~pos_out)),
         "outside_by_beacons": {
@@ -287,7 +297,10 @@ def oracle_bound(
         },
         "outside_motion_only": float(np.mean((motion[:, 0] > POS_TOL) | (motion[:, 1] > ANG_TOL))),
         "median_err": float(np.median(err[:, 0])),
-        "p_stay": (1.0 - outside) ** 42,
+        "stay_from": {k: float(np.mean([inside(r)[k - 2 :].all() for r in runs])) for k in (5, 9)},
+        "final_within_2_5cm_5deg": float(
+            np.mean([r[-1, 0] < 0.025 and r[-1, 1] < math.radians(5.0) for r in runs])
+        ),
     }
 
 
@@ -455,16 +468,18 @@ def main(argv: list[str] | None = None) -> int:
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")
     if args.oracle:
-        for noise in (0.10, 0.30):
-            b = oracle_bound(noise, args.seeds)
+        for noise, steps in ((0.10, 50), (0.30, 50), (0.30, 30)):
+            b = oracle_bound(noise, args.seeds, steps=steps)
             print(
-                f"oracle {noise:.0%} motion, Poff .2, Pmut .001: {b['steps']:.0f} motion steps, outside 10 cm/10 deg "
-                f"{b['outside']:.3f} (position {b['by_position']:.3f}, heading {b['by_heading']:.3f}; motion "
-                f"alone {b['outside_motion_only']:.3f}), median error {b['median_err'] * 100:.1f} cm, "
-                f"P(42 steps all inside) {b['p_stay']:.3f}"
+                f"oracle {noise:.0%} motion, Poff .2, Pmut .001, {args.seeds} runs x {steps} images: "
+                f"{b['steps']:.0f} motion steps, outside 10 cm/10 deg {b['outside']:.3f} (position "
+                f"{b['by_position']:.3f}, heading {b['by_heading']:.3f}; motion alone "
+                f"{b['outside_motion_only']:.3f}), median error {b['median_err'] * 100:.1f} cm; runs "
+                f"inside from image 5 on {b['stay_from'][5]:.2f}, from image 9 on {b['stay_from'][9]:.2f}; "
+                f"runs ending within 2.5 cm and 5 deg {b['final_within_2_5cm_5deg']:.2f}"
             )
             by = ", ".join(f"{k}: {v:.3f} of {n}" for k, (n, v) in b["outside_by_beacons"].items())
-            print(f"  outside by beacons in the image: {by}")
+            print(f"  outside by beacons in the image: {by}", flush=True)
         return 0
     conds = [c for g in args.groups for c in conditions(g)]
     started = time.time()
