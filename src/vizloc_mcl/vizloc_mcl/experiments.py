@@ -415,6 +415,29 @@ def conditions(group: str) -> list[Condition]:
                 **noisy,
             ),
         ],
+        "sensor": [
+            Condition("robust (per-beacon sensor model)", ROBUST, motion_noise=0.30, **noisy),
+            Condition(
+                "robust with eq. 4, exp(-d^2/4) in [0.01, 1]",
+                replace(ROBUST, observation_model="eq4", sensor_scale=4.0, omega_min=0.01),
+                motion_noise=0.30,
+                **noisy,
+            ),
+            Condition(
+                "robust with eq. 4, isotropic noise (previous)",
+                replace(
+                    ROBUST,
+                    observation_model="eq4",
+                    sensor_scale=4.0,
+                    omega_min=0.01,
+                    lateral_ratio=1.0,
+                    min_sigma_xy=0.01,
+                    min_sigma_theta=0.03,
+                ),
+                motion_noise=0.30,
+                **noisy,
+            ),
+        ],
     }
     groups["bags"] = [
         Condition(f"{name} {bag}", params, scenario=f"bag:bags/{bag}")
