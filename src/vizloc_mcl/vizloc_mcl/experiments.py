@@ -415,7 +415,7 @@ def conditions(group: str) -> list[Condition]:
                 **noisy,
             ),
         ],
-        "sensor": [
+        "sensor_model": [
             Condition("robust (per-beacon sensor model)", ROBUST, motion_noise=0.30, **noisy),
             Condition(
                 "robust with eq. 4, exp(-d^2/4) in [0.01, 1]",
