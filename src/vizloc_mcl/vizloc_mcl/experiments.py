@@ -476,9 +476,9 @@ def main(argv: list[str] | None = None) -> int:
         "groups",
         nargs="*",
         default=["presets"],
-        help="presets, random_movement, samples, beacons, large, sensor, noise_free, kidnap, resampling, bags "
-        "(the reference "
-        "bags in bags/, run from the repository root; the seed drives the filter only), all (default presets)",
+        help="presets, random_movement, samples, beacons, large, sensor (eq. 4 scales), noise_free, kidnap, "
+        "resampling, sensor_model (per-beacon vs eq. 4), bags (the reference bags in bags/, run from the "
+        "repository root; the seed drives the filter only), all (default presets)",
     )
     parser.add_argument("--seeds", type=int, default=20, help="seeds per condition (default 20)")
     parser.add_argument("--workers", type=int, default=2, help="worker processes, at most 2 (default 2)")
