@@ -18,7 +18,8 @@ iterations count from the kidnap: metadata ``kidnapped_steps``).
 
 Conditions (:data:`CONDITIONS`): the simulator's ``random_walk`` (and ``kidnap``) with the
 paper's combined noise on robocup and its variants; for ``kidnap`` the iterations are
-counted from the kidnap (images until the estimate stays right again).
+counted from the kidnap (images until the estimate stays right again); ``paper30`` is the
+paper's own Fig. 2 run (``scenario = "paper"``, 10 images) under the combined noise.
 """
 
 from __future__ import annotations
@@ -74,6 +75,8 @@ CONDITIONS: dict[str, Condition] = {
     "few30": Condition(map_name="robocup_few"),
     "large30": Condition(map_name="large", steps=40),
     "kidnap30": Condition(scenario="kidnap", steps=50, options={"kidnap_step": 25}, start=25),
+    # the paper's Fig. 2 run (forward 0.50 m / turn 45 degrees, continued) for 10 images
+    "paper30": Condition(scenario="paper", steps=10),
 }
 
 PAPER = PRESETS["paper"]

@@ -438,6 +438,23 @@ def conditions(group: str) -> list[Condition]:
                 **noisy,
             ),
         ],
+        "optimal": [
+            Condition(
+                "near-optimal: 50k samples, the simulator's noise models",
+                replace(
+                    ROBUST,
+                    n_samples=50_000,
+                    lateral_ratio=0.0,
+                    min_sigma_xy=0.005,
+                    min_sigma_theta=math.radians(0.5),
+                    beacon_sigma=0.7,
+                    beacon_p_miss=0.001,
+                    beacon_p_false=0.0002,
+                ),
+                motion_noise=0.30,
+                **noisy,
+            )
+        ],
     }
     groups["bags"] = [
         Condition(f"{name} {bag}", params, scenario=f"bag:bags/{bag}")
@@ -451,10 +468,12 @@ def conditions(group: str) -> list[Condition]:
     return groups[group]
 
 
-def run_condition(conds: Iterable[Condition], seeds: int, workers: int = 2) -> dict[str, list[RunResult]]:
-    """Every condition over seeds ``0 .. seeds-1``; results by label, in seed order."""
+def run_condition(
+    conds: Iterable[Condition], seeds: int, workers: int = 2, first_seed: int = 0
+) -> dict[str, list[RunResult]]:
+    """Every condition over seeds ``first_seed .. first_seed + seeds - 1``; results by label, in seed order."""
     conds = list(conds)
-    jobs = [(c, s) for c in conds for s in range(seeds)]
+    jobs = [(c, s) for c in conds for s in range(first_seed, first_seed + seeds)]
     out: dict[str, list[RunResult]] = {c.label: [] for c in conds}
     if workers <= 1:
         results = map(_job, jobs)
@@ -477,10 +496,13 @@ def main(argv: list[str] | None = None) -> int:
         nargs="*",
         default=["presets"],
         help="presets, random_movement, samples, beacons, large, sensor (eq. 4 scales), noise_free, kidnap, "
-        "resampling, sensor_model (per-beacon vs eq. 4), bags (the reference bags in bags/, run from the "
+        "resampling, sensor_model (per-beacon vs eq. 4), optimal (slow: 50,000 samples), bags (the reference bags in bags/, run from the "
         "repository root; the seed drives the filter only), all (default presets)",
     )
     parser.add_argument("--seeds", type=int, default=20, help="seeds per condition (default 20)")
+    parser.add_argument(
+        "--first-seed", type=int, default=0, help="first seed (default 0; e.g. 200 for held-out seeds)"
+    )
     parser.add_argument("--workers", type=int, default=2, help="worker processes, at most 2 (default 2)")
     parser.add_argument(
         "--oracle",
@@ -506,7 +528,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     conds = [c for g in args.groups for c in conditions(g)]
     started = time.time()
-    results = run_condition(conds, args.seeds, args.workers)
+    results = run_condition(conds, args.seeds, args.workers, args.first_seed)
     print(HEADER)
     for c in conds:
         print(_summary(c.label, results[c.label]))
