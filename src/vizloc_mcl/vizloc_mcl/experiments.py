@@ -16,7 +16,8 @@ drives both the simulator and the filter's rng). Per run:
 
 The summary also counts the runs whose final error meets the paper's MCL claim, ``<= 10 cm``
 and ``|cos theta_est - cos theta| <= 0.12`` (``claim``), and those meeting the robust goal,
-localized in ``<= 8`` iterations with a final error ``<= 5 cm`` (``goal``).
+localized in ``<= 8`` iterations with a final error ``<= 5 cm`` (``goal``), and those ending
+within the paper's Bayes accuracy, 2.5 cm and 5 degrees (``2.5cm``).
 
 For the kidnap scenario the counts start at the kidnap step (iterations to *recover*).
 Run ``python -m vizloc_mcl.experiments --help``; ``--workers`` is at most 2.
@@ -322,18 +323,20 @@ def _summary(label: str, results: list[RunResult]) -> str:
     first_text = f"{np.median(firsts):5.1f}" if firsts else "    -"
     claim = sum(1 for r in results if r.final_err <= POS_TOL and r.final_dcos <= 0.12)
     goal = sum(1 for r in results if r.iterations is not None and r.iterations <= 8 and r.final_err <= 0.05)
+    fine = sum(1 for r in results if r.final_err < 0.025 and r.final_dtheta < 5.0)
     return (
         f"{label:<42} {len(its):>2}/{len(results):<2} {it_text:<16} {first_text:>6} "
         f"{np.median([r.within_after for r in results]):5.2f} "
         f"{np.median(err) * 100:6.1f} {np.percentile(err, 90) * 100:6.1f} {np.median(dth):6.1f} "
         f"{np.median(dcos):6.3f} {np.median([r.final_std_cos for r in results]):6.3f} "
-        f"{claim:>3}/{len(results):<2} {goal:>3}/{len(results):<2} {np.median(ms):6.2f}"
+        f"{claim:>3}/{len(results):<2} {goal:>3}/{len(results):<2} {fine:>3}/{len(results):<2} "
+        f"{np.median(ms):6.2f}"
     )
 
 
 HEADER = (
     f"{'condition':<42} {'loc':>5} {'iters med [min-max]':<16} {'first':>6} {'in':>5} {'err50':>6} "
-    f"{'err90':>6} {'dth50':>6} {'dcos50':>6} {'sdcos':>6} {'claim':>6} {'goal':>6} {'ms':>6}\n"
+    f"{'err90':>6} {'dth50':>6} {'dcos50':>6} {'sdcos':>6} {'claim':>6} {'goal':>6} {'2.5cm':>6} {'ms':>6}\n"
     f"{'':<42} {'':>5} {'(localized runs)':<16} {'':>6} {'':>5} {'cm':>6} {'cm':>6} {'deg':>6}"
 )
 
