@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from vizloc_sim.evaluation import iterations_to_localize, pose_errors, summarize
+from vizloc_sim.evaluation import first_within, iterations_to_localize, pose_errors, summarize
 
 
 def test_offset_trajectory_gives_the_known_error():
@@ -32,6 +32,13 @@ def test_iterations_counts_images_until_error_stays_inside():
     assert iterations_to_localize(np.array([0.01, 0.2]), np.zeros(2)) is None
     assert iterations_to_localize(np.array([0.01, 0.01]), np.array([0.0, math.radians(11)])) is None
     assert iterations_to_localize(position, heading, position_tolerance=0.6) == 2
+
+
+def test_first_within_is_the_first_image_inside_even_if_it_leaves_again():
+    position = np.array([0.5, 0.05, 0.2, 0.05])
+    assert first_within(position, np.zeros(4)) == 2
+    assert first_within(position, np.full(4, math.radians(11.0))) is None  # the heading counts too
+    assert first_within(np.zeros(0), np.zeros(0)) is None
 
 
 def test_summary():

@@ -1,4 +1,4 @@
-"""The experiment helpers: the localization counts and the oracle bound used in the robust-goal analysis."""
+"""The experiment helpers: the exact image likelihood and the oracle bound of the robust-goal analysis."""
 
 from __future__ import annotations
 
@@ -6,17 +6,8 @@ import math
 
 import numpy as np
 
-from vizloc_mcl.experiments import exact_log_likelihood, first_within, localized_at, oracle_bound
+from vizloc_mcl.experiments import exact_log_likelihood, oracle_bound
 from vizloc_msgs_py.noise import ImageNoise
-
-
-def test_localized_counts_from_the_last_excursion() -> None:
-    pos = np.array([0.5, 0.05, 0.2, 0.05, 0.04, 0.03])
-    ang = np.zeros(6)
-    assert first_within(pos, ang) == 2
-    assert localized_at(pos, ang) == 4  # from step 4 on it stays inside
-    assert localized_at(np.array([0.05, 0.3]), np.zeros(2)) is None  # outside at the end
-    assert localized_at(pos, np.full(6, math.radians(11.0))) is None  # the heading counts too
 
 
 def test_oracle_bound_images_beat_motion_alone() -> None:

@@ -28,7 +28,6 @@ import argparse
 import itertools
 import math
 import multiprocessing
-import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -38,9 +37,8 @@ from vizloc_bayes.grid import PRESETS, BayesGrid, BayesParams
 from vizloc_msgs_py.camera import Camera
 from vizloc_msgs_py.distance import ObservationModel
 from vizloc_msgs_py.map_model import load_map
-from vizloc_msgs_py.motion import relative_motion
 from vizloc_msgs_py.noise import ImageNoise
-from vizloc_sim.evaluation import iterations_to_localize, pose_errors
+from vizloc_sim.evaluation import iterations_to_localize, localize_steps, pose_errors
 from vizloc_sim.simulator import SimParams, simulate
 
 __all__ = ["CONDITIONS", "SETTINGS", "SWEEP", "Condition", "RunResult", "evaluate", "main", "run_one"]
@@ -192,15 +190,8 @@ def run_one(task: tuple[str, BayesParams, str, Condition, int]) -> RunResult:
     run = simulate(
         load_map(condition.map_name), condition.scenario, sim, seed, condition.steps, **condition.options
     )
-    estimates, times, previous = [], [], None
-    for step in run:
-        increment = np.zeros(3) if previous is None else relative_motion(previous, step.odom)
-        previous = step.odom
-        started = time.perf_counter()
-        core.step(increment, step.image)
-        times.append(1000.0 * (time.perf_counter() - started))
-        estimates.append(core.estimate().pose)
-    position, heading = pose_errors(np.array(estimates), np.array([s.truth for s in run]))
+    result = localize_steps(core, run)
+    position, heading = pose_errors(result.poses, np.array([s.truth for s in run]))
     iterations = iterations_to_localize(position[condition.start :], heading[condition.start :])
     return RunResult(
         setting,
@@ -210,7 +201,7 @@ def run_one(task: tuple[str, BayesParams, str, Condition, int]) -> RunResult:
         float(position[-1]),
         float(heading[-1]),
         float(np.median(position[-10:])),
-        float(np.median(times)),
+        float(np.median(result.compute_ms)),
     )
 
 

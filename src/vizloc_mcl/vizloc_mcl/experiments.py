@@ -42,21 +42,27 @@ from vizloc_msgs_py.camera import Camera, wrap_angle
 from vizloc_msgs_py.map_model import load_map
 from vizloc_msgs_py.motion import relative_motion
 from vizloc_msgs_py.noise import ImageNoise
+from vizloc_sim.evaluation import (
+    HEADING_TOLERANCE,
+    POSITION_TOLERANCE,
+    first_within,
+    iterations_to_localize,
+    localize_steps,
+    pose_errors,
+)
 
 __all__ = [
     "Condition",
     "RunResult",
     "conditions",
-    "first_within",
-    "localized_at",
     "main",
     "oracle_bound",
     "run_condition",
     "run_one",
 ]
 
-POS_TOL = 0.10
-ANG_TOL = math.radians(10.0)
+POS_TOL = POSITION_TOLERANCE
+ANG_TOL = HEADING_TOLERANCE
 
 
 @dataclass(frozen=True)
@@ -88,26 +94,8 @@ class RunResult:
     within_after: float = float("nan")
 
 
-def localized_at(pos_err: np.ndarray, ang_err: np.ndarray, start: int = 0) -> int | None:
-    """1-based count of steps after ``start`` from which both errors stay within tolerance; None if never.
-
-    pos_err, ang_err : (T,) metres and radians (absolute)
-    """
-    ok = (pos_err[start:] <= POS_TOL) & (ang_err[start:] <= ANG_TOL)
-    if ok.size == 0 or not ok[-1]:
-        return None
-    bad = np.flatnonzero(~ok)
-    return 1 if bad.size == 0 else int(bad[-1]) + 2
-
-
-def first_within(pos_err: np.ndarray, ang_err: np.ndarray, start: int = 0) -> int | None:
-    """1-based count of steps after ``start`` until both errors are first within tolerance; None if never."""
-    ok = np.flatnonzero((pos_err[start:] <= POS_TOL) & (ang_err[start:] <= ANG_TOL))
-    return int(ok[0]) + 1 if ok.size else None
-
-
 def run_one(condition: Condition, seed: int) -> RunResult:
-    """Simulate ``condition`` with ``seed`` and run the localizer over it."""
+    """Simulate ``condition`` with ``seed`` and run the localizer over it (the offline driver)."""
     from vizloc_sim.simulator import SimParams, simulate
 
     field_map = load_map(condition.map_name)
@@ -120,37 +108,27 @@ def run_one(condition: Condition, seed: int) -> RunResult:
     )
     steps = simulate(field_map, condition.scenario, sim, seed, condition.steps, **condition.options)
     core = Condensation(field_map, camera, condition.params, np.random.default_rng(10_000 + seed))
-    previous = steps[0].odom
-    pos_err, ang_err, times = [], [], []
-    start = 0
-    for k, step in enumerate(steps):
-        increment = relative_motion(previous, step.odom)
-        previous = step.odom
-        t0 = time.perf_counter()
-        core.step(increment, step.image)
-        times.append(1000.0 * (time.perf_counter() - t0))
-        pose = core.estimate().pose
-        pos_err.append(math.hypot(pose[0] - step.truth[0], pose[1] - step.truth[1]))
-        ang_err.append(abs(float(wrap_angle(pose[2] - step.truth[2]))))
-        if step.kidnapped:
-            start = k
-    return _errors_result(pos_err, ang_err, times, start=start, core=core, truth=steps[-1].truth)
+    run = localize_steps(core, steps)
+    pos_err, ang_err = pose_errors(run.poses, np.array([s.truth for s in steps]))
+    kidnaps = [s.index for s in steps if s.kidnapped]
+    start = kidnaps[-1] if kidnaps else 0
+    return _errors_result(pos_err, ang_err, run.compute_ms, start=start, core=core, truth=steps[-1].truth)
 
 
 def _errors_result(
-    pos_err: list[float], ang_err: list[float], times: list[float], *, start: int, core, truth
+    pos_err: np.ndarray, ang_err: np.ndarray, times: np.ndarray, *, start: int, core, truth
 ) -> RunResult:
     pose = core.estimate().pose
-    first = first_within(np.array(pos_err), np.array(ang_err), start)
+    first = first_within(pos_err[start:], ang_err[start:])
     if first is None:
         within_after = 0.0
     else:
-        ok = (np.array(pos_err) <= POS_TOL) & (np.array(ang_err) <= ANG_TOL)
+        ok = (pos_err <= POS_TOL) & (ang_err <= ANG_TOL)
         within_after = float(ok[start + first - 1 :].mean())
     return RunResult(
-        iterations=localized_at(np.array(pos_err), np.array(ang_err), start),
-        first_within=first_within(np.array(pos_err), np.array(ang_err), start),
-        final_err=pos_err[-1],
+        iterations=iterations_to_localize(pos_err[start:], ang_err[start:]),
+        first_within=first,
+        final_err=float(pos_err[-1]),
         final_dtheta=math.degrees(ang_err[-1]),
         final_dcos=abs(math.cos(pose[2]) - math.cos(truth[2])),
         final_std_cos=core.metrics()["std_cos"],
@@ -177,13 +155,10 @@ def run_bag(path: str, params: McParams, seed: int) -> RunResult:
     core = Condensation(field_map, Camera(), params, np.random.default_rng(10_000 + seed))
     run = localize(core, odom_stamps, odom_poses, images)
     true = np.array([truth[stamp] for stamp in run.stamps])
-    pos_err = np.hypot(run.poses[:, 0] - true[:, 0], run.poses[:, 1] - true[:, 1])
-    ang_err = np.abs(wrap_angle(run.poses[:, 2] - true[:, 2]))
+    pos_err, ang_err = pose_errors(run.poses, true)
     jumps = np.flatnonzero(np.hypot(*np.diff(true[:, :2], axis=0).T) > 0.5)
     start = int(jumps[0]) + 1 if jumps.size else 0
-    return _errors_result(
-        list(pos_err), list(ang_err), list(run.compute_ms), start=start, core=core, truth=true[-1]
-    )
+    return _errors_result(pos_err, ang_err, run.compute_ms, start=start, core=core, truth=true[-1])
 
 
 def exact_log_likelihood(

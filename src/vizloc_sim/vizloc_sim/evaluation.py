@@ -22,7 +22,9 @@ from vizloc_msgs_py.camera import wrap_angle
 
 __all__ = [
     "Summary",
+    "first_within",
     "iterations_to_localize",
+    "localize_steps",
     "match_stamps",
     "pose_errors",
     "read_tum",
@@ -59,6 +61,34 @@ def iterations_to_localize(
         return None
     outside = np.flatnonzero(~inside)
     return 1 if outside.size == 0 else int(outside[-1]) + 2
+
+
+def first_within(
+    position_error: np.ndarray,
+    heading_error: np.ndarray,
+    position_tolerance: float = POSITION_TOLERANCE,
+    heading_tolerance: float = HEADING_TOLERANCE,
+) -> int | None:
+    """The 1-based image at which the error is first within both tolerances (it may leave them
+    again); None if never."""
+    inside = np.flatnonzero(
+        (np.asarray(position_error) <= position_tolerance) & (np.asarray(heading_error) <= heading_tolerance)
+    )
+    return int(inside[0]) + 1 if inside.size else None
+
+
+def localize_steps(core, steps):
+    """Run a localizer ``core`` over simulated ``steps`` (:func:`vizloc_sim.simulator.simulate`)
+    with the offline driver, as ``localize_bag`` would over their bag; returns its
+    :class:`~vizloc_msgs_py.offline.LocalizationRun`."""
+    from vizloc_msgs_py.offline import localize  # bag I/O behind it: imported only here
+
+    return localize(
+        core,
+        [s.stamp_ns for s in steps],
+        np.array([s.odom for s in steps]),
+        [(s.stamp_ns, s.image) for s in steps],
+    )
 
 
 @dataclass(frozen=True)

@@ -433,18 +433,9 @@ def _bayes_core(condition: Condition, field_map: FieldMap, camera: Camera) -> tu
     return core, elapsed
 
 
-def _first_within(pos_err: np.ndarray, head_err: np.ndarray) -> int | None:
-    """1-based image at which both errors are first within the tolerances, None if never."""
-    from vizloc_sim.evaluation import HEADING_TOLERANCE, POSITION_TOLERANCE
-
-    inside = np.flatnonzero((pos_err <= POSITION_TOLERANCE) & (head_err <= HEADING_TOLERANCE))
-    return int(inside[0]) + 1 if inside.size else None
-
-
 def run_one(condition: Condition, seed: int, steps: int | None = None) -> RunResult:
     """Simulate ``condition`` with ``seed`` (``steps`` overrides its step count) and localize."""
-    from vizloc_msgs_py.offline import localize
-    from vizloc_sim.evaluation import iterations_to_localize, pose_errors
+    from vizloc_sim.evaluation import first_within, iterations_to_localize, localize_steps, pose_errors
     from vizloc_sim.simulator import simulate
 
     field_map = build_map(condition.map_spec)
@@ -459,12 +450,7 @@ def run_one(condition: Condition, seed: int, steps: int | None = None) -> RunRes
         started = time.perf_counter()
         core = Condensation(field_map, camera, condition.params, np.random.default_rng([seed, 1]))
         startup = time.perf_counter() - started
-    result = localize(
-        core,
-        [s.stamp_ns for s in run],
-        np.array([s.odom for s in run]),
-        [(s.stamp_ns, s.image) for s in run],
-    )
+    result = localize_steps(core, run)
     truth = np.array([s.truth for s in run])
     pos_err, head_err = pose_errors(result.poses, truth)
     kidnaps = [s.index for s in run if s.kidnapped]
@@ -475,7 +461,7 @@ def run_one(condition: Condition, seed: int, steps: int | None = None) -> RunRes
         condition=condition.name,
         seed=int(seed),
         iterations=iterations_to_localize(pos_err[start:], head_err[start:]),
-        first_within=_first_within(pos_err[start:], head_err[start:]),
+        first_within=first_within(pos_err[start:], head_err[start:]),
         pos_err=pos_err,
         head_err=head_err,
         compute_ms=np.asarray(result.compute_ms, dtype=np.float64),
