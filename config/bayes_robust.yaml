@@ -2,7 +2,7 @@
 # normalised-posterior mode (Markov localization: log-belief with its maximum at 0, Bayes' rule with the
 # likelihood exp(-d^2 / s^2) clamped below, a belief floor relative to the most probable cell instead of the
 # paper's saturating clamps), a softer sensor model, and a motion blur in probability space whose sigma is
-# a fraction of the motion plus a floor. Chosen over the 30%-motion-noise condition of vizloc_bayes.experiments
+# a fraction of the motion plus a floor. Chosen over the 30%-motion-noise condition of vizloc_sim.bayes_experiments
 # (see the issue 4 note for the sweep and the numbers).
 # Use: bayes_node --ros-args --params-file config/bayes_robust.yaml   (or localize_bag --params-file).
 bayes_node:

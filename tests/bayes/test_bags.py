@@ -1,7 +1,7 @@
 """Bag-driven system tests: the core over the committed reference bags, no node running.
 
 Each bag is one recorded run (bags/README.md). Tolerances: the measured error on that bag
-(``python -m vizloc_bayes.experiments --bags bags --settings paper,robust``) with a margin;
+(``python -m vizloc_sim.bayes_experiments --bags bags --settings paper,robust``) with a margin;
 the robust preset's numbers are in the comments. *tail* = median position error over the
 last 10 images; *recovered* = images after the kidnap until the estimate stays within
 10 cm and 10 degrees to the end. The ``large`` bag (4 million cells, ~30 s) is left to the

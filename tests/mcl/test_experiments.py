@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 
-from vizloc_mcl.experiments import exact_log_likelihood, oracle_bound
 from vizloc_msgs_py.noise import ImageNoise
+from vizloc_sim.mcl_experiments import exact_log_likelihood, oracle_bound
 
 
 def test_oracle_bound_images_beat_motion_alone() -> None:

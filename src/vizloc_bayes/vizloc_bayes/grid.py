@@ -45,7 +45,7 @@ axis of the million-cell cube for x and y and 9 ms for the heading, whatever the
 
 Presets (:func:`preset`): ``paper`` (the defaults, ``config/bayes.yaml``) and ``robust``
 (:data:`ROBUST`, ``config/bayes_robust.yaml``). Which claims of the paper each meets, over
-20 seeds per condition, is in :mod:`vizloc_bayes.experiments` and the issue 4 note.
+20 seeds per condition, is in :mod:`vizloc_sim.bayes_experiments` and the issue 4 note.
 
 Speed. The ideal images of all cells are computed once at start-up
 (:func:`vizloc_msgs_py.camera.grid_pixels`) and handed to
@@ -199,7 +199,7 @@ PAPER = BayesParams()
 #: the paper's sensor width (s = 1 pixel was too sharp only for the clamped odds; here s 1.5)
 #: and a likelihood floor of 1e-3 per image, and a motion blur in probability space of 0.6 x
 #: the motion (plus 0.3 cell and 0.5 degree). Chosen on the 30 %-motion-noise condition of
-#: :mod:`vizloc_bayes.experiments` (20 seeds per candidate, seeds 100-119; see the issue note).
+#: :mod:`vizloc_sim.bayes_experiments` (20 seeds per candidate, seeds 100-119; see the issue note).
 ROBUST = BayesParams(
     normalised=True,
     s=1.5,

@@ -6,7 +6,7 @@ smaller than 2.5 cm in x, y and 5 degrees in orientation". Here *iterations* are
 until the estimate stays within 10 cm and 10 degrees of the truth to the end of the run
 (:func:`vizloc_sim.evaluation.iterations_to_localize`).
 
-``python -m vizloc_bayes.experiments --seeds 20 --settings paper,robust --conditions noise30``
+``python -m vizloc_sim.bayes_experiments --seeds 20 --settings paper,robust --conditions noise30``
 runs every (setting, condition, seed) over at most ``--workers`` processes (default 2) and
 prints per setting and condition: runs localized, median iterations, runs localized within
 4 images, median and 90th-percentile final position error, median final heading error,
@@ -305,7 +305,9 @@ def bag_results(settings: dict[str, BayesParams], bags_dir: Path) -> list[tuple[
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m vizloc_sim.bayes_experiments", description=__doc__.splitlines()[0]
+    )
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--first-seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=2)

@@ -20,7 +20,7 @@ localized in ``<= 8`` iterations with a final error ``<= 5 cm`` (``goal``), and 
 within the paper's Bayes accuracy, 2.5 cm and 5 degrees (``2.5cm``).
 
 For the kidnap scenario the counts start at the kidnap step (iterations to *recover*).
-Run ``python -m vizloc_mcl.experiments --help``; ``--workers`` is at most 2.
+Run ``python -m vizloc_sim.mcl_experiments --help``; ``--workers`` is at most 2.
 """
 
 from __future__ import annotations
@@ -467,7 +467,7 @@ def run_condition(
 def main(argv: list[str] | None = None) -> int:
     """Command line: print one summary row per condition."""
     parser = argparse.ArgumentParser(
-        prog="python -m vizloc_mcl.experiments", description=__doc__.split("\n")[0]
+        prog="python -m vizloc_sim.mcl_experiments", description=__doc__.split("\n")[0]
     )
     parser.add_argument(
         "groups",
