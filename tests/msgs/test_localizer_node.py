@@ -10,7 +10,7 @@ import pytest
 import rclpy
 from geometry_msgs.msg import PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
-from rclpy.executors import MultiThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import Image
 from std_srvs.srv import Empty
 
@@ -29,7 +29,9 @@ def graph():
     rclpy.init()
     node = LocalizerNode("dr", DeadReckoningParams, DeadReckoning)
     probe = rclpy.create_node("probe")
-    executor = MultiThreadedExecutor()
+    # one thread, as rclpy.spin in the real node: a multi-threaded executor may run two messages
+    # of one subscription out of their order of arrival
+    executor = SingleThreadedExecutor()
     executor.add_node(node)
     executor.add_node(probe)
     thread = threading.Thread(target=executor.spin, daemon=True)

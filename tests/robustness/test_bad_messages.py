@@ -232,9 +232,10 @@ def test_a_duplicate_image_stamp_is_dropped(wiring):
 def test_a_duplicate_odometry_stamp_uses_the_latest(wiring):
     node, wire = wiring
     wire.step(1 * S, x=0.0)
-    wire.odom.publish(pose_to_odometry(np.array([0.1, 0.0, 0.0]), 2 * S))
-    wire.odom.publish(pose_to_odometry(np.array([0.2, 0.0, 0.0]), 2 * S))
-    time.sleep(0.3)
+    for x in (0.1, 0.2):  # each waited for, so "received last" is well defined whatever DDS does
+        received = len(node._odom_poses)
+        wire.odom.publish(pose_to_odometry(np.array([x, 0.0, 0.0]), 2 * S))
+        assert wait_for(lambda n=received: len(node._odom_poses) > n), f"odometry {x} not received"
     wire.image.publish(image_to_msg(np.zeros(80, np.uint8), 2 * S))
     assert wait_for(lambda: len(wire.poses) == 2)
     assert node.core.pose[0] == pytest.approx(0.2), "the odometry received last for the stamp"
