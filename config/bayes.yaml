@@ -38,14 +38,14 @@ bayes_node:
     entering_probability: 0.5
     # Eq. 4 distance of a beacon with no counterpart, pixels.
     penalty: 80.0
-    # Sensor model: eq4 (the paper, p = exp(-d^2 / s^2)) or beacons (the per-beacon likelihood of vizloc_msgs_py.distance, with beacon_sigma, beacon_p_miss and beacon_p_false; s is then unused).
+    # Sensor model: eq4 (the paper, p = exp(-d^2 / s^2)) or beacons (the per-beacon likelihood of vizloc_msgs_py.distance, parameters beacons.*; s is then unused).
     observation_model: eq4
-    # Beacons sensor model: deviation of a beacon's pixel, pixels (covers the cell size).
-    beacon_sigma: 1.5
-    # Beacons sensor model: probability that a beacon in view is missing from the image.
-    beacon_p_miss: 0.01
-    # Beacons sensor model: probability of a received beacon the cell's image lacks.
-    beacon_p_false: 0.002
+    # Per-beacon likelihood: deviation of a beacon's pixel (camera, pose error), pixels.
+    beacons.sigma: 1.5
+    # Per-beacon likelihood: probability that a beacon in view is not in the image.
+    beacons.p_miss: 0.01
+    # Per-beacon likelihood: probability of a received beacon the ideal image lacks.
+    beacons.p_false: 0.002
     # Blur sigma of the motion update as a fraction of the motion (0 = the paper's pure shift).
     motion_blur: 0.0
     # Largest blur kernel radius in x and y, cells.

@@ -28,14 +28,14 @@ mcl_node:
     min_sigma_theta: 0.02
     # Observation model omega = exp(-d^2 / sensor_scale), d in pixels (the paper: 256).
     sensor_scale: 256.0
-    # Sensor model: eq4 (the paper, exp(-d^2 / sensor_scale)) or beacons (the per-beacon likelihood of vizloc_msgs_py.distance, with beacon_sigma, beacon_p_miss, beacon_p_false; sensor_scale unused).
+    # Sensor model: eq4 (the paper, exp(-d^2 / sensor_scale)) or beacons (the per-beacon likelihood of vizloc_msgs_py.distance, parameters beacons.*; sensor_scale unused).
     observation_model: eq4
-    # Beacons sensor model: deviation of a beacon's pixel, pixels.
-    beacon_sigma: 1.0
-    # Beacons sensor model: probability that a beacon in view is missing from the image.
-    beacon_p_miss: 0.01
-    # Beacons sensor model: probability of a received beacon the sample's image lacks.
-    beacon_p_false: 0.002
+    # Per-beacon likelihood: deviation of a beacon's pixel (camera, pose error), pixels.
+    beacons.sigma: 1.0
+    # Per-beacon likelihood: probability that a beacon in view is not in the image.
+    beacons.p_miss: 0.01
+    # Per-beacon likelihood: probability of a received beacon the ideal image lacks.
+    beacons.p_false: 0.002
     # Lower clamp of the observation likelihood (the paper: 0.30).
     omega_min: 0.3
     # Upper clamp of the observation likelihood (the paper: 0.95).

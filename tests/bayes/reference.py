@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from vizloc_msgs_py.camera import Camera, ideal_pixels, render_images, wrap_angle
-from vizloc_msgs_py.distance import BeaconLikelihood, image_distance, image_log_likelihood
+from vizloc_msgs_py.distance import image_distance, image_log_likelihood
 from vizloc_msgs_py.map_model import FieldMap
 
 
@@ -48,8 +48,7 @@ class ReferenceGrid:
         """``p(position | obs)`` of one cell, clamped to ``[lo, hi]``: eq. 4 or the beacons model."""
         p = self.params
         if p.observation_model == "beacons":
-            model = BeaconLikelihood(p.beacon_sigma, p.beacon_p_miss, p.beacon_p_false)
-            likelihood = math.exp(image_log_likelihood(ideal, image, model))
+            likelihood = math.exp(image_log_likelihood(ideal, image, p.beacons))
         else:
             d = max(image_distance(ideal, image, p.penalty) - p.d_tolerance, 0.0)
             likelihood = math.exp(-(d**2) / p.s**2)

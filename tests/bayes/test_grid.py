@@ -11,6 +11,7 @@ import pytest
 
 from vizloc_bayes.grid import BayesGrid, BayesParams, _gaussian, _top_indices, convolve_axis, logit, preset
 from vizloc_msgs_py.camera import Camera, grid_pixels, ideal_image, ideal_pixels
+from vizloc_msgs_py.distance import BeaconLikelihood
 from vizloc_msgs_py.errors import ImageError, ParameterError
 from vizloc_msgs_py.map_model import load_map, map_from_dict
 from vizloc_msgs_py.motion import compose, relative_motion
@@ -333,8 +334,18 @@ def test_normalised_arithmetic_on_a_tiny_cube() -> None:
         {"normalised": True, "s": 3.0, "p_obs_min": 1e-3, "motion_blur": 0.4, "blur_floor_cells": 0.5},
         {"normalised": True, "s": 2.0, "memory": 0.8, "blur_floor_deg": 20.0, "blur_max_heading_cells": 30},
         {"motion_blur": 0.3, "blur_floor_deg": 10.0},  # the paper's odds with a blur
-        {"normalised": True, "observation_model": "beacons", "p_obs_min": 1e-10, "beacon_sigma": 2.0},
-        {"observation_model": "beacons", "beacon_p_miss": 0.05, "p_min": 1e-3, "p_max": 0.999},
+        {
+            "normalised": True,
+            "observation_model": "beacons",
+            "p_obs_min": 1e-10,
+            "beacons": BeaconLikelihood(2.0),
+        },
+        {
+            "observation_model": "beacons",
+            "beacons": BeaconLikelihood(p_miss=0.05),
+            "p_min": 1e-3,
+            "p_max": 0.999,
+        },
     ],
 )
 def test_fast_path_equals_reference_with_normalised_mode_and_blur(kw: dict) -> None:

@@ -284,7 +284,8 @@ def test_beacons_sensor_model_weights_by_the_per_beacon_likelihood() -> None:
     from vizloc_msgs_py.camera import ideal_pixels
     from vizloc_msgs_py.distance import BeaconLikelihood, log_likelihoods_to_image
 
-    core = make(replace(PAPER, observation_model="beacons", beacon_sigma=1.5), seed=3)
+    beacons = BeaconLikelihood(sigma=1.5)
+    core = make(replace(PAPER, observation_model="beacons", beacons=beacons), seed=3)
     truth = (1.0, 1.2, 0.2)
     image = ideal_image(FIELD, truth, CAMERA)
     assert np.count_nonzero(image) >= 2
@@ -293,7 +294,7 @@ def test_beacons_sensor_model_weights_by_the_per_beacon_likelihood() -> None:
             ideal_pixels(FIELD.beacon_xy, core.samples, CAMERA),
             FIELD.beacon_colour_ids,
             image,
-            BeaconLikelihood(1.5, PAPER.beacon_p_miss, PAPER.beacon_p_false),
+            beacons,
         ).astype(np.float64)
     )
     np.testing.assert_allclose(core.likelihood(image), expected, rtol=1e-6)
@@ -301,7 +302,7 @@ def test_beacons_sensor_model_weights_by_the_per_beacon_likelihood() -> None:
     noisy = image.copy()
     noisy[np.flatnonzero(noisy == 0)[0]] = FIELD.colour_ids[0]  # a false positive
     assert core.likelihood(image)[0] == pytest.approx(1.0)
-    assert core.likelihood(noisy)[0] == pytest.approx(PAPER.beacon_p_false, rel=1e-3)
+    assert core.likelihood(noisy)[0] == pytest.approx(beacons.p_false, rel=1e-3)
     wrong = np.array([[truth[0], truth[1], truth[2] + math.radians(3.0)]])  # every beacon 4 px off
     core.samples = wrong
-    assert core.likelihood(noisy)[0] < 0.1 * PAPER.beacon_p_false  # the true pose still wins
+    assert core.likelihood(noisy)[0] < 0.1 * beacons.p_false  # the true pose still wins

@@ -9,7 +9,7 @@ import yaml
 
 from vizloc_mcl.condensation import PAPER, ROBUST, McParams
 from vizloc_msgs_py.localizer_node import DriverParams
-from vizloc_msgs_py.params import param_infos, params_from_dict
+from vizloc_msgs_py.params import flat_param_infos, param_infos, params_from_dict
 
 CONFIG = Path(__file__).resolve().parents[2] / "config"
 #: Keys of the node, not the core: the map, the camera and the shared driver's parameters.
@@ -23,6 +23,7 @@ def test_config_file_is_the_documented_preset(name: str, preset: McParams) -> No
     core = {k: v for k, v in values.items() if k.split(".")[0] not in NODE_ONLY}
     assert params_from_dict(McParams, core) == preset
     lines = text.splitlines()
-    for info in [*param_infos(McParams), *param_infos(DriverParams)]:
-        index = next(i for i, line in enumerate(lines) if line.strip().startswith(f"{info.name}:"))
-        assert lines[index - 1].strip() == f"# {info.description}", info.name
+    assert set(core) == {name for name, _ in flat_param_infos(McParams)}
+    for key, info in [*flat_param_infos(McParams), *flat_param_infos(DriverParams)]:
+        index = next(i for i, line in enumerate(lines) if line.strip().startswith(f"{key}:"))
+        assert lines[index - 1].strip() == f"# {info.description}", key

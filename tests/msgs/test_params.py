@@ -9,7 +9,7 @@ import rclpy
 from rclpy.parameter import Parameter
 
 from vizloc_msgs_py import Camera, ParameterError
-from vizloc_msgs_py.params import check_ranges, param, param_infos, params_from_dict
+from vizloc_msgs_py.params import check_ranges, flat_param_infos, param, param_infos, params_from_dict
 from vizloc_msgs_py.ros_params import declare_params, describe_params
 
 
@@ -46,6 +46,28 @@ def test_unknown_and_mistyped_keys_refused():
         params_from_dict(Example, {"n": "ten"})
 
 
+@dataclasses.dataclass(frozen=True)
+class WideCamera:
+    """A nested field whose default instance is not its class's defaults."""
+
+    camera: Camera = dataclasses.field(default_factory=lambda: Camera(L=4.0, width=120))
+
+
+def test_a_nested_default_instance_keeps_its_values():
+    infos = dict(flat_param_infos(WideCamera))
+    assert infos["camera.L"].default == 4.0 and infos["camera.width"].default == 120
+    assert infos["camera.alpha"].default == Camera().alpha
+    built = params_from_dict(WideCamera, {"camera.width": 200})
+    assert (built.camera.L, built.camera.width) == (4.0, 200)  # L stays 4.0, not Camera's 2.5
+    assert "camera.L (default 4.0)" in describe_params(WideCamera)
+
+
+def test_missing_fields_keep_those_of_base():
+    base = Example(n=42, camera=Camera(L=1.0))
+    built = params_from_dict(Example, {"scale": 0.25}, base=base)
+    assert (built.n, built.scale, built.camera.L) == (42, 0.25, 1.0)
+
+
 def test_help_lists_every_parameter():
     text = describe_params(Example)
     assert "n (default 10) [1, 100]: How many." in text and "camera.alpha" in text
@@ -65,6 +87,9 @@ def test_declared_ros_parameters_have_descriptors(ros):
     try:
         built = declare_params(node, Example)
         assert built.n == 7 and built.camera.L == 2.0
+        wide = declare_params(node, WideCamera, prefix="wide.")
+        assert wide.camera == Camera(L=4.0, width=120)  # declared with the default instance's values
+        assert node.get_parameter("wide.camera.width").value == 120
         descriptor = node.describe_parameter("scale")
         assert descriptor.description == "A scale factor."
         assert descriptor.floating_point_range[0].to_value == 1.0

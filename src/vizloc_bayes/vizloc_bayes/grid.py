@@ -66,7 +66,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -120,17 +120,9 @@ class BayesParams:
     observation_model: str = param(
         "eq4",
         "Sensor model: eq4 (the paper, p = exp(-d^2 / s^2)) or beacons (the per-beacon likelihood of "
-        "vizloc_msgs_py.distance, with beacon_sigma, beacon_p_miss and beacon_p_false; s is then unused).",
+        "vizloc_msgs_py.distance, parameters beacons.*; s is then unused).",
     )
-    beacon_sigma: float = param(
-        1.5, "Beacons sensor model: deviation of a beacon's pixel, pixels (covers the cell size).", 1e-3, 1e3
-    )
-    beacon_p_miss: float = param(
-        0.01, "Beacons sensor model: probability that a beacon in view is missing from the image.", 1e-12, 0.5
-    )
-    beacon_p_false: float = param(
-        0.002, "Beacons sensor model: probability of a received beacon the cell's image lacks.", 1e-12, 0.5
-    )
+    beacons: BeaconLikelihood = field(default_factory=lambda: BeaconLikelihood(sigma=1.5))
     motion_blur: float = param(
         0.0,
         "Blur sigma of the motion update as a fraction of the motion (0 = the paper's pure shift).",
@@ -283,7 +275,6 @@ class BayesGrid:
                 f"the cube has {self.size} and {p.penalty:g}"
             )
         self.observation = observation
-        self.beacon_model = BeaconLikelihood(p.beacon_sigma, p.beacon_p_miss, p.beacon_p_false)
         self.logodds = np.zeros(self.shape, dtype=np.float32)
         self._buffer = np.empty(self.size, dtype=np.float32)
         self._offset = 0
@@ -464,7 +455,7 @@ class BayesGrid:
         if image.dtype != np.uint8:
             raise ImageError(f"image must be uint8 colour ids, got {image.dtype}")
         if self.params.observation_model == "beacons":
-            log_p = self.observation.log_likelihood(image, self.beacon_model, out=self._buffer)
+            log_p = self.observation.log_likelihood(image, self.params.beacons, out=self._buffer)
             self._last_d_min = float("nan")
             np.clip(log_p, np.float32(self.log_p_min), np.float32(self.log_p_max), out=log_p)
         else:

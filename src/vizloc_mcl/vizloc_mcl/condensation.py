@@ -38,10 +38,10 @@ Beyond the paper, each switched by a parameter (the ``PAPER`` preset has all off
   of the forward one (the simulated robot drives along its heading: lateral errors come from
   the heading);
 - *per-beacon sensor model* (``observation_model = "beacons"``): ``omega_i`` is the
-  likelihood of :class:`vizloc_msgs_py.distance.BeaconLikelihood` (``beacon_sigma``,
-  ``beacon_p_miss``, ``beacon_p_false``) instead of ``exp(-d^2 / sensor_scale)``: a product
+  likelihood of :class:`vizloc_msgs_py.distance.BeaconLikelihood` (parameters ``beacons.sigma``,
+  ``beacons.p_miss``, ``beacons.p_false``) instead of ``exp(-d^2 / sensor_scale)``: a product
   over beacons, so every beacon that agrees adds evidence and one false positive costs
-  ``beacon_p_false`` instead of sending eq. 4 to its penalty. Still clamped to
+  ``beacons.p_false`` instead of sending eq. 4 to its penalty. Still clamped to
   ``[omega_min, omega_max]``.
 
 **Estimate** (:meth:`Condensation.estimate`): the weighted mean of the *main cluster*, so a
@@ -62,7 +62,7 @@ the last image, before resampling), ``n_samples``, ``ess`` (before resampling),
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -162,17 +162,9 @@ class McParams:
     observation_model: str = param(
         "eq4",
         "Sensor model: eq4 (the paper, exp(-d^2 / sensor_scale)) or beacons (the per-beacon likelihood of "
-        "vizloc_msgs_py.distance, with beacon_sigma, beacon_p_miss, beacon_p_false; sensor_scale unused).",
+        "vizloc_msgs_py.distance, parameters beacons.*; sensor_scale unused).",
     )
-    beacon_sigma: float = param(
-        1.0, "Beacons sensor model: deviation of a beacon's pixel, pixels.", 1e-3, 1e3
-    )
-    beacon_p_miss: float = param(
-        0.01, "Beacons sensor model: probability that a beacon in view is missing from the image.", 1e-12, 0.5
-    )
-    beacon_p_false: float = param(
-        0.002, "Beacons sensor model: probability of a received beacon the sample's image lacks.", 1e-12, 0.5
-    )
+    beacons: BeaconLikelihood = field(default_factory=BeaconLikelihood)
     omega_min: float = param(0.30, "Lower clamp of the observation likelihood (the paper: 0.30).", 0.0, 1.0)
     omega_max: float = param(0.95, "Upper clamp of the observation likelihood (the paper: 0.95).", 0.0, 1.0)
     resampling: str = param(
@@ -281,9 +273,7 @@ ROBUST = replace(
     min_sigma_theta=0.01,
     lateral_ratio=0.2,
     observation_model="beacons",
-    beacon_sigma=1.0,
-    beacon_p_miss=0.01,
-    beacon_p_false=0.002,
+    beacons=BeaconLikelihood(sigma=1.0, p_miss=0.01, p_false=0.002),
     omega_min=1e-9,
     omega_max=1.0,
     resampling="systematic",
@@ -357,9 +347,6 @@ class Condensation:
         self.rng = rng
         self._beacon_xy = np.ascontiguousarray(field.beacon_xy, dtype=np.float64)
         self._colour_ids = field.beacon_colour_ids
-        self._beacon_model = BeaconLikelihood(
-            params.beacon_sigma, params.beacon_p_miss, params.beacon_p_false
-        )
         self._samples = np.empty((0, 3))
         self._weights = np.empty(0)
         self._version = 0
@@ -509,7 +496,7 @@ class Condensation:
         pixels = ideal_pixels_by_beacon(self._beacon_xy, poses, self.camera, dtype=np.intp).T
         if self.params.observation_model == "beacons":
             log_p = log_likelihoods_to_image(
-                pixels, self._colour_ids, image, self._beacon_model, width=self.camera.width
+                pixels, self._colour_ids, image, self.params.beacons, width=self.camera.width
             ).astype(np.float64)
             return np.exp(log_p, out=log_p)
         d = distances_to_image(pixels, self._colour_ids, image, width=self.camera.width).astype(np.float64)

@@ -23,7 +23,15 @@ from typing import Any
 
 from vizloc_msgs_py.errors import ParameterError
 
-__all__ = ["ParamInfo", "check_ranges", "choose", "param", "param_infos", "params_from_dict"]
+__all__ = [
+    "ParamInfo",
+    "check_ranges",
+    "choose",
+    "flat_param_infos",
+    "param",
+    "param_infos",
+    "params_from_dict",
+]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -54,6 +62,24 @@ def param_infos(cls_or_instance: Any) -> list[ParamInfo]:
     return infos
 
 
+def flat_param_infos(cls_or_instance: Any, prefix: str = "") -> list[tuple[str, ParamInfo]]:
+    """``(dotted name, ParamInfo)`` for every documented field, nested dataclasses flattened
+    (``camera.alpha``). Defaults are the instance's (for a class, its field defaults); those of
+    a nested field are its default instance's, which may differ from that class's own."""
+    out: list[tuple[str, ParamInfo]] = []
+    infos = {info.name: info for info in param_infos(cls_or_instance)}
+    for f in dataclasses.fields(cls_or_instance):
+        if isinstance(cls_or_instance, type):
+            value = f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
+        else:
+            value = getattr(cls_or_instance, f.name)
+        if dataclasses.is_dataclass(value):
+            out.extend(flat_param_infos(value, f"{prefix}{f.name}."))
+        elif f.name in infos:
+            out.append((f"{prefix}{f.name}", dataclasses.replace(infos[f.name], default=value)))
+    return out
+
+
 def check_ranges(instance: Any) -> None:
     """Raise :class:`ParameterError` naming the first field outside its range (or not finite)."""
     for info in param_infos(instance):
@@ -70,11 +96,13 @@ def check_ranges(instance: Any) -> None:
             raise ParameterError(f"{info.name}: must be in [{lo}, {hi}], got {value:g}")
 
 
-def params_from_dict(cls: type, values: dict[str, Any], prefix: str = "") -> Any:
+def params_from_dict(cls: type, values: dict[str, Any], prefix: str = "", base: Any = None) -> Any:
     """Build a (possibly nested) parameter dataclass from a flat or nested dict.
 
     Keys are field names; a nested dataclass field ``camera`` takes either a dict or
-    dotted keys (``camera.alpha``). Unknown keys raise :class:`ParameterError`.
+    dotted keys (``camera.alpha``), its missing keys keeping the values of the field's
+    default instance. Fields missing from ``values`` keep those of ``base`` (else the
+    class defaults). Unknown keys raise :class:`ParameterError`.
     """
     flat = _flatten(values)
     known: dict[str, Any] = {}
@@ -85,10 +113,14 @@ def params_from_dict(cls: type, values: dict[str, Any], prefix: str = "") -> Any
         if dataclasses.is_dataclass(default):
             sub = {k[len(name) + 1 :]: v for k, v in flat.items() if k.startswith(name + ".")}
             used.update(k for k in flat if k.startswith(name + "."))
-            known[f.name] = params_from_dict(type(default), sub, prefix=f"{name}.") if sub else default
+            if base is not None:
+                default = getattr(base, f.name)
+            known[f.name] = params_from_dict(type(default), sub, f"{name}.", base=default) if sub else default
         elif f.name in flat:
             used.add(f.name)
             known[f.name] = _coerce(flat[f.name], default, name)
+        elif base is not None:
+            known[f.name] = getattr(base, f.name)
     unknown = sorted(set(flat) - used - {f.name for f in dataclasses.fields(cls) if f.name in flat})
     if unknown:
         raise ParameterError(f"{prefix}{unknown[0]}: unknown parameter")

@@ -10,7 +10,6 @@ without starting ROS, a one-line error for bad parameters, clean shutdown on Ctr
 
 from __future__ import annotations
 
-import dataclasses
 import sys
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -26,7 +25,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from vizloc_msgs_py.errors import ParameterError, VizlocError
-from vizloc_msgs_py.params import param_infos, params_from_dict
+from vizloc_msgs_py.params import flat_param_infos, params_from_dict
 
 __all__ = ["declare_params", "describe_params", "run_node"]
 
@@ -48,23 +47,10 @@ def _descriptor(info: Any) -> ParameterDescriptor:
     return descriptor
 
 
-def _walk(cls: type, prefix: str = "") -> list[tuple[str, Any]]:
-    """``(ros_name, ParamInfo)`` for every documented field, nested dataclasses flattened."""
-    out: list[tuple[str, Any]] = []
-    infos = {info.name: info for info in param_infos(cls)}
-    for f in dataclasses.fields(cls):
-        default = f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
-        if dataclasses.is_dataclass(default):
-            out.extend(_walk(type(default), f"{prefix}{f.name}."))
-        elif f.name in infos:
-            out.append((f"{prefix}{f.name}", infos[f.name]))
-    return out
-
-
 def describe_params(cls: type, prefix: str = "") -> str:
     """One line per parameter: name, default, description and range (for ``--help``)."""
     lines = []
-    for name, info in _walk(cls, prefix):
+    for name, info in flat_param_infos(cls, prefix):
         rng = ""
         if info.lo is not None or info.hi is not None:
             lo = "-inf" if info.lo is None else f"{info.lo:g}"
@@ -77,7 +63,7 @@ def describe_params(cls: type, prefix: str = "") -> str:
 def declare_params(node: Node, cls: type, prefix: str = "") -> Any:
     """Declare ``cls``'s documented fields as ROS parameters and build ``cls`` from their values."""
     values: dict[str, Any] = {}
-    for name, info in _walk(cls, prefix):
+    for name, info in flat_param_infos(cls, prefix):
         try:
             parameter = node.declare_parameter(name, info.default, _descriptor(info))
             values[name[len(prefix) :]] = parameter.value

@@ -35,7 +35,7 @@ import numpy as np
 
 from vizloc_bayes.grid import PRESETS, BayesGrid, BayesParams
 from vizloc_msgs_py.camera import Camera
-from vizloc_msgs_py.distance import ObservationModel
+from vizloc_msgs_py.distance import BeaconLikelihood, ObservationModel
 from vizloc_msgs_py.map_model import load_map
 from vizloc_msgs_py.noise import ImageNoise
 from vizloc_sim.evaluation import iterations_to_localize, localize_steps, pose_errors
@@ -92,9 +92,7 @@ SETTINGS: dict[str, BayesParams] = {
         PRESETS["robust"],
         observation_model="beacons",
         p_obs_min=1e-10,
-        beacon_sigma=2.5,
-        beacon_p_miss=0.05,
-        beacon_p_false=0.01,
+        beacons=BeaconLikelihood(sigma=2.5, p_miss=0.05, p_false=0.01),
     ),
 }
 #: Candidates for the robust preset, from the screening sweep (``--sweep``, 8 seeds).

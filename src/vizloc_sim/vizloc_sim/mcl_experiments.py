@@ -39,6 +39,7 @@ import numpy as np
 
 from vizloc_mcl.condensation import PAPER, ROBUST, Condensation, McParams
 from vizloc_msgs_py.camera import Camera, wrap_angle
+from vizloc_msgs_py.distance import BeaconLikelihood
 from vizloc_msgs_py.map_model import load_map
 from vizloc_msgs_py.motion import relative_motion
 from vizloc_msgs_py.noise import ImageNoise
@@ -425,9 +426,7 @@ def conditions(group: str) -> list[Condition]:
                     lateral_ratio=0.0,
                     min_sigma_xy=0.005,
                     min_sigma_theta=math.radians(0.5),
-                    beacon_sigma=0.7,
-                    beacon_p_miss=0.001,
-                    beacon_p_false=0.0002,
+                    beacons=BeaconLikelihood(sigma=0.7, p_miss=0.001, p_false=0.0002),
                 ),
                 motion_noise=0.30,
                 **noisy,
