@@ -62,6 +62,11 @@ def test_a_nested_default_instance_keeps_its_values():
     assert "camera.L (default 4.0)" in describe_params(WideCamera)
 
 
+def test_a_bad_nested_value_is_named_in_full():
+    with pytest.raises(ParameterError, match=r"^camera\.L: must be"):
+        params_from_dict(Example, {"camera.L": -1.0})
+
+
 def test_missing_fields_keep_those_of_base():
     base = Example(n=42, camera=Camera(L=1.0))
     built = params_from_dict(Example, {"scale": 0.25}, base=base)

@@ -124,8 +124,13 @@ def params_from_dict(cls: type, values: dict[str, Any], prefix: str = "", base: 
     unknown = sorted(set(flat) - used - {f.name for f in dataclasses.fields(cls) if f.name in flat})
     if unknown:
         raise ParameterError(f"{prefix}{unknown[0]}: unknown parameter")
-    instance = cls(**known)
-    check_ranges(instance)
+    try:
+        instance = cls(**known)
+        check_ranges(instance)
+    except ParameterError as error:  # name a nested parameter in full: camera.L, not L
+        if prefix and not str(error).startswith(prefix):
+            raise ParameterError(f"{prefix}{error}") from None
+        raise
     return instance
 
 
