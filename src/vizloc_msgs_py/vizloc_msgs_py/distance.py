@@ -176,6 +176,18 @@ def image_log_likelihood(ideal: np.ndarray, real: np.ndarray, model: BeaconLikel
     return total
 
 
+def _pixel_inputs(
+    pixels: np.ndarray, beacon_colour_ids: np.ndarray, real: np.ndarray, width: int | None
+) -> tuple[np.ndarray, np.ndarray, int, np.ndarray, np.ndarray]:
+    """Checked inputs of the pixel-representation forms: ``(pixels, colours, width, real_px, real_col)``."""
+    real = np.asarray(real)
+    width = real.shape[0] if width is None else width
+    if real.ndim != 1 or real.shape[0] != width:
+        raise ImageError(f"real image must have shape ({width},), got {real.shape}")
+    real_px, real_col = image_beacons(real)
+    return np.asarray(pixels), np.asarray(beacon_colour_ids, dtype=np.uint8), width, real_px, real_col
+
+
 def log_likelihoods_to_image(
     pixels: np.ndarray,
     beacon_colour_ids: np.ndarray,
@@ -191,13 +203,7 @@ def log_likelihoods_to_image(
 
     Equal to :func:`image_log_likelihood` on the rendered ideal images.
     """
-    real = np.asarray(real)
-    width = real.shape[0] if width is None else width
-    if real.ndim != 1 or real.shape[0] != width:
-        raise ImageError(f"real image must have shape ({width},), got {real.shape}")
-    pixels = np.asarray(pixels)
-    colours = np.asarray(beacon_colour_ids, dtype=np.uint8)
-    real_px, real_col = image_beacons(real)
+    pixels, colours, width, real_px, real_col = _pixel_inputs(pixels, beacon_colour_ids, real, width)
     out = model.baseline((pixels >= 0).sum(axis=1), len(real_px))
     for colour in np.unique(real_col):
         members = np.flatnonzero(colours == colour)
@@ -232,13 +238,7 @@ def distances_to_image(
 
     Equal to :func:`image_distance` on the rendered ideal images.
     """
-    real = np.asarray(real)
-    width = real.shape[0] if width is None else width
-    if real.ndim != 1 or real.shape[0] != width:
-        raise ImageError(f"real image must have shape ({width},), got {real.shape}")
-    pixels = np.asarray(pixels)
-    colours = np.asarray(beacon_colour_ids, dtype=np.uint8)
-    real_px, real_col = image_beacons(real)
+    pixels, colours, width, real_px, real_col = _pixel_inputs(pixels, beacon_colour_ids, real, width)
     n_real = len(real_px)
     seen = pixels >= 0
     n_ideal = seen.sum(axis=1)
