@@ -13,7 +13,7 @@ export PATH := $(VENV)/bin:$(PATH)
 export PYTHONDONTWRITEBYTECODE := 1
 
 PACKAGE_FILES := $(wildcard src/*/setup.py src/*/setup.cfg src/*/package.xml src/*/resource/*)
-DATA_FILES := $(wildcard config/*.yaml config/maps/*.yaml config/scenarios/*.yaml src/*/launch/*.py)
+DATA_FILES := $(wildcard config/*.yaml config/*.rviz config/foxglove/*.json config/maps/*.yaml config/scenarios/*.yaml src/*/launch/*.py)
 
 .PHONY: all setup test lint format demo bench bags paper soak clean help
 
@@ -59,22 +59,22 @@ test: lint
 	$(PY) -m pytest
 
 demo: setup
-	$(PY) -m vizloc_sim.demo
+	$(PY) -m vizloc_sim.live.demo
 
 bench: setup
 	$(PY) benchmarks/run.py
 
 bags: setup
-	$(PY) -m vizloc_sim.reference_bags --out bags
+	$(PY) -m vizloc_sim.tools.reference_bags --out bags
 
 # The paper's section 4, regenerated: claims table and figures into reports/paper/.
 paper: setup
-	$(PY) -m vizloc_sim.paper --out reports/paper
+	$(PY) -m vizloc_sim.experiments.paper --out reports/paper
 
 # Long run of sim_node at 10 Hz with both localizers; SOAK_MINUTES=2 make soak for a short one.
 SOAK_MINUTES ?= 30
 soak: setup
-	$(PY) -m vizloc_sim.soak --minutes $(SOAK_MINUTES)
+	$(PY) -m vizloc_sim.live.soak --minutes $(SOAK_MINUTES)
 
 clean:
 	rm -rf $(VENV) $(COLCON_BUILD)

@@ -1,7 +1,6 @@
-# bayes_node parameters: the paper-faithful configuration (section 2.1): 5 cm x 5 cm x 1 degree cells,
-# p(position|obs) = exp(-d^2), cells and p clamped to [0.000001, 0.999999], motion by pure shift (no blur),
-# cells entering the map at the prior 0.5.
-# Use: bayes_node --ros-args --params-file config/bayes.yaml   (or localize_bag --params-file).
+# bayes_node parameters: the best grid configuration we have, the node's default (beyond the
+# paper; config/bayes_paper.yaml is the paper's). See vizloc_bayes.params.BEST.
+# Use: bayes_node --ros-args --params-file config/bayes.yaml   (or localize_bag --params-file config/bayes.yaml).
 bayes_node:
   ros__parameters:
     # Map: a shipped map name or a YAML path.
@@ -22,42 +21,42 @@ bayes_node:
     resolution: 0.05
     # Cell size in heading, degrees (360 must be a whole multiple of it).
     angle_resolution_deg: 1.0
-    # Width s of the sensor model p = exp(-d^2 / s^2), pixels (1 = the paper's e^-d^2).
-    s: 1.0
-    # Pixels taken off d before the sensor model, d -> max(d - tolerance, 0): the ideal image of a cell's centre differs from that of poses elsewhere in the cell (0 = the paper).
-    d_tolerance: 0.0
+    # Sensor model: eq4 (the paper: p = exp(-d^2 / scale), d the eq. 4 image distance) or beacons (the per-beacon likelihood, sensor.sigma, sensor.p_miss, sensor.p_false).
+    sensor.model: eq4
+    # eq4: p = exp(-d^2 / scale), pixels^2 (the paper: 1 for the grid, 256 for the samples).
+    sensor.scale: 2.25
+    # eq4: distance of a beacon with no counterpart, pixels.
+    sensor.penalty: 80.0
+    # eq4: pixels taken off d first, d -> max(d - d_tolerance, 0) (0 = the paper).
+    sensor.d_tolerance: 0.0
+    # beacons: deviation of a beacon's pixel (camera, pose error), pixels.
+    sensor.sigma: 1.5
+    # beacons: probability that a beacon in view is not in the image.
+    sensor.p_miss: 0.01
+    # beacons: probability of a received beacon the ideal image lacks.
+    sensor.p_false: 0.002
+    # Lowest p(image | pose) of one image (the clamp's floor).
+    sensor.p_min: 0.001
+    # Highest p(image | pose) of one image (the clamp's ceiling).
+    sensor.p_max: 0.999999
     # Lowest probability of a cell of the cube (paper 0.000001).
-    p_min: 1.0e-06
+    cube_p_min: 1.0e-06
     # Highest probability of a cell of the cube (paper 0.999999).
-    p_max: 0.999999
-    # Lowest p(position|obs) of one image (paper 0.000001).
-    p_obs_min: 1.0e-06
-    # Highest p(position|obs) of one image (paper 0.999999).
-    p_obs_max: 0.999999
+    cube_p_max: 0.999999
     # Probability of the cells the motion shift brings in from outside the map (0.5 = the prior).
     entering_probability: 0.5
-    # Eq. 4 distance of a beacon with no counterpart, pixels.
-    penalty: 80.0
-    # Sensor model: eq4 (the paper, p = exp(-d^2 / s^2)) or beacons (the per-beacon likelihood of vizloc_msgs_py.distance, parameters beacons.*; s is then unused).
-    observation_model: eq4
-    # Per-beacon likelihood: deviation of a beacon's pixel (camera, pose error), pixels.
-    beacons.sigma: 1.5
-    # Per-beacon likelihood: probability that a beacon in view is not in the image.
-    beacons.p_miss: 0.01
-    # Per-beacon likelihood: probability of a received beacon the ideal image lacks.
-    beacons.p_false: 0.002
     # Blur sigma of the motion update as a fraction of the motion (0 = the paper's pure shift).
-    motion_blur: 0.0
+    motion_blur: 0.6
     # Largest blur kernel radius in x and y, cells.
     blur_max_cells: 4
     # Blur sigma in x and y added (in quadrature) on every step with motion, cells.
-    blur_floor_cells: 0.0
+    blur_floor_cells: 0.3
     # Blur sigma in heading added (in quadrature) on every step with motion, degrees.
-    blur_floor_deg: 0.0
+    blur_floor_deg: 0.5
     # Largest blur kernel radius in heading, cells.
-    blur_max_heading_cells: 8
-    # Normalised-posterior mode: keep log p(pose | data) with its maximum at 0, add log clamp(exp(-d^2 / s^2)), no cube clamp (false = the paper's clamped log-odds).
-    normalised: false
+    blur_max_heading_cells: 30
+    # Normalised-posterior mode: keep log p(pose | data) with its maximum at 0, add log p(image | cell), no cube clamp (false = the paper's clamped log-odds).
+    normalised: true
     # Normalised mode: lowest belief of a cell relative to the most probable one (entering cells take it).
     belief_floor: 1.0e-12
     # Normalised mode: the log-belief is multiplied by this before each observation (1 = keep all evidence).

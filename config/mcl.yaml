@@ -1,7 +1,6 @@
-# mcl_node parameters: the paper-faithful configuration (section 2.2): multinomial resampling every
-# step, omega = exp(-d^2/256) clamped to [0.30, 0.95], 15% random movement, no injection, fixed N.
-# Use: mcl_node --ros-args --params-file config/mcl.yaml   (or localize_bag --params-file).
-# The other preset: config/mcl.yaml (paper) / config/mcl_robust.yaml (robust).
+# mcl_node parameters: the best CONDENSATION configuration we have, the node's default (beyond
+# the paper; config/mcl_paper.yaml is the paper's). See vizloc_mcl.params.BEST.
+# Use: mcl_node --ros-args --params-file config/mcl.yaml   (or localize_bag --params-file config/mcl.yaml).
 mcl_node:
   ros__parameters:
     # Map: a shipped map name or a YAML path.
@@ -19,41 +18,45 @@ mcl_node:
     # Odometry translation between two images beyond which the filter resets (a kidnap), m; 0 = never.
     max_odom_jump: 2.0
     # Number of samples N (the paper: 1000, at least 500).
-    n_samples: 1000
+    n_samples: 5000
     # Prediction noise deviation as a fraction of the motion (the paper's random movement).
-    random_movement: 0.15
+    random_movement: 0.3
     # Floor of the prediction noise deviation in x and y, metres (samples never stall).
-    min_sigma_xy: 0.01
+    min_sigma_xy: 0.005
     # Floor of the prediction noise deviation in theta, radians.
-    min_sigma_theta: 0.02
-    # Observation model omega = exp(-d^2 / sensor_scale), d in pixels (the paper: 256).
-    sensor_scale: 256.0
-    # Sensor model: eq4 (the paper, exp(-d^2 / sensor_scale)) or beacons (the per-beacon likelihood of vizloc_msgs_py.distance, parameters beacons.*; sensor_scale unused).
-    observation_model: eq4
-    # Per-beacon likelihood: deviation of a beacon's pixel (camera, pose error), pixels.
-    beacons.sigma: 1.0
-    # Per-beacon likelihood: probability that a beacon in view is not in the image.
-    beacons.p_miss: 0.01
-    # Per-beacon likelihood: probability of a received beacon the ideal image lacks.
-    beacons.p_false: 0.002
-    # Lower clamp of the observation likelihood (the paper: 0.30).
-    omega_min: 0.3
-    # Upper clamp of the observation likelihood (the paper: 0.95).
-    omega_max: 0.95
+    min_sigma_theta: 0.01
+    # Sensor model: eq4 (the paper: p = exp(-d^2 / scale), d the eq. 4 image distance) or beacons (the per-beacon likelihood, sensor.sigma, sensor.p_miss, sensor.p_false).
+    sensor.model: beacons
+    # eq4: p = exp(-d^2 / scale), pixels^2 (the paper: 1 for the grid, 256 for the samples).
+    sensor.scale: 1.0
+    # eq4: distance of a beacon with no counterpart, pixels.
+    sensor.penalty: 80.0
+    # eq4: pixels taken off d first, d -> max(d - d_tolerance, 0) (0 = the paper).
+    sensor.d_tolerance: 0.0
+    # beacons: deviation of a beacon's pixel (camera, pose error), pixels.
+    sensor.sigma: 1.0
+    # beacons: probability that a beacon in view is not in the image.
+    sensor.p_miss: 0.01
+    # beacons: probability of a received beacon the ideal image lacks.
+    sensor.p_false: 0.002
+    # Lowest p(image | pose) of one image (the clamp's floor).
+    sensor.p_min: 1.0e-09
+    # Highest p(image | pose) of one image (the clamp's ceiling).
+    sensor.p_max: 1.0
     # Resampling scheme: multinomial (the paper), systematic, stratified or residual.
-    resampling: multinomial
+    resampling: systematic
     # Resample only when ESS < ess_threshold * N; 0 resamples every step (the paper).
-    ess_threshold: 0.0
+    ess_threshold: 0.5
     # Augmented MCL: rate of the slow likelihood average; 0 disables injection (the paper).
-    alpha_slow: 0.0
+    alpha_slow: 0.02
     # Augmented MCL: rate of the fast likelihood average (must exceed alpha_slow).
-    alpha_fast: 0.0
+    alpha_fast: 0.3
     # Augmented MCL: largest fraction of uniform random samples injected per step.
-    injection_max: 0.5
+    injection_max: 0.25
     # Sensor resetting: injected samples are drawn from this many uniform candidates each (at most N in all), in proportion to their likelihood for the last image; 0 injects uniform samples (plain augmented MCL).
-    injection_candidates: 0
+    injection_candidates: 10
     # Prediction: lateral noise deviation as a fraction of the forward one (1: isotropic, the paper).
-    lateral_ratio: 1.0
+    lateral_ratio: 0.2
     # KLD-adaptive sample size (Fox 2003) instead of a fixed N.
     kld: false
     # KLD sampling: fewest samples.

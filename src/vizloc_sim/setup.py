@@ -11,7 +11,11 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{package_name}"]),
         (f"share/{package_name}", ["package.xml"]),
-        (f"share/{package_name}/config", sorted(glob("../../config/sim.yaml"))),
+        (
+            f"share/{package_name}/config",
+            [*sorted(glob("../../config/sim.yaml")), "../../config/vizloc.rviz"],
+        ),
+        (f"share/{package_name}/config/foxglove", sorted(glob("../../config/foxglove/*.json"))),
         (f"share/{package_name}/scenarios", sorted(glob("../../config/scenarios/*.yaml"))),
         (f"share/{package_name}/launch", sorted(glob("launch/*.launch.py"))),
     ],
@@ -23,11 +27,11 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "sim_node = vizloc_sim.sim_node:main",
-            "make_bag = vizloc_sim.make_bag:main",
-            "record = vizloc_sim.record:main",
-            "bag_player = vizloc_sim.bag_player:main",
-            "evaluate = vizloc_sim.evaluate:main",
+            "sim_node = vizloc_sim.ros.sim_node:main",
+            "make_bag = vizloc_sim.tools.make_bag:main",
+            "record = vizloc_sim.ros.record_node:main",
+            "bag_player = vizloc_sim.ros.bag_player_node:main",
+            "evaluate = vizloc_sim.evaluation.cli:main",
         ],
     },
 )

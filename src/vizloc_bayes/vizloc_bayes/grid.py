@@ -10,10 +10,11 @@ Each cell stores its log-odds ``log r_map`` (eq. 2). Every cell starts at probab
 ``log r_apriori = 0``. The two updates are:
 
 - **observation** (eq. 1-3): ``log r_map += log r_obs - log r_apriori`` with
-  ``r_obs = p / (1 - p)``, ``p = exp(-d^2 / s^2)`` clamped to ``[p_min, p_max]``, and
-  ``d`` the image distance of eq. 4 (pixels) between the cell's ideal image and the
-  received one. ``s`` is in pixels; ``s = 1`` is the paper's ``e^{-d^2}``. The cube is
-  then clamped to ``[logit p_min, logit p_max]`` (the paper's 0.000001 / 0.999999).
+  ``r_obs = p / (1 - p)``, ``p = p(image | cell)`` of the sensor model
+  (:class:`vizloc_msgs_py.sensor.model.SensorModel`, parameters ``sensor.*``; the paper's is
+  ``exp(-d^2)`` with ``d`` the eq. 4 image distance, pixels, between the cell's ideal image
+  and the received one, clamped to [0.000001, 0.999999]). The cube is then clamped to
+  ``[logit cube_p_min, logit cube_p_max]`` (the paper's 0.000001 / 0.999999).
 - **motion** (paper: "a forward movement of 10 cells causes the corresponding
   displacement of the robot's evidence"): each heading slice translates by the
   odometry increment rotated into that slice's heading, in whole cells; the part
@@ -29,8 +30,8 @@ Beyond the paper: the **normalised-posterior mode** (``normalised = true``, Mark
 localization proper; the ``robust`` preset). The cube then holds ``log bel``, the log of
 the posterior of each cell up to a constant, kept with its maximum at 0:
 
-- observation: ``log bel += clamp(-d^2 / s^2, log p_obs_min, log p_obs_max)`` (Bayes'
-  rule with the likelihood ``p = exp(-d^2 / s^2)`` itself, not its odds), then the maximum
+- observation: ``log bel += log p(image | cell)`` (clamped by the sensor model: Bayes'
+  rule with the likelihood itself, not its odds), then the maximum
   is subtracted and every cell is held at least at ``log belief_floor`` (a floor relative
   to the most probable cell, so that no pose is ever excluded: recovery from a kidnap).
   No saturating clamp: the evidence of many images keeps ordering the cells. With
@@ -49,7 +50,7 @@ Presets (:func:`preset`): ``paper`` (the defaults, ``config/bayes.yaml``) and ``
 
 Speed. The ideal images of all cells are computed once at start-up
 (:func:`vizloc_msgs_py.camera.grid_pixels`) and handed to
-:class:`vizloc_msgs_py.distance.ObservationModel`, which keeps them sparse per beacon
+:class:`vizloc_msgs_py.distance.GridCache`, which keeps them sparse per beacon
 colour and gives eq. 4 for every cell as a cached dense baseline plus a correction on
 the few cells that see each colour received. Headings are rolled by moving an index
 offset, not data; equal translations of consecutive slices are applied as one block copy.
@@ -66,149 +67,17 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 
-from vizloc_msgs_py.camera import Camera, grid_pixels, wrap_angle
-from vizloc_msgs_py.distance import BeaconLikelihood, ObservationModel
+from vizloc_bayes.params import BayesParams
+from vizloc_msgs_py.camera import Camera, grid_pixels
 from vizloc_msgs_py.errors import ImageError, ParameterError
+from vizloc_msgs_py.geometry import PoseEstimate, wrap_angle
 from vizloc_msgs_py.map_model import FieldMap
-from vizloc_msgs_py.motion import PoseEstimate
-from vizloc_msgs_py.params import check_ranges, choose, param
+from vizloc_msgs_py.sensor.grid_cache import GridCache
 
-__all__ = ["PAPER", "PRESETS", "ROBUST", "BayesGrid", "BayesParams", "convolve_axis", "logit", "preset"]
-
-
-#: The sensor models of ``BayesParams.observation_model``.
-OBSERVATION_MODELS = ("eq4", "beacons")
-
-
-@dataclass(frozen=True)
-class BayesParams:
-    """Parameters of the grid Bayes filter."""
-
-    resolution: float = param(0.05, "Cell size in x and y, metres.", 0.005, 1.0)
-    angle_resolution_deg: float = param(
-        1.0, "Cell size in heading, degrees (360 must be a whole multiple of it).", 0.1, 90.0
-    )
-    s: float = param(
-        1.0, "Width s of the sensor model p = exp(-d^2 / s^2), pixels (1 = the paper's e^-d^2).", 1e-3, 1e4
-    )
-    d_tolerance: float = param(
-        0.0,
-        "Pixels taken off d before the sensor model, d -> max(d - tolerance, 0): the ideal image of a "
-        "cell's centre differs from that of poses elsewhere in the cell (0 = the paper).",
-        0.0,
-        80.0,
-    )
-    p_min: float = param(1e-6, "Lowest probability of a cell of the cube (paper 0.000001).", 1e-12, 0.5)
-    p_max: float = param(
-        0.999999, "Highest probability of a cell of the cube (paper 0.999999).", 0.5, 1.0 - 1e-12
-    )
-    p_obs_min: float = param(1e-6, "Lowest p(position|obs) of one image (paper 0.000001).", 1e-12, 0.5)
-    p_obs_max: float = param(
-        0.999999, "Highest p(position|obs) of one image (paper 0.999999).", 0.5, 1.0 - 1e-12
-    )
-    entering_probability: float = param(
-        0.5,
-        "Probability of the cells the motion shift brings in from outside the map (0.5 = the prior).",
-        1e-12,
-        1.0 - 1e-12,
-    )
-    penalty: float = param(80.0, "Eq. 4 distance of a beacon with no counterpart, pixels.", 0.0, 1e4)
-    observation_model: str = param(
-        "eq4",
-        "Sensor model: eq4 (the paper, p = exp(-d^2 / s^2)) or beacons (the per-beacon likelihood of "
-        "vizloc_msgs_py.distance, parameters beacons.*; s is then unused).",
-    )
-    beacons: BeaconLikelihood = field(default_factory=lambda: BeaconLikelihood(sigma=1.5))
-    motion_blur: float = param(
-        0.0,
-        "Blur sigma of the motion update as a fraction of the motion (0 = the paper's pure shift).",
-        0.0,
-        5.0,
-    )
-    blur_max_cells: int = param(4, "Largest blur kernel radius in x and y, cells.", 1, 50)
-    blur_floor_cells: float = param(
-        0.0, "Blur sigma in x and y added (in quadrature) on every step with motion, cells.", 0.0, 20.0
-    )
-    blur_floor_deg: float = param(
-        0.0, "Blur sigma in heading added (in quadrature) on every step with motion, degrees.", 0.0, 90.0
-    )
-    blur_max_heading_cells: int = param(8, "Largest blur kernel radius in heading, cells.", 1, 90)
-    normalised: bool = param(
-        False,
-        "Normalised-posterior mode: keep log p(pose | data) with its maximum at 0, add "
-        "log clamp(exp(-d^2 / s^2)), no cube clamp (false = the paper's clamped log-odds).",
-    )
-    belief_floor: float = param(
-        1e-12,
-        "Normalised mode: lowest belief of a cell relative to the most probable one (entering cells take it).",
-        1e-30,
-        0.5,
-    )
-    memory: float = param(
-        1.0,
-        "Normalised mode: the log-belief is multiplied by this before each observation (1 = keep all evidence).",
-        0.0,
-        1.0,
-    )
-    estimate_window_cells: int = param(
-        2, "Half-width in x and y, cells, of the window around the mode that refines the estimate.", 0, 50
-    )
-    estimate_window_deg: float = param(
-        3.0,
-        "Half-width in heading, degrees, of the window around the mode that refines the estimate.",
-        0.0,
-        90.0,
-    )
-    top_k: int = param(500, "Most probable cells returned as particles.", 1, 10_000_000)
-
-    def __post_init__(self) -> None:
-        check_ranges(self)
-        if not self.p_min < self.p_max:
-            raise ParameterError(f"p_min: must be below p_max ({self.p_max:g}), got {self.p_min:g}")
-        if not self.p_obs_min < self.p_obs_max:
-            raise ParameterError(
-                f"p_obs_min: must be below p_obs_max ({self.p_obs_max:g}), got {self.p_obs_min:g}"
-            )
-        if self.observation_model not in OBSERVATION_MODELS:
-            raise ParameterError(
-                f"observation_model: must be one of {', '.join(OBSERVATION_MODELS)}, got {self.observation_model!r}"
-            )
-        ratio = 360.0 / self.angle_resolution_deg
-        if abs(ratio - round(ratio)) > 1e-6:
-            raise ParameterError(
-                f"angle_resolution_deg: 360 must be a whole multiple of it, got {self.angle_resolution_deg:g}"
-            )
-
-
-#: The paper-faithful configuration (section 2.1; config/bayes.yaml).
-PAPER = BayesParams()
-
-#: The robust configuration (config/bayes_robust.yaml): the normalised-posterior mode with
-#: the paper's sensor width (s = 1 pixel was too sharp only for the clamped odds; here s 1.5)
-#: and a likelihood floor of 1e-3 per image, and a motion blur in probability space of 0.6 x
-#: the motion (plus 0.3 cell and 0.5 degree). Chosen on the 30 %-motion-noise condition of
-#: :mod:`vizloc_sim.bayes_experiments` (20 seeds per candidate, seeds 100-119; see the issue note).
-ROBUST = BayesParams(
-    normalised=True,
-    s=1.5,
-    p_obs_min=1e-3,
-    motion_blur=0.6,
-    blur_floor_cells=0.3,
-    blur_floor_deg=0.5,
-    blur_max_heading_cells=30,
-)
-
-#: Presets by name.
-PRESETS: dict[str, BayesParams] = {"paper": PAPER, "robust": ROBUST}
-
-
-def preset(name: str) -> BayesParams:
-    """The named preset (``paper`` or ``robust``)."""
-    return choose(PRESETS, name)
+__all__ = ["BayesGrid", "convolve_axis", "logit"]
 
 
 def logit(p: float) -> float:
@@ -235,7 +104,7 @@ class BayesGrid:
         field: FieldMap,
         camera: Camera | None = None,
         params: BayesParams | None = None,
-        observation: ObservationModel | None = None,
+        observation: GridCache | None = None,
     ) -> None:
         """``observation``: the eq. 4 model of an equal cube (same map, camera, cells and
         penalty) to share instead of building one; see :meth:`observation_key`."""
@@ -253,10 +122,9 @@ class BayesGrid:
         self.xs = (np.arange(self.nx) + 0.5) * p.resolution
         self.ys = (np.arange(self.ny) + 0.5) * p.resolution
         self.thetas = np.asarray(wrap_angle(np.arange(self.nt) * self.dtheta))
-        self.l_min = np.float32(logit(p.p_min))
-        self.l_max = np.float32(logit(p.p_max))
-        self.log_p_min = math.log(p.p_obs_min)
-        self.log_p_max = math.log(p.p_obs_max)
+        self.l_min = np.float32(logit(p.cube_p_min))
+        self.l_max = np.float32(logit(p.cube_p_max))
+        self.sensor = p.sensor
         self.l_enter = float(np.clip(logit(p.entering_probability), self.l_min, self.l_max))
         self.log_floor = np.float32(math.log(p.belief_floor))
         if p.normalised:  # the floor bounds the cube from below; there is no ceiling
@@ -265,14 +133,14 @@ class BayesGrid:
         self.log_r_apriori = 0.0  # the prior 0.5: r_apriori = 1
         if observation is None:
             pixels = grid_pixels(field.beacon_xy, self.xs, self.ys, self.thetas, self.camera)
-            observation = ObservationModel(
-                pixels.reshape(self.size, -1), field.beacon_colour_ids, self.camera.width, p.penalty
+            observation = GridCache(
+                pixels.reshape(self.size, -1), field.beacon_colour_ids, self.camera.width, p.sensor.penalty
             )
             del pixels
-        elif observation.size != self.size or observation.penalty != p.penalty:
+        elif observation.size != self.size or observation.penalty != p.sensor.penalty:
             raise ParameterError(
                 f"observation: built for {observation.size} cells and penalty {observation.penalty:g}, "
-                f"the cube has {self.size} and {p.penalty:g}"
+                f"the cube has {self.size} and {p.sensor.penalty:g}"
             )
         self.observation = observation
         self.logodds = np.zeros(self.shape, dtype=np.float32)
@@ -280,7 +148,7 @@ class BayesGrid:
         self._offset = 0
         self._residual_xy = np.zeros((self.nt, 2))
         self._residual_theta = 0.0
-        self._last_d_min = float("nan")
+        self._best_log_p = float("nan")
         self._blur_buffer: np.ndarray | None = None
 
     @staticmethod
@@ -295,7 +163,7 @@ class BayesGrid:
             camera,
             params.resolution,
             params.angle_resolution_deg,
-            params.penalty,
+            params.sensor.penalty,
         )
 
     # -- Localizer protocol ---------------------------------------------------------------
@@ -400,8 +268,7 @@ class BayesGrid:
         """``max_probability`` of the cube (normalised mode: the posterior probability of the
         most probable cell, the cube summing to 1), ``mode_cells`` (cells within 1e-3 of the
         maximum), ``floor_fraction`` (cells at the floor: p_min, or the belief floor) and
-        ``d_min`` (smallest eq. 4 distance of the last image over all cells, pixels; NaN with the
-        beacons sensor model)."""
+        ``best_log_p`` (the largest unclamped log-likelihood of the last image over all cells)."""
         top = float(self.logodds.max())
         if self.params.normalised:
             total = float(np.exp(self.logodds - np.float32(top), dtype=np.float32).sum(dtype=np.float64))
@@ -412,7 +279,7 @@ class BayesGrid:
             "max_probability": max_probability,
             "mode_cells": float(np.count_nonzero(self.logodds >= top - 1e-3)),
             "floor_fraction": float(np.count_nonzero(self.logodds <= self.l_min + 1e-3)) / self.size,
-            "d_min": self._last_d_min,
+            "best_log_p": self._best_log_p,
         }
 
     # -- the two updates ------------------------------------------------------------------
@@ -454,14 +321,9 @@ class BayesGrid:
         image = np.asarray(image)
         if image.dtype != np.uint8:
             raise ImageError(f"image must be uint8 colour ids, got {image.dtype}")
-        if self.params.observation_model == "beacons":
-            log_p = self.observation.log_likelihood(image, self.params.beacons, out=self._buffer)
-            self._last_d_min = float("nan")
-            np.clip(log_p, np.float32(self.log_p_min), np.float32(self.log_p_max), out=log_p)
-        else:
-            d = self.observation.distance(image, out=self._buffer)
-            self._last_d_min = float(d.min())
-            log_p = self.log_p_obs(d, out=d)
+        log_p = self.sensor.grid_log_likelihoods(self.observation, image, out=self._buffer)
+        self._best_log_p = float(log_p.max())
+        self.sensor.clamp(log_p)
         if self.params.normalised:
             self._update_normalised(log_p)
             return
@@ -492,28 +354,6 @@ class BayesGrid:
         cube[: self.nt - o] += values[o:]
         if o:
             cube[self.nt - o :] += values[:o]
-
-    def log_p_obs(self, d: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """``log clamp(exp(-d^2 / s^2), p_obs_min, p_obs_max)``; ``d`` in pixels (less
-        ``d_tolerance``, at least 0), float32."""
-        d = self._tolerant(d, out)
-        out = np.multiply(d, d, out=out)
-        out *= np.float32(-1.0 / self.params.s**2)
-        np.clip(out, np.float32(self.log_p_min), np.float32(self.log_p_max), out=out)
-        return out
-
-    def _tolerant(self, d: np.ndarray, out: np.ndarray | None) -> np.ndarray:
-        """``max(d - d_tolerance, 0)`` (into ``out``), or ``d`` itself when the tolerance is 0."""
-        tolerance = self.params.d_tolerance
-        if tolerance <= 0.0:
-            return d
-        out = np.subtract(d, np.float32(tolerance), out=out)
-        return np.maximum(out, np.float32(0.0), out=out)
-
-    def log_r_obs(self, d: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """``log(p / (1 - p))`` with ``p = clamp(exp(-d^2 / s^2))``; ``d`` in pixels (less
-        ``d_tolerance``, at least 0), float32."""
-        return _log_odds_of(self.log_p_obs(d, out=out))
 
     # -- views ----------------------------------------------------------------------------
     def logical_logodds(self) -> np.ndarray:

@@ -10,10 +10,11 @@ paper's "probability 0.5 for all samples": all equal). Each image runs three ste
    ``sigma_theta = max(random_movement * |rotation|, min_sigma_theta)``: the paper's
    "random movement" (best at 15 %), with floors so that samples never stall. Samples
    that leave the field are put back on its border.
-2. **observation update**: ``omega_i = exp(-d_i^2 / sensor_scale)`` with ``d_i`` the eq. 4
-   distance in pixels between the sample's ideal image and the real one
-   (:func:`vizloc_msgs_py.camera.ideal_pixels` + :func:`vizloc_msgs_py.distance.distances_to_image`),
-   clamped to ``[omega_min, omega_max]`` (the paper: 256, [0.30, 0.95]). The weights are
+2. **observation update**: ``omega_i = p(v | phi_i)``, the sensor model
+   (:class:`vizloc_msgs_py.sensor.model.SensorModel`, parameters ``sensor.*``) of the sample's
+   ideal image (:func:`vizloc_msgs_py.camera.ideal_pixels`) against the real one, clamped to
+   ``[sensor.p_min, sensor.p_max]``; the paper's is ``exp(-d_i^2 / 256)`` with ``d_i`` the eq. 4
+   distance in pixels, clamped to [0.30, 0.95]. The weights are
    multiplied by it and normalised.
 3. **resampling**: ``N`` new samples drawn with replacement in proportion to the weights
    (:mod:`vizloc_mcl.resampling`; the paper's is ``multinomial``), weights reset to ``1/N``.
@@ -37,12 +38,12 @@ Beyond the paper, each switched by a parameter (the ``PAPER`` preset has all off
 - *anisotropic prediction* (``lateral_ratio``): the lateral noise deviation is that fraction
   of the forward one (the simulated robot drives along its heading: lateral errors come from
   the heading);
-- *per-beacon sensor model* (``observation_model = "beacons"``): ``omega_i`` is the
-  likelihood of :class:`vizloc_msgs_py.distance.BeaconLikelihood` (parameters ``beacons.sigma``,
-  ``beacons.p_miss``, ``beacons.p_false``) instead of ``exp(-d^2 / sensor_scale)``: a product
+- *per-beacon sensor model* (``sensor.model = beacons``): ``omega_i`` is the
+  likelihood of :mod:`vizloc_msgs_py.sensor.beacons` (parameters ``sensor.sigma``,
+  ``sensor.p_miss``, ``sensor.p_false``) instead of ``exp(-d^2 / scale)``: a product
   over beacons, so every beacon that agrees adds evidence and one false positive costs
-  ``beacons.p_false`` instead of sending eq. 4 to its penalty. Still clamped to
-  ``[omega_min, omega_max]``.
+  ``sensor.p_false`` instead of sending eq. 4 to its penalty. Still clamped to
+  ``[sensor.p_min, sensor.p_max]``.
 
 **Estimate** (:meth:`Condensation.estimate`): the weighted mean of the *main cluster*, so a
 multimodal set does not report a pose between its modes. The main cluster is found by a
@@ -62,29 +63,21 @@ the last image, before resampling), ``n_samples``, ``ess`` (before resampling),
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from vizloc_mcl.resampling import SCHEMES, resample_indices
-from vizloc_msgs_py.camera import Camera, ideal_pixels_by_beacon, wrap_angle
-from vizloc_msgs_py.distance import BeaconLikelihood, distances_to_image, log_likelihoods_to_image
+from vizloc_mcl.estimation import circular_mean, weighted_pose_stats
+from vizloc_mcl.params import McParams
+from vizloc_mcl.resampling import resample_indices
+from vizloc_msgs_py.camera import Camera, ideal_pixels_by_beacon
 from vizloc_msgs_py.errors import ParameterError
+from vizloc_msgs_py.geometry import PoseEstimate, wrap_angle, wrap_near
 from vizloc_msgs_py.map_model import FieldMap
-from vizloc_msgs_py.motion import PoseEstimate
-from vizloc_msgs_py.params import check_ranges, choose, param
 
 __all__ = [
-    "PAPER",
-    "PRESETS",
-    "ROBUST",
     "Condensation",
-    "McParams",
-    "circular_mean",
     "kld_bound",
     "make_condensation",
-    "preset",
-    "weighted_pose_stats",
 ]
 
 _HEADING_BINS = 16
@@ -125,203 +118,9 @@ def _within(x: np.ndarray, y: np.ndarray, cx: float, cy: float, radius2: float) 
     return dx <= radius2
 
 
-def _wrap_near(theta: np.ndarray) -> np.ndarray:
-    """:func:`wrap_angle` in place for angles within one turn of ``(-pi, pi]`` (``(N,)``, the
-    heading plus a step's rotation), by adding or subtracting 2 pi; any other input the general way."""
-    if theta.size and not (-3.0 * math.pi < float(theta.min()) and float(theta.max()) <= 3.0 * math.pi):
-        return np.asarray(wrap_angle(theta))
-    theta[theta > math.pi] -= _TWO_PI
-    theta[theta <= -math.pi] += _TWO_PI
-    return theta
-
-
-#: The sensor models of ``McParams.observation_model``.
-OBSERVATION_MODELS = ("eq4", "beacons")
-
-
-@dataclass(frozen=True)
-class McParams:
-    """Parameters of the CONDENSATION localizer (defaults: the paper's)."""
-
-    n_samples: int = param(1000, "Number of samples N (the paper: 1000, at least 500).", 1, 1_000_000)
-    random_movement: float = param(
-        0.15,
-        "Prediction noise deviation as a fraction of the motion (the paper's random movement).",
-        0.0,
-        10.0,
-    )
-    min_sigma_xy: float = param(
-        0.01, "Floor of the prediction noise deviation in x and y, metres (samples never stall).", 0.0, 10.0
-    )
-    min_sigma_theta: float = param(
-        0.02, "Floor of the prediction noise deviation in theta, radians.", 0.0, math.pi
-    )
-    sensor_scale: float = param(
-        256.0, "Observation model omega = exp(-d^2 / sensor_scale), d in pixels (the paper: 256).", 1e-6, 1e12
-    )
-    observation_model: str = param(
-        "eq4",
-        "Sensor model: eq4 (the paper, exp(-d^2 / sensor_scale)) or beacons (the per-beacon likelihood of "
-        "vizloc_msgs_py.distance, parameters beacons.*; sensor_scale unused).",
-    )
-    beacons: BeaconLikelihood = field(default_factory=BeaconLikelihood)
-    omega_min: float = param(0.30, "Lower clamp of the observation likelihood (the paper: 0.30).", 0.0, 1.0)
-    omega_max: float = param(0.95, "Upper clamp of the observation likelihood (the paper: 0.95).", 0.0, 1.0)
-    resampling: str = param(
-        "multinomial", "Resampling scheme: multinomial (the paper), systematic, stratified or residual."
-    )
-    ess_threshold: float = param(
-        0.0, "Resample only when ESS < ess_threshold * N; 0 resamples every step (the paper).", 0.0, 1.0
-    )
-    alpha_slow: float = param(
-        0.0, "Augmented MCL: rate of the slow likelihood average; 0 disables injection (the paper).", 0.0, 1.0
-    )
-    alpha_fast: float = param(
-        0.0, "Augmented MCL: rate of the fast likelihood average (must exceed alpha_slow).", 0.0, 1.0
-    )
-    injection_max: float = param(
-        0.5, "Augmented MCL: largest fraction of uniform random samples injected per step.", 0.0, 1.0
-    )
-    injection_candidates: int = param(
-        0,
-        "Sensor resetting: injected samples are drawn from this many uniform candidates each (at most N in all), "
-        "in proportion to their likelihood for the last image; 0 injects uniform samples (plain augmented MCL).",
-        0,
-        1000,
-    )
-    lateral_ratio: float = param(
-        1.0,
-        "Prediction: lateral noise deviation as a fraction of the forward one (1: isotropic, the paper).",
-        0.0,
-        10.0,
-    )
-    kld: bool = param(False, "KLD-adaptive sample size (Fox 2003) instead of a fixed N.")
-    kld_min: int = param(500, "KLD sampling: fewest samples.", 1, 1_000_000)
-    kld_max: int = param(20000, "KLD sampling: most samples.", 1, 1_000_000)
-    kld_epsilon: float = param(0.05, "KLD sampling: bound on the Kullback-Leibler error.", 1e-6, 1.0)
-    kld_z: float = param(2.326, "KLD sampling: upper standard-normal quantile (2.326: 99 %).", 0.0, 10.0)
-    kld_bin_xy: float = param(0.10, "KLD sampling: histogram bin size in x and y, metres.", 1e-4, 100.0)
-    kld_bin_theta: float = param(
-        math.radians(10.0), "KLD sampling: histogram bin size in theta, radians.", 1e-4, 2 * math.pi
-    )
-    likely_threshold: float = param(
-        0.8, "A sample is likely when p(phi | v_t) exceeds this (the paper's Fig. 5: 0.8).", 0.0, 1.0
-    )
-    cluster_cell: float = param(
-        0.25, "Estimate: cell of the coarse histogram that finds the main cluster, metres.", 1e-3, 100.0
-    )
-    cluster_radius: float = param(
-        0.35, "Estimate: radius around the main mode whose samples are averaged, metres.", 1e-3, 100.0
-    )
-    cluster_heading_window: float = param(
-        math.radians(45.0),
-        "Estimate: half-width of the heading window around the mode, radians.",
-        0.01,
-        math.pi,
-    )
-
-    seed: int = param(
-        0,
-        "Seed of the random generator the node and localize_bag give the core (the core takes an rng).",
-        0,
-        2**31 - 1,
-    )
-
-    def __post_init__(self) -> None:
-        check_ranges(self)
-        if self.resampling not in SCHEMES:
-            raise ParameterError(f"resampling: must be one of {', '.join(SCHEMES)}, got {self.resampling!r}")
-        if self.observation_model not in OBSERVATION_MODELS:
-            raise ParameterError(
-                f"observation_model: must be one of {', '.join(OBSERVATION_MODELS)}, got {self.observation_model!r}"
-            )
-        if self.omega_min > self.omega_max:
-            raise ParameterError(
-                f"omega_min: must not exceed omega_max ({self.omega_max:g}), got {self.omega_min:g}"
-            )
-        if self.alpha_slow > 0.0 and self.alpha_fast <= self.alpha_slow:
-            raise ParameterError(
-                f"alpha_fast: must exceed alpha_slow ({self.alpha_slow:g}) when injection is on, "
-                f"got {self.alpha_fast:g}"
-            )
-        if self.kld_min > self.kld_max:
-            raise ParameterError(f"kld_min: must not exceed kld_max ({self.kld_max}), got {self.kld_min}")
-
-    @property
-    def injection(self) -> bool:
-        """Whether augmented-MCL injection is on."""
-        return self.alpha_slow > 0.0
-
-
-#: The paper-faithful configuration (section 2.2).
-PAPER = McParams()
-
-#: The robust configuration: low-variance and selective resampling, recovery by injection with
-#: sensor resetting (injected samples drawn from uniform candidates in proportion to their fit to
-#: the image), a wider prediction noise for 30 % motion noise with the lateral part a fifth of the
-#: forward one, the per-beacon sensor model (sigma 1 pixel, clamps [1e-9, 1]) and 5000 samples
-#: (a step costs ~1.5 ms). Chosen on the 30 % motion-noise condition of
-#: :mod:`vizloc_sim.mcl_experiments` (seeds 0-19, checked on 200-219). The issue's goal for it
-#: (localized in <= 8 iterations) is not reached: even an oracle that knows the previous true
-#: pose and uses the simulator's exact sensor model leaves 10 cm / 10 degrees on ~3.5 % of the
-#: steps at 30 % motion noise (``--oracle``), so staying inside from image 9 to 50 is rare.
-ROBUST = replace(
-    PAPER,
-    n_samples=5000,
-    random_movement=0.30,
-    min_sigma_xy=0.005,
-    min_sigma_theta=0.01,
-    lateral_ratio=0.2,
-    observation_model="beacons",
-    beacons=BeaconLikelihood(sigma=1.0, p_miss=0.01, p_false=0.002),
-    omega_min=1e-9,
-    omega_max=1.0,
-    resampling="systematic",
-    ess_threshold=0.5,
-    alpha_slow=0.02,
-    alpha_fast=0.3,
-    injection_max=0.25,
-    injection_candidates=10,
-)
-
-#: Presets by name.
-PRESETS: dict[str, McParams] = {"paper": PAPER, "robust": ROBUST}
-
-
-def preset(name: str) -> McParams:
-    """The named preset (``paper`` or ``robust``)."""
-    return choose(PRESETS, name)
-
-
 def make_condensation(field: FieldMap, camera: Camera, params: McParams) -> Condensation:
     """A :class:`Condensation` whose rng is seeded from ``params.seed`` (for the node and tools)."""
     return Condensation(field, camera, params, np.random.default_rng(params.seed))
-
-
-def circular_mean(theta: np.ndarray, weights: np.ndarray | None = None) -> float:
-    """Weighted circular mean of angles ``theta : (N,)``, in ``(-pi, pi]``."""
-    w = np.ones_like(theta) if weights is None else weights
-    return float(wrap_angle(math.atan2(float(np.dot(w, np.sin(theta))), float(np.dot(w, np.cos(theta))))))
-
-
-def weighted_pose_stats(samples: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Weighted mean pose ``(3,)`` (circular in theta) and ``(3, 3)`` covariance.
-
-    samples : (N, 3); weights : (N,), any positive scale. Heading deviations from the
-    circular mean are wrapped into ``(-pi, pi]`` before they enter the covariance. The
-    mean heading's sines and cosines are taken in float32 (summed in float64): ~1e-7 rad.
-    """
-    samples = np.ascontiguousarray(samples, dtype=np.float64)
-    w = weights / weights.sum()
-    theta32 = samples[:, 2].astype(np.float32)
-    heading = math.atan2(float(w @ np.sin(theta32)), float(w @ np.cos(theta32)))
-    mean = w @ samples  # one BLAS pass (strided column dots are slow)
-    mean[2] = wrap_angle(heading)
-    dev = samples - mean
-    dev[:, 2] = _wrap_near(dev[:, 2])
-    weighted = dev * w[:, None]
-    cov = weighted.T @ dev
-    return mean, 0.5 * (cov + cov.T)
 
 
 def kld_bound(k: np.ndarray, epsilon: float, z: float) -> np.ndarray:
@@ -345,6 +144,7 @@ class Condensation:
         self.camera = camera
         self.params = params
         self.rng = rng
+        self.sensor = params.sensor
         self._beacon_xy = np.ascontiguousarray(field.beacon_xy, dtype=np.float64)
         self._colour_ids = field.beacon_colour_ids
         self._samples = np.empty((0, 3))
@@ -477,7 +277,7 @@ class Condensation:
             np.multiply(si, df, out=move)
             move += c * dl
             s[:, 1] += move
-            s[:, 2] = _wrap_near(theta + dr)  # the heading itself stays float64
+            s[:, 2] = wrap_near(theta + dr)  # the heading itself stays float64
         else:
             c, si = np.cos(theta), np.sin(theta)
             s[:, 0] += c * forward - si * lateral
@@ -486,23 +286,15 @@ class Condensation:
         self._clip_to_field(s)
 
     def likelihood(self, image: np.ndarray) -> np.ndarray:
-        """Unclamped ``p(phi_i | v)`` of every sample (``exp(-d_i^2 / sensor_scale)``, or the
-        per-beacon likelihood), ``(N,) float64``."""
+        """Unclamped ``p(v | phi_i)`` of every sample under the sensor model, ``(N,) float64``."""
         return self._likelihood_of(self.samples, image)
 
     def _likelihood_of(self, poses: np.ndarray, image: np.ndarray) -> np.ndarray:
         # Beacon-major intp pixels, passed as the (N, B) transposed view: each beacon's column
         # is contiguous and already an index array for the per-beacon lookups of eq. 4.
         pixels = ideal_pixels_by_beacon(self._beacon_xy, poses, self.camera, dtype=np.intp).T
-        if self.params.observation_model == "beacons":
-            log_p = log_likelihoods_to_image(
-                pixels, self._colour_ids, image, self.params.beacons, width=self.camera.width
-            ).astype(np.float64)
-            return np.exp(log_p, out=log_p)
-        d = distances_to_image(pixels, self._colour_ids, image, width=self.camera.width).astype(np.float64)
-        d *= d
-        d *= -1.0 / self.params.sensor_scale
-        return np.exp(d, out=d)
+        log_p = self.sensor.log_likelihoods(pixels, self._colour_ids, image, self.camera.width)
+        return np.exp(log_p, out=log_p)
 
     def update(self, image: np.ndarray) -> None:
         """Weight every sample by the clamped observation likelihood of ``image : (W,) uint8``."""
@@ -510,7 +302,7 @@ class Condensation:
         self._image = image
         raw = self.likelihood(image)
         self._likely = int(np.count_nonzero(raw > p.likely_threshold))
-        omega = np.clip(raw, p.omega_min, p.omega_max, out=raw)
+        omega = np.clip(raw, p.sensor.p_min, p.sensor.p_max, out=raw)
         w_avg = float(self.weights @ omega)  # mean likelihood under the prior weights
         if p.injection:
             if self._w_slow is None:
@@ -522,7 +314,7 @@ class Condensation:
         total = weights.sum()
         if total > 0.0 and math.isfinite(total):
             weights /= total
-        else:  # every likelihood vanished (only with omega_min = 0): no information
+        else:  # every likelihood vanished (only with sensor.p_min = 0): no information
             weights = np.full_like(weights, 1.0 / weights.shape[0])
         self.weights = weights
         self._ess = 1.0 / float(weights @ weights)
@@ -572,7 +364,7 @@ class Condensation:
         candidates = self._uniform(max(n, min(n * k, self.samples.shape[0])))
         p = self.params
         raw = self._likelihood_of(candidates, image)
-        omega = np.clip(raw, p.omega_min, p.omega_max, out=raw)
+        omega = np.clip(raw, p.sensor.p_min, p.sensor.p_max, out=raw)
         return np.take(candidates, resample_indices("systematic", omega, n, self.rng), axis=0)
 
     def _uniform(self, n: int) -> np.ndarray:
@@ -671,7 +463,7 @@ class Condensation:
         hist = np.bincount(bins, weights=w_near, minlength=_HEADING_BINS)
         smooth_h = hist + np.roll(hist, 1) + np.roll(hist, -1)
         mode = -math.pi + (int(np.argmax(smooth_h)) + 0.5) * _TWO_PI / _HEADING_BINS
-        window = np.abs(_wrap_near(theta - mode)) <= p.cluster_heading_window
+        window = np.abs(wrap_near(theta - mode)) <= p.cluster_heading_window
         centre = circular_mean(theta[window], w_near[window])
         # The mask over all samples: within the radius of the centre that selected ``near``,
         # and within the heading window.
@@ -681,7 +473,7 @@ class Condensation:
                 if tested is not None
                 else np.ones(s_all.shape[0], dtype=bool)
             )
-        mask = near & (np.abs(_wrap_near(s_all[:, 2] - centre)) <= p.cluster_heading_window)
+        mask = near & (np.abs(wrap_near(s_all[:, 2] - centre)) <= p.cluster_heading_window)
         if float(w_all @ mask) <= 0.0:
             return near
         return mask

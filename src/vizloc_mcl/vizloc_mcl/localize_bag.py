@@ -1,15 +1,17 @@
-"""``localize_bag IN --out OUT``: the CONDENSATION localizer over a bag, offline.
+"""``localize_bag IN --out OUT``: the CONDENSATION localizer over a bag, offline (no rclpy).
 
-Writes ``/mcl/pose``, ``/mcl/particles`` and ``/mcl/metrics`` (per-step ``compute_ms``,
-``std_x``, ``std_y``, ``std_cos``, ``likely``, ``n_samples``, ``ess``, ...); see
-:mod:`vizloc_msgs_py.offline`. Core parameters from ``--params-file config/mcl.yaml`` (or
-``config/mcl_robust.yaml``) and ``-p name=value``.
+Writes what ``mcl_node`` publishes: ``/mcl/pose``, ``/mcl/particles`` and ``/mcl/metrics``
+(per-step ``compute_ms``, ``std_x``, ``std_y``, ``std_cos``, ``likely``, ``n_samples``, ``ess``,
+...); see :mod:`vizloc_msgs_py.ros.localize_bag`. Core parameters from ``--params-file
+config/mcl.yaml`` (the default; ``config/mcl_paper.yaml``: the paper's) and ``-p name=value``;
+the sampler's seed is the parameter ``seed``.
 """
 
 from __future__ import annotations
 
-from vizloc_mcl.condensation import McParams, make_condensation
-from vizloc_msgs_py.offline import localize_bag_main
+from vizloc_mcl.condensation import make_condensation
+from vizloc_mcl.params import McParams
+from vizloc_msgs_py.ros.localize_bag import localize_bag_main
 
 __all__ = ["main"]
 

@@ -1,17 +1,20 @@
-"""``mcl_node``: the CONDENSATION localizer on ROS 2, a thin wrapper over the shared driver.
+"""``mcl_node``: the CONDENSATION localizer on ROS 2, the shared localizer node around :class:`Condensation`.
 
-Subscribes ``/odom`` and ``/camera/image``; publishes ``/mcl/pose`` and ``/mcl/particles``;
-``/initialpose`` and ``/mcl/global_localization`` as in :mod:`vizloc_msgs_py.localizer_node`.
-Parameters: those of :class:`~vizloc_mcl.condensation.McParams` (``config/mcl.yaml``: the
-paper's configuration; ``config/mcl_robust.yaml``: the robust one), ``camera.*``, ``map``.
+Subscribes ``/odom`` and ``/camera/image``; publishes ``/mcl/pose``, ``/mcl/particles`` and
+``/mcl/metrics``; ``/initialpose`` and ``/mcl/global_localization`` as in
+:mod:`vizloc_msgs_py.ros.localizer_node`. Parameters: those of :class:`~vizloc_mcl.params.McParams`
+(``config/mcl.yaml``, the default and best configuration; ``config/mcl_paper.yaml``, the paper's),
+``camera.*``, ``map``.
 """
 
 from __future__ import annotations
 
-from vizloc_mcl.condensation import McParams, make_condensation
+from vizloc_mcl.condensation import make_condensation
+from vizloc_mcl.params import McParams
 from vizloc_msgs_py.camera import Camera
-from vizloc_msgs_py.localizer_node import DriverParams, LocalizerNode
-from vizloc_msgs_py.ros_params import run_node
+from vizloc_msgs_py.driver import DriverParams
+from vizloc_msgs_py.ros.localizer_node import LocalizerNode
+from vizloc_msgs_py.ros.node import run_node
 
 __all__ = ["main"]
 

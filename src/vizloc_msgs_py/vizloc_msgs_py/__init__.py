@@ -1,9 +1,9 @@
 """vizloc's shared contract, in pure Python (numpy and PyYAML only).
 
-The map model, the cone camera (paper eq. 5/6), image noise, and the image distance
-(paper eq. 4) are importable without ROS. The ROS-facing parts live in submodules
-that import message packages and rclpy: :mod:`vizloc_msgs_py.conversions`,
-:mod:`vizloc_msgs_py.qos` and :mod:`vizloc_msgs_py.bagio`.
+The map model, the cone camera (paper eq. 5/6), image noise, the sensor models (paper
+eq. 4 and the per-beacon likelihood, :mod:`vizloc_msgs_py.sensor`), pose algebra and the
+ROS-free localizer driver import without ROS. :mod:`vizloc_msgs_py.ros` speaks ROS: the
+messages and bags through ``rosbags`` (no rclpy), and the nodes (``*node`` modules, rclpy).
 """
 
 from __future__ import annotations
@@ -15,18 +15,9 @@ from vizloc_msgs_py.camera import (
     ideal_pixel,
     ideal_pixels,
     render_images,
-    wrap_angle,
 )
-from vizloc_msgs_py.distance import (
-    DEFAULT_PENALTY,
-    BeaconLikelihood,
-    distances_to_image,
-    image_beacons,
-    image_distance,
-    image_log_likelihood,
-    log_likelihoods_to_image,
-)
-from vizloc_msgs_py.errors import BagError, ImageError, MapError, ParameterError, VizlocError
+from vizloc_msgs_py.errors import BagError, ImageError, MapError, MessageError, ParameterError, VizlocError
+from vizloc_msgs_py.geometry import PoseEstimate, compose, relative_motion, wrap_angle
 from vizloc_msgs_py.map_model import (
     Arc,
     Beacon,
@@ -38,9 +29,9 @@ from vizloc_msgs_py.map_model import (
     resolve_map_path,
 )
 from vizloc_msgs_py.noise import ImageNoise, apply_noise
+from vizloc_msgs_py.sensor import BeaconLikelihood, SensorModel, image_distance, image_log_likelihood
 
 __all__ = [
-    "DEFAULT_PENALTY",
     "UNSEEN",
     "Arc",
     "BagError",
@@ -52,20 +43,22 @@ __all__ = [
     "ImageError",
     "ImageNoise",
     "MapError",
+    "MessageError",
     "ParameterError",
+    "PoseEstimate",
     "Segment",
+    "SensorModel",
     "VizlocError",
     "apply_noise",
-    "distances_to_image",
+    "compose",
     "ideal_image",
     "ideal_pixel",
     "ideal_pixels",
-    "image_beacons",
     "image_distance",
     "image_log_likelihood",
     "load_map",
-    "log_likelihoods_to_image",
     "maps_dir",
+    "relative_motion",
     "render_images",
     "resolve_map_path",
     "wrap_angle",

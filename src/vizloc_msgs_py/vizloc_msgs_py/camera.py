@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from vizloc_msgs_py.errors import ParameterError
+from vizloc_msgs_py.geometry import wrap_angle
 from vizloc_msgs_py.map_model import FieldMap
 from vizloc_msgs_py.params import check_ranges, param
 
@@ -39,7 +40,6 @@ __all__ = [
     "ideal_pixels",
     "ideal_pixels_by_beacon",
     "render_images",
-    "wrap_angle",
 ]
 
 #: Pixel value of the pixel representation for a beacon that is not in view.
@@ -68,12 +68,6 @@ class Camera:
                 f"alpha: field of view must be in (0, 360] degrees, got {math.degrees(self.alpha):g} degrees"
             )
         check_ranges(self)
-
-
-def wrap_angle(angle: np.ndarray | float) -> np.ndarray | float:
-    """Wrap angles into ``(-pi, pi]``."""
-    wrapped = np.pi - np.mod(np.pi - np.asarray(angle, dtype=np.float64), 2.0 * np.pi)
-    return float(wrapped) if np.ndim(wrapped) == 0 else wrapped
 
 
 def ideal_pixel(beacon_xy: tuple[float, float], pose: tuple[float, float, float], camera: Camera) -> int:

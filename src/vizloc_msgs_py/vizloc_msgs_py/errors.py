@@ -7,7 +7,7 @@ exit without a traceback.
 
 from __future__ import annotations
 
-__all__ = ["BagError", "ImageError", "MapError", "ParameterError", "VizlocError"]
+__all__ = ["BagError", "ImageError", "MapError", "MessageError", "ParameterError", "VizlocError"]
 
 
 class VizlocError(Exception):
@@ -20,6 +20,10 @@ class MapError(VizlocError):
 
 class ImageError(VizlocError):
     """An image has the wrong size, encoding or content."""
+
+
+class MessageError(VizlocError):
+    """An incoming message holds NaN/inf, a non-unit quaternion or another impossible value."""
 
 
 class ParameterError(VizlocError):

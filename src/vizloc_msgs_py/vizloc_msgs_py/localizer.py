@@ -6,7 +6,7 @@ from typing import Protocol
 
 import numpy as np
 
-from vizloc_msgs_py.motion import PoseEstimate
+from vizloc_msgs_py.geometry import PoseEstimate
 
 __all__ = ["Localizer"]
 

@@ -19,7 +19,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 from typing import Any
+
+import yaml
 
 from vizloc_msgs_py.errors import ParameterError
 
@@ -28,10 +31,17 @@ __all__ = [
     "check_ranges",
     "choose",
     "flat_param_infos",
+    "node_values",
     "param",
     "param_infos",
     "params_from_dict",
+    "params_from_file",
+    "parse_assignments",
+    "read_params_file",
 ]
+
+#: Keys of a node parameter file that configure the node itself, not its core.
+NODE_KEYS = ("map", "camera", "use_sim_time")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -163,3 +173,57 @@ def choose(options: dict[str, Any], name: str, what: str = "preset") -> Any:
         return options[name]
     except KeyError:
         raise ParameterError(f"{what}: must be one of {', '.join(options)}, got {name!r}") from None
+
+
+def read_params_file(path: str | Path, node: str) -> dict[str, Any]:
+    """The ``ros__parameters`` of ``node`` (else of ``/**``, else of the only node) in a ROS 2
+    parameter file, as a flat dict with dotted names (``camera.alpha``)."""
+    try:
+        data = yaml.safe_load(Path(path).read_text(encoding="utf-8")) or {}
+    except (OSError, yaml.YAMLError) as error:
+        raise ParameterError(f"{path}: cannot read parameter file: {error}") from None
+    if not isinstance(data, dict):
+        raise ParameterError(f"{path}: expected a mapping of node names")
+    entry = data.get(node, data.get("/**", next(iter(data.values()), {}) if len(data) == 1 else {}))
+    values = entry.get("ros__parameters", entry) if isinstance(entry, dict) else {}
+    if not isinstance(values, dict):
+        raise ParameterError(f"{path}: {node}: expected a mapping of parameters")
+    return _flatten(values)
+
+
+def parse_assignments(pairs: list[str]) -> dict[str, Any]:
+    """``name=value`` pairs (``-p`` options) as a dict, each value parsed as YAML (``0.3``, ``true``)."""
+    values: dict[str, Any] = {}
+    for pair in pairs:
+        key, sep, text = pair.partition("=")
+        if not sep:
+            raise ParameterError(f"-p {pair}: expected name=value")
+        values[key.strip()] = yaml.safe_load(text)
+    return values
+
+
+def node_values(values: dict[str, Any], driver_cls: type) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Split a node's flat parameters into ``(those of driver_cls, those of the core)``; the keys of
+    the node itself (:data:`NODE_KEYS`: map, camera.*, use_sim_time) are dropped."""
+    driver_names = {info.name for info in param_infos(driver_cls)}
+    driver, core = {}, {}
+    for key, value in values.items():
+        head = key.split(".")[0]
+        if head in NODE_KEYS:
+            continue
+        (driver if head in driver_names else core)[key] = value
+    return driver, core
+
+
+def params_from_file(cls: type, path: str | Path, node: str, driver_cls: type | None = None) -> Any:
+    """``cls`` built from the core parameters of ``node`` in a ROS 2 parameter file (node-only keys,
+    and those of ``driver_cls``, ignored)."""
+    values = read_params_file(path, node)
+    if driver_cls is not None:
+        _, values = node_values(values, driver_cls)
+    else:
+        values = {k: v for k, v in values.items() if k.split(".")[0] not in NODE_KEYS}
+    try:
+        return params_from_dict(cls, values)
+    except ParameterError as error:
+        raise ParameterError(f"{path}: {error}") from None

@@ -5,6 +5,7 @@ from __future__ import annotations
 __all__ = [
     "BAYES_BELIEF",
     "BAYES_GLOBAL_LOCALIZATION",
+    "BAYES_METRICS",
     "BAYES_PARTICLES",
     "BAYES_POSE",
     "CAMERA_IMAGE",
@@ -18,6 +19,7 @@ __all__ = [
     "GROUND_TRUTH",
     "INITIAL_POSE",
     "MCL_GLOBAL_LOCALIZATION",
+    "MCL_METRICS",
     "MCL_PARTICLES",
     "MCL_POSE",
     "ODOM",
@@ -34,9 +36,11 @@ INITIAL_POSE = "/initialpose"
 BAYES_POSE = "/bayes/pose"
 BAYES_PARTICLES = "/bayes/particles"
 BAYES_BELIEF = "/bayes/belief"
+BAYES_METRICS = "/bayes/metrics"
 BAYES_GLOBAL_LOCALIZATION = "/bayes/global_localization"
 MCL_POSE = "/mcl/pose"
 MCL_PARTICLES = "/mcl/particles"
+MCL_METRICS = "/mcl/metrics"
 MCL_GLOBAL_LOCALIZATION = "/mcl/global_localization"
 
 FRAME_MAP = "map"
@@ -56,6 +60,8 @@ TOPIC_TYPES = {
     BAYES_POSE: "geometry_msgs/msg/PoseWithCovarianceStamped",
     BAYES_PARTICLES: "geometry_msgs/msg/PoseArray",
     BAYES_BELIEF: "nav_msgs/msg/OccupancyGrid",
+    BAYES_METRICS: "diagnostic_msgs/msg/DiagnosticStatus",
     MCL_POSE: "geometry_msgs/msg/PoseWithCovarianceStamped",
     MCL_PARTICLES: "geometry_msgs/msg/PoseArray",
+    MCL_METRICS: "diagnostic_msgs/msg/DiagnosticStatus",
 }

@@ -10,7 +10,7 @@ step ``k``:
 
 1. the scenario issues a command ``(forward, rotation)``: drive ``forward`` metres
    along the current heading, then turn ``rotation`` radians (counter-clockwise
-   positive). In the increment notation of :mod:`vizloc_msgs_py.motion` that is
+   positive). In the increment notation of :mod:`vizloc_msgs_py.geometry` that is
    ``(forward, 0, rotation)``;
 2. the robot moves: the *true* motion is the command plus Gaussian actuation noise,
    independently for translation and rotation, with standard deviations::
@@ -23,7 +23,7 @@ step ``k``:
 3. odometry integrates the *commanded* motion: ``odom_k = compose(odom_{k-1},
    (forward, 0, rotation))``. The odometry frame starts at ``(0, 0, 0)`` at step 0
    (the ROS ``odom`` convention), not at the true start; localizers only ever use
-   the increment between two odometry poses (:func:`vizloc_msgs_py.motion.relative_motion`);
+   the increment between two odometry poses (:func:`vizloc_msgs_py.geometry.relative_motion`);
 4. the image is taken from the true pose: :func:`~vizloc_msgs_py.camera.ideal_pixels`
    and :func:`~vizloc_msgs_py.camera.render_images`, then
    :func:`~vizloc_msgs_py.noise.apply_noise`.
@@ -101,10 +101,10 @@ from typing import Any
 import numpy as np
 import yaml
 
-from vizloc_msgs_py.camera import Camera, ideal_pixels, render_images, wrap_angle
+from vizloc_msgs_py.camera import Camera, ideal_pixels, render_images
 from vizloc_msgs_py.errors import VizlocError
+from vizloc_msgs_py.geometry import compose, wrap_angle
 from vizloc_msgs_py.map_model import FieldMap
-from vizloc_msgs_py.motion import compose
 from vizloc_msgs_py.noise import ImageNoise, apply_noise
 from vizloc_msgs_py.params import check_ranges, param
 from vizloc_msgs_py.paths import resolve_named_yaml, shipped_dir

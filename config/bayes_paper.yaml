@@ -1,0 +1,70 @@
+# bayes_node parameters: the paper-faithful grid (section 2.1): 5 cm x 5 cm x 1 degree cells,
+# p(position|obs) = exp(-d^2), cells and p clamped to [0.000001, 0.999999], motion by pure shift
+# (no blur), cells entering the map at the prior 0.5. The reproduction: keep it as the paper has it.
+# Use: bayes_node --ros-args --params-file config/bayes_paper.yaml   (or localize_bag --params-file config/bayes_paper.yaml).
+bayes_node:
+  ros__parameters:
+    # Map: a shipped map name or a YAML path.
+    map: robocup
+    # Camera field of view alpha, radians (0, 2 pi].
+    camera.alpha: 1.0471975511965976
+    # Camera scope L: beacons at range r >= L metres are not seen.
+    camera.L: 2.5
+    # Image width in pixels (the paper's 80).
+    camera.width: 80
+    # Most poses published on <method>/particles.
+    max_particles: 500
+    # Seconds an image waits for the odometry of its stamp before the latest is used.
+    odom_wait: 0.5
+    # Odometry translation between two images beyond which the filter resets (a kidnap), m; 0 = never.
+    max_odom_jump: 2.0
+    # Cell size in x and y, metres.
+    resolution: 0.05
+    # Cell size in heading, degrees (360 must be a whole multiple of it).
+    angle_resolution_deg: 1.0
+    # Sensor model: eq4 (the paper: p = exp(-d^2 / scale), d the eq. 4 image distance) or beacons (the per-beacon likelihood, sensor.sigma, sensor.p_miss, sensor.p_false).
+    sensor.model: eq4
+    # eq4: p = exp(-d^2 / scale), pixels^2 (the paper: 1 for the grid, 256 for the samples).
+    sensor.scale: 1.0
+    # eq4: distance of a beacon with no counterpart, pixels.
+    sensor.penalty: 80.0
+    # eq4: pixels taken off d first, d -> max(d - d_tolerance, 0) (0 = the paper).
+    sensor.d_tolerance: 0.0
+    # beacons: deviation of a beacon's pixel (camera, pose error), pixels.
+    sensor.sigma: 1.5
+    # beacons: probability that a beacon in view is not in the image.
+    sensor.p_miss: 0.01
+    # beacons: probability of a received beacon the ideal image lacks.
+    sensor.p_false: 0.002
+    # Lowest p(image | pose) of one image (the clamp's floor).
+    sensor.p_min: 1.0e-06
+    # Highest p(image | pose) of one image (the clamp's ceiling).
+    sensor.p_max: 0.999999
+    # Lowest probability of a cell of the cube (paper 0.000001).
+    cube_p_min: 1.0e-06
+    # Highest probability of a cell of the cube (paper 0.999999).
+    cube_p_max: 0.999999
+    # Probability of the cells the motion shift brings in from outside the map (0.5 = the prior).
+    entering_probability: 0.5
+    # Blur sigma of the motion update as a fraction of the motion (0 = the paper's pure shift).
+    motion_blur: 0.0
+    # Largest blur kernel radius in x and y, cells.
+    blur_max_cells: 4
+    # Blur sigma in x and y added (in quadrature) on every step with motion, cells.
+    blur_floor_cells: 0.0
+    # Blur sigma in heading added (in quadrature) on every step with motion, degrees.
+    blur_floor_deg: 0.0
+    # Largest blur kernel radius in heading, cells.
+    blur_max_heading_cells: 8
+    # Normalised-posterior mode: keep log p(pose | data) with its maximum at 0, add log p(image | cell), no cube clamp (false = the paper's clamped log-odds).
+    normalised: false
+    # Normalised mode: lowest belief of a cell relative to the most probable one (entering cells take it).
+    belief_floor: 1.0e-12
+    # Normalised mode: the log-belief is multiplied by this before each observation (1 = keep all evidence).
+    memory: 1.0
+    # Half-width in x and y, cells, of the window around the mode that refines the estimate.
+    estimate_window_cells: 2
+    # Half-width in heading, degrees, of the window around the mode that refines the estimate.
+    estimate_window_deg: 3.0
+    # Most probable cells returned as particles.
+    top_k: 500

@@ -1,0 +1,84 @@
+# mcl_node parameters: the paper-faithful CONDENSATION (section 2.2): 1000 samples, multinomial
+# resampling every step, omega = exp(-d^2/256) clamped to [0.30, 0.95], 15% random movement, no
+# injection, fixed N. The reproduction: keep it as the paper has it.
+# Use: mcl_node --ros-args --params-file config/mcl_paper.yaml   (or localize_bag --params-file config/mcl_paper.yaml).
+mcl_node:
+  ros__parameters:
+    # Map: a shipped map name or a YAML path.
+    map: robocup
+    # Camera field of view alpha, radians (0, 2 pi].
+    camera.alpha: 1.0471975511965976
+    # Camera scope L: beacons at range r >= L metres are not seen.
+    camera.L: 2.5
+    # Image width in pixels (the paper's 80).
+    camera.width: 80
+    # Most poses published on <method>/particles.
+    max_particles: 500
+    # Seconds an image waits for the odometry of its stamp before the latest is used.
+    odom_wait: 0.5
+    # Odometry translation between two images beyond which the filter resets (a kidnap), m; 0 = never.
+    max_odom_jump: 2.0
+    # Number of samples N (the paper: 1000, at least 500).
+    n_samples: 1000
+    # Prediction noise deviation as a fraction of the motion (the paper's random movement).
+    random_movement: 0.15
+    # Floor of the prediction noise deviation in x and y, metres (samples never stall).
+    min_sigma_xy: 0.01
+    # Floor of the prediction noise deviation in theta, radians.
+    min_sigma_theta: 0.02
+    # Sensor model: eq4 (the paper: p = exp(-d^2 / scale), d the eq. 4 image distance) or beacons (the per-beacon likelihood, sensor.sigma, sensor.p_miss, sensor.p_false).
+    sensor.model: eq4
+    # eq4: p = exp(-d^2 / scale), pixels^2 (the paper: 1 for the grid, 256 for the samples).
+    sensor.scale: 256.0
+    # eq4: distance of a beacon with no counterpart, pixels.
+    sensor.penalty: 80.0
+    # eq4: pixels taken off d first, d -> max(d - d_tolerance, 0) (0 = the paper).
+    sensor.d_tolerance: 0.0
+    # beacons: deviation of a beacon's pixel (camera, pose error), pixels.
+    sensor.sigma: 1.0
+    # beacons: probability that a beacon in view is not in the image.
+    sensor.p_miss: 0.01
+    # beacons: probability of a received beacon the ideal image lacks.
+    sensor.p_false: 0.002
+    # Lowest p(image | pose) of one image (the clamp's floor).
+    sensor.p_min: 0.3
+    # Highest p(image | pose) of one image (the clamp's ceiling).
+    sensor.p_max: 0.95
+    # Resampling scheme: multinomial (the paper), systematic, stratified or residual.
+    resampling: multinomial
+    # Resample only when ESS < ess_threshold * N; 0 resamples every step (the paper).
+    ess_threshold: 0.0
+    # Augmented MCL: rate of the slow likelihood average; 0 disables injection (the paper).
+    alpha_slow: 0.0
+    # Augmented MCL: rate of the fast likelihood average (must exceed alpha_slow).
+    alpha_fast: 0.0
+    # Augmented MCL: largest fraction of uniform random samples injected per step.
+    injection_max: 0.5
+    # Sensor resetting: injected samples are drawn from this many uniform candidates each (at most N in all), in proportion to their likelihood for the last image; 0 injects uniform samples (plain augmented MCL).
+    injection_candidates: 0
+    # Prediction: lateral noise deviation as a fraction of the forward one (1: isotropic, the paper).
+    lateral_ratio: 1.0
+    # KLD-adaptive sample size (Fox 2003) instead of a fixed N.
+    kld: false
+    # KLD sampling: fewest samples.
+    kld_min: 500
+    # KLD sampling: most samples.
+    kld_max: 20000
+    # KLD sampling: bound on the Kullback-Leibler error.
+    kld_epsilon: 0.05
+    # KLD sampling: upper standard-normal quantile (2.326: 99 %).
+    kld_z: 2.326
+    # KLD sampling: histogram bin size in x and y, metres.
+    kld_bin_xy: 0.1
+    # KLD sampling: histogram bin size in theta, radians.
+    kld_bin_theta: 0.17453292519943295
+    # A sample is likely when p(phi | v_t) exceeds this (the paper's Fig. 5: 0.8).
+    likely_threshold: 0.8
+    # Estimate: cell of the coarse histogram that finds the main cluster, metres.
+    cluster_cell: 0.25
+    # Estimate: radius around the main mode whose samples are averaged, metres.
+    cluster_radius: 0.35
+    # Estimate: half-width of the heading window around the mode, radians.
+    cluster_heading_window: 0.7853981633974483
+    # Seed of the random generator the node and localize_bag give the core (the core takes an rng).
+    seed: 0

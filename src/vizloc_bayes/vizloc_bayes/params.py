@@ -1,0 +1,127 @@
+"""Parameters of the grid Bayes filter and its presets (no ROS here).
+
+Presets (:func:`preset`): ``paper`` (section 2.1, the reproduction: ``config/bayes_paper.yaml``)
+and ``robust`` (beyond the paper).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+from vizloc_msgs_py.errors import ParameterError
+from vizloc_msgs_py.params import check_ranges, choose, param
+from vizloc_msgs_py.sensor.model import SensorModel
+
+__all__ = ["BEST", "PAPER", "PAPER_SENSOR", "PRESETS", "ROBUST", "BayesParams", "preset"]
+
+
+#: The paper's sensor model for the grid (section 2.1): ``p = e^{-d^2}`` clamped to [0.000001, 0.999999].
+PAPER_SENSOR = SensorModel(model="eq4", scale=1.0, sigma=1.5, p_min=1e-6, p_max=0.999999)
+
+
+@dataclass(frozen=True)
+class BayesParams:
+    """Parameters of the grid Bayes filter."""
+
+    resolution: float = param(0.05, "Cell size in x and y, metres.", 0.005, 1.0)
+    angle_resolution_deg: float = param(
+        1.0, "Cell size in heading, degrees (360 must be a whole multiple of it).", 0.1, 90.0
+    )
+    sensor: SensorModel = field(default_factory=lambda: PAPER_SENSOR)
+    cube_p_min: float = param(1e-6, "Lowest probability of a cell of the cube (paper 0.000001).", 1e-12, 0.5)
+    cube_p_max: float = param(
+        0.999999, "Highest probability of a cell of the cube (paper 0.999999).", 0.5, 1.0 - 1e-12
+    )
+    entering_probability: float = param(
+        0.5,
+        "Probability of the cells the motion shift brings in from outside the map (0.5 = the prior).",
+        1e-12,
+        1.0 - 1e-12,
+    )
+    motion_blur: float = param(
+        0.0,
+        "Blur sigma of the motion update as a fraction of the motion (0 = the paper's pure shift).",
+        0.0,
+        5.0,
+    )
+    blur_max_cells: int = param(4, "Largest blur kernel radius in x and y, cells.", 1, 50)
+    blur_floor_cells: float = param(
+        0.0, "Blur sigma in x and y added (in quadrature) on every step with motion, cells.", 0.0, 20.0
+    )
+    blur_floor_deg: float = param(
+        0.0, "Blur sigma in heading added (in quadrature) on every step with motion, degrees.", 0.0, 90.0
+    )
+    blur_max_heading_cells: int = param(8, "Largest blur kernel radius in heading, cells.", 1, 90)
+    normalised: bool = param(
+        False,
+        "Normalised-posterior mode: keep log p(pose | data) with its maximum at 0, add "
+        "log p(image | cell), no cube clamp (false = the paper's clamped log-odds).",
+    )
+    belief_floor: float = param(
+        1e-12,
+        "Normalised mode: lowest belief of a cell relative to the most probable one (entering cells take it).",
+        1e-30,
+        0.5,
+    )
+    memory: float = param(
+        1.0,
+        "Normalised mode: the log-belief is multiplied by this before each observation (1 = keep all evidence).",
+        0.0,
+        1.0,
+    )
+    estimate_window_cells: int = param(
+        2, "Half-width in x and y, cells, of the window around the mode that refines the estimate.", 0, 50
+    )
+    estimate_window_deg: float = param(
+        3.0,
+        "Half-width in heading, degrees, of the window around the mode that refines the estimate.",
+        0.0,
+        90.0,
+    )
+    top_k: int = param(500, "Most probable cells returned as particles.", 1, 10_000_000)
+
+    def __post_init__(self) -> None:
+        check_ranges(self)
+        if not self.cube_p_min < self.cube_p_max:
+            raise ParameterError(
+                f"cube_p_min: must be below cube_p_max ({self.cube_p_max:g}), got {self.cube_p_min:g}"
+            )
+        if not 0.0 < self.sensor.p_min:
+            raise ParameterError(f"sensor.p_min: the grid needs it above 0, got {self.sensor.p_min:g}")
+        if not self.sensor.p_max < 1.0:
+            raise ParameterError(f"sensor.p_max: the grid needs it below 1 (odds), got {self.sensor.p_max:g}")
+        ratio = 360.0 / self.angle_resolution_deg
+        if abs(ratio - round(ratio)) > 1e-6:
+            raise ParameterError(
+                f"angle_resolution_deg: 360 must be a whole multiple of it, got {self.angle_resolution_deg:g}"
+            )
+
+
+#: The paper-faithful configuration (section 2.1; config/bayes.yaml).
+PAPER = BayesParams()
+
+#: The robust configuration (config/bayes_robust.yaml): the normalised-posterior mode with
+#: the paper's sensor width (s = 1 pixel was too sharp only for the clamped odds; here s 1.5)
+#: and a likelihood floor of 1e-3 per image, and a motion blur in probability space of 0.6 x
+#: the motion (plus 0.3 cell and 0.5 degree). Chosen on the 30 %-motion-noise condition of
+#: :mod:`vizloc_sim.bayes_experiments` (20 seeds per candidate, seeds 100-119; see the issue note).
+ROBUST = BayesParams(
+    normalised=True,
+    sensor=replace(PAPER_SENSOR, scale=1.5**2, p_min=1e-3),
+    motion_blur=0.6,
+    blur_floor_cells=0.3,
+    blur_floor_deg=0.5,
+    blur_max_heading_cells=30,
+)
+
+#: Presets by name.
+PRESETS: dict[str, BayesParams] = {"paper": PAPER, "robust": ROBUST}
+
+
+def preset(name: str) -> BayesParams:
+    """The named preset (``paper`` or ``robust``)."""
+    return choose(PRESETS, name)
+
+
+#: The best configuration we have: the node's default (``config/*.yaml``).
+BEST = ROBUST

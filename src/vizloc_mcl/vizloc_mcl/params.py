@@ -1,0 +1,158 @@
+"""Parameters of the CONDENSATION localizer and its presets (no ROS here).
+
+Presets (:func:`preset`): ``paper`` (section 2.2, the reproduction: ``config/mcl_paper.yaml``)
+and ``robust`` (beyond the paper).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+from vizloc_mcl.resampling import SCHEMES
+from vizloc_msgs_py.errors import ParameterError
+from vizloc_msgs_py.params import check_ranges, choose, param
+from vizloc_msgs_py.sensor.model import SensorModel
+
+__all__ = ["BEST", "PAPER", "PAPER_SENSOR", "PRESETS", "ROBUST", "McParams", "preset"]
+
+
+#: The paper's sensor model for the samples (section 2.2): ``e^{-d^2/256}`` clamped to [0.30, 0.95].
+PAPER_SENSOR = SensorModel(model="eq4", scale=256.0, p_min=0.30, p_max=0.95)
+
+
+@dataclass(frozen=True)
+class McParams:
+    """Parameters of the CONDENSATION localizer (defaults: the paper's)."""
+
+    n_samples: int = param(1000, "Number of samples N (the paper: 1000, at least 500).", 1, 1_000_000)
+    random_movement: float = param(
+        0.15,
+        "Prediction noise deviation as a fraction of the motion (the paper's random movement).",
+        0.0,
+        10.0,
+    )
+    min_sigma_xy: float = param(
+        0.01, "Floor of the prediction noise deviation in x and y, metres (samples never stall).", 0.0, 10.0
+    )
+    min_sigma_theta: float = param(
+        0.02, "Floor of the prediction noise deviation in theta, radians.", 0.0, math.pi
+    )
+    sensor: SensorModel = field(default_factory=lambda: PAPER_SENSOR)
+    resampling: str = param(
+        "multinomial", "Resampling scheme: multinomial (the paper), systematic, stratified or residual."
+    )
+    ess_threshold: float = param(
+        0.0, "Resample only when ESS < ess_threshold * N; 0 resamples every step (the paper).", 0.0, 1.0
+    )
+    alpha_slow: float = param(
+        0.0, "Augmented MCL: rate of the slow likelihood average; 0 disables injection (the paper).", 0.0, 1.0
+    )
+    alpha_fast: float = param(
+        0.0, "Augmented MCL: rate of the fast likelihood average (must exceed alpha_slow).", 0.0, 1.0
+    )
+    injection_max: float = param(
+        0.5, "Augmented MCL: largest fraction of uniform random samples injected per step.", 0.0, 1.0
+    )
+    injection_candidates: int = param(
+        0,
+        "Sensor resetting: injected samples are drawn from this many uniform candidates each (at most N in all), "
+        "in proportion to their likelihood for the last image; 0 injects uniform samples (plain augmented MCL).",
+        0,
+        1000,
+    )
+    lateral_ratio: float = param(
+        1.0,
+        "Prediction: lateral noise deviation as a fraction of the forward one (1: isotropic, the paper).",
+        0.0,
+        10.0,
+    )
+    kld: bool = param(False, "KLD-adaptive sample size (Fox 2003) instead of a fixed N.")
+    kld_min: int = param(500, "KLD sampling: fewest samples.", 1, 1_000_000)
+    kld_max: int = param(20000, "KLD sampling: most samples.", 1, 1_000_000)
+    kld_epsilon: float = param(0.05, "KLD sampling: bound on the Kullback-Leibler error.", 1e-6, 1.0)
+    kld_z: float = param(2.326, "KLD sampling: upper standard-normal quantile (2.326: 99 %).", 0.0, 10.0)
+    kld_bin_xy: float = param(0.10, "KLD sampling: histogram bin size in x and y, metres.", 1e-4, 100.0)
+    kld_bin_theta: float = param(
+        math.radians(10.0), "KLD sampling: histogram bin size in theta, radians.", 1e-4, 2 * math.pi
+    )
+    likely_threshold: float = param(
+        0.8, "A sample is likely when p(phi | v_t) exceeds this (the paper's Fig. 5: 0.8).", 0.0, 1.0
+    )
+    cluster_cell: float = param(
+        0.25, "Estimate: cell of the coarse histogram that finds the main cluster, metres.", 1e-3, 100.0
+    )
+    cluster_radius: float = param(
+        0.35, "Estimate: radius around the main mode whose samples are averaged, metres.", 1e-3, 100.0
+    )
+    cluster_heading_window: float = param(
+        math.radians(45.0),
+        "Estimate: half-width of the heading window around the mode, radians.",
+        0.01,
+        math.pi,
+    )
+
+    seed: int = param(
+        0,
+        "Seed of the random generator the node and localize_bag give the core (the core takes an rng).",
+        0,
+        2**31 - 1,
+    )
+
+    def __post_init__(self) -> None:
+        check_ranges(self)
+        if self.resampling not in SCHEMES:
+            raise ParameterError(f"resampling: must be one of {', '.join(SCHEMES)}, got {self.resampling!r}")
+        if self.alpha_slow > 0.0 and self.alpha_fast <= self.alpha_slow:
+            raise ParameterError(
+                f"alpha_fast: must exceed alpha_slow ({self.alpha_slow:g}) when injection is on, "
+                f"got {self.alpha_fast:g}"
+            )
+        if self.kld_min > self.kld_max:
+            raise ParameterError(f"kld_min: must not exceed kld_max ({self.kld_max}), got {self.kld_min}")
+
+    @property
+    def injection(self) -> bool:
+        """Whether augmented-MCL injection is on."""
+        return self.alpha_slow > 0.0
+
+
+#: The paper-faithful configuration (section 2.2).
+PAPER = McParams()
+
+#: The robust configuration: low-variance and selective resampling, recovery by injection with
+#: sensor resetting (injected samples drawn from uniform candidates in proportion to their fit to
+#: the image), a wider prediction noise for 30 % motion noise with the lateral part a fifth of the
+#: forward one, the per-beacon sensor model (sigma 1 pixel, clamps [1e-9, 1]) and 5000 samples
+#: (a step costs ~1.5 ms). Chosen on the 30 % motion-noise condition of
+#: :mod:`vizloc_sim.mcl_experiments` (seeds 0-19, checked on 200-219). The issue's goal for it
+#: (localized in <= 8 iterations) is not reached: even an oracle that knows the previous true
+#: pose and uses the simulator's exact sensor model leaves 10 cm / 10 degrees on ~3.5 % of the
+#: steps at 30 % motion noise (``--oracle``), so staying inside from image 9 to 50 is rare.
+ROBUST = replace(
+    PAPER,
+    n_samples=5000,
+    random_movement=0.30,
+    min_sigma_xy=0.005,
+    min_sigma_theta=0.01,
+    lateral_ratio=0.2,
+    sensor=SensorModel(model="beacons", sigma=1.0, p_miss=0.01, p_false=0.002, p_min=1e-9, p_max=1.0),
+    resampling="systematic",
+    ess_threshold=0.5,
+    alpha_slow=0.02,
+    alpha_fast=0.3,
+    injection_max=0.25,
+    injection_candidates=10,
+)
+
+#: Presets by name.
+PRESETS: dict[str, McParams] = {"paper": PAPER, "robust": ROBUST}
+
+
+def preset(name: str) -> McParams:
+    """The named preset (``paper`` or ``robust``)."""
+    return choose(PRESETS, name)
+
+
+#: The best configuration we have: the node's default (``config/*.yaml``).
+BEST = ROBUST

@@ -1,0 +1,321 @@
+"""The loop around a localizer core, shared by the live node and the offline tools (no ROS here).
+
+One image at a time: guard -> odometry increment -> ``core.step`` (-> the caller converts and
+publishes or writes). The cases decided here, the same live and offline:
+
+- an image stamp earlier than the last one processed (a simulator or bag restart): the
+  filter is reset (position unknown), as AMCL does on a time jump;
+- an image with the same stamp as the last one processed (a duplicate delivery): skipped,
+  no estimate is made for it;
+- pixels holding a colour id that is not in the map's palette: treated as "no beacon" (set
+  to 0) and the rest of the image is used; an unknown colour can correspond to no beacon of
+  the map, and eq. 4 would otherwise charge it the full penalty against every pose;
+- odometry in another frame than its first message's (two sources mixed): dropped, as the
+  increment between poses of two frames means nothing;
+- an odometry translation between two images longer than ``max_odom_jump`` metres
+  (odometry reset, wheel slip, a teleported robot): treated as a kidnap, the filter is reset
+  and the image is observed without motion.
+
+Each defect is reported through a :class:`Defects` summary: the first of a kind at once, then
+only counted (a line per kind with the count and the first stamp, not a line per message).
+:func:`localize` runs a core over recorded arrays (what ``localize_bag`` and the experiment
+runner use).
+"""
+
+from __future__ import annotations
+
+import bisect
+import dataclasses
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from vizloc_msgs_py.geometry import PoseEstimate, relative_motion
+from vizloc_msgs_py.localizer import Localizer
+from vizloc_msgs_py.params import check_ranges, param
+
+__all__ = [
+    "Defects",
+    "Driver",
+    "DriverParams",
+    "LocalizationRun",
+    "OdometryBuffer",
+    "StepRecord",
+    "guard_image",
+    "is_odom_jump",
+    "localize",
+]
+
+
+@dataclass(frozen=True)
+class DriverParams:
+    """Parameters of the loop around the core (the node and ``localize_bag``; the core has its own)."""
+
+    max_particles: int = param(500, "Most poses published on <method>/particles.", 0, 1_000_000)
+    odom_wait: float = param(
+        0.5, "Seconds an image waits for the odometry of its stamp before the latest is used.", 0.0, 10.0
+    )
+    max_odom_jump: float = param(
+        2.0,
+        "Odometry translation between two images beyond which the filter resets (a kidnap), m; 0 = never.",
+        0.0,
+        1000.0,
+    )
+
+    def __post_init__(self) -> None:
+        check_ranges(self)
+
+
+def guard_image(image: np.ndarray, colour_ids: np.ndarray) -> tuple[np.ndarray, list[int]]:
+    """``(image with unknown colour ids set to 0, sorted unknown ids)`` for an ``(W,) uint8`` image.
+
+    ``colour_ids`` is the map's palette (``FieldMap.colour_ids``); 0 is "no beacon".
+    """
+    image = np.asarray(image, dtype=np.uint8)
+    known = np.zeros(256, dtype=bool)
+    known[0] = True
+    known[np.asarray(colour_ids, dtype=np.int64)] = True
+    unknown = ~known[image]
+    if not unknown.any():
+        return image, []
+    ids = sorted(int(v) for v in np.unique(image[unknown]))
+    cleaned = image.copy()
+    cleaned[unknown] = 0
+    return cleaned, ids
+
+
+def is_odom_jump(increment: np.ndarray, max_jump: float) -> bool:
+    """Whether a robot-frame increment ``(3,)`` moves farther than ``max_jump`` metres (0 = never)."""
+    return max_jump > 0.0 and float(np.hypot(increment[0], increment[1])) > max_jump
+
+
+@dataclass
+class _Kind:
+    text: str
+    first_stamp: int
+    count: int = 0
+    reported: int = 0
+    last_report: float = 0.0
+
+
+class Defects:
+    """One warning per kind of defect with a count and the first stamp, not a line per message.
+
+    ``note(kind, stamp, text)`` tells ``emit`` the first defect of a kind at once; later ones of
+    that kind are counted, and with ``throttle_s`` (live) a line ``N more ...`` is emitted at
+    most that often while they keep coming (as rclpy's ``throttle_duration_sec``). ``summary()``
+    gives one line per kind (offline: printed at the end).
+    """
+
+    def __init__(self, emit: Callable[[str], None] | None = None, throttle_s: float | None = None) -> None:
+        self.emit = emit
+        self.throttle_s = throttle_s
+        self.kinds: dict[str, _Kind] = {}
+
+    def note(self, kind: str, stamp: int, text: str) -> None:
+        """Record one defect of ``kind`` at ``stamp`` (ns); ``text`` describes this one."""
+        now = time.monotonic()
+        entry = self.kinds.get(kind)
+        if entry is None:
+            entry = self.kinds[kind] = _Kind(text, int(stamp), last_report=now)
+            entry.count = entry.reported = 1
+            if self.emit is not None:
+                self.emit(f"{text} (further ones of this kind are counted, not logged)")
+            return
+        entry.count += 1
+        if (
+            self.emit is not None
+            and self.throttle_s is not None
+            and now - entry.last_report >= self.throttle_s
+        ):
+            self.emit(
+                f"{entry.count - entry.reported} more: {text} ({entry.count} in all since {entry.first_stamp} ns)"
+            )
+            entry.reported, entry.last_report = entry.count, now
+
+    def count(self, kind: str) -> int:
+        """How many defects of ``kind`` were noted."""
+        entry = self.kinds.get(kind)
+        return 0 if entry is None else entry.count
+
+    def summary(self) -> list[str]:
+        """One line per kind: count, first stamp and the first defect's text."""
+        return [
+            f"{entry.count} x {kind}, first at stamp {entry.first_stamp} ns: {entry.text}"
+            for kind, entry in self.kinds.items()
+        ]
+
+
+class OdometryBuffer:
+    """Odometry poses by stamp, in one frame; the pose at or before a stamp.
+
+    A pose in another frame than the first one is refused (``add`` returns False); a stamp
+    earlier than the newest clears the buffer first (a restart). ``capacity`` bounds it (live).
+    """
+
+    def __init__(self, capacity: int | None = None) -> None:
+        self.capacity = capacity
+        self.frame: str | None = None
+        self.stamps: list[int] = []
+        self.poses: list[np.ndarray] = []
+
+    def add(self, stamp: int, pose: np.ndarray, frame: str = "") -> bool:
+        if self.frame is None:
+            self.frame = frame
+        elif frame != self.frame:
+            return False
+        if self.stamps and stamp < self.stamps[-1]:
+            self.stamps.clear()
+            self.poses.clear()
+        self.stamps.append(int(stamp))
+        self.poses.append(np.asarray(pose, dtype=np.float64))
+        if self.capacity is not None and len(self.stamps) > self.capacity:
+            del self.stamps[: -self.capacity], self.poses[: -self.capacity]
+        return True
+
+    def newest(self) -> int | None:
+        """The newest stamp, None when empty."""
+        return self.stamps[-1] if self.stamps else None
+
+    def at(self, stamp: int) -> np.ndarray | None:
+        """The latest pose at or before ``stamp``; None when there is none."""
+        index = bisect.bisect_right(self.stamps, stamp) - 1
+        return self.poses[index] if index >= 0 else None
+
+
+class Driver:
+    """Guards, odometry increments and timing around one core (see the module docstring)."""
+
+    def __init__(
+        self,
+        core: Localizer,
+        colour_ids: np.ndarray | None = None,
+        max_odom_jump: float = 0.0,
+        defects: Defects | None = None,
+    ) -> None:
+        self.core = core
+        self.colour_ids = colour_ids
+        self.max_odom_jump = max_odom_jump
+        self.defects = Defects() if defects is None else defects
+        self.last_stamp: int | None = None
+        self.last_odom: np.ndarray | None = None
+        self.steps = 0
+
+    def reset(self) -> None:
+        """Position unknown (global localization); the odometry reference is kept."""
+        self.core.reset()
+
+    def step(self, stamp: int, image: np.ndarray, odom: np.ndarray | None) -> float | None:
+        """Process the image of ``stamp`` with the odometry pose of that stamp (None: none yet).
+
+        Returns the compute time of ``core.step`` in milliseconds, or None when the image was
+        skipped (a duplicate).
+        """
+        if self.last_stamp is not None and stamp == self.last_stamp:
+            self.defects.note(
+                "duplicate", stamp, f"/camera/image stamp {stamp} ns repeats the last one: skipped"
+            )
+            return None
+        if self.last_stamp is not None and stamp < self.last_stamp:
+            self.defects.note("time_jump", stamp, "image stamp went backwards: time jump, filter reset")
+            self.core.reset()
+            self.last_odom = None
+        if self.colour_ids is not None:
+            image, unknown = guard_image(image, self.colour_ids)
+            if unknown:
+                self.defects.note(
+                    "colour",
+                    stamp,
+                    f"/camera/image holds colour ids {unknown} not in the map: treated as no beacon",
+                )
+        if odom is None or self.last_odom is None:
+            increment = np.zeros(3)
+        else:
+            increment = relative_motion(self.last_odom, odom)
+        if is_odom_jump(increment, self.max_odom_jump):
+            self.defects.note(
+                "odom_jump",
+                stamp,
+                f"odometry jumped {np.hypot(increment[0], increment[1]):.2f} m between two images "
+                f"(max_odom_jump {self.max_odom_jump:g} m): treated as a kidnap, filter reset",
+            )
+            self.core.reset()
+            increment = np.zeros(3)
+        if odom is not None:
+            self.last_odom = odom
+        self.last_stamp = stamp
+        started = time.perf_counter()
+        self.core.step(increment, image)
+        self.steps += 1
+        return 1000.0 * (time.perf_counter() - started)
+
+
+@dataclass(frozen=True)
+class StepRecord:
+    """One processed image: its index in the input, stamp (ns), the estimate after it, the
+    compute time of ``core.step`` (ms) and the core's metrics."""
+
+    index: int
+    stamp: int
+    estimate: PoseEstimate
+    compute_ms: float
+    metrics: dict[str, float]
+
+
+@dataclass
+class LocalizationRun:
+    """What one offline run produced, per processed image.
+
+    stamps : (T,) int64 ns; poses : (T, 3); covs : (T, 3, 3); compute_ms : (T,);
+    metrics : one dict per image (the core's :meth:`~vizloc_msgs_py.localizer.Localizer.metrics`)
+    """
+
+    stamps: np.ndarray
+    poses: np.ndarray
+    covs: np.ndarray
+    compute_ms: np.ndarray
+    metrics: list[dict[str, float]] = dataclasses.field(default_factory=list)
+
+
+def localize(
+    core: Localizer,
+    odom_stamps: np.ndarray | list[int],
+    odom_poses: np.ndarray,
+    images: list[tuple[int, np.ndarray]],
+    on_step: Callable[[StepRecord], None] | None = None,
+    *,
+    colour_ids: np.ndarray | None = None,
+    max_odom_jump: float = 0.0,
+    defects: Defects | None = None,
+) -> LocalizationRun:
+    """Run ``core`` over recorded images (in stamp order) with their odometry, through a :class:`Driver`.
+
+    ``on_step(record)`` is called after each processed image (a :class:`StepRecord`), before the
+    next one; the writer of ``localize_bag`` uses it.
+    """
+    odometry = OdometryBuffer()
+    for stamp, pose in zip(odom_stamps, np.asarray(odom_poses).reshape(-1, 3), strict=True):
+        odometry.add(int(stamp), pose)
+    driver = Driver(core, colour_ids, max_odom_jump, defects)
+    stamps, poses, covs, times, metrics = [], [], [], [], []
+    for index, (stamp, image) in enumerate(images):
+        elapsed = driver.step(stamp, image, odometry.at(stamp))
+        if elapsed is None:
+            continue
+        record = StepRecord(index, stamp, core.estimate(), elapsed, core.metrics())
+        stamps.append(stamp)
+        poses.append(record.estimate.pose)
+        covs.append(record.estimate.cov)
+        times.append(elapsed)
+        metrics.append(record.metrics)
+        if on_step is not None:
+            on_step(record)
+    return LocalizationRun(
+        np.array(stamps, dtype=np.int64),
+        np.array(poses, dtype=np.float64).reshape(-1, 3),
+        np.array(covs, dtype=np.float64).reshape(-1, 3, 3),
+        np.array(times, dtype=np.float64),
+        metrics,
+    )

@@ -1,0 +1,186 @@
+"""The ROS 2 node shared by both localizers: guard -> convert -> ``core.step`` -> convert -> publish.
+
+Subscribes ``/odom`` and ``/camera/image``; on each image it takes the odometry at the image's
+stamp (waiting up to ``odom_wait`` for it when the image arrives first) and hands both to the
+ROS-free :class:`vizloc_msgs_py.driver.Driver` (the same loop as ``localize_bag``, where the cases
+of a time jump, a duplicate image, unknown colours and an odometry jump are decided). It publishes
+what :class:`vizloc_msgs_py.ros.outputs.Outputs` builds: ``<method>/pose`` (transient-local),
+``<method>/particles``, ``<method>/metrics`` and, for the grid, ``<method>/belief``, all stamped
+as the image. ``/initialpose`` re-initialises around the given pose, ``<method>/global_localization``
+resets to "position unknown". Messages travel as serialized bytes, converted once by
+:mod:`vizloc_msgs_py.ros.messages`. Bad messages are dropped and summarised, one warning per kind of
+defect and then a count at most every ``_THROTTLE_S`` seconds; the node keeps running. Odometry in
+another frame than its first message's is dropped, ``/initialpose`` in a frame other than ``map``.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from std_srvs.srv import Empty
+
+from vizloc_msgs_py import topics
+from vizloc_msgs_py.camera import Camera
+from vizloc_msgs_py.driver import Defects, Driver, DriverParams, OdometryBuffer, StepRecord
+from vizloc_msgs_py.errors import VizlocError
+from vizloc_msgs_py.localizer import Localizer
+from vizloc_msgs_py.map_model import FieldMap, load_map
+from vizloc_msgs_py.ros import messages
+from vizloc_msgs_py.ros.node import LATCHED_QOS, POSE_QOS, SENSOR_QOS, declare_params, message_class
+from vizloc_msgs_py.ros.outputs import Outputs
+
+__all__ = ["LocalizerNode"]
+
+#: Covariance used for an ``/initialpose`` that gives none: 10 cm, 10 degrees.
+_DEFAULT_INITIAL_COV = np.diag([0.1**2, 0.1**2, np.radians(10.0) ** 2])
+_ODOM_HISTORY = 200
+#: Seconds between two summary lines of one kind of defect while such messages keep coming.
+_THROTTLE_S = 10.0
+
+
+class LocalizerNode(Node):
+    """A localizer node around any :class:`~vizloc_msgs_py.localizer.Localizer` core."""
+
+    def __init__(
+        self,
+        method: str,
+        params_cls: type,
+        make_core: Callable[[FieldMap, Camera, Any], Localizer],
+        node_name: str | None = None,
+        *,
+        belief: bool = False,
+    ) -> None:
+        super().__init__(node_name or f"{method}_node")
+        self.method = method
+        map_name = self.declare_parameter(
+            "map", "robocup", ParameterDescriptor(description="Map: a shipped map name or a YAML path.")
+        ).value
+        self.field = load_map(map_name)
+        self.camera = declare_params(self, Camera, "camera.")
+        self.driver_params = declare_params(self, DriverParams)
+        self.params = declare_params(self, params_cls)
+        started = time.perf_counter()
+        self.core = make_core(self.field, self.camera, self.params)
+        self.get_logger().info(
+            f"{method}: map {self.field.name} ({len(self.field.beacons)} beacons), "
+            f"ready in {time.perf_counter() - started:.2f} s"
+        )
+        self.defects = Defects(self.get_logger().warning, throttle_s=_THROTTLE_S)
+        self.driver = Driver(self.core, self.field.colour_ids, self.driver_params.max_odom_jump, self.defects)
+        self.odometry = OdometryBuffer(_ODOM_HISTORY)
+        self.outputs = Outputs(method, self.driver_params.max_particles, belief=belief)
+        self._pending: list[tuple[int, np.ndarray, float]] = []
+
+        self._publishers = {
+            topic.name: self.create_publisher(
+                message_class(topic.msgtype),
+                topic.name,
+                (POSE_QOS if topic is self.outputs.pose else LATCHED_QOS) if topic.latched else SENSOR_QOS,
+            )
+            for topic in self.outputs.topics
+        }
+        self._subscribe(topics.ODOM, self._on_odom)
+        self._subscribe(topics.CAMERA_IMAGE, self._on_image)
+        self._subscribe(topics.INITIAL_POSE, self._on_initial_pose)
+        self.create_service(Empty, f"{method}/global_localization", self._on_global_localization)
+        self.create_timer(0.05, self._flush_pending)
+
+    def _subscribe(self, topic: str, callback: Callable[[Any, int], None]) -> None:
+        """A subscription to the serialized bytes of ``topic``; ``callback(msg, stamp_ns)`` gets the
+        decoded message, a message that does not decode is a defect of its own."""
+        msgtype = topics.TOPIC_TYPES[topic]
+
+        def on_bytes(data: bytes) -> None:
+            try:
+                msg = messages.deserialize(data, msgtype)
+            except VizlocError as error:
+                self.defects.note(f"undecodable {topic}", 0, f"{topic}: {error} (dropped)")
+                return
+            callback(msg, messages.stamp_to_ns(msg.header.stamp))
+
+        self.create_subscription(message_class(msgtype), topic, on_bytes, SENSOR_QOS, raw=True)
+
+    # -- callbacks ------------------------------------------------------------------------
+    def _on_odom(self, msg: Any, stamp: int) -> None:
+        try:
+            pose = messages.odometry_to_pose(msg)
+        except VizlocError as error:
+            self.defects.note("bad /odom", stamp, f"bad /odom message: {error} (dropped)")
+            return
+        if not self.odometry.add(stamp, pose, msg.header.frame_id):
+            self.defects.note(
+                "odom frame",
+                stamp,
+                f"/odom in frame {msg.header.frame_id!r}, earlier ones in {self.odometry.frame!r} (dropped)",
+            )
+            return
+        self._flush_pending()
+
+    def _on_image(self, msg: Any, stamp: int) -> None:
+        try:
+            image = messages.msg_to_image(msg, self.camera.width)
+        except VizlocError as error:
+            self.defects.note("bad /camera/image", stamp, f"bad /camera/image message: {error} (dropped)")
+            return
+        self._pending.append((stamp, image, time.monotonic()))
+        self._flush_pending()
+
+    def _flush_pending(self) -> None:
+        """Process waiting images whose odometry has arrived (or waited long enough)."""
+        while self._pending:
+            stamp, image, arrived = self._pending[0]
+            newest = self.odometry.newest()
+            if (
+                newest is None or newest < stamp
+            ) and time.monotonic() - arrived < self.driver_params.odom_wait:
+                return
+            self._pending.pop(0)
+            self._process(stamp, image)
+
+    def _process(self, stamp: int, image: np.ndarray) -> None:
+        elapsed = self.driver.step(stamp, image, self.odometry.at(stamp))
+        if elapsed is None:
+            return
+        record = StepRecord(self.driver.steps - 1, stamp, self.core.estimate(), elapsed, self.core.metrics())
+        for topic, data in self.outputs.messages(self.core, record):
+            self._publishers[topic.name].publish(data)
+        if self.driver.steps % 20 == 1:
+            x, y, theta = record.estimate.pose
+            self.get_logger().info(
+                f"{self.method}: step {self.driver.steps}, pose ({x:.3f}, {y:.3f}, {np.degrees(theta):.1f} deg)"
+            )
+
+    def _on_initial_pose(self, msg: Any, stamp: int) -> None:
+        if msg.header.frame_id not in ("", topics.FRAME_MAP):
+            self.defects.note(
+                "initialpose frame",
+                stamp,
+                f"/initialpose in frame {msg.header.frame_id!r}, expected 'map' (dropped)",
+            )
+            return
+        try:
+            pose, cov = messages.msg_to_pose(msg)
+        except VizlocError as error:
+            self.defects.note("bad /initialpose", stamp, f"bad /initialpose: {error} (dropped)")
+            return
+        if not self.field.contains(pose[0], pose[1]):
+            self.defects.note(
+                "initialpose outside",
+                stamp,
+                f"/initialpose ({pose[0]:.2f}, {pose[1]:.2f}) is outside the map (dropped)",
+            )
+            return
+        if not np.any(np.diag(cov) > 0.0):
+            cov = _DEFAULT_INITIAL_COV
+        self.core.initialize(pose, cov)
+        self.get_logger().info(f"re-initialised around ({pose[0]:.2f}, {pose[1]:.2f})")
+
+    def _on_global_localization(self, request: Empty.Request, response: Empty.Response) -> Empty.Response:
+        self.driver.reset()
+        self.get_logger().info("global localization: position unknown")
+        return response

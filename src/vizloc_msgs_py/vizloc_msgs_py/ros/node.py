@@ -1,0 +1,161 @@
+"""What every vizloc node shares (rclpy): QoS profiles, parameters from dataclasses, ``main()``.
+
+The QoS profiles of the vizloc topics (:data:`SENSOR_QOS`, :data:`LATCHED_QOS`, :data:`POSE_QOS`);
+:func:`message_class`, the rclpy class of a type name (to create publishers and subscriptions
+that carry the serialized bytes of :mod:`vizloc_msgs_py.ros.messages`).
+
+:func:`declare_params` declares one ROS parameter per :func:`~vizloc_msgs_py.params.param`
+field (nested dataclasses as ``camera.alpha``), each with its description and range,
+so ``ros2 param describe`` shows the sentence from the code; the values read back
+(from ``--params-file`` or ``-p``) build the dataclass, whose own check refuses bad
+values. :func:`run_node` is the Jazzy ``main()`` every vizloc node shares: ``--help``
+without starting ROS, a one-line error for bad parameters, clean shutdown on Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import rclpy
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import (
+    InvalidParameterTypeException,
+    InvalidParameterValueException,
+    ParameterUninitializedException,
+)
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from vizloc_msgs_py.errors import BagError, ParameterError, VizlocError
+from vizloc_msgs_py.params import flat_param_infos, params_from_dict
+
+__all__ = [
+    "LATCHED_QOS",
+    "POSE_QOS",
+    "SENSOR_QOS",
+    "declare_params",
+    "describe_params",
+    "message_class",
+    "run_node",
+]
+
+#: Odometry, images and ground truth: reliable, so a localizer sees every image.
+SENSOR_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+
+#: Field markers and other state a late subscriber still wants (transient-local).
+LATCHED_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+
+#: Pose estimates: transient-local like AMCL's ``amcl_pose``, so a late subscriber gets the
+#: latest estimates; kept 10 deep so a reliable subscriber that falls briefly behind (a
+#: recorder, an evaluator under load) still receives every estimate.
+POSE_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+
+
+def message_class(msgtype: str) -> type:
+    """The rclpy message class of a type name such as ``sensor_msgs/msg/Image``."""
+    try:
+        package, kind, name = msgtype.split("/")
+        return getattr(importlib.import_module(f"{package}.{kind}"), name)  # type: ignore[no-any-return]
+    except (ValueError, ImportError, AttributeError):
+        raise BagError(f"unknown message type {msgtype!r}") from None
+
+
+_BIG = sys.float_info.max
+
+
+def _descriptor(info: Any) -> ParameterDescriptor:
+    descriptor = ParameterDescriptor(description=info.description)
+    if isinstance(info.default, bool) or (info.lo is None and info.hi is None):
+        return descriptor
+    if isinstance(info.default, int):
+        lo = int(info.lo) if info.lo is not None else -(2**62)
+        hi = int(info.hi) if info.hi is not None else 2**62
+        descriptor.integer_range = [IntegerRange(from_value=lo, to_value=hi, step=1)]
+    elif isinstance(info.default, float):
+        lo = float(info.lo) if info.lo is not None else -_BIG
+        hi = float(info.hi) if info.hi is not None else _BIG
+        descriptor.floating_point_range = [FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]
+    return descriptor
+
+
+def describe_params(cls: type, prefix: str = "") -> str:
+    """One line per parameter: name, default, description and range (for ``--help``)."""
+    lines = []
+    for name, info in flat_param_infos(cls, prefix):
+        rng = ""
+        if info.lo is not None or info.hi is not None:
+            lo = "-inf" if info.lo is None else f"{info.lo:g}"
+            hi = "inf" if info.hi is None else f"{info.hi:g}"
+            rng = f" [{lo}, {hi}]"
+        lines.append(f"  {name} (default {info.default!r}){rng}: {info.description}")
+    return "\n".join(lines)
+
+
+def declare_params(node: Node, cls: type, prefix: str = "") -> Any:
+    """Declare ``cls``'s documented fields as ROS parameters and build ``cls`` from their values."""
+    values: dict[str, Any] = {}
+    for name, info in flat_param_infos(cls, prefix):
+        try:
+            parameter = node.declare_parameter(name, info.default, _descriptor(info))
+            values[name[len(prefix) :]] = parameter.value
+        except InvalidParameterValueException:
+            raise ParameterError(f"{name}: value outside its range (see --help)") from None
+        except (InvalidParameterTypeException, ParameterUninitializedException):
+            kind = type(info.default).__name__
+            raise ParameterError(f"{name}: expected a {kind} (default {info.default!r})") from None
+    return params_from_dict(cls, values)
+
+
+def run_node(
+    make_node: Callable[[], Node],
+    description: str,
+    param_classes: Sequence[tuple[type, str]] = (),
+    args: list[str] | None = None,
+) -> int:
+    """The shared ``main()`` of vizloc nodes; returns the exit status.
+
+    ``--help`` prints ``description`` and every parameter of ``param_classes``
+    (``(cls, prefix)`` pairs) without starting ROS.
+    """
+    argv = sys.argv[1:] if args is None else args
+    user_args = argv[: argv.index("--ros-args")] if "--ros-args" in argv else argv
+    if "-h" in user_args or "--help" in user_args:
+        print(description)
+        print("\nParameters (set with --ros-args -p name:=value or --params-file FILE):")
+        for cls, prefix in param_classes:
+            print(describe_params(cls, prefix))
+        return 0
+    rclpy.init(args=argv)
+    node = None
+    try:
+        node = make_node()
+        rclpy.spin(node)
+    except VizlocError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 1
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

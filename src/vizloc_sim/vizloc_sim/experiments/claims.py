@@ -1,0 +1,689 @@
+"""The paper's claims as data: each names the results it needs and an explicit verdict rule.
+
+A :class:`Claim` (the table :data:`CLAIMS`) names the results it reads (the keys of
+:func:`vizloc_sim.experiments.stats.collect`: the conditions of :mod:`vizloc_sim.experiments.paper`)
+and a rule, a small function of their :class:`~vizloc_sim.experiments.stats.Stats` returning a
+:class:`Verdict`: the measured text, one of ``holds``, ``partly``, ``does not hold`` (``not run``
+when a result it needs is missing), and the rule in words, printed beside the verdict.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from vizloc_sim.experiments.stats import Stats, median
+from vizloc_sim.maps import build_map
+
+__all__ = [
+    "BEACON_COUNTS",
+    "CLAIMS",
+    "FAILS",
+    "HOLDS",
+    "MCL_COS_CLAIM",
+    "MCL_POS_CLAIM",
+    "NOT_RUN",
+    "PARTLY",
+    "RANDOM_MOVEMENTS",
+    "SAMPLE_COUNTS",
+    "SENSOR_SCALES",
+    "Claim",
+    "Verdict",
+    "cm_text",
+    "evaluate_claims",
+    "growth_exponent",
+    "images_text",
+    "minimum_sufficient",
+    "range_verdict",
+    "sweep_name",
+]
+
+HOLDS = "holds"
+PARTLY = "partly"
+FAILS = "does not hold"
+NOT_RUN = "not run"
+
+#: A run's final pose counts as "within" the paper's MCL accuracy at these (Sec. 4).
+MCL_POS_CLAIM = 0.10
+MCL_COS_CLAIM = 0.12
+
+#: The sweeps of the paper preset's MCL parameters (each value a condition, :func:`sweep_name`).
+RANDOM_MOVEMENTS = (0.05, 0.10, 0.15, 0.25, 0.40)
+SAMPLE_COUNTS = (100, 250, 500, 1000, 2000)
+BEACON_COUNTS = (6, 9, 12, 18, 24)
+SENSOR_SCALES = (16.0, 64.0, 256.0, 1024.0, 4096.0)
+
+
+def sweep_name(kind: str, value: float) -> str:
+    """The condition holding one point of a paper-preset MCL sweep (the paper's value is ``mcl_noise10``)."""
+    defaults = {"rm": 0.15, "samples": 1000, "beacons": 12, "scale": 256.0}
+    if value == defaults[kind]:
+        return "mcl_noise10"
+    return f"mcl_{kind}_{value:g}"
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """A claim's outcome: what was measured and whether the claim holds, with the rule applied."""
+
+    measured: str
+    verdict: str
+    rule: str
+
+
+@dataclass(frozen=True)
+class Claim:
+    """A claim of the paper (or beyond it) with the conditions it needs and its verdict rule."""
+
+    key: str
+    section: str
+    text: str
+    paper: str
+    conditions: tuple[str, ...]
+    rule: Callable[[dict[str, Stats]], Verdict]
+
+
+def images_text(value: float) -> str:
+    return "never" if not math.isfinite(value) else f"{value:g}"
+
+
+def _iter_text(s: Stats) -> str:
+    lo, hi = s.iqr()
+    return f"median {images_text(s.median_iterations)} (IQR {images_text(lo)}-{images_text(hi)}), {s.localized}/{s.runs} localized"
+
+
+def cm_text(metres: float) -> str:
+    return f"{metres * 100:.1f} cm"
+
+
+def range_verdict(values: np.ndarray, lo: float, hi: float) -> str:
+    """``holds`` if the median of ``values`` lies in ``[lo, hi]``, ``partly`` if at least a
+    quarter of the values do, else ``does not hold``."""
+    values = np.asarray(values, float)
+    if lo <= float(np.median(values)) <= hi:
+        return HOLDS
+    if np.mean((values >= lo) & (values <= hi)) >= 0.25:
+        return PARTLY
+    return FAILS
+
+
+def minimum_sufficient(counts: Sequence[float], success: Sequence[float], fraction: float = 0.8) -> float:
+    """The smallest count whose success rate reaches ``fraction`` of the best rate of the sweep."""
+    best = max(success)
+    if best <= 0.0:
+        return float("inf")
+    for count, rate in sorted(zip(counts, success, strict=True)):
+        if rate >= fraction * best:
+            return count
+    return float("inf")
+
+
+def growth_exponent(cells: Sequence[float], ms: Sequence[float]) -> float:
+    """``k`` of the least-squares fit ``log ms = k log cells + c``."""
+    x, y = np.log(np.asarray(cells, float)), np.log(np.asarray(ms, float))
+    return float(np.polyfit(x, y, 1)[0])
+
+
+def _threshold_verdict(value: float, target: float, adjacent: Sequence[float]) -> str:
+    if value == target:
+        return HOLDS
+    return PARTLY if value in adjacent else FAILS
+
+
+def _neighbours(values: Sequence[float], target: float) -> list[float]:
+    ordered = sorted(values)
+    i = ordered.index(target)
+    return [ordered[j] for j in (i - 1, i + 1) if 0 <= j < len(ordered)]
+
+
+# Each rule below returns its rule in words (Verdict.rule), printed next to the verdict in the report.
+
+
+def _iteration_verdict(r: Stats, lo: float, hi: float) -> str:
+    verdict = range_verdict(r.iterations, lo, hi)
+    if verdict == FAILS and len(r.first_within) and lo <= median(r.first_within) <= hi:
+        return PARTLY
+    return verdict
+
+
+def _iteration_rule(name: str, lo: float, hi: float) -> Callable[[dict[str, Stats]], Verdict]:
+    """Iterations to localize of condition ``name`` against the paper's ``[lo, hi]``."""
+
+    def rule(s: dict[str, Stats]) -> Verdict:
+        r = s[name]
+        first = (
+            f"; first within at image {images_text(median(r.first_within))} (median)"
+            if len(r.first_within)
+            else ""
+        )
+        return Verdict(
+            _iter_text(r) + first,
+            _iteration_verdict(r, lo, hi),
+            f"median iterations in [{lo:g}, {hi:g}]; partly if >= 25% of runs are, or the median first-within is",
+        )
+
+    return rule
+
+
+rule_bayes_iterations = _iteration_rule("bayes_ideal", 2, 4)
+rule_mcl_iterations = _iteration_rule("mcl_ideal", 13, 16)
+
+
+def rule_bayes_combined(s: dict[str, Stats]) -> Verdict:
+    b = s["bayes_combined"]
+    pos_ok = b.median_final_pos < 0.025
+    head_ok = b.median_final_head_deg < 5.0
+    verdict = HOLDS if pos_ok and head_ok else PARTLY if pos_ok or head_ok else FAILS
+    measured = (
+        f"final error median {cm_text(b.median_final_pos)} (p90 {cm_text(float(np.percentile(b.final_pos, 90)))}), "
+        f"heading {b.median_final_head_deg:.1f}°; {_iter_text(b)}"
+    )
+    return Verdict(measured, verdict, "median final error < 2.5 cm and heading < 5°; partly if one")
+
+
+def rule_symmetric_iterations(s: dict[str, Stats]) -> Verdict:
+    base, sym = s["bayes_ideal"], s["bayes_symmetric"]
+    a, b = base.median_iterations, sym.median_iterations
+    fa, fb = median(base.first_within), median(sym.first_within)
+    same = math.isfinite(a) and math.isfinite(b) and abs(a - b) <= 1
+    same_first = math.isfinite(fa) and math.isfinite(fb) and abs(fa - fb) <= 1
+    verdict = HOLDS if same else PARTLY if same_first else FAILS
+    measured = (
+        f"robocup: {_iter_text(base)}, first within {images_text(fa)}; symmetric: {_iter_text(sym)}, "
+        f"first within {images_text(fb)}"
+    )
+    return Verdict(
+        measured,
+        verdict,
+        "median iterations differ by at most 1; partly if the median first-within images do",
+    )
+
+
+def rule_symmetric_likelihood(s: dict[str, Stats]) -> Verdict:
+    base, sym = s["bayes_ideal"], s["bayes_symmetric"]
+    tied = (base.metric("mode_cells"), sym.metric("mode_cells"))
+    floor = (base.metric("floor_fraction"), sym.metric("floor_fraction"))
+    votes = int(tied[1] > tied[0]) + int(floor[1] < floor[0])
+    verdict = HOLDS if votes == 2 else PARTLY if votes == 1 else FAILS
+    measured = (
+        f"cells tied at the maximum (mean over images, median over runs): {tied[0]:.0f} robocup, {tied[1]:.0f} "
+        f"symmetric; fraction of the cube at the floor: {floor[0]:.3f} robocup, {floor[1]:.3f} symmetric"
+    )
+    return Verdict(
+        measured, verdict, "symmetric has more cells tied at the top and fewer at the floor; partly if one"
+    )
+
+
+def _decreasing(values: Sequence[float]) -> bool:
+    """Non-increasing and the first strictly above the last."""
+    return all(x >= y for x, y in itertools.pairwise(values)) and values[0] > values[-1]
+
+
+def rule_more_beacons(s: dict[str, Stats]) -> Verdict:
+    runs = [s["bayes_beacons_6"], s["bayes_ideal"], s["bayes_beacons_24"]]
+    med = [r.median_iterations for r in runs]
+    first = [median(r.first_within) for r in runs]
+    verdict = HOLDS if _decreasing(med) else PARTLY if _decreasing(first) else FAILS
+    measured = "; ".join(
+        f"{n} beacons: {_iter_text(r)}, first within {images_text(f)}"
+        for n, r, f in zip((6, 12, 24), runs, first, strict=True)
+    )
+    return Verdict(
+        measured,
+        verdict,
+        "median iterations 6 >= 12 >= 24 beacons and 6 > 24; partly if the median first-within images are",
+    )
+
+
+def rule_fewer_beacons(s: dict[str, Stats]) -> Verdict:
+    few, base = s["bayes_beacons_6"], s["bayes_ideal"]
+    ok = few.success > 0 and few.success >= 0.5 * base.success
+    ever = (few.ever_within, base.ever_within)
+    verdict = HOLDS if ok else PARTLY if ever[0] > 0 and ever[0] >= 0.5 * ever[1] else FAILS
+    measured = (
+        f"localized {few.localized}/{few.runs} with 6 beacons vs {base.localized}/{base.runs} with 12 "
+        f"(ever within: {ever[0]:.0%} vs {ever[1]:.0%}); final error median {cm_text(few.median_final_pos)} vs "
+        f"{cm_text(base.median_final_pos)}"
+    )
+    return Verdict(
+        measured,
+        verdict,
+        "6 beacons localize at least half as often as 12 (and > 0); partly if they are ever within that often",
+    )
+
+
+def _cells(s: Stats) -> float:
+    """Cells of the grid of a Bayes condition's cube."""
+    assert s.condition is not None and s.method is not None
+    f = build_map(s.condition.map_spec)
+    params = s.method.params
+    res = params.resolution
+    return (
+        math.ceil(round(f.width / res, 6))
+        * math.ceil(round(f.height / res, 6))
+        * round(360 / params.angle_resolution_deg)
+    )
+
+
+def rule_bayes_growth(s: dict[str, Stats]) -> Verdict:
+    names = ["bayes_base", "bayes_size_1.5", "bayes_size_2"]
+    cells = [_cells(s[n]) for n in names]
+    ms = [s[n].median_ms for n in names]
+    k = growth_exponent(cells, ms)
+    startup = [float(np.median(s[n].startup_s)) if len(s[n].startup_s) else float("nan") for n in names]
+    verdict = HOLDS if k > 1.2 else PARTLY if k >= 0.8 else FAILS
+    measured = (
+        "; ".join(
+            f"{c / 1e6:.2f} M cells: {t:.1f} ms/image, start-up {u:.1f} s"
+            for c, t, u in zip(cells, ms, startup, strict=True)
+        )
+        + f"; ms ∝ cells^{k:.2f}"
+    )
+    return Verdict(
+        measured,
+        verdict,
+        "k > 1.2 in ms ∝ cells^k (faster than the cells); partly if 0.8 <= k <= 1.2 "
+        "(grows with the cells, i.e. the area, not exponentially)",
+    )
+
+
+def rule_mcl_noise(s: dict[str, Stats]) -> Verdict:
+    m = s["mcl_noise10"]
+    within = (m.final_pos <= MCL_POS_CLAIM) & (m.final_dcos <= MCL_COS_CLAIM)
+    frac = float(np.mean(within))
+    medians_ok = m.median_final_pos <= MCL_POS_CLAIM and float(np.median(m.final_dcos)) <= MCL_COS_CLAIM
+    verdict = HOLDS if frac >= 0.8 else PARTLY if medians_ok else FAILS
+    measured = (
+        f"{int(within.sum())}/{m.runs} runs end within 10 cm and 0.12 in cos θ; final error median "
+        f"{cm_text(m.median_final_pos)} (p90 {cm_text(float(np.percentile(m.final_pos, 90)))}), final |Δcos θ| median "
+        f"{float(np.median(m.final_dcos)):.3f}"
+    )
+    return Verdict(
+        measured, verdict, ">= 80% of runs end within 10 cm and 0.12 in cos θ; partly if the medians are"
+    )
+
+
+def rule_mcl_more_noise(s: dict[str, Stats]) -> Verdict:
+    lo, hi = s["mcl_noise10"], s["mcl_noise30"]
+    further = hi.median_final_pos > lo.median_final_pos
+    likely = (lo.metric("likely", final=True), hi.metric("likely", final=True))
+    fewer = likely[1] < likely[0]
+    verdict = HOLDS if further and fewer else PARTLY if further or fewer else FAILS
+    measured = (
+        f"final error median {cm_text(lo.median_final_pos)} at 10% vs {cm_text(hi.median_final_pos)} at 30%; "
+        f"likely samples at the end {likely[0]:.0f} vs {likely[1]:.0f}"
+    )
+    return Verdict(
+        measured, verdict, "30% ends further and with fewer likely samples than 10%; partly if one"
+    )
+
+
+def rule_mcl_vs_bayes_noise(s: dict[str, Stats]) -> Verdict:
+    b, m = s["bayes_combined"], s["mcl_noise30"]
+    verdict = HOLDS if m.success < b.success else FAILS
+    measured = (
+        f"combined noise, paper settings: Bayes localized {b.localized}/{b.runs} "
+        f"(final {cm_text(b.median_final_pos)}), MCL {m.localized}/{m.runs} (final {cm_text(m.median_final_pos)})"
+    )
+    return Verdict(measured, verdict, "MCL localizes fewer runs than Bayes under the same combined noise")
+
+
+def _sweep(s: dict[str, Stats], kind: str, values: Sequence[float]) -> list[Stats]:
+    return [s[sweep_name(kind, v)] for v in values]
+
+
+def rule_random_movement(s: dict[str, Stats]) -> Verdict:
+    runs = _sweep(s, "rm", RANDOM_MOVEMENTS)
+    errors = [r.median_final_pos for r in runs]
+    best = RANDOM_MOVEMENTS[int(np.argmin(errors))]
+    at15 = errors[RANDOM_MOVEMENTS.index(0.15)]
+    verdict = HOLDS if best == 0.15 else PARTLY if at15 <= 1.2 * min(errors) else FAILS
+    measured = "; ".join(
+        f"{v:.0%}: {cm_text(e)}, {r.localized}/{r.runs}"
+        for v, e, r in zip(RANDOM_MOVEMENTS, errors, runs, strict=True)
+    )
+    return Verdict(
+        f"final error median, localized: {measured}",
+        verdict,
+        "15% has the lowest median final error; partly if within 1.2x of the lowest",
+    )
+
+
+def _minimum_rule(
+    s: dict[str, Stats], kind: str, values: Sequence[float], target: float, unit: str
+) -> Verdict:
+    runs = _sweep(s, kind, values)
+    rates = [r.success for r in runs]
+    minimum = minimum_sufficient(values, rates)
+    verdict = _threshold_verdict(minimum, target, _neighbours(values, target))
+    measured = "; ".join(f"{v:g}: {r.localized}/{r.runs}" for v, r in zip(values, runs, strict=True))
+    return Verdict(
+        f"localized: {measured}; smallest {unit} reaching 80% of the best rate: {minimum:g}",
+        verdict,
+        f"that smallest {unit} is {target:g}; partly if it is the next value below or above",
+    )
+
+
+def rule_samples(s: dict[str, Stats]) -> Verdict:
+    return _minimum_rule(s, "samples", SAMPLE_COUNTS, 500, "N")
+
+
+def rule_beacons(s: dict[str, Stats]) -> Verdict:
+    return _minimum_rule(s, "beacons", BEACON_COUNTS, 12, "beacon count")
+
+
+def rule_sensor_model(s: dict[str, Stats]) -> Verdict:
+    runs = _sweep(s, "scale", SENSOR_SCALES)
+    rates = [r.success for r in runs]
+    at = rates[SENSOR_SCALES.index(256.0)]
+    others = [r for v, r in zip(SENSOR_SCALES, rates, strict=True) if v != 256.0]
+    verdict = HOLDS if all(at >= r + 0.2 for r in others) else PARTLY if at >= max(rates) - 0.1 else FAILS
+    measured = "; ".join(f"{v:g}: {r.localized}/{r.runs}" for v, r in zip(SENSOR_SCALES, runs, strict=True))
+    return Verdict(
+        f"localized, by the scale of exp(-d^2/scale): {measured}",
+        verdict,
+        "256 localizes >= 20 points more often than every other scale; partly if within 10 points of the best",
+    )
+
+
+def rule_large_ratio(s: dict[str, Stats]) -> Verdict:
+    small, large = s["mcl_noise10"], s["mcl_large"]
+    sizes = (build_map("robocup"), build_map("large"))
+    diag = [math.hypot(f.width, f.height) for f in sizes]
+    ratios = (small.median_final_pos / diag[0], large.median_final_pos / diag[1])
+    bigger = large.median_final_pos > small.median_final_pos
+    constant = ratios[0] > 0 and 2 / 3 <= ratios[1] / ratios[0] <= 1.5
+    verdict = HOLDS if bigger and constant else PARTLY if bigger or constant else FAILS
+    measured = (
+        f"final error median {cm_text(small.median_final_pos)} robocup, {cm_text(large.median_final_pos)} large; "
+        f"error / diagonal {ratios[0]:.4f} vs {ratios[1]:.4f}; localized {small.localized}/{small.runs} vs "
+        f"{large.localized}/{large.runs}"
+    )
+    return Verdict(
+        measured,
+        verdict,
+        "larger absolute error on large and ratio large/robocup of error/diagonal in "
+        "[2/3, 1.5]; partly if one",
+    )
+
+
+def rule_mcl_faster(s: dict[str, Stats]) -> Verdict:
+    b, m = s["bayes_base"], s["mcl_base"]
+    ratio = b.median_ms / m.median_ms
+    verdict = HOLDS if ratio >= 2 else PARTLY if ratio > 1 else FAILS
+    measured = (
+        f"{b.median_ms:.1f} ms per Bayes image, {m.median_ms:.2f} ms per MCL image (N = "
+        f"{m.method.params.n_samples if m.method else '?'}): {ratio:.1f}x; paper ~12 s vs 4 s (3x) on a "
+        "Pentium-III 1.1 GHz"
+    )
+    return Verdict(measured, verdict, "a Bayes image costs >= 2x an MCL one; partly if > 1x")
+
+
+def rule_mcl_scales(s: dict[str, Stats]) -> Verdict:
+    names = ["mcl_noise10", "mcl_size_1.5", "mcl_large"]
+    ms = [s[n].median_ms for n in names]
+    ratio = ms[2] / ms[0]
+    measured = "; ".join(f"{f}: {t:.2f} ms/image" for f, t in zip(("1x", "1.5x", "2x"), ms, strict=True))
+    return Verdict(
+        f"{measured}; 2x / 1x = {ratio:.2f}",
+        HOLDS if ratio < 1.5 else FAILS,
+        "time per image on the 2x field < 1.5x that on robocup",
+    )
+
+
+def _goal_rule(name: str) -> Callable[[dict[str, Stats]], Verdict]:
+    def rule(s: dict[str, Stats]) -> Verdict:
+        r = s[name]
+        ok = r.median_final_pos <= 0.05 and r.median_iterations <= 8
+        verdict = HOLDS if ok else PARTLY if r.success >= 0.8 else FAILS
+        measured = f"final error median {cm_text(r.median_final_pos)}, heading {r.median_final_head_deg:.1f}°; {_iter_text(r)}"
+        return Verdict(
+            measured,
+            verdict,
+            "median final error <= 5 cm and median iterations <= 8; partly if >= 80% localized",
+        )
+
+    return rule
+
+
+def _kidnap_rule(name: str) -> Callable[[dict[str, Stats]], Verdict]:
+    def rule(s: dict[str, Stats]) -> Verdict:
+        r = s[name]
+        verdict = HOLDS if r.success >= 0.8 else PARTLY if r.success >= 0.5 else FAILS
+        measured = f"after the kidnap (image {r.start + 1}): {_iter_text(r)}, final error median {cm_text(r.median_final_pos)}"
+        return Verdict(measured, verdict, ">= 80% of runs localized again by the end; partly if >= 50%")
+
+    return rule
+
+
+_BAYES = "Bayes (Sec. 4)"
+_MCL = "Monte Carlo (Sec. 4)"
+_BOTH = "Both methods (Sec. 4-5)"
+_BEYOND = "Beyond the paper"
+
+CLAIMS: tuple[Claim, ...] = (
+    Claim(
+        "bayes_iterations",
+        _BAYES,
+        "Bayes locates the robot in 2-4 iterations (no noise)",
+        "2-4 iterations",
+        ("bayes_ideal",),
+        rule_bayes_iterations,
+    ),
+    Claim(
+        "bayes_iterations_noisy",
+        _BAYES,
+        "Bayes locates the robot in 2-4 iterations (10% motion noise)",
+        "2-4 iterations",
+        ("bayes_base",),
+        _iteration_rule("bayes_base", 2, 4),
+    ),
+    Claim(
+        "bayes_combined",
+        _BAYES,
+        "Combined noise (30% motion, P_offset 0.2, P_mutation 0.001): small errors",
+        "< 2.5 cm in x, y and < 5° in orientation",
+        ("bayes_combined",),
+        rule_bayes_combined,
+    ),
+    Claim(
+        "symmetric_iterations",
+        _BAYES,
+        "Bottom-up symmetric colours: same number of iterations",
+        "same iterations",
+        ("bayes_ideal", "bayes_symmetric"),
+        rule_symmetric_iterations,
+    ),
+    Claim(
+        "symmetric_likelihood",
+        _BAYES,
+        "Symmetric colours: smaller likelihood differences among cells",
+        "smaller differences",
+        ("bayes_ideal", "bayes_symmetric"),
+        rule_symmetric_likelihood,
+    ),
+    Claim(
+        "more_beacons",
+        _BAYES,
+        "The more beacons, the shorter it takes to locate the robot",
+        "more -> faster",
+        ("bayes_beacons_6", "bayes_ideal", "bayes_beacons_24"),
+        rule_more_beacons,
+    ),
+    Claim(
+        "fewer_beacons",
+        _BAYES,
+        "Bayes degrades gracefully with fewer beacons",
+        "graceful",
+        ("bayes_beacons_6", "bayes_ideal"),
+        rule_fewer_beacons,
+    ),
+    Claim(
+        "bayes_growth",
+        _BAYES,
+        "Bayes time per iteration grows exponentially with the environment size",
+        "24-48 s for 2-4 iterations (P-III 1.1 GHz); 'grows exponentially' (Sec. 5)",
+        ("bayes_base", "bayes_size_1.5", "bayes_size_2"),
+        rule_bayes_growth,
+    ),
+    Claim(
+        "mcl_iterations",
+        _MCL,
+        "MCL needs 13-16 iterations to locate the robot (no noise)",
+        "13-16 iterations",
+        ("mcl_ideal",),
+        rule_mcl_iterations,
+    ),
+    Claim(
+        "mcl_iterations_noisy",
+        _MCL,
+        "MCL needs 13-16 iterations to locate the robot (10% motion noise)",
+        "13-16 iterations",
+        ("mcl_base",),
+        _iteration_rule("mcl_base", 13, 16),
+    ),
+    Claim(
+        "mcl_noise",
+        _MCL,
+        "10% motion noise, P_offset 0.2, P_mutation 0.001: MCL still localizes",
+        "<= 10 cm, 0.12 in cos θ",
+        ("mcl_noise10",),
+        rule_mcl_noise,
+    ),
+    Claim(
+        "mcl_more_noise",
+        _MCL,
+        "Bigger noise: the estimate ends further away and fewer samples are likely",
+        "qualitative",
+        ("mcl_noise10", "mcl_noise30"),
+        rule_mcl_more_noise,
+    ),
+    Claim(
+        "random_movement",
+        _MCL,
+        "The best random movement is 15%",
+        "15%",
+        tuple(sweep_name("rm", v) for v in RANDOM_MOVEMENTS),
+        rule_random_movement,
+    ),
+    Claim(
+        "samples_minimum",
+        _MCL,
+        "Under 500 samples MCL does not get good position guesses",
+        "minimum 500",
+        tuple(sweep_name("samples", v) for v in SAMPLE_COUNTS),
+        rule_samples,
+    ),
+    Claim(
+        "beacons_minimum",
+        _MCL,
+        "Under 12 beacons MCL does not get good position guesses",
+        "minimum 12",
+        tuple(sweep_name("beacons", v) for v in BEACON_COUNTS),
+        rule_beacons,
+    ),
+    Claim(
+        "sensor_model",
+        _MCL,
+        "The sensor model e^{-d²/256}; sharper or softer ones didn't work",
+        "only 256 works",
+        tuple(sweep_name("scale", v) for v in SENSOR_SCALES),
+        rule_sensor_model,
+    ),
+    Claim(
+        "large_ratio",
+        _MCL,
+        "Large map (5.80 x 4.80): bigger error, same error / map size ratio",
+        "ratio constant",
+        ("mcl_noise10", "mcl_large"),
+        rule_large_ratio,
+    ),
+    Claim(
+        "mcl_vs_bayes_noise",
+        _BOTH,
+        "MCL is more sensitive to actuation and sensor errors than Bayes",
+        "Bayes copes with 30%, MCL with 10%",
+        ("bayes_combined", "mcl_noise30"),
+        rule_mcl_vs_bayes_noise,
+    ),
+    Claim(
+        "mcl_faster",
+        _BOTH,
+        "MCL iterations are much faster than Bayes ones",
+        "4 s vs 24-48 s / 2-4 iterations",
+        ("bayes_base", "mcl_base"),
+        rule_mcl_faster,
+    ),
+    Claim(
+        "mcl_scales",
+        _BOTH,
+        "MCL scales to bigger environments (time does not grow with the map)",
+        "Sec. 5",
+        ("mcl_noise10", "mcl_size_1.5", "mcl_large"),
+        rule_mcl_scales,
+    ),
+    Claim(
+        "mcl_robust",
+        _BEYOND,
+        "Robust MCL preset on the hardest condition (30% motion, P_offset 0.2, P_mutation 0.001)",
+        "— (project goal: <= 5 cm, <= 8 iterations)",
+        ("mcl_robust_combined",),
+        _goal_rule("mcl_robust_combined"),
+    ),
+    Claim(
+        "bayes_robust",
+        _BEYOND,
+        "Robust Bayes settings (config/bayes_robust.yaml) on the hardest condition",
+        "— (project goal: <= 5 cm, <= 8 iterations)",
+        ("bayes_robust_combined",),
+        _goal_rule("bayes_robust_combined"),
+    ),
+    Claim(
+        "mcl_kidnap",
+        _BEYOND,
+        "Kidnap recovery, MCL paper preset (no injection)",
+        "—",
+        ("mcl_kidnap",),
+        _kidnap_rule("mcl_kidnap"),
+    ),
+    Claim(
+        "mcl_robust_kidnap",
+        _BEYOND,
+        "Kidnap recovery, MCL robust preset (augmented-MCL injection)",
+        "—",
+        ("mcl_robust_kidnap",),
+        _kidnap_rule("mcl_robust_kidnap"),
+    ),
+    Claim(
+        "bayes_kidnap",
+        _BEYOND,
+        "Kidnap recovery, Bayes paper settings",
+        "—",
+        ("bayes_kidnap",),
+        _kidnap_rule("bayes_kidnap"),
+    ),
+    Claim(
+        "bayes_robust_kidnap",
+        _BEYOND,
+        "Kidnap recovery, Bayes robust settings",
+        "—",
+        ("bayes_robust_kidnap",),
+        _kidnap_rule("bayes_robust_kidnap"),
+    ),
+)
+
+
+def evaluate_claims(stats: dict[str, Stats], claims: Sequence[Claim] = CLAIMS) -> list[tuple[Claim, Verdict]]:
+    """Each claim's verdict; ``not run`` naming the missing conditions when some were not run."""
+    out = []
+    for claim in claims:
+        missing = [c for c in claim.conditions if c not in stats]
+        if missing:
+            out.append((claim, Verdict("—", NOT_RUN, "condition(s) not run: " + ", ".join(missing))))
+        else:
+            out.append((claim, claim.rule(stats)))
+    return out

@@ -1,0 +1,148 @@
+"""Experiment conditions, the methods run on them, and the seeding rule (no ROS here).
+
+A :class:`Condition` is one simulated world (a map, a scenario, motion and image noise, a number
+of images; or a recorded bag) and the :class:`Method` s run on it. Every method of a condition
+runs on the same images: seed ``s`` of a condition is one bag, whatever the method.
+
+The seeding rule, written here once and used by every tool
+--------------------------------------------------------------
+Run seed ``s`` (a non-negative integer):
+
+- the simulator runs ``simulate(map, scenario, sim_params, seed=s, steps)``: its three
+  independent streams (scenario, actuation noise, image noise) are
+  ``numpy.random.SeedSequence(s).spawn(3)``, exactly as ``make_bag --seed s`` does;
+- every method that draws random numbers (MCL, the near-optimal filter, the oracle) gets
+  ``numpy.random.default_rng(s)`` (:func:`method_rng`): the generator ``mcl_node`` and
+  ``localize_bag`` build from their ``seed`` parameter. So ``make_bag --seed s`` then
+  ``localize_bag -p seed:=s`` repeats run ``s`` of the runner, estimate for estimate. The grid
+  uses no randomness.
+
+A condition over a recorded bag (:attr:`Condition.bag`) has one set of images; the seed then
+drives the methods only. Kidnaps are scored as :mod:`vizloc_sim.evaluation.metrics` says: from the
+first image after the robot was carried away.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from vizloc_msgs_py.camera import Camera
+from vizloc_msgs_py.errors import VizlocError
+from vizloc_msgs_py.noise import ImageNoise
+from vizloc_sim.simulator import SimParams
+
+__all__ = ["KINDS", "Condition", "Method", "method_rng"]
+
+#: The kinds of method: the two filters, the near-optimal particle filter and the exact-noise oracle.
+KINDS = ("bayes", "mcl", "optimal", "oracle")
+
+
+def method_rng(seed: int) -> np.random.Generator:
+    """The generator every method gets for run seed ``seed`` (the seeding rule above)."""
+    return np.random.default_rng(int(seed))
+
+
+@dataclass(frozen=True)
+class Method:
+    """One localizer configuration run on a condition.
+
+    kind : ``bayes`` (params: ``BayesParams``), ``mcl`` (``McParams``), ``optimal`` (the near-optimal
+        particle filter: many samples and the simulator's own noise models, built for the condition;
+        params: None) or ``oracle`` (the exact-noise oracle, it knows the previous true pose)
+    """
+
+    name: str
+    kind: str
+    params: Any = None
+    label: str = ""
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise VizlocError(
+                f"method {self.name}: kind must be one of {', '.join(KINDS)}, got {self.kind!r}"
+            )
+
+    @property
+    def title(self) -> str:
+        """The label, else the name."""
+        return self.label or self.name
+
+    @property
+    def bound(self) -> bool:
+        """Whether this is a yardstick (oracle) rather than a filter: its first-within images mean nothing."""
+        return self.kind == "oracle"
+
+
+@dataclass(frozen=True)
+class Condition:
+    """One world (simulated, or a recorded bag) and the methods run on it, over many seeds.
+
+    steps : images per run; kidnap_step : for ``scenario = "kidnap"``, the step the robot is carried
+    away (None: half-way); noise_floors : keep the simulator's absolute motion-noise floors (False:
+    exact motion); max_seeds : run at most this many seeds (timing-only conditions), None = all
+    """
+
+    name: str
+    label: str
+    methods: tuple[Method, ...]
+    map_spec: str = "robocup"
+    scenario: str = "random_walk"
+    steps: int = 50
+    motion_noise: float = 0.10
+    p_offset: float = 0.0
+    p_mutation: float = 0.0
+    noise_floors: bool = True
+    kidnap_step: int | None = None
+    bag: str | None = None
+    max_seeds: int | None = None
+
+    def __post_init__(self) -> None:
+        names = [m.name for m in self.methods]
+        if not names or len(set(names)) != len(names):
+            raise VizlocError(f"condition {self.name}: needs methods with distinct names, got {names}")
+
+    def sim_params(self, camera: Camera | None = None) -> SimParams:
+        """The simulator's parameters for this condition."""
+        floors = {} if self.noise_floors else {"noise_floor_trans": 0.0, "noise_floor_rot": 0.0}
+        return SimParams(
+            **floors,
+            motion_noise_trans=self.motion_noise,
+            motion_noise_rot=self.motion_noise,
+            camera=Camera() if camera is None else camera,
+            image_noise=ImageNoise(p_offset=self.p_offset, p_mutation=self.p_mutation),
+        )
+
+    def scenario_options(self) -> dict[str, Any]:
+        """The options handed to the scenario (``kidnap_step``)."""
+        return {} if self.kidnap_step is None else {"kidnap_step": self.kidnap_step}
+
+    def key(self, method: Method) -> str:
+        """Where a method's results are kept: the condition's name when it has one method, else
+        ``condition/method``."""
+        return self.name if len(self.methods) == 1 else f"{self.name}/{method.name}"
+
+    def keys(self) -> list[str]:
+        """The keys of all its methods, in order."""
+        return [self.key(m) for m in self.methods]
+
+    def describe(self) -> str:
+        """Map, scenario and noise in words."""
+        if self.bag is not None:
+            return f"bag {self.bag}"
+        if self.noise_floors or self.motion_noise:
+            noise = f"{self.motion_noise:.0%} motion"
+        else:
+            noise = "no motion noise"
+        if self.p_offset or self.p_mutation:
+            noise += f", P_offset {self.p_offset:g}, P_mutation {self.p_mutation:g}"
+        return f"{self.map_spec}, {self.scenario} x {self.steps}, {noise}"
+
+    def cost(self, method: Method) -> float:
+        """A rough relative cost of one run, to schedule the costliest first."""
+        per_image = {"bayes": 50.0, "mcl": 1.0, "optimal": 20.0, "oracle": 30.0}[method.kind]
+        if method.kind == "mcl" and method.params is not None:
+            per_image *= max(1.0, getattr(method.params, "n_samples", 1000) / 1000.0) ** 0.7
+        return per_image * self.steps * (4.0 if "large" in self.map_spec or "scale" in self.map_spec else 1.0)

@@ -1,0 +1,296 @@
+"""``make paper``: every claim of the paper's section 4, re-measured over many seeds.
+
+``python -m vizloc_sim.experiments.paper --out DIR [--seeds N] [--workers W] [--executor E]
+[--only CONDITION ...]`` runs the condition table below (:func:`conditions_by_name`) with the one
+runner (:mod:`vizloc_sim.experiments.runner`; its seeding rule in
+:mod:`vizloc_sim.experiments.conditions`), judges the claims of
+:mod:`vizloc_sim.experiments.claims` and writes ``DIR/report.md`` (the table ``claim | paper's
+figure | measured | verdict``, the per-condition numbers, the figures), ``DIR/*.png`` and
+``DIR/results.json`` (:mod:`vizloc_sim.experiments.report`).
+
+The conditions: the paper's presets (``vizloc_bayes.params.PAPER``, ``vizloc_mcl.params.PAPER``)
+on the worlds of its claims (Bayes on 30-image random walks, MCL on 50-image ones, kidnaps of 60
+images carried away half-way), the MCL parameter sweeps, and the presets beyond the paper on the
+hardest condition and the kidnap. Maps: the shipped ones by name, and derived ones
+(:func:`vizloc_sim.maps.build_map`: ``robocup:beacons=N``, ``robocup:scale=F``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import os
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from vizloc_bayes.params import PAPER as BAYES_PAPER
+from vizloc_bayes.params import ROBUST as BAYES_ROBUST
+from vizloc_bayes.params import BayesParams
+from vizloc_mcl.params import PAPER as MCL_PAPER
+from vizloc_mcl.params import ROBUST as MCL_ROBUST
+from vizloc_mcl.params import McParams
+from vizloc_msgs_py.errors import VizlocError
+from vizloc_sim.experiments.claims import (
+    BEACON_COUNTS,
+    CLAIMS,
+    RANDOM_MOVEMENTS,
+    SAMPLE_COUNTS,
+    SENSOR_SCALES,
+    evaluate_claims,
+)
+from vizloc_sim.experiments.conditions import Condition, Method
+from vizloc_sim.experiments.report import code_version, write_report
+from vizloc_sim.experiments.runner import executor_for, run
+from vizloc_sim.experiments.stats import collect
+
+__all__ = ["BAYES_STEPS", "KIDNAP_STEPS", "MCL_STEPS", "conditions_by_name", "main"]
+
+#: Images per run: the Bayes and MCL walks, and the kidnap runs (kidnapped half-way).
+BAYES_STEPS = 30
+MCL_STEPS = 50
+KIDNAP_STEPS = 60
+
+#: The timing-only Bayes conditions (larger fields): seeds and images.
+TIMING_SEEDS = 4
+TIMING_STEPS = 15
+
+#: The paper's "combined noise" (images).
+COMBINED_IMAGE = {"p_offset": 0.2, "p_mutation": 0.001}
+
+
+def _bayes(name: str, label: str, params: BayesParams = BAYES_PAPER, **world: Any) -> Condition:
+    """A condition of the grid alone (the claims about Bayes), ``BAYES_STEPS`` images unless said."""
+    world.setdefault("steps", BAYES_STEPS)
+    return Condition(name, label, (Method("bayes", "bayes", params),), **world)
+
+
+def _mcl(name: str, label: str, params: McParams = MCL_PAPER, **world: Any) -> Condition:
+    """A condition of CONDENSATION alone (the claims about MCL), ``MCL_STEPS`` images unless said."""
+    world.setdefault("steps", MCL_STEPS)
+    return Condition(name, label, (Method("mcl", "mcl", params),), **world)
+
+
+def _conditions() -> list[Condition]:
+    paper, robust = MCL_PAPER, MCL_ROBUST
+    b, m = _bayes, _mcl
+    hard = {"motion_noise": 0.30, **COMBINED_IMAGE}
+    noisy10 = {"motion_noise": 0.10, **COMBINED_IMAGE}
+    exact = {"motion_noise": 0.0, "noise_floors": False}
+    out = [
+        b("bayes_ideal", "Bayes (paper), no noise", **exact),
+        b("bayes_base", "Bayes (paper), 10% motion noise"),
+        b("bayes_combined", "Bayes (paper), combined noise", **hard),
+        b(
+            "bayes_symmetric",
+            "Bayes (paper), symmetric colours, no noise",
+            map_spec="robocup_symmetric",
+            **exact,
+        ),
+        b(
+            "bayes_beacons_6",
+            "Bayes (paper), 6 beacons, no noise",
+            map_spec="robocup_few",
+            **exact,
+        ),
+        b(
+            "bayes_beacons_24",
+            "Bayes (paper), 24 beacons, no noise",
+            map_spec="robocup:beacons=24",
+            **exact,
+        ),
+        b(
+            "bayes_size_1.5",
+            "Bayes (paper), 1.5x field (timing)",
+            map_spec="robocup:scale=1.5",
+            steps=TIMING_STEPS,
+            max_seeds=TIMING_SEEDS,
+        ),
+        b(
+            "bayes_size_2",
+            "Bayes (paper), large 2x field (timing)",
+            map_spec="large",
+            steps=TIMING_STEPS,
+            max_seeds=TIMING_SEEDS,
+        ),
+        b("bayes_kidnap", "Bayes (paper), kidnap", scenario="kidnap", steps=KIDNAP_STEPS),
+        m("mcl_ideal", "MCL (paper), no noise", **exact),
+        m("mcl_base", "MCL (paper), 10% motion noise"),
+        m("mcl_noise10", "MCL (paper), 10% motion + image noise", **noisy10),
+        m("mcl_noise30", "MCL (paper), combined noise (30%)", **hard),
+        m("mcl_large", "MCL (paper), large map, 10% + image noise", map_spec="large", **noisy10),
+        m(
+            "mcl_size_1.5",
+            "MCL (paper), 1.5x field, 10% + image noise",
+            map_spec="robocup:scale=1.5",
+            **noisy10,
+        ),
+        m("mcl_kidnap", "MCL (paper), kidnap", scenario="kidnap", steps=KIDNAP_STEPS),
+        m("mcl_robust_combined", "MCL (robust), combined noise (30%)", params=robust, **hard),
+        m(
+            "mcl_robust_kidnap",
+            "MCL (robust), kidnap",
+            params=robust,
+            scenario="kidnap",
+            steps=KIDNAP_STEPS,
+        ),
+    ]
+    for rm in RANDOM_MOVEMENTS:
+        if rm != paper.random_movement:
+            out.append(
+                m(
+                    f"mcl_rm_{rm:g}",
+                    f"MCL random movement {rm:.0%}",
+                    params=replace(paper, random_movement=rm),
+                    **noisy10,
+                )
+            )
+    for n in SAMPLE_COUNTS:
+        if n != paper.n_samples:
+            out.append(
+                m(
+                    f"mcl_samples_{n}",
+                    f"MCL {n} samples",
+                    params=replace(paper, n_samples=n),
+                    **noisy10,
+                )
+            )
+    for count in BEACON_COUNTS:
+        if count != 12:
+            spec = "robocup_few" if count == 6 else f"robocup:beacons={count}"
+            out.append(m(f"mcl_beacons_{count}", f"MCL {count} beacons", map_spec=spec, **noisy10))
+    for scale in SENSOR_SCALES:
+        if scale != paper.sensor.scale:
+            out.append(
+                m(
+                    f"mcl_scale_{scale:g}",
+                    f"MCL sensor model exp(-d^2/{scale:g})",
+                    params=replace(paper, sensor=replace(paper.sensor, scale=scale)),
+                    **noisy10,
+                )
+            )
+    robust_bayes = BAYES_ROBUST
+    if robust_bayes is not None:
+        out += [
+            b(
+                "bayes_robust_combined",
+                "Bayes (robust), combined noise",
+                params=robust_bayes,
+                **hard,
+            ),
+            b(
+                "bayes_robust_kidnap",
+                "Bayes (robust), kidnap",
+                params=robust_bayes,
+                scenario="kidnap",
+                steps=KIDNAP_STEPS,
+            ),
+        ]
+    return out
+
+
+@functools.cache
+def conditions_by_name() -> dict[str, Condition]:
+    """Every condition of the paper run, by name."""
+    return {c.name: c for c in _conditions()}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m vizloc_sim.experiments.paper``; returns the exit status."""
+    parser = argparse.ArgumentParser(
+        prog="python -m vizloc_sim.experiments.paper",
+        description="Re-measure the paper's section 4 claims over many seeds; writes DIR/report.md "
+        "(claim | paper's figure | measured | verdict), figures and results.json.",
+    )
+    parser.add_argument("--out", required=True, help="output directory (created; its PNGs are replaced)")
+    parser.add_argument("--seeds", type=int, default=20, help="seeds per condition (default 20)")
+    parser.add_argument("--first-seed", type=int, default=0, help="the first seed (default 0)")
+    parser.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    parser.add_argument(
+        "--executor",
+        default="local",
+        help="local (a process pool of --workers), dask (a local Dask cluster) or dask://HOST:PORT",
+    )
+    parser.add_argument(
+        "--only", nargs="+", metavar="CONDITION", help="run only these conditions (see --list)"
+    )
+    parser.add_argument(
+        "--steps", type=int, help="override every condition's number of images (for quick runs)"
+    )
+    parser.add_argument("--list", action="store_true", help="list the conditions and claims, then exit")
+    parser.add_argument("--quiet", action="store_true", help="no progress line")
+    args = parser.parse_args(argv)
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+    table = conditions_by_name()
+    if args.list:
+        for c in table.values():
+            print(f"{c.name:<24} {c.label} [{c.describe()}]")
+        for claim in CLAIMS:
+            print(f"claim {claim.key:<22} needs {', '.join(claim.conditions)}")
+        return 0
+    if (
+        args.seeds < 1
+        or args.workers < 0
+        or args.first_seed < 0
+        or (args.steps is not None and args.steps < 2)
+    ):
+        print("error: --seeds must be >= 1, --workers and --first-seed >= 0, --steps >= 2", file=sys.stderr)
+        return 2
+    names = list(table) if not args.only else list(dict.fromkeys(args.only))
+    unknown = [n for n in names if n not in table]
+    if unknown:
+        print(
+            f"error: unknown condition {unknown[0]!r} (python -m vizloc_sim.experiments.paper --list)",
+            file=sys.stderr,
+        )
+        return 2
+    command = "python -m vizloc_sim.experiments.paper " + " ".join(argv if argv is not None else sys.argv[1:])
+    started = time.monotonic()
+    load = os.getloadavg()[0]
+    code = code_version()
+    conditions = [table[n] for n in names]
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    try:
+        executor = None if args.executor == "local" else executor_for(args.executor, args.workers)
+        results = run(
+            conditions,
+            seeds,
+            workers=args.workers,
+            executor=executor,
+            steps=args.steps,
+            progress=not args.quiet,
+            name="paper",
+        )
+    except KeyboardInterrupt:
+        print("\ninterrupted: no report written", file=sys.stderr)
+        return 130
+    except VizlocError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 1
+    stats = collect(conditions, results)
+    verdicts = evaluate_claims(stats)
+    info = {
+        "seeds": args.seeds,
+        "first_seed": args.first_seed,
+        "timing_seeds": TIMING_SEEDS,
+        "workers": args.workers,
+        "executor": args.executor,
+        "steps_override": args.steps,
+        "runs": sum(len(r) for r in results.values()),
+        "wall_s": time.monotonic() - started,
+        "load": load,
+        "code": code,
+    }
+    path = write_report(Path(args.out), stats, verdicts, command, info)
+    width = max(len(c.key) for c, _ in verdicts)
+    for claim, verdict in verdicts:
+        print(f"{claim.key:<{width}}  {verdict.verdict:<13}  {verdict.measured}")
+    print(f"report: {path} ({info['wall_s'] / 60:.1f} min)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,459 @@
+"""The report of ``make paper``: ``report.md`` (claims table, conditions, figures) and ``results.json``.
+
+A view of the results: everything here is read from the :class:`~vizloc_sim.experiments.stats.Stats`
+of the runs, nothing is re-run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from vizloc_sim.experiments.claims import (
+    BEACON_COUNTS,
+    FAILS,
+    HOLDS,
+    NOT_RUN,
+    PARTLY,
+    RANDOM_MOVEMENTS,
+    SAMPLE_COUNTS,
+    SENSOR_SCALES,
+    Claim,
+    Verdict,
+    cm_text,
+    images_text,
+    sweep_name,
+)
+from vizloc_sim.experiments.conditions import Condition
+from vizloc_sim.experiments.stats import Stats, median
+from vizloc_sim.maps import build_map
+
+__all__ = ["code_version", "write_report"]
+
+
+def _condition(s: Stats) -> Condition:
+    assert s.condition is not None, "Stats without a condition"
+    return s.condition
+
+
+def _label(s: Stats) -> str:
+    """The condition's label, with the method's when the condition runs several."""
+    c = _condition(s)
+    if len(c.methods) > 1 and s.method is not None:
+        return f"{c.label}: {s.method.title}"
+    return c.label
+
+
+def _median_curve(values: np.ndarray) -> np.ndarray:
+    return np.median(values, axis=0)
+
+
+def _figures(out: Path, stats: dict[str, Stats]) -> list[tuple[str, str]]:
+    """Write the PNG figures of the conditions present; ``[(file, caption)]``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from vizloc_sim.evaluation.figures import save as save_figure
+
+    written: list[tuple[str, str]] = []
+
+    def save(fig: Any, name: str, caption: str) -> None:
+        save_figure(fig, out / name, dpi=100)
+        written.append((name, caption))
+
+    def error_plot(names: list[str], file: str, caption: str, kidnap: bool = False) -> None:
+        present = [n for n in names if n in stats]
+        if not present:
+            return
+        fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+        for n in present:
+            curves = stats[n].curves
+            it = np.arange(1, curves["pos_err"].shape[1] + 1)
+            axes[0].plot(it, np.maximum(100 * _median_curve(curves["pos_err"]), 0.1), label=_label(stats[n]))
+            axes[1].plot(
+                it, np.maximum(np.degrees(_median_curve(curves["head_err"])), 0.1), label=_label(stats[n])
+            )
+            if kidnap:
+                for ax in axes:
+                    ax.axvline(stats[n].start + 1, color="0.6", ls=":", lw=1)
+        axes[0].set_ylabel("position error, cm (median over seeds)")
+        axes[1].set_ylabel("heading error, degrees (median)")
+        for ax in axes:
+            ax.set_xlabel("iteration (image)")
+            ax.set_yscale("log")
+            ax.grid(alpha=0.3)
+        axes[0].axhline(10, color="k", lw=0.8, ls="--")
+        axes[1].axhline(10, color="k", lw=0.8, ls="--")
+        axes[1].legend(fontsize=7)
+        save(fig, file, caption)
+
+    error_plot(
+        [
+            "bayes_ideal",
+            "bayes_base",
+            "bayes_combined",
+            "bayes_symmetric",
+            "bayes_beacons_6",
+            "bayes_beacons_24",
+            "bayes_robust_combined",
+        ],
+        "bayes_errors.png",
+        "Bayes: median error against iteration per condition (dashed: 10 cm / 10°).",
+    )
+    error_plot(
+        ["mcl_ideal", "mcl_base", "mcl_noise10", "mcl_noise30", "mcl_large", "mcl_robust_combined"],
+        "mcl_errors.png",
+        "MCL: median error against iteration per condition (dashed: 10 cm / 10°).",
+    )
+    error_plot(
+        ["bayes_kidnap", "bayes_robust_kidnap", "mcl_kidnap", "mcl_robust_kidnap"],
+        "kidnap.png",
+        "Kidnap: median error against iteration (dotted: the kidnap).",
+        kidnap=True,
+    )
+
+    pair = [n for n in ("mcl_noise10", "mcl_large") if n in stats and "std_x" in stats[n].curves]
+    if pair:
+        fig, axes = plt.subplots(1, 3, figsize=(12, 3.5))
+        for n in pair:
+            style = ":" if n == "mcl_noise10" else "-"
+            c = stats[n].curves
+            it = np.arange(1, c["std_x"].shape[1] + 1)
+            for ax, key, title in zip(
+                axes, ("std_x", "std_y", "std_cos"), ("x, m", "y, m", "cos θ"), strict=True
+            ):
+                ax.plot(
+                    it,
+                    _median_curve(c[key]),
+                    style,
+                    color="k",
+                    label=build_map(_condition(stats[n]).map_spec).name,
+                )
+                ax.set_title(f"std of the samples in {title}")
+                ax.set_xlabel("iteration")
+                ax.grid(alpha=0.3)
+        axes[2].legend()
+        save(
+            fig,
+            "fig4_mcl_spread.png",
+            "Paper Fig. 4: spread of the samples (median over seeds), robocup dotted, "
+            "large continuous (10% motion + image noise).",
+        )
+        fig, ax = plt.subplots(figsize=(5, 3.5))
+        for n in pair:
+            c = stats[n].curves
+            ax.plot(
+                np.arange(1, c["likely"].shape[1] + 1),
+                _median_curve(c["likely"]),
+                ":" if n == "mcl_noise10" else "-",
+                color="k",
+                label=build_map(_condition(stats[n]).map_spec).name,
+            )
+        ax.set_xlabel("iteration")
+        ax.set_ylabel("likely samples, p(φ|v) > 0.8")
+        ax.grid(alpha=0.3)
+        ax.legend()
+        save(
+            fig,
+            "fig5_mcl_likely.png",
+            "Paper Fig. 5: likely samples (median over seeds), robocup dotted, large continuous.",
+        )
+
+    sweeps = [
+        ("rm", RANDOM_MOVEMENTS, "random movement", False),
+        ("samples", SAMPLE_COUNTS, "samples N", True),
+        ("beacons", BEACON_COUNTS, "beacons", False),
+        ("scale", SENSOR_SCALES, "sensor scale (exp(-d²/scale))", True),
+    ]
+    available = [(k, v, t, log) for k, v, t, log in sweeps if all(sweep_name(k, x) in stats for x in v)]
+    if available:
+        fig, axes = plt.subplots(1, len(available), figsize=(3.6 * len(available), 3.4), squeeze=False)
+        for ax, (kind, values, title, log) in zip(axes[0], available, strict=True):
+            runs = [stats[sweep_name(kind, x)] for x in values]
+            ax.plot(values, [100 * r.success for r in runs], "o-", color="C0")
+            ax.set_ylabel("localized at the end, %", color="C0")
+            ax.set_ylim(-5, 105)
+            twin = ax.twinx()
+            twin.plot(values, [100 * r.median_final_pos for r in runs], "s--", color="C3")
+            twin.set_ylabel("final error median, cm", color="C3")
+            twin.set_yscale("log")
+            ax.set_xlabel(title)
+            if log:
+                ax.set_xscale("log")
+            ax.grid(alpha=0.3)
+        save(fig, "mcl_sweeps.png", "MCL (paper preset, 10% motion + image noise): the parameter sweeps.")
+
+    beacon_names = ["bayes_beacons_6", "bayes_ideal", "bayes_beacons_24"]
+    if all(n in stats for n in beacon_names):
+        fig, ax = plt.subplots(figsize=(5, 3.5))
+        steps = stats["bayes_ideal"].curves["pos_err"].shape[1]
+        for n, count in zip(beacon_names, (6, 12, 24), strict=True):
+            for values, dx, colour in ((stats[n].iterations, -0.8, "C0"), (stats[n].first_within, 0.8, "C2")):
+                shown = np.where(np.isfinite(values), values, steps + 1)
+                ax.boxplot(
+                    [shown],
+                    positions=[count + dx],
+                    widths=1.2,
+                    boxprops={"color": colour},
+                    medianprops={"color": colour},
+                )
+        ax.plot([], [], color="C0", label="iterations to localize (stays within)")
+        ax.plot([], [], color="C2", label="first image within 10 cm / 10°")
+        ax.legend(fontsize=7)
+        ax.set_xlim(3, 27)
+        ax.set_xticks([6, 12, 24], ["6", "12", "24"])
+        ax.set_xlabel("beacons")
+        ax.set_ylabel(f"images ({steps + 1} = never)")
+        ax.set_title("Bayes (paper settings), no noise")
+        ax.grid(alpha=0.3)
+        save(fig, "bayes_beacons.png", "Bayes: iterations to localize against the number of beacons.")
+
+    timing = [
+        ("Bayes", ["bayes_base", "bayes_size_1.5", "bayes_size_2"]),
+        ("MCL", ["mcl_noise10", "mcl_size_1.5", "mcl_large"]),
+    ]
+    if any(all(n in stats for n in names) for _, names in timing):
+        fig, ax = plt.subplots(figsize=(5, 3.5))
+        for method, names in timing:
+            if all(n in stats for n in names):
+                areas = [
+                    build_map(_condition(stats[n]).map_spec).width
+                    * build_map(_condition(stats[n]).map_spec).height
+                    for n in names
+                ]
+                ax.plot(areas, [stats[n].median_ms for n in names], "o-", label=method)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("field area, m² (1x, 1.5x, 2x robocup)")
+        ax.set_ylabel("ms per image (median)")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend()
+        save(
+            fig,
+            "time_vs_map.png",
+            "Time per image against the field size (timings of this machine, under load).",
+        )
+    return written
+
+
+def _preset_lines(stats: dict[str, Stats]) -> list[str]:
+    """One line per configuration beyond the paper used: the parameters that differ from the paper's."""
+    from vizloc_bayes.params import PAPER as BAYES_PAPER
+    from vizloc_mcl.params import PAPER as MCL_PAPER
+
+    shown: dict[str, Any] = {}
+    for s in stats.values():
+        method = s.method
+        if method is None or method.kind not in ("bayes", "mcl") or method.params in (BAYES_PAPER, MCL_PAPER):
+            continue
+        shown.setdefault(f"{method.kind} {method.name}", method.params)
+    out = []
+    for label, params in shown.items():
+        paper_params = BAYES_PAPER if label.startswith("bayes") else MCL_PAPER
+        diff = [
+            f"{name}={value!r}"
+            for name, value in _flat(params).items()
+            if value != _flat(paper_params).get(name)
+        ]
+        out.append(f"- {label}: {', '.join(diff) or 'same as paper'}")
+    return out or ["- (none run)"]
+
+
+def _flat(params: Any) -> dict[str, Any]:
+    """A parameter dataclass as ``{dotted name: value}``, nested blocks flattened (``sensor.scale``)."""
+    out: dict[str, Any] = {}
+    for f in dataclasses.fields(params):
+        value = getattr(params, f.name)
+        if dataclasses.is_dataclass(value):
+            out.update({f"{f.name}.{k}": v for k, v in _flat(value).items()})
+        else:
+            out[f.name] = value
+    return out
+
+
+def code_version() -> str:
+    """``git`` commit of the source tree and whether tracked files under src/ or config/ differ from it."""
+    import subprocess
+
+    root = Path(__file__).resolve().parents[3]
+    try:
+        commit = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "--short", "HEAD"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=False,
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no", "--", "src", "config"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=False,
+        ).stdout.split("\n")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown (no git)"
+    if not commit:
+        return "unknown (not a git checkout)"
+    changed = sorted({line[3:] for line in dirty if line.strip()})
+    if not changed:
+        return commit
+    listed = ", ".join(changed[:6]) + (f" and {len(changed) - 6} more" if len(changed) > 6 else "")
+    return f"{commit} with uncommitted changes in {listed}"
+
+
+def _condition_rows(stats: dict[str, Stats]) -> list[str]:
+    rows = [
+        "| condition | method, settings | map, scenario, noise | runs | localized | iterations median (IQR) "
+        "| first within (median) | final error median / p90 | final heading median | ms / image |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name, s in stats.items():
+        c = _condition(s)
+        lo, hi = s.iqr()
+        rows.append(
+            f"| `{name}` | {_label(s)} | {c.describe()} | {s.runs} | {s.localized} | "
+            f"{images_text(s.median_iterations)} ({images_text(lo)}-{images_text(hi)}) | {images_text(median(s.first_within))} | "
+            f"{cm_text(s.median_final_pos)} / "
+            f"{cm_text(float(np.percentile(s.final_pos, 90)))} | {s.median_final_head_deg:.1f}° | {s.median_ms:.2f} |"
+        )
+    return rows
+
+
+def write_report(
+    out: Path,
+    stats: dict[str, Stats],
+    verdicts: list[tuple[Claim, Verdict]],
+    command: str,
+    info: dict[str, Any],
+) -> Path:
+    """``out/report.md`` + figures + ``out/results.json``; returns the report's path."""
+    out.mkdir(parents=True, exist_ok=True)
+    for old in out.glob("*.png"):
+        old.unlink()
+    figures = _figures(out, stats)
+    counts = {v: sum(1 for _, x in verdicts if x.verdict == v) for v in (HOLDS, PARTLY, FAILS, NOT_RUN)}
+    lines = [
+        "# The paper's claims, re-measured",
+        "",
+        "Crespo, Cañas, Matellán: *Comparing Bayesian and Montecarlo localization for a robot with local vision*,",
+        "section 4 (and the conclusions' timing claims), regenerated by",
+        "",
+        f"    {command}",
+        "",
+        f"{info['runs']} simulated runs, {info['seeds']} seeds per condition (timing-only conditions: at most "
+        f"{info.get('timing_seeds', '-')}), "
+        f"{info['workers']} worker(s), {info['wall_s'] / 60:.1f} min wall time, load average "
+        f"{info['load']:.2f} at the start; code: {info['code']}. Every number except the times is deterministic for the same seeds. "
+        "A run is *localized* when its estimate stays within 10 cm and 10° of the truth from some image on to "
+        "the end; its *iterations* count images up to that one (the first image is 1; for a kidnap, counted "
+        "from the kidnap); *first within* is the first image inside both tolerances (the estimate may leave "
+        "them again). Medians are over runs, a run never localized counting as infinitely many "
+        'iterations ("never"); IQRs are nearest-rank. Times are wall-clock milliseconds of `core.step` on this machine '
+        "(2 cores shared with other jobs), so only their ratios compare with the paper's Pentium-III seconds.",
+        "",
+        f"**{counts[HOLDS]} hold, {counts[PARTLY]} partly, {counts[FAILS]} do not hold, {counts[NOT_RUN]} not run.**",
+        "",
+        "| claim | paper's figure | measured | verdict |",
+        "|---|---|---|---|",
+    ]
+    section = None
+    for claim, verdict in verdicts:
+        if claim.section != section:
+            section = claim.section
+            lines.append(f"| **{section}** | | | |")
+        cells = [claim.text, claim.paper, verdict.measured, f"**{verdict.verdict}** ({verdict.rule})"]
+        lines.append("| " + " | ".join(cell.replace("|", "\\|") for cell in cells) + " |")
+    lines += ["", "## Conditions", "", *_condition_rows(stats), ""]
+    lines += [
+        "Settings: *paper* = `vizloc_bayes.params.PAPER` (5 cm x 5 cm x 1° cells, p = e^{-d²}, clamps 1e-6 / "
+        "0.999999) and `vizloc_mcl.params.PAPER` (1000 samples, e^{-d²/256} clamped to [0.30, 0.95], 15% "
+        "random movement, multinomial resampling); *robust* = the `robust` presets of both. Seed s drives the "
+        "simulator and, as `numpy.random.default_rng(s)`, every method that samples (the seeding rule of "
+        "`vizloc_sim.experiments.conditions`). Scenario `random_walk` from a random start; `kidnap`: the robot is carried "
+        "at least 1 m away half-way. Derived maps: `robocup:beacons=N` (a subset of the border beacons, or "
+        "extra beacons at midpoints), `robocup:scale=F` (the field scaled).",
+        "",
+    ]
+    lines += [
+        "## Settings beyond the paper (differences from the paper's)",
+        "",
+        *_preset_lines(stats),
+        "",
+    ]
+    lines += [
+        'Not regenerated: "the localization improvement after a new observation depends more on the '
+        'discriminative power of the last image than on the previous history of the cells" (Bayes) and "more '
+        "beacons or more samples don't always help\" (MCL; the sweeps show it qualitatively): the paper "
+        "gives no measure to reproduce.",
+        "",
+    ]
+    if figures:
+        lines += ["## Figures", ""]
+        for name, caption in figures:
+            lines += [f"![{caption}]({name})", "", caption, ""]
+    path = out / "report.md"
+    path.write_text("\n".join(lines), encoding="utf-8")
+    results = {
+        "command": command,
+        "info": info,
+        "claims": [
+            {"key": c.key, "claim": c.text, "paper": c.paper, **dataclasses.asdict(v)} for c, v in verdicts
+        ],
+        "conditions": {
+            name: {
+                "runs": s.runs,
+                "localized": s.localized,
+                "iterations": [None if not math.isfinite(i) else int(i) for i in s.iterations],
+                "first_within": [None if not math.isfinite(i) else int(i) for i in s.first_within],
+                "final_pos_m": [round(float(v), 6) for v in s.final_pos],
+                "final_heading_deg": [round(math.degrees(float(v)), 4) for v in s.final_head],
+                "final_dcos": [round(float(v), 6) for v in s.final_dcos],
+                "ms_per_image": [round(float(v), 3) for v in s.ms],
+                "startup_s": [round(float(v), 3) for v in s.startup_s],
+            }
+            for name, s in stats.items()
+        },
+    }
+    (out / "results.json").write_text(json.dumps(results, indent=1) + "\n", encoding="utf-8")
+    return path
+
+
+def stats_table(stats: dict[str, Stats]) -> list[str]:
+    """Per key, the medians over seeds of the metrics of :mod:`vizloc_sim.evaluation.metrics`, as text.
+
+    Columns: runs; ``ever`` (runs within the tolerance at some image); first within (median; ``-`` for
+    the oracle, which knows the start); inside after, RMSE after (cm), final error (cm, degrees), fine
+    (runs ending within 2.5 cm and 5 degrees), 2-D and heading NEES (medians of the runs' medians);
+    stays within from (median, ``never`` counted as infinite); recovery after a kidnap; ms per image.
+    """
+    width = max([6, *(len(k) for k in stats)]) + 2
+    lines = [
+        f"{'':<{width}}{'runs':>5}{'ever':>6}{'first':>7}{'in after':>9}{'RMSE cm':>8}{'final cm':>9}{'deg':>6}"
+        f"{'fine':>6}{'NEES':>7}{'NEES th':>8}{'stays':>7}{'recov':>6}{'ms':>8}"
+    ]
+    for key, s in stats.items():
+        bound = s.method is not None and s.method.bound
+        ever = int(np.isfinite(s.first_within).sum())
+        first = "-" if bound else images_text(s.median_first_within)
+        recovery = "-" if not len(s.recovery) or bound else images_text(median(s.recovery))
+        stays = "-" if bound else images_text(s.median_iterations)
+        lines.append(
+            f"{key:<{width}}{s.runs:>5}{f'{ever}/{s.runs}':>6}{first:>7}{_num(s.nanmedian('inside_after'), '.3f'):>9}"
+            f"{_num(100 * s.nanmedian('rmse_after'), '.1f'):>8}{100 * s.median_final_pos:>9.1f}"
+            f"{s.median_final_head_deg:>6.1f}{f'{int(s.final_fine.sum())}/{s.runs}':>6}"
+            f"{_num(s.nanmedian('nees'), '.2f'):>7}{_num(s.nanmedian('nees_heading'), '.2f'):>8}"
+            f"{stays:>7}{recovery:>6}{_num(s.median_ms, '.2f'):>8}"
+        )
+    return lines
+
+
+def _num(value: float, spec: str) -> str:
+    return "-" if not math.isfinite(value) else format(value, spec)

@@ -1,0 +1,115 @@
+"""The grid Bayes tuning study as condition tables (no ROS here).
+
+Worlds (:data:`WORLDS`): the simulator's ``random_walk`` (and ``kidnap``) with the paper's combined
+image noise (P_offset 0.2, P_mutation 0.001) on robocup and its variants; ``paper30`` is the
+paper's own Fig. 2 run (``scenario = "paper"``, 10 images). Settings (:data:`SETTINGS`): the two
+presets, single changes from the paper's, and the candidates screened for the robust preset
+(:data:`SWEEP`: the normalised-mode grid). :func:`conditions` makes one condition per world with
+the chosen settings as its methods, so every setting sees the same images.
+``python -m vizloc_sim.experiments.studies bayes --settings paper,robust --worlds noise30``.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import replace
+from typing import Any
+
+from vizloc_bayes.params import PRESETS, BayesParams
+from vizloc_sim.experiments.conditions import Condition, Method
+
+__all__ = ["SETTINGS", "SWEEP", "WORLDS", "conditions"]
+
+_NOISY = {"p_offset": 0.2, "p_mutation": 0.001}
+
+#: The worlds of the study: condition fields (the methods are added by :func:`conditions`).
+WORLDS: dict[str, dict[str, Any]] = {
+    "noise30": {"motion_noise": 0.3, "steps": 30, **_NOISY},
+    "noise10": {"motion_noise": 0.1, "steps": 30, **_NOISY},
+    "symmetric30": {"map_spec": "robocup_symmetric", "motion_noise": 0.3, "steps": 30, **_NOISY},
+    "few30": {"map_spec": "robocup_few", "motion_noise": 0.3, "steps": 30, **_NOISY},
+    "large30": {"map_spec": "large", "motion_noise": 0.3, "steps": 40, **_NOISY},
+    "kidnap30": {"scenario": "kidnap", "kidnap_step": 25, "motion_noise": 0.3, "steps": 50, **_NOISY},
+    "paper30": {"scenario": "paper", "motion_noise": 0.3, "steps": 10, **_NOISY},
+}
+
+PAPER = PRESETS["paper"]
+
+
+def _with(base: BayesParams, sensor: dict[str, Any] | None = None, **changes: Any) -> BayesParams:
+    """``base`` with ``changes``, its sensor model with ``sensor``."""
+    if sensor:
+        changes["sensor"] = replace(base.sensor, **sensor)
+    return replace(base, **changes)
+
+
+#: Named settings: the two presets and a few single changes from the paper.
+SETTINGS: dict[str, BayesParams] = {
+    **PRESETS,
+    "paper+enter_floor": _with(PAPER, entering_probability=PAPER.cube_p_min),
+    "paper+blur0.3": _with(PAPER, motion_blur=0.3),
+    "paper+s3+pobs1e-3..0.9": _with(PAPER, {"scale": 9.0, "p_min": 1e-3, "p_max": 0.9}),
+    "norm": _with(PAPER, normalised=True),
+    "norm+s3+pmin1e-3": _with(PAPER, {"scale": 9.0, "p_min": 1e-3}, normalised=True),
+    # the robust preset with the per-beacon sensor model; not adopted: no better than eq. 4 on
+    # seeds 0-19 and 200-219
+    "robust+beacons": _with(
+        PRESETS["robust"], {"model": "beacons", "p_min": 1e-10, "sigma": 2.5, "p_miss": 0.05, "p_false": 0.01}
+    ),
+}
+_BASE = _with(
+    PAPER,
+    {"p_min": 1e-3},
+    normalised=True,
+    blur_floor_cells=0.3,
+    blur_floor_deg=0.5,
+    blur_max_heading_cells=30,
+)
+SETTINGS.update(
+    {
+        "cand s1.5 blur0.2": _with(_BASE, {"scale": 2.25}, motion_blur=0.2),
+        "cand s1.5 blur0.3": _with(_BASE, {"scale": 2.25}, motion_blur=0.3),
+        "cand s2 blur0.3": _with(_BASE, {"scale": 4.0}, motion_blur=0.3),
+        "cand s2 blur0.3 mem0.9": _with(_BASE, {"scale": 4.0}, motion_blur=0.3, memory=0.9),
+        "cand s2 blur0.3 floor1e-6": _with(_BASE, {"scale": 4.0}, motion_blur=0.3, belief_floor=1e-6),
+        "cand s1 blur0.3": _with(_BASE, {"scale": 1.0}, motion_blur=0.3),
+        "cand s0.7 blur0.3": _with(_BASE, {"scale": 0.49}, motion_blur=0.3),
+        "cand s1 blur0.2": _with(_BASE, {"scale": 1.0}, motion_blur=0.2),
+        "cand s1 blur0.45": _with(_BASE, {"scale": 1.0}, motion_blur=0.45),
+        "cand s1 blur0.3 pmin1e-2": _with(_BASE, {"scale": 1.0, "p_min": 1e-2}, motion_blur=0.3),
+        "cand s1 blur0.6": _with(_BASE, {"scale": 1.0}, motion_blur=0.6),
+        "cand s1 blur0.8": _with(_BASE, {"scale": 1.0}, motion_blur=0.8),
+        "cand s1.5 blur0.6": _with(_BASE, {"scale": 2.25}, motion_blur=0.6),
+        "cand s1 blur0.45 floors1": _with(
+            _BASE, {"scale": 1.0}, motion_blur=0.45, blur_floor_cells=1.0, blur_floor_deg=2.0
+        ),
+    }
+)
+
+
+def _sweep() -> dict[str, BayesParams]:
+    """The normalised-mode grid searched for the robust preset (``s`` the width of exp(-d^2 / s^2))."""
+    grid = {}
+    for s, p_min, blur, window in itertools.product((1.5, 2.0, 3.0), (1e-2, 1e-3), (0.2, 0.3, 0.5), (2, 5)):
+        grid[f"norm s{s:g} pmin{p_min:g} blur{blur:g} win{window}"] = _with(
+            PAPER,
+            {"scale": s * s, "p_min": p_min},
+            normalised=True,
+            motion_blur=blur,
+            blur_floor_cells=0.3,
+            blur_floor_deg=0.5,
+            blur_max_heading_cells=30,
+            estimate_window_cells=window,
+            estimate_window_deg=2.0 * window,
+        )
+    return grid
+
+
+#: The sweep of ``--sweep``.
+SWEEP: dict[str, BayesParams] = _sweep()
+
+
+def conditions(worlds: list[str], settings: dict[str, BayesParams]) -> list[Condition]:
+    """One condition per world, the settings its methods (all on the same images)."""
+    methods = tuple(Method(name, "bayes", params) for name, params in settings.items())
+    return [Condition(world, f"Bayes study: {world}", methods, **WORLDS[world]) for world in worlds]

@@ -1,0 +1,369 @@
+"""``make soak``: the live pipeline for a long time, watching memory, drops and latency.
+
+Starts ``bayes_node`` and ``mcl_node`` (the installed executables, as processes of a
+:class:`~vizloc_sim.live.graph.Graph`), waits until both subscribe to the camera, then
+``sim_node`` at ``--rate`` Hz (default 10) of wall-clock time, scenario ``random_walk``
+(``--lap`` steps per run, ``loop:=true``, so the simulator never stops; each new lap
+puts the robot back at the start, a kidnap the localizers must recover from).
+
+An observer node in this process (never in the data path) records, by image stamp,
+when each ``/camera/image`` and each ``/<method>/pose`` arrives; every
+``--sample-every`` seconds it reads each localizer's resident memory (``VmRSS`` in
+``/proc/<pid>/status``). At the end it reports, per localizer:
+
+- resident-memory growth after warm-up: ``(RSS at the end - RSS at the end of the
+  warm-up) / RSS at the end of the warm-up`` (goal < 5 %), and the peak;
+- images the observer received vs poses received for them (goal: none dropped;
+  images of the last second, whose poses may still be in flight, are not counted);
+- p50 / p99 / max image-to-pose latency: the pose's arrival minus the arrival of the
+  image with the same stamp, both at the observer (goal <= 50 ms).
+
+``--json`` writes the figures as JSON. Exit status 0 when the run completed (goals
+met or not, see the report; ``--strict`` makes a missed goal exit 2), 1 when a
+process failed, 130 when interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from vizloc_sim.live.graph import (
+    DemoError,
+    Graph,
+    GraphError,
+    executable,
+    private_domain,
+    sigterm_as_interrupt,
+)
+
+__all__ = ["SoakResult", "main", "rss_kib"]
+
+METHODS = ("bayes", "mcl")
+GOAL_RSS_GROWTH = 0.05
+GOAL_LATENCY_MS = 50.0
+#: Images this close to the end (seconds) may still have their pose in flight: not counted.
+_TAIL_S = 1.0
+
+
+def rss_kib(pid: int) -> int | None:
+    """Resident memory of process ``pid`` in KiB (``VmRSS``), None if it is gone."""
+    try:
+        with open(f"/proc/{pid}/status", encoding="ascii") as status:
+            for line in status:
+                if line.startswith("VmRSS:"):
+                    return int(line.split()[1])
+    except (OSError, ValueError, IndexError):
+        return None
+    return None
+
+
+@dataclass
+class MethodFigures:
+    """What the soak measured for one localizer."""
+
+    images: int = 0
+    poses: int = 0
+    dropped: int = 0
+    dropped_at: list[int] = field(default_factory=list)  # indices (in arrival order) of dropped images
+    latency_ms: list[float] = field(default_factory=list)
+    rss_samples: list[tuple[float, int]] = field(default_factory=list)  # (seconds since sim start, KiB)
+
+
+@dataclass
+class SoakResult:
+    """The figures of one soak run."""
+
+    seconds: float
+    warmup_s: float
+    rate: float
+    images_received: int
+    methods: dict[str, MethodFigures]
+
+    def summary(self) -> dict[str, dict[str, float | int | None]]:
+        """Per method: rss_start_kib, rss_end_kib, rss_peak_kib, rss_growth, images, poses, dropped, p50/p99/max ms."""
+        out: dict[str, dict[str, float | int | None]] = {}
+        for method, figures in self.methods.items():
+            after = [kib for t, kib in figures.rss_samples if t >= self.warmup_s]
+            start = after[0] if after else None
+            end = after[-1] if after else None
+            lat = np.array(figures.latency_ms) if figures.latency_ms else None
+            out[method] = {
+                "rss_start_kib": start,
+                "rss_end_kib": end,
+                "rss_peak_kib": max(after) if after else None,
+                "rss_growth": (end - start) / start if start else None,
+                "rss_samples": len(after),
+                "images": figures.images,
+                "poses": figures.poses,
+                "dropped": figures.dropped,
+                "dropped_at": figures.dropped_at[:100],
+                "latency_p50_ms": None if lat is None else float(np.percentile(lat, 50)),
+                "latency_p99_ms": None if lat is None else float(np.percentile(lat, 99)),
+                "latency_max_ms": None if lat is None else float(lat.max()),
+            }
+        return out
+
+    def goals(self) -> dict[str, bool]:
+        """``<method>.<goal>`` -> met."""
+        met: dict[str, bool] = {}
+        for method, s in self.summary().items():
+            met[f"{method}.rss_growth<5%"] = s["rss_growth"] is not None and s["rss_growth"] < GOAL_RSS_GROWTH
+            met[f"{method}.none_dropped"] = s["images"] > 0 and s["dropped"] == 0
+            met[f"{method}.p99<=50ms"] = (
+                s["latency_p99_ms"] is not None and s["latency_p99_ms"] <= GOAL_LATENCY_MS
+            )
+        return met
+
+    def report(self) -> str:
+        """The human-readable table."""
+        lines = [
+            f"soak: {self.seconds / 60:.1f} min of sim_node at {self.rate:g} Hz, warm-up {self.warmup_s:.0f} s, "
+            f"{self.images_received} images received by the observer",
+            "method  images  poses  dropped  p50 ms  p99 ms  max ms  RSS warm-up -> end (peak) MiB  growth",
+        ]
+
+        def fmt(value: float | int | None, spec: str) -> str:
+            return "n/a" if value is None else format(value, spec)
+
+        for method, s in self.summary().items():
+            mib = {
+                k: None if s[k] is None else s[k] / 1024
+                for k in ("rss_start_kib", "rss_end_kib", "rss_peak_kib")
+            }
+            growth = "n/a" if s["rss_growth"] is None else f"{100 * s['rss_growth']:+.2f} %"
+            lines.append(
+                f"{method:<6}  {s['images']:>6}  {s['poses']:>5}  {s['dropped']:>7}  "
+                f"{fmt(s['latency_p50_ms'], '6.1f'):>6}  {fmt(s['latency_p99_ms'], '6.1f'):>6}  "
+                f"{fmt(s['latency_max_ms'], '6.1f'):>6}  "
+                f"{fmt(mib['rss_start_kib'], '.1f')} -> {fmt(mib['rss_end_kib'], '.1f')} "
+                f"({fmt(mib['rss_peak_kib'], '.1f')})  {growth}"
+            )
+        for goal, ok in self.goals().items():
+            lines.append(f"  goal {goal}: {'met' if ok else 'NOT met'}")
+        return "\n".join(lines)
+
+    def to_json(self) -> dict:
+        return {
+            "seconds": self.seconds,
+            "warmup_s": self.warmup_s,
+            "rate": self.rate,
+            "images_received": self.images_received,
+            "methods": self.summary(),
+            "goals": self.goals(),
+        }
+
+
+class Observer:
+    """An rclpy node that timestamps the arrival of every image and pose (by image stamp)."""
+
+    def __init__(self, methods: list[str]) -> None:
+        import rclpy
+        from geometry_msgs.msg import PoseWithCovarianceStamped
+        from rclpy.signals import SignalHandlerOptions
+        from sensor_msgs.msg import Image
+
+        from vizloc_msgs_py.ros.messages import stamp_to_ns
+        from vizloc_msgs_py.ros.node import SENSOR_QOS
+
+        self.rclpy = rclpy
+        self._stamp_to_ns = stamp_to_ns
+        rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
+        self.node = rclpy.create_node("vizloc_soak_observer")
+        self.image_arrival: dict[int, int] = {}  # stamp -> monotonic ns
+        self.pose_arrival: dict[str, dict[int, int]] = {m: {} for m in methods}
+        self.node.create_subscription(Image, "/camera/image", self._on_image, SENSOR_QOS)
+        for method in methods:
+            self.node.create_subscription(
+                PoseWithCovarianceStamped,
+                f"/{method}/pose",
+                lambda msg, m=method: self._on_pose(m, msg),
+                SENSOR_QOS,
+            )
+
+    def _on_image(self, msg: object) -> None:
+        self.image_arrival.setdefault(self._stamp_to_ns(msg.header.stamp), time.monotonic_ns())
+
+    def _on_pose(self, method: str, msg: object) -> None:
+        self.pose_arrival[method].setdefault(self._stamp_to_ns(msg.header.stamp), time.monotonic_ns())
+
+    def spin(self, seconds: float) -> None:
+        self.rclpy.spin_once(self.node, timeout_sec=seconds)
+
+    def subscribers(self, topic: str) -> int:
+        return self.node.count_subscribers(topic)
+
+    def close(self) -> None:
+        self.node.destroy_node()
+        self.rclpy.try_shutdown()
+
+
+def figures_of(observer: Observer, method: str, end_ns: int) -> MethodFigures:
+    """Images, poses matched by stamp, drops (images older than the tail without a pose), latencies."""
+    figures = MethodFigures()
+    poses = observer.pose_arrival[method]
+    cutoff = end_ns - int(_TAIL_S * 1e9)
+    for index, (stamp, arrived) in enumerate(observer.image_arrival.items()):
+        if arrived > cutoff:
+            continue
+        figures.images += 1
+        pose_at = poses.get(stamp)
+        if pose_at is None:
+            figures.dropped += 1
+            figures.dropped_at.append(index)
+        else:
+            figures.poses += 1
+            figures.latency_ms.append((pose_at - arrived) / 1e6)
+    return figures
+
+
+def soak(args: argparse.Namespace) -> SoakResult:
+    """Run the graph for ``args.minutes``; GraphError/DemoError on a failed process."""
+    methods = list(METHODS)
+    exes = {name: executable(name, {}) for name in ["sim_node", *(f"{m}_node" for m in methods)]}
+    env = dict(os.environ)
+    domain = (
+        args.domain_id if args.domain_id is not None else int(env.get("ROS_DOMAIN_ID") or private_domain())
+    )
+    env.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+    os.environ.update(ROS_DOMAIN_ID=env["ROS_DOMAIN_ID"], ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    duration = 60.0 * args.minutes
+    warmup = args.warmup if args.warmup is not None else min(120.0, max(10.0, 0.1 * duration))
+    print(
+        f"soak: ROS_DOMAIN_ID {domain}, {args.minutes:g} min at {args.rate:g} Hz, warm-up {warmup:.0f} s, "
+        f"logs in {args.out}",
+        flush=True,
+    )
+    observer = Observer(methods)
+    try:
+        with sigterm_as_interrupt(), Graph(Path(args.out), env) as graph:
+            nodes = {}
+            for method in methods:
+                extra = ["-p", f"seed:={args.seed}"] if method == "mcl" else []
+                nodes[method] = graph.start(
+                    f"{method}_node", [exes[f"{method}_node"], "--ros-args", "-p", f"map:={args.map}", *extra]
+                )
+            deadline = time.monotonic() + args.startup_timeout
+            while not (
+                observer.subscribers("/camera/image") >= 1 + len(methods)
+                and all(observer.node.count_publishers(f"/{m}/pose") >= 1 for m in methods)
+            ):
+                graph.check()
+                if time.monotonic() > deadline:
+                    raise DemoError(
+                        f"timed out after {args.startup_timeout:.0f} s waiting for the localizers"
+                    )
+                observer.spin(0.1)
+            sim_params = {
+                "map": args.map,
+                "scenario": "random_walk",
+                "seed": args.seed,
+                "steps": args.lap,
+                "loop": "true",
+                "rate": args.rate,
+                "log_every": int(60 * args.rate),
+                "start_delay": args.sim_delay,
+            }
+            argv = [exes["sim_node"], "--ros-args"]
+            for key, value in sim_params.items():
+                argv += ["-p", f"{key}:={value}"]
+            graph.start("sim_node", argv)
+            # the clock starts at the first image
+            while not observer.image_arrival:
+                graph.check()
+                if time.monotonic() > deadline + 60.0:
+                    raise DemoError("sim_node published no image")
+                observer.spin(0.1)
+            started = time.monotonic()
+            samples: dict[str, list[tuple[float, int]]] = {m: [] for m in methods}
+            next_sample = started
+            next_progress = started + 60.0
+            while (now := time.monotonic()) - started < duration:
+                if now >= next_sample:
+                    graph.check()
+                    for method in methods:
+                        kib = rss_kib(nodes[method].pid)
+                        if kib is not None:
+                            samples[method].append((now - started, kib))
+                    next_sample += args.sample_every
+                if now >= next_progress:
+                    counts = ", ".join(f"{m} {len(observer.pose_arrival[m])}" for m in methods)
+                    print(
+                        f"  {(now - started) / 60:.0f} min: {len(observer.image_arrival)} images, poses {counts}",
+                        flush=True,
+                    )
+                    next_progress += 60.0
+                observer.spin(0.02)
+            end_ns = time.monotonic_ns()
+            graph.stop(graph.get("sim_node"))
+            settle = time.monotonic() + 1.5 * _TAIL_S
+            while time.monotonic() < settle:
+                observer.spin(0.02)
+            graph.check()
+            figures = {}
+            for method in methods:
+                figures[method] = figures_of(observer, method, end_ns)
+                figures[method].rss_samples = samples[method]
+            return SoakResult(duration, warmup, args.rate, len(observer.image_arrival), figures)
+    finally:
+        observer.close()
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="soak", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--minutes", type=float, default=30.0, help="duration of the run (default 30)")
+    parser.add_argument("--rate", type=float, default=10.0, help="sim_node steps per second (default 10)")
+    parser.add_argument(
+        "--warmup", type=float, help="seconds before the memory baseline (default 10%%, 10-120 s)"
+    )
+    parser.add_argument(
+        "--sample-every", type=float, default=5.0, help="seconds between RSS samples (default 5)"
+    )
+    parser.add_argument("--lap", type=int, default=600, help="random_walk steps per lap (default 600)")
+    parser.add_argument("--map", default="robocup", help="map (default robocup)")
+    parser.add_argument("--seed", type=int, default=1, help="seed of the simulator and MCL (default 1)")
+    parser.add_argument(
+        "--domain-id", type=int, help="ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID or a private one)"
+    )
+    parser.add_argument(
+        "--out", default="reports/tmp/soak", help="node logs directory (default reports/tmp/soak)"
+    )
+    parser.add_argument("--json", type=Path, help="write the figures to this JSON file")
+    parser.add_argument("--startup-timeout", type=float, default=60.0, help="seconds for the nodes to start")
+    parser.add_argument(
+        "--sim-delay",
+        type=float,
+        default=3.0,
+        help="seconds sim_node waits before its first step (default 3)",
+    )
+    parser.add_argument("--strict", action="store_true", help="exit 2 when a goal is not met")
+    args = parser.parse_args(argv)
+    if args.minutes <= 0 or args.rate <= 0 or args.sample_every <= 0 or args.lap < 2:
+        parser.error("--minutes, --rate and --sample-every must be positive, --lap at least 2")
+    try:
+        result = soak(args)
+    except (DemoError, GraphError) as error:
+        print(f"soak: error: {error}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("soak: interrupted; every process stopped", file=sys.stderr)
+        return 130
+    print(result.report())
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(result.to_json(), indent=2) + "\n", encoding="utf-8")
+        print(f"figures: {args.json}")
+    if args.strict and not all(result.goals().values()):
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

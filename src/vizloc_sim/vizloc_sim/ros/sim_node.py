@@ -1,0 +1,173 @@
+"""``sim_node``: the simulator, live over ROS 2.
+
+Runs a scenario of :mod:`vizloc_sim.simulator` (all the math lives there) and, at
+``rate`` Hz of wall-clock time, publishes one step: ``/odom``, ``/camera/image``,
+``/camera/image_color``, ``/ground_truth`` (the same messages as a bag from
+``make_bag``), after ``/field_markers`` once (transient-local) at start-up.
+
+Time: with ``use_sim_time:=true`` the node publishes ``/clock`` itself, advancing by
+the simulator's ``period`` per step, and stamps every message with that simulated time
+(so a 10 Hz ``rate`` with ``period`` 1 s runs simulated time ten times faster than the
+wall clock). Without it, messages carry the wall-clock time of publication.
+
+At the scenario's end the node stops publishing and idles (the markers stay
+available), or with ``loop:=true`` runs the scenario again: simulated time and the
+odometry continue, the robot is back at the start pose, which a localizer sees as a
+kidnap. It logs one line every ``log_every`` steps.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+from collections.abc import Iterator
+
+import numpy as np
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from vizloc_msgs_py import topics
+from vizloc_msgs_py.geometry import compose
+from vizloc_msgs_py.map_model import load_map
+from vizloc_msgs_py.params import check_ranges, param
+from vizloc_msgs_py.ros import messages
+from vizloc_msgs_py.ros.node import LATCHED_QOS, SENSOR_QOS, declare_params, message_class, run_node
+from vizloc_sim.simulator import T0_NS, SimParams, Step, run
+from vizloc_sim.tools.bags import step_messages
+
+__all__ = ["SimNode", "SimNodeParams", "main"]
+
+
+@dataclasses.dataclass(frozen=True)
+class SimNodeParams:
+    """Parameters of the node itself (the simulator's own are :class:`SimParams`)."""
+
+    map: str = param(
+        "robocup", "Map: a shipped map name (robocup, robocup_symmetric, robocup_few, large) or a path."
+    )
+    scenario: str = param(
+        "random_walk", "Scenario: paper, random_walk, kidnap, or a scenario file (path or bare name)."
+    )
+    seed: int = param(0, "Seed of every random draw of the run.", 0, 2**31 - 1)
+    steps: int = param(0, "Steps per run, step 0 included; 0 = the scenario's own length.", 0, 1_000_000)
+    rate: float = param(2.0, "Steps published per second of wall-clock time, Hz.", 1e-3, 1000.0)
+    loop: bool = param(False, "At the scenario's end, run it again instead of stopping.")
+    log_every: int = param(10, "Log one line every this many steps (0 = never).", 0, 1_000_000)
+    start_delay: float = param(
+        0.0, "Seconds between start-up and the first step (time for subscribers to connect).", 0.0, 3600.0
+    )
+
+    def __post_init__(self) -> None:
+        check_ranges(self)
+
+
+class SimNode(Node):
+    """Publishes a simulated run step by step."""
+
+    def __init__(self) -> None:
+        super().__init__("sim_node")
+        self.node_params: SimNodeParams = declare_params(self, SimNodeParams)
+        self.sim_params: SimParams = declare_params(self, SimParams)
+        self.field = load_map(self.node_params.map)
+        self.sim_time = bool(self.get_parameter("use_sim_time").value)
+        self._lap_steps = self._lap(T0_NS)  # fails here, at start-up, on a bad scenario
+        self._lap_odom = np.zeros(3)
+        self._last: Step | None = None
+        self._count = 0
+
+        self._outputs = {
+            topic: self.create_publisher(message_class(topics.TOPIC_TYPES[topic]), topic, SENSOR_QOS)
+            for topic in (topics.ODOM, topics.CAMERA_IMAGE, topics.CAMERA_IMAGE_COLOR, topics.GROUND_TRUTH)
+        }
+        self._markers = self.create_publisher(
+            message_class(topics.TOPIC_TYPES[topics.FIELD_MARKERS]), topics.FIELD_MARKERS, LATCHED_QOS
+        )
+        self._clock_pub = (
+            self.create_publisher(
+                message_class(topics.TOPIC_TYPES[topics.CLOCK]),
+                topics.CLOCK,
+                QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE),
+            )
+            if self.sim_time
+            else None
+        )
+        first_stamp = T0_NS if self.sim_time else self.get_clock().now().nanoseconds
+        if self._clock_pub is not None:
+            self._clock_pub.publish(messages.serialize(messages.clock_msg(first_stamp)))
+        self._markers.publish(messages.serialize(messages.map_to_markers(self.field, first_stamp)))
+        # the timer runs on the steady clock: with use_sim_time the ROS clock is the one we publish
+        self._step_timer = None
+        if self.node_params.start_delay > 0.0:
+            self._delay_timer = self.create_timer(
+                self.node_params.start_delay, self._begin, clock=Clock(clock_type=ClockType.STEADY_TIME)
+            )
+        else:
+            self._begin()
+        p = self.node_params
+        self.get_logger().info(
+            f"simulating {p.scenario} on {self.field.name}, seed {p.seed}, {p.rate:g} Hz, "
+            f"{'simulated' if self.sim_time else 'wall-clock'} time{', looping' if p.loop else ''}"
+        )
+
+    def _begin(self) -> None:
+        if self.node_params.start_delay > 0.0:
+            self._delay_timer.cancel()
+        self._step_timer = self.create_timer(
+            1.0 / self.node_params.rate, self._tick, clock=Clock(clock_type=ClockType.STEADY_TIME)
+        )
+
+    def _lap(self, t0_ns: int) -> Iterator[Step]:
+        p = self.node_params
+        steps = list(run(self.field, p.scenario, self.sim_params, p.seed, p.steps or None, t0_ns=t0_ns))
+        return iter(steps)
+
+    def _next_step(self) -> Step | None:
+        step = next(self._lap_steps, None)
+        if step is None:
+            if not self.node_params.loop or self._last is None:
+                return None
+            self._lap_odom = self._last.odom
+            self._lap_steps = self._lap(self._last.stamp_ns + round(self.sim_params.period * 1e9))
+            step = next(self._lap_steps)
+        if self._lap_odom.any():  # odometry continues across laps
+            step = dataclasses.replace(step, odom=compose(self._lap_odom, step.odom))
+        return step
+
+    def _tick(self) -> None:
+        step = self._next_step()
+        if step is None:
+            self._step_timer.cancel()
+            self.get_logger().info(f"scenario finished after {self._count} steps; idling")
+            return
+        self._last = step
+        stamp = step.stamp_ns if self.sim_time else self.get_clock().now().nanoseconds
+        if self._clock_pub is not None:
+            self._clock_pub.publish(messages.serialize(messages.clock_msg(stamp)))
+        for topic, msg in step_messages(step, self.field, stamp):
+            self._outputs[topic].publish(messages.serialize(msg))
+        self._count += 1
+        every = self.node_params.log_every
+        if every and (self._count == 1 or self._count % every == 0):
+            x, y, theta = step.truth
+            self.get_logger().info(
+                f"step {self._count}: truth ({x:.2f}, {y:.2f}, {math.degrees(theta):.0f} deg), "
+                f"{np.count_nonzero(step.image)} beacon pixels"
+            )
+
+
+def main(args: list[str] | None = None) -> None:
+    """Entry point of ``sim_node`` (``--help`` lists every parameter)."""
+    sys.exit(
+        run_node(
+            SimNode,
+            "sim_node: the vizloc simulator, live (odometry, 80-pixel images, ground truth, field markers).",
+            [(SimNodeParams, ""), (SimParams, "")],
+            args,
+        )
+    )
+
+
+if __name__ == "__main__":
+    main()
