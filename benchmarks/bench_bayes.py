@@ -7,6 +7,7 @@ update and a per-slice ``np.roll`` shift) and the ratio, start-up seconds and pe
 Inputs: a 30% motion-noise random walk from the simulator, with image noise. Run alone:
 ``OMP_NUM_THREADS=1 python benchmarks/bench_bayes.py``. The robust preset (normalised mode,
 motion blur on every moving step) is timed on the same inputs for both cubes.
+``run(steps=3, maps=("robocup",), reference=False)`` is the few-second form a test calls.
 """
 
 from __future__ import annotations
@@ -19,19 +20,24 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 import math  # noqa: E402
 import resource  # noqa: E402
 import time  # noqa: E402
+from collections.abc import Sequence  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from vizloc_bayes.grid import ROBUST, BayesGrid  # noqa: E402
+from vizloc_bayes.grid import BayesGrid  # noqa: E402
+from vizloc_bayes.params import ROBUST  # noqa: E402
 from vizloc_msgs_py.camera import Camera, ideal_pixels  # noqa: E402
-from vizloc_msgs_py.distance import distances_to_image  # noqa: E402
-from vizloc_msgs_py.map_model import load_map  # noqa: E402
-from vizloc_msgs_py.motion import relative_motion  # noqa: E402
+from vizloc_msgs_py.geometry import relative_motion  # noqa: E402
+from vizloc_msgs_py.localizer import Localizer  # noqa: E402
+from vizloc_msgs_py.map_model import FieldMap, load_map  # noqa: E402
 from vizloc_msgs_py.noise import ImageNoise  # noqa: E402
+from vizloc_msgs_py.sensor.eq4 import distances_to_image  # noqa: E402
 from vizloc_sim.simulator import SimParams, simulate  # noqa: E402
 
+Inputs = list[tuple[np.ndarray, np.ndarray]]
 
-def _inputs(field, steps: int, seed: int = 0) -> list[tuple[np.ndarray, np.ndarray]]:
+
+def _inputs(field: FieldMap, steps: int, seed: int = 0) -> Inputs:
     params = SimParams(motion_noise_trans=0.3, motion_noise_rot=0.3, image_noise=ImageNoise(0.2, 4, 0.001))
     run = simulate(field, "random_walk", params, seed, steps)
     out, previous = [], None
@@ -41,7 +47,7 @@ def _inputs(field, steps: int, seed: int = 0) -> list[tuple[np.ndarray, np.ndarr
     return out
 
 
-def _time_steps(core, inputs) -> float:
+def _time_steps(core: Localizer | _NumpyStep, inputs: Inputs) -> float:
     times = []
     for increment, image in inputs:
         started = time.perf_counter()
@@ -60,8 +66,9 @@ class _NumpyStep:
         self.pixels = ideal_pixels(grid.field.beacon_xy, poses, grid.camera)
         self.cube = np.zeros(grid.shape, dtype=np.float32)
 
-    def step(self, increment, image) -> None:
+    def step(self, increment: np.ndarray, image: np.ndarray) -> None:
         g = self.grid
+        sensor = g.params.sensor
         forward, lateral, rotation = increment
         for h, theta in enumerate(g.thetas):
             sx = round((forward * math.cos(theta) - lateral * math.sin(theta)) / g.resolution)
@@ -70,53 +77,51 @@ class _NumpyStep:
                 self.cube[h] = np.roll(self.cube[h], (sx, sy), axis=(0, 1))
         self.cube = np.roll(self.cube, round(rotation / g.dtheta), axis=0)
         d = distances_to_image(self.pixels, g.field.beacon_colour_ids, image).reshape(g.shape)
-        p = np.clip(np.exp(-(d**2) / g.params.s**2), g.params.p_obs_min, g.params.p_obs_max)
+        p = np.clip(np.exp(-(d**2) / sensor.scale), sensor.p_min, sensor.p_max)
         self.cube += np.log(p / (1 - p))
         np.clip(self.cube, g.l_min, g.l_max, out=self.cube)
 
 
-def run(steps: int = 40) -> list[tuple[str, float]]:
+def _peak_rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def run(
+    steps: int = 40, maps: Sequence[str] = ("robocup", "large"), reference: bool = True
+) -> list[tuple[str, float]]:
+    """The benchmark rows over ``steps`` simulated steps per cube of ``maps``.
+
+    ``reference``: also time the straightforward numpy step (on ``robocup`` only, slow).
+    """
     rows: list[tuple[str, float]] = []
     camera = Camera()
-    small_field, large_field = load_map("robocup"), load_map("large")
-    started = time.perf_counter()
-    small = BayesGrid(small_field, camera)
-    startup_small = time.perf_counter() - started
-    inputs = _inputs(small_field, steps)
-    small_ms = _time_steps(small, inputs)
-    rows.append(("bayes: step ms, robocup 58x48x360 (1,002,240 cells)", small_ms))
-    robust_small = BayesGrid(small_field, camera, ROBUST, observation=small.observation)
-    rows.append(("bayes: robust preset step ms (blur on), robocup", _time_steps(robust_small, inputs)))
-    del robust_small
-    rows.append(("bayes: start-up s, robocup", startup_small))
-    rows.append(
-        ("bayes: peak RSS MB after robocup", resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
-    )
-
-    reference = _NumpyStep(small)
-    ref_ms = _time_steps(reference, inputs[: max(5, steps // 4)])
-    rows.append(("bayes: straightforward numpy step ms, robocup", ref_ms))
-    rows.append(("bayes: speed-up, straightforward / fast", ref_ms / small_ms))
-    del reference
-
-    started = time.perf_counter()
-    large = BayesGrid(large_field, camera)
-    startup_large = time.perf_counter() - started
-    large_inputs = _inputs(large_field, steps)
-    large_ms = _time_steps(large, large_inputs)
-    rows.append(("bayes: step ms, large 116x96x360 (4,008,960 cells)", large_ms))
-    robust_large = BayesGrid(large_field, camera, ROBUST, observation=large.observation)
-    robust_large_ms = _time_steps(robust_large, large_inputs)
-    rows.append(("bayes: robust preset step ms (blur on), large", robust_large_ms))
-    del robust_large
-    rows.append(("bayes: large / robocup step time", large_ms / small_ms))
-    rows.append(("bayes: start-up s, large", startup_large))
-    rows.append(
-        (
-            "bayes: peak RSS MB after large (whole run)",
-            resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
-        )
-    )
+    first_ms: float | None = None
+    for position, name in enumerate(maps):
+        field = load_map(name)
+        started = time.perf_counter()
+        grid = BayesGrid(field, camera)
+        startup = time.perf_counter() - started
+        inputs = _inputs(field, steps)
+        step_ms = _time_steps(grid, inputs)
+        label = f"{name} {grid.nx}x{grid.ny}x{grid.nt} ({grid.size:,} cells)"
+        rows.append((f"bayes: step ms, {label}", step_ms))
+        robust = BayesGrid(field, camera, ROBUST, observation=grid.observation)
+        rows.append((f"bayes: robust preset step ms (blur on), {name}", _time_steps(robust, inputs)))
+        del robust
+        if first_ms is None:
+            first_ms = step_ms
+        else:
+            rows.append((f"bayes: {name} / {maps[0]} step time", step_ms / first_ms))
+        rows.append((f"bayes: start-up s, {name}", startup))
+        whole = " (whole run)" if position == len(maps) - 1 and position > 0 else ""
+        rows.append((f"bayes: peak RSS MB after {name}{whole}", _peak_rss_mb()))
+        if reference and name == "robocup":
+            straightforward = _NumpyStep(grid)
+            ref_ms = _time_steps(straightforward, inputs[: max(5, steps // 4)])
+            rows.append(("bayes: straightforward numpy step ms, robocup", ref_ms))
+            rows.append(("bayes: speed-up, straightforward / fast", ref_ms / step_ms))
+            del straightforward
+        del grid
     return rows
 
 
