@@ -16,11 +16,11 @@ from sensor_msgs.msg import Image
 from std_srvs.srv import Empty
 
 from vizloc_msgs_py.camera import Camera, ideal_image
-from vizloc_msgs_py.conversions import image_to_msg, msg_to_pose, pose_to_msg, pose_to_odometry, stamp_to_ns
 from vizloc_msgs_py.map_model import load_map
-from vizloc_msgs_py.qos import POSE_QOS, SENSOR_QOS
+from vizloc_msgs_py.ros.messages import image_to_msg, msg_to_pose, pose_to_msg, pose_to_odometry, stamp_to_ns
+from vizloc_msgs_py.ros.node import POSE_QOS, SENSOR_QOS
 
-from .rostools import wait_for
+from .rostools import ros_msg, wait_for
 
 ROOT = Path(__file__).resolve().parents[1]
 TRUTH = np.array([1.2, 1.0, 0.3])
@@ -44,8 +44,8 @@ def check_wiring(probe, process: subprocess.Popen, method: str, max_particles: i
     image = ideal_image(field, tuple(TRUTH), camera)
     for i in range(3):
         stamp = 1_000_000_000 * (i + 1)
-        odom_pub.publish(pose_to_odometry(np.zeros(3), stamp))
-        image_pub.publish(image_to_msg(image, stamp))
+        odom_pub.publish(ros_msg(pose_to_odometry(np.zeros(3), stamp)))
+        image_pub.publish(ros_msg(image_to_msg(image, stamp)))
         assert wait_for(lambda n=i + 1: len(poses) >= n, 20.0), f"no /{method}/pose for image {i}"
     assert [stamp_to_ns(p.header.stamp) for p in poses] == [1_000_000_000, 2_000_000_000, 3_000_000_000]
     assert poses[-1].header.frame_id == "map"
@@ -53,11 +53,11 @@ def check_wiring(probe, process: subprocess.Popen, method: str, max_particles: i
     assert 0 < len(clouds[-1].poses) <= max_particles
 
     assert wait_for(lambda: init_pub.get_subscription_count() > 0)
-    init_pub.publish(pose_to_msg(TRUTH, np.diag([0.02**2, 0.02**2, 0.01]), 0))
+    init_pub.publish(ros_msg(pose_to_msg(TRUTH, np.diag([0.02**2, 0.02**2, 0.01]), 0)))
     time.sleep(0.5)
     stamp = 4_000_000_000
-    odom_pub.publish(pose_to_odometry(np.zeros(3), stamp))
-    image_pub.publish(image_to_msg(image, stamp))
+    odom_pub.publish(ros_msg(pose_to_odometry(np.zeros(3), stamp)))
+    image_pub.publish(ros_msg(image_to_msg(image, stamp)))
     assert wait_for(lambda: len(poses) >= 4, 20.0)
     pose, cov = msg_to_pose(poses[-1])
     assert np.hypot(*(pose[:2] - TRUTH[:2])) < 0.1, pose  # concentrated around the initial pose

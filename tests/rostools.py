@@ -10,11 +10,24 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any
 
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.serialization import deserialize_message
+
+from vizloc_msgs_py.ros.messages import serialize
+from vizloc_msgs_py.ros.node import message_class
 
 LIB = Path(sys.prefix) / "lib"
+
+
+def ros_msg(msg: Any) -> Any:
+    """The rclpy message of a ``rosbags`` message object (what another ROS 2 node would publish);
+    an rclpy message as it is."""
+    if hasattr(msg, "__msgtype__"):
+        return deserialize_message(serialize(msg), message_class(msg.__msgtype__))
+    return msg
 
 
 def wait_for(predicate: Callable[[], bool], timeout: float = 15.0) -> bool:

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vizloc_msgs_py.bagio import BagWriter
-from vizloc_msgs_py.conversions import pose_to_odometry
+from vizloc_msgs_py.ros.bagio import BagWriter
+from vizloc_msgs_py.ros.messages import pose_to_odometry
 
 REPO = Path(__file__).resolve().parents[2]
 REFERENCE_BAG = REPO / "bags" / "walk_noise10"

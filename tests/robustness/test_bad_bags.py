@@ -7,9 +7,10 @@ import importlib
 import pytest
 
 from tests.robustness.helpers import one_line_refusal
-from vizloc_msgs_py.bagio import read_messages
 from vizloc_msgs_py.errors import BagError
-from vizloc_sim import bag_player, evaluate, record
+from vizloc_msgs_py.ros.bagio import read_messages
+from vizloc_sim.ros import bag_player_node as bag_player
+from vizloc_sim.ros import evaluate, record
 
 #: bag -> words the refusal must hold
 CASES = {

@@ -6,7 +6,7 @@ import pytest
 
 from tests.msgs.test_map_loader import refusal, write
 from tests.robustness.helpers import REFERENCE_BAG, one_line_refusal
-from vizloc_sim import make_bag
+from vizloc_sim.tools import make_bag
 
 
 def test_missing_key(tmp_path):

@@ -18,8 +18,10 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Image
 
 from tests.msgs.test_localizer_node import graph  # noqa: F401  (fixture: node + probe over DDS)
-from tests.rostools import wait_for
-from vizloc_msgs_py.conversions import (
+from tests.rostools import ros_msg, wait_for
+from vizloc_msgs_py.errors import ImageError
+from vizloc_msgs_py.ros.localizer_node import guard_image
+from vizloc_msgs_py.ros.messages import (
     MessageError,
     image_to_msg,
     msg_to_image,
@@ -28,9 +30,7 @@ from vizloc_msgs_py.conversions import (
     pose_to_odometry,
     stamp_to_ns,
 )
-from vizloc_msgs_py.errors import ImageError
-from vizloc_msgs_py.localizer_node import guard_image
-from vizloc_msgs_py.qos import POSE_QOS, SENSOR_QOS
+from vizloc_msgs_py.ros.node import POSE_QOS, SENSOR_QOS
 
 pytestmark = pytest.mark.ros
 S = 1_000_000_000
@@ -53,8 +53,8 @@ class Wiring:
         self, stamp: int, x: float = 0.0, image: np.ndarray | None = None, expect_pose: bool = True
     ) -> None:
         before = len(self.poses)
-        self.odom.publish(pose_to_odometry(np.array([x, 0.0, 0.0]), stamp))
-        self.image.publish(image_to_msg(np.zeros(80, np.uint8) if image is None else image, stamp))
+        self.odom.publish(ros_msg(pose_to_odometry(np.array([x, 0.0, 0.0]), stamp)))
+        self.image.publish(ros_msg(image_to_msg(np.zeros(80, np.uint8) if image is None else image, stamp)))
         if expect_pose:
             assert wait_for(lambda: len(self.poses) > before), f"no pose for the image at {stamp}"
         else:
@@ -97,7 +97,7 @@ def test_bad_image_is_refused_by_the_conversion(kind, words):
 def test_bad_image_is_dropped_and_the_next_valid_one_gives_a_pose(wiring, kind):
     node, wire = wiring
     wire.step(1 * S)
-    wire.image.publish(_bad_image(kind))
+    wire.image.publish(ros_msg(_bad_image(kind)))
     time.sleep(0.3)
     assert len(node.core.images) == 1 and len(wire.poses) == 1
     wire.step(3 * S)
@@ -162,9 +162,9 @@ def test_bad_odometry_is_dropped_and_the_next_image_uses_the_last_good_one(wirin
     bad = _odometry("nan" if kind == "frame" else kind)
     if kind == "frame":
         bad = pose_to_odometry(np.array([0.3, 0.0, 0.0]), 2 * S, frame_id="wheel_odom")
-    wire.odom.publish(bad)
+    wire.odom.publish(ros_msg(bad))
     time.sleep(0.2)
-    wire.image.publish(image_to_msg(np.zeros(80, np.uint8), 2 * S))
+    wire.image.publish(ros_msg(image_to_msg(np.zeros(80, np.uint8), 2 * S)))
     assert wait_for(lambda: len(wire.poses) == 2)
     assert node.core.pose[0] == pytest.approx(0.0), "the bad odometry must not move the robot"
     wire.step(3 * S, x=0.2)
@@ -197,10 +197,10 @@ def _initial(kind: str) -> PoseWithCovarianceStamped:
 @pytest.mark.parametrize("kind", ["nan", "inf", "nan_covariance", "non_unit_quaternion", "outside", "frame"])
 def test_bad_initial_pose_is_refused_and_a_good_one_still_works(wiring, kind):
     node, wire = wiring
-    wire.init.publish(_initial(kind))
+    wire.init.publish(ros_msg(_initial(kind)))
     time.sleep(0.3)
     assert node.core.pose[0] == pytest.approx(0.0), f"{kind}: must be refused"
-    wire.init.publish(_initial("good"))
+    wire.init.publish(ros_msg(_initial("good")))
     assert wait_for(lambda: node.core.pose[0] == pytest.approx(1.0))
     wire.step(1 * S)
 
@@ -234,9 +234,9 @@ def test_a_duplicate_odometry_stamp_uses_the_latest(wiring):
     wire.step(1 * S, x=0.0)
     for x in (0.1, 0.2):  # each waited for, so "received last" is well defined whatever DDS does
         received = len(node._odom_poses)
-        wire.odom.publish(pose_to_odometry(np.array([x, 0.0, 0.0]), 2 * S))
+        wire.odom.publish(ros_msg(pose_to_odometry(np.array([x, 0.0, 0.0]), 2 * S)))
         assert wait_for(lambda n=received: len(node._odom_poses) > n), f"odometry {x} not received"
-    wire.image.publish(image_to_msg(np.zeros(80, np.uint8), 2 * S))
+    wire.image.publish(ros_msg(image_to_msg(np.zeros(80, np.uint8), 2 * S)))
     assert wait_for(lambda: len(wire.poses) == 2)
     assert node.core.pose[0] == pytest.approx(0.2), "the odometry received last for the stamp"
 

@@ -9,15 +9,16 @@ import pytest
 
 from tests.robustness.helpers import REFERENCE_BAG, one_line_refusal
 from tests.rostools import LIB
-from vizloc_bayes.grid import BayesGrid, BayesParams
-from vizloc_mcl.condensation import McParams
+from vizloc_bayes.grid import BayesGrid
+from vizloc_bayes.params import BayesParams
+from vizloc_mcl.params import McParams
 from vizloc_msgs_py import load_map
 from vizloc_msgs_py.camera import Camera
 from vizloc_msgs_py.errors import ParameterError
 from vizloc_msgs_py.map_model import FieldMap
 from vizloc_msgs_py.noise import ImageNoise
-from vizloc_sim import make_bag
 from vizloc_sim.simulator import SimParams
+from vizloc_sim.tools import make_bag
 
 
 def test_negative_motion_noise_is_refused():

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from tests.robustness.helpers import REFERENCE_BAG
-from vizloc_msgs_py.bagio import read_messages, read_raw
-from vizloc_msgs_py.conversions import msg_to_pose, pose_array_to_poses
-from vizloc_sim import make_bag
+from vizloc_msgs_py.ros.bagio import read_messages, read_raw
+from vizloc_msgs_py.ros.messages import msg_to_pose, pose_array_to_poses
+from vizloc_sim.tools import make_bag
 
 ARGS = ["--scenario", "kidnap", "--steps", "30", "--motion-noise", "0.3", "--image-noise.p-offset", "0.2",
         "--image-noise.p-mutation", "0.01"]  # fmt: skip

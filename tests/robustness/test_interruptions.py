@@ -16,12 +16,12 @@ import pytest
 from nav_msgs.msg import Odometry
 
 from tests.robustness.helpers import REFERENCE_BAG
-from tests.rostools import LIB, executable, probe_node, wait_for
-from vizloc_msgs_py.bagio import BagWriter, bag_metadata, bag_topics, read_messages, read_raw, recover
-from vizloc_msgs_py.conversions import odometry_to_pose, pose_to_odometry, stamp_to_ns
+from tests.rostools import LIB, executable, probe_node, ros_msg, wait_for
 from vizloc_msgs_py.errors import BagError
-from vizloc_msgs_py.qos import SENSOR_QOS
-from vizloc_sim import make_bag
+from vizloc_msgs_py.ros.bagio import BagWriter, bag_metadata, bag_topics, read_messages, read_raw, recover
+from vizloc_msgs_py.ros.messages import odometry_to_pose, pose_to_odometry, stamp_to_ns
+from vizloc_msgs_py.ros.node import SENSOR_QOS
+from vizloc_sim.tools import make_bag
 
 pytestmark = pytest.mark.slow
 TOPIC = "/robustness/odom"
@@ -38,7 +38,7 @@ def _record_then(tmp_path: Path, stop) -> tuple[Path, subprocess.Popen]:
         pub = probe.create_publisher(Odometry, TOPIC, SENSOR_QOS)
         assert wait_for(lambda: pub.get_subscription_count() > 0, timeout=30), "record did not subscribe"
         for i in range(COUNT):
-            pub.publish(pose_to_odometry(np.array([0.01 * i, 0.0, 0.0]), (i + 1) * 1_000_000_000))
+            pub.publish(ros_msg(pose_to_odometry(np.array([0.01 * i, 0.0, 0.0]), (i + 1) * 1_000_000_000)))
             time.sleep(0.01)
         time.sleep(1.5)  # delivered, and (record flushes every second) on disk
         stop(process)

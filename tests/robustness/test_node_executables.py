@@ -13,11 +13,11 @@ from geometry_msgs.msg import PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Image
 
-from tests.rostools import executable, probe_node, wait_for
+from tests.rostools import executable, probe_node, ros_msg, wait_for
 from vizloc_msgs_py.camera import Camera, ideal_image
-from vizloc_msgs_py.conversions import image_to_msg, pose_to_msg, pose_to_odometry, stamp_to_ns
 from vizloc_msgs_py.map_model import load_map
-from vizloc_msgs_py.qos import POSE_QOS, SENSOR_QOS
+from vizloc_msgs_py.ros.messages import image_to_msg, pose_to_msg, pose_to_odometry, stamp_to_ns
+from vizloc_msgs_py.ros.node import POSE_QOS, SENSOR_QOS
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 S = 1_000_000_000
@@ -58,21 +58,21 @@ def test_node_survives_bad_input_with_one_warning_each(method):
 
         def valid(stamp: int) -> None:
             before = len(poses)
-            odom.publish(pose_to_odometry(np.zeros(3), stamp))
-            image.publish(image_to_msg(good, stamp))
+            odom.publish(ros_msg(pose_to_odometry(np.zeros(3), stamp)))
+            image.publish(ros_msg(image_to_msg(good, stamp)))
             assert wait_for(lambda: len(poses) > before, timeout=20), f"no pose for the image at {stamp}"
             assert stamp_to_ns(poses[-1].header.stamp) == stamp
 
         valid(1 * S)
         for repeat in range(2):  # twice: the second of a kind is not logged again
             bad_image = image_to_msg(good[:40], (2 + repeat) * S)
-            image.publish(bad_image)
+            image.publish(ros_msg(bad_image))
             nan_odom = pose_to_odometry(np.zeros(3), (2 + repeat) * S)
             nan_odom.pose.pose.position.x = math.nan
-            odom.publish(nan_odom)
+            odom.publish(ros_msg(nan_odom))
             bad_init = pose_to_msg(pose, np.eye(3) * 0.01, 0)
             bad_init.pose.pose.orientation.w = 3.0
-            init.publish(bad_init)
+            init.publish(ros_msg(bad_init))
             time.sleep(0.3)
         valid(4 * S)
         assert process.poll() is None, "the node must keep running"

@@ -16,7 +16,7 @@ CORE_MODULES = [
     "vizloc_msgs_py.camera",
     "vizloc_msgs_py.distance",
     "vizloc_msgs_py.map_model",
-    "vizloc_msgs_py.motion",
+    "vizloc_msgs_py.geometry",
     "vizloc_msgs_py.noise",
     "vizloc_msgs_py.params",
     "vizloc_msgs_py.paths",

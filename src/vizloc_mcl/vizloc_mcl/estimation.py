@@ -1,7 +1,23 @@
-"""The pose estimate of a weighted sample set (numpy only).
+"""The pose estimate of a weighted sample set (paper section 2.2; numpy only).
 
-:func:`weighted_pose_stats`: the weighted mean pose (circular in the heading) and its covariance;
-:func:`circular_mean`: the weighted circular mean of angles.
+The paper reports the samples' mean. A multimodal set (early on, or after a kidnap) would
+then report a pose between its modes, where no sample is; the estimate is therefore the
+weighted mean of the *main cluster* (:func:`main_cluster`), in the spirit of Beluga's and
+AMCL's cluster-based estimation:
+
+1. the mode of a coarse weighted ``(x, y)`` histogram (``cell`` metres, smoothed over 3 x 3
+   cells) gives a first centre;
+2. two mean-shift steps move it to the weighted mean of the samples within ``radius``;
+3. among those samples, the mode of a 16-bin weighted heading histogram (smoothed over 3
+   bins, circularly); the circular mean of the samples within ``heading_window`` of it is the
+   cluster's heading, and the cluster the samples within ``radius`` and ``heading_window``.
+
+The centre and the heading are searched on at most ``_SEARCH_SAMPLES`` evenly strided
+samples (the mode of a weighted histogram needs no more); the mask then tests every sample.
+
+:func:`weighted_pose_stats` gives the weighted mean pose (circular in the heading) and its
+covariance; :func:`circular_mean` the weighted circular mean of angles
+``atan2(sum w sin theta, sum w cos theta)``, correct across +-pi.
 """
 
 from __future__ import annotations
@@ -9,19 +25,27 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import NDArray
 
 from vizloc_msgs_py.geometry import wrap_angle, wrap_near
 
-__all__ = ["circular_mean", "weighted_pose_stats"]
+__all__ = ["circular_mean", "main_cluster", "weighted_pose_stats"]
+
+_HEADING_BINS = 16
+_TWO_PI = 2.0 * math.pi
+#: Samples the main-cluster search looks at (evenly strided); the mask covers them all.
+_SEARCH_SAMPLES = 4096
 
 
-def circular_mean(theta: np.ndarray, weights: np.ndarray | None = None) -> float:
-    """Weighted circular mean of angles ``theta : (N,)``, in ``(-pi, pi]``."""
+def circular_mean(theta: NDArray[np.float64], weights: NDArray[np.float64] | None = None) -> float:
+    """Weighted circular mean of angles ``theta : (N,)`` (weights ``(N,)``, default equal), in ``(-pi, pi]``."""
     w = np.ones_like(theta) if weights is None else weights
     return float(wrap_angle(math.atan2(float(np.dot(w, np.sin(theta))), float(np.dot(w, np.cos(theta))))))
 
 
-def weighted_pose_stats(samples: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def weighted_pose_stats(
+    samples: NDArray[np.float64], weights: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Weighted mean pose ``(3,)`` (circular in theta) and ``(3, 3)`` covariance.
 
     samples : (N, 3); weights : (N,), any positive scale. Heading deviations from the
@@ -39,3 +63,83 @@ def weighted_pose_stats(samples: np.ndarray, weights: np.ndarray) -> tuple[np.nd
     weighted = dev * w[:, None]
     cov = weighted.T @ dev
     return mean, 0.5 * (cov + cov.T)
+
+
+def _within(x: NDArray[np.float64], y: NDArray[np.float64], cx: float, cy: float, radius2: float) -> NDArray[np.bool_]:
+    """``(x - cx)^2 + (y - cy)^2 <= radius2`` for ``x, y : (N,)``, bool ``(N,)``."""
+    dx = x - cx
+    dx *= dx
+    dy = y - cy
+    dy *= dy
+    dx += dy
+    return dx <= radius2
+
+
+def main_cluster(
+    samples: NDArray[np.float64],
+    weights: NDArray[np.float64],
+    width: float,
+    height: float,
+    cell: float,
+    radius: float,
+    heading_window: float,
+) -> NDArray[np.bool_]:
+    """The mask ``(N,) bool`` of the main cluster of ``samples : (N, 3)`` with ``weights : (N,)``.
+
+    ``width x height`` is the field's extent (the histogram's), ``cell`` the histogram cell and
+    ``radius`` the cluster's radius (metres), ``heading_window`` the half-width of the heading
+    window (radians); see the module docstring. If the samples in the heading window carry no
+    weight, the mask is the spatial cluster alone; if no weight at all is within ``radius`` of
+    the histogram's mode, the spatial cluster is every sample.
+    """
+    s_all, w_all = samples, weights
+    stride = max(1, -(-s_all.shape[0] // _SEARCH_SAMPLES))
+    s, w = s_all[::stride], w_all[::stride]
+    x, y = s[:, 0], s[:, 1]
+    nx = max(1, math.ceil(width / cell))
+    ny = max(1, math.ceil(height / cell))
+    ix = (x * (1.0 / cell)).astype(np.int64)
+    np.clip(ix, 0, nx - 1, out=ix)
+    iy = (y * (1.0 / cell)).astype(np.int64)
+    np.clip(iy, 0, ny - 1, out=iy)
+    ix *= ny
+    ix += iy
+    mass = np.bincount(ix, weights=w, minlength=nx * ny).reshape(nx, ny)
+    padded = np.pad(mass, 1)
+    smooth = sum(padded[i : i + nx, j : j + ny] for i in range(3) for j in range(3))
+    mx, my = np.unravel_index(int(np.argmax(smooth)), smooth.shape)
+    cx, cy = (mx + 0.5) * cell, (my + 0.5) * cell
+    radius2 = radius**2
+    near = np.ones(s.shape[0], dtype=bool)
+    tested: tuple[float, float] | None = None  # the centre that selected ``near``
+    for _ in range(2):  # mean shift towards the cluster's centre of mass
+        candidate = _within(x, y, cx, cy, radius2)
+        wn = w[candidate]
+        total = float(wn.sum())
+        if total <= 0.0:
+            break
+        near, tested = candidate, (cx, cy)
+        cx = float(wn @ x[candidate]) / total
+        cy = float(wn @ y[candidate]) / total
+    # Heading mode among the near samples (circular histogram, smoothed over 3 bins).
+    theta = s[near, 2]
+    w_near = w[near]
+    bins = ((theta + math.pi) * (_HEADING_BINS / _TWO_PI)).astype(np.int64)
+    np.clip(bins, 0, _HEADING_BINS - 1, out=bins)
+    hist = np.bincount(bins, weights=w_near, minlength=_HEADING_BINS)
+    smooth_h = hist + np.roll(hist, 1) + np.roll(hist, -1)
+    mode = -math.pi + (int(np.argmax(smooth_h)) + 0.5) * _TWO_PI / _HEADING_BINS
+    window = np.abs(wrap_near(theta - mode)) <= heading_window
+    centre = circular_mean(theta[window], w_near[window])
+    # The mask over all samples: within the radius of the centre that selected ``near``,
+    # and within the heading window.
+    if stride > 1:
+        near = (
+            _within(s_all[:, 0], s_all[:, 1], *tested, radius2)
+            if tested is not None
+            else np.ones(s_all.shape[0], dtype=bool)
+        )
+    mask = near & (np.abs(wrap_near(s_all[:, 2] - centre)) <= heading_window)
+    if float(w_all @ mask) <= 0.0:
+        return near
+    return mask

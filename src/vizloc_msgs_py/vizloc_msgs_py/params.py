@@ -30,6 +30,7 @@ __all__ = [
     "ParamInfo",
     "check_ranges",
     "choose",
+    "describe_params",
     "flat_param_infos",
     "node_values",
     "param",
@@ -227,3 +228,16 @@ def params_from_file(cls: type, path: str | Path, node: str, driver_cls: type | 
         return params_from_dict(cls, values)
     except ParameterError as error:
         raise ParameterError(f"{path}: {error}") from None
+
+
+def describe_params(cls: type, prefix: str = "") -> str:
+    """One line per parameter: name, default, description and range (for ``--help``)."""
+    lines = []
+    for name, info in flat_param_infos(cls, prefix):
+        rng = ""
+        if info.lo is not None or info.hi is not None:
+            lo = "-inf" if info.lo is None else f"{info.lo:g}"
+            hi = "inf" if info.hi is None else f"{info.hi:g}"
+            rng = f" [{lo}, {hi}]"
+        lines.append(f"  {name} (default {info.default!r}){rng}: {info.description}")
+    return "\n".join(lines)

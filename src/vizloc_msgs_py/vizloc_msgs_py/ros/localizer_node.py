@@ -76,7 +76,7 @@ class LocalizerNode(Node):
         self.outputs = Outputs(method, self.driver_params.max_particles, belief=belief)
         self._pending: list[tuple[int, np.ndarray, float]] = []
 
-        self._publishers = {
+        self._output_pubs = {
             topic.name: self.create_publisher(
                 message_class(topic.msgtype),
                 topic.name,
@@ -148,7 +148,7 @@ class LocalizerNode(Node):
             return
         record = StepRecord(self.driver.steps - 1, stamp, self.core.estimate(), elapsed, self.core.metrics())
         for topic, data in self.outputs.messages(self.core, record):
-            self._publishers[topic.name].publish(data)
+            self._output_pubs[topic.name].publish(data)
         if self.driver.steps % 20 == 1:
             x, y, theta = record.estimate.pose
             self.get_logger().info(

@@ -31,14 +31,13 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from vizloc_msgs_py.errors import BagError, ParameterError, VizlocError
-from vizloc_msgs_py.params import flat_param_infos, params_from_dict
+from vizloc_msgs_py.params import describe_params, flat_param_infos, params_from_dict
 
 __all__ = [
     "LATCHED_QOS",
     "POSE_QOS",
     "SENSOR_QOS",
     "declare_params",
-    "describe_params",
     "message_class",
     "run_node",
 ]
@@ -95,19 +94,6 @@ def _descriptor(info: Any) -> ParameterDescriptor:
         hi = float(info.hi) if info.hi is not None else _BIG
         descriptor.floating_point_range = [FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]
     return descriptor
-
-
-def describe_params(cls: type, prefix: str = "") -> str:
-    """One line per parameter: name, default, description and range (for ``--help``)."""
-    lines = []
-    for name, info in flat_param_infos(cls, prefix):
-        rng = ""
-        if info.lo is not None or info.hi is not None:
-            lo = "-inf" if info.lo is None else f"{info.lo:g}"
-            hi = "inf" if info.hi is None else f"{info.hi:g}"
-            rng = f" [{lo}, {hi}]"
-        lines.append(f"  {name} (default {info.default!r}){rng}: {info.description}")
-    return "\n".join(lines)
 
 
 def declare_params(node: Node, cls: type, prefix: str = "") -> Any:

@@ -1,0 +1,126 @@
+"""The prediction step of CONDENSATION: the motion model of the samples (paper section 2.2, step 1).
+
+Every sample moves by the odometry increment ``a = (forward, lateral, rotation)`` expressed in
+its own heading, plus independent Gaussian noise on each of the three components. The
+paper's "random movement" makes the noise deviation a fraction of the motion (best at
+15 %); here it has floors, so that a robot standing still still spreads its samples a
+little and they never collapse onto one pose (:func:`sigmas`):
+
+    sigma_xy    = max(random_movement * |(forward, lateral)|, min_sigma_xy)
+    sigma_theta = max(random_movement * |rotation|, min_sigma_theta)
+
+The lateral component's deviation is ``lateral_ratio * sigma_xy`` (1 in the paper; the
+simulated robot drives along its heading, so its lateral error comes mostly from the
+heading). Samples that leave the field are put back on its border (:func:`clip_to_field`).
+
+The noise is drawn as float32 (:func:`standard_normals`, Box-Muller on float32 uniforms):
+a relative error of about 1e-7 on a motion blurred by at least ``min_sigma_xy``, for about
+half the time of float64 normals. The poses themselves stay float64.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from vizloc_msgs_py.geometry import wrap_angle, wrap_near
+
+__all__ = ["clip_to_field", "predict", "sigmas", "standard_normals"]
+
+_TWO_PI = 2.0 * math.pi
+
+
+def _components(increment: ArrayLike) -> tuple[float, float, float]:
+    """``(forward, lateral, rotation)`` as floats from an increment of shape ``(3,)``."""
+    forward, lateral, rotation = (float(v) for v in np.asarray(increment, dtype=np.float64).reshape(3))
+    return forward, lateral, rotation
+
+
+def sigmas(
+    increment: ArrayLike, random_movement: float, min_sigma_xy: float, min_sigma_theta: float
+) -> tuple[float, float]:
+    """The prediction noise deviations ``(sigma_xy, sigma_theta)`` for ``increment : (3,)``.
+
+    ``sigma_xy = max(random_movement * hypot(forward, lateral), min_sigma_xy)`` (metres) and
+    ``sigma_theta = max(random_movement * |rotation|, min_sigma_theta)`` (radians).
+    """
+    forward, lateral, rotation = _components(increment)
+    sigma_xy = max(random_movement * math.hypot(forward, lateral), min_sigma_xy)
+    sigma_theta = max(random_movement * abs(rotation), min_sigma_theta)
+    return sigma_xy, sigma_theta
+
+
+def standard_normals(rng: np.random.Generator, n: int) -> NDArray[np.float32]:
+    """``n`` independent standard normals ``(n,) float32`` by Box-Muller on float32 uniforms.
+
+    About twice as fast as ``rng.standard_normal`` for the prediction noise, where float32 is
+    plenty (24-bit uniforms: the tails end near 5.8 sigma). Uses ``2 * ceil(n / 2)`` uniforms.
+    """
+    h = (n + 1) // 2
+    radius = rng.random(h, dtype=np.float32)
+    np.subtract(np.float32(1.0), radius, out=radius)  # (0, 1]: the log is finite
+    np.log(radius, out=radius)
+    radius *= np.float32(-2.0)
+    np.sqrt(radius, out=radius)
+    angle = rng.random(h, dtype=np.float32)
+    angle *= np.float32(_TWO_PI)
+    out = np.empty(2 * h, dtype=np.float32)
+    np.cos(angle, out=out[:h])
+    out[:h] *= radius
+    np.sin(angle, out=out[h:])
+    out[h:] *= radius
+    return out[:n]
+
+
+def predict(
+    samples: NDArray[np.float64],
+    increment: ArrayLike,
+    sigma_xy: float,
+    sigma_theta: float,
+    lateral_ratio: float,
+    rng: np.random.Generator,
+) -> None:
+    """Move ``samples : (N, 3) float64`` in place by ``increment : (3,)`` in each one's frame, plus noise.
+
+    The noise on ``(forward, lateral, rotation)`` has deviations ``(sigma_xy, lateral_ratio *
+    sigma_xy, sigma_theta)``; it is drawn as one block of ``3 N`` float32 normals (forward,
+    then lateral, then rotation), and the heading's cos/sin are taken in float32 too. With both
+    deviations 0 no randomness is used and the motion is exact (float64), equal to
+    :func:`vizloc_msgs_py.geometry.compose`. Headings are wrapped into ``(-pi, pi]``; the
+    positions are not clipped (:func:`clip_to_field`).
+    """
+    forward, lateral, rotation = _components(increment)
+    s = samples
+    n = s.shape[0]
+    theta = s[:, 2]
+    if sigma_xy > 0.0 or sigma_theta > 0.0:
+        theta32 = theta.astype(np.float32)
+        c, si = np.cos(theta32), np.sin(theta32)
+        noise = standard_normals(rng, 3 * n).reshape(3, n)
+        df, dl, dr = noise
+        df *= sigma_xy
+        df += forward
+        dl *= sigma_xy * lateral_ratio
+        dl += lateral
+        dr *= sigma_theta
+        dr += rotation
+        move = c * df
+        move -= si * dl
+        s[:, 0] += move
+        np.multiply(si, df, out=move)
+        move += c * dl
+        s[:, 1] += move
+        s[:, 2] = wrap_near(theta + dr)  # the heading itself stays float64
+    else:
+        c64, si64 = np.cos(theta), np.sin(theta)
+        s[:, 0] += c64 * forward - si64 * lateral
+        s[:, 1] += si64 * forward + c64 * lateral
+        s[:, 2] = wrap_angle(theta + rotation)
+
+
+def clip_to_field(samples: NDArray[np.float64], width: float, height: float) -> None:
+    """Put the positions of ``samples : (N, 3)`` back into ``[0, width] x [0, height]``, in place."""
+    np.clip(samples[:, 0], 0.0, width, out=samples[:, 0])
+    np.clip(samples[:, 1], 0.0, height, out=samples[:, 1])

@@ -1,0 +1,127 @@
+"""``localize_bag`` (no rclpy): inputs from a bag, what the node would publish into a new bag."""
+
+from __future__ import annotations
+
+import importlib
+
+import numpy as np
+import pytest
+
+from tests.robustness.helpers import REFERENCE_BAG, one_line_refusal
+from tests.vizloc_msgs_py.dead_reckoning import DeadReckoning, DeadReckoningParams
+from vizloc_msgs_py.geometry import compose
+from vizloc_msgs_py.ros.bagio import BagWriter, bag_metadata, bag_topics, read_messages
+from vizloc_msgs_py.ros.localize_bag import load_inputs, localize_bag_main
+from vizloc_msgs_py.ros.messages import image_to_msg, msg_to_pose, pose_to_odometry
+
+INCREMENT = np.array([0.1, 0.0, 0.2])
+
+
+def make_input(path, steps=6, images_first=False, bad_images=0):
+    pose = np.zeros(3)
+    with BagWriter(path) as writer:
+        writer.add_topic("/odom", "nav_msgs/msg/Odometry")
+        writer.add_topic("/camera/image", "sensor_msgs/msg/Image")
+        writer.set_metadata("map", "robocup")
+        for i in range(steps):
+            stamp = 1_000_000_000 + i * 100_000_000
+            if i:
+                pose = compose(pose, INCREMENT)
+            image = image_to_msg(np.full(80, i % 7, np.uint8), stamp)
+            if i < bad_images:
+                image.encoding = "rgb8"
+            odom = pose_to_odometry(pose, stamp)
+            pairs = [("/camera/image", image), ("/odom", odom)]
+            for topic, msg in pairs if images_first else pairs[::-1]:
+                writer.write(topic, stamp, msg)
+    return path
+
+
+@pytest.mark.parametrize("images_first", [False, True])
+def test_inputs_come_out_in_stamp_order(tmp_path, images_first):
+    inputs = load_inputs(make_input(tmp_path / "in", images_first=images_first))
+    assert list(inputs.odom_stamps) == [s for s, _ in inputs.images]
+    assert [int(image[0]) for _, image in inputs.images] == list(range(6))
+    np.testing.assert_allclose(inputs.odom_poses[1], INCREMENT)
+
+
+def test_localize_bag_writes_stamped_estimates(tmp_path, capsys):
+    source = make_input(tmp_path / "in")
+    out = tmp_path / "out"
+    status = localize_bag_main(
+        "dr", DeadReckoningParams, DeadReckoning, [str(source), "--out", str(out), "-p", "start_x=1.5"]
+    )
+    assert status == 0
+    assert "dr: 6 images, step median" in capsys.readouterr().out
+    assert set(bag_topics(out)) == {"/dr/pose", "/dr/particles", "/dr/metrics"}
+    messages = list(read_messages(out))
+    poses = [m for m in messages if m.topic == "/dr/pose"]
+    assert [m.stamp_ns for m in poses] == [1_000_000_000 + i * 100_000_000 for i in range(6)]
+    first, _ = msg_to_pose(poses[0].msg)
+    assert first[0] == pytest.approx(1.5)
+    last, _ = msg_to_pose(poses[-1].msg)
+    assert last[0] > 1.5  # the odometry moved it
+    metrics = [m.msg for m in messages if m.topic == "/dr/metrics"]
+    keys = {kv.key for kv in metrics[0].values}
+    assert keys == {"compute_ms", "images"} and float(metrics[0].values[0].value) >= 0.0
+    assert bag_metadata(out)["method"] == "dr"
+
+
+def test_localize_bag_namespace_prefixes_every_topic(tmp_path):
+    source = make_input(tmp_path / "in")
+    out = tmp_path / "out"
+    argv = [str(source), "--out", str(out), "--namespace", "paper", "--quiet"]
+    assert localize_bag_main("dr", DeadReckoningParams, DeadReckoning, argv) == 0
+    assert set(bag_topics(out)) == {"/paper/dr/pose", "/paper/dr/particles", "/paper/dr/metrics"}
+
+
+def test_many_bad_images_give_one_summary_line(tmp_path, capsys):
+    source = make_input(tmp_path / "in", steps=20, bad_images=15)
+    status = localize_bag_main(
+        "dr", DeadReckoningParams, DeadReckoning, [str(source), "--out", str(tmp_path / "o")]
+    )
+    err = capsys.readouterr().err
+    assert status == 0
+    (line,) = [line for line in err.splitlines() if line.startswith("warning:")]
+    assert "15 x bad /camera/image" in line and "mono8" in line and "first at stamp 1000000000 ns" in line
+
+
+def test_a_bag_of_only_bad_images_is_one_line_error(tmp_path, capsys):
+    source = make_input(tmp_path / "in", steps=20, bad_images=20)
+    status = localize_bag_main(
+        "dr", DeadReckoningParams, DeadReckoning, [str(source), "--out", str(tmp_path / "o")]
+    )
+    err = capsys.readouterr().err
+    assert status == 1 and err.count("\n") == 1
+    assert "no valid /camera/image messages (20 skipped" in err and "mono8" in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_localize_bag_refuses_missing_topic_with_one_line(tmp_path, capsys):
+    path = tmp_path / "in"
+    with BagWriter(path) as writer:
+        writer.add_topic("/odom", "nav_msgs/msg/Odometry")
+    status = localize_bag_main(
+        "dr", DeadReckoningParams, DeadReckoning, [str(path), "--out", str(tmp_path / "o")]
+    )
+    err = capsys.readouterr().err
+    assert status == 1 and "has no /camera/image topic" in err and err.count("\n") == 1
+    assert not (tmp_path / "o").exists()
+
+
+def test_localize_bag_refuses_bad_parameter(tmp_path, capsys):
+    source = make_input(tmp_path / "in")
+    status = localize_bag_main(
+        "dr",
+        DeadReckoningParams,
+        DeadReckoning,
+        [str(source), "--out", str(tmp_path / "o"), "-p", "start_x=1000"],
+    )
+    assert status == 1 and "start_x: must be in" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("method", ["bayes", "mcl"])
+def test_localize_bag_refuses_a_negative_max_odom_jump(tmp_path, capsys, method):
+    main = importlib.import_module(f"vizloc_{method}.localize_bag").main
+    argv = [str(REFERENCE_BAG), "--out", str(tmp_path / "o"), "-p", "max_odom_jump=-1", "--quiet"]
+    one_line_refusal(main, argv, capsys, "max_odom_jump")

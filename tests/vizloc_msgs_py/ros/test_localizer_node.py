@@ -1,0 +1,109 @@
+"""The shared localizer node over real DDS, with a dead-reckoning core (wiring only)."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from geometry_msgs.msg import PoseWithCovarianceStamped
+from nav_msgs.msg import Odometry
+from rclpy.executors import SingleThreadedExecutor
+from sensor_msgs.msg import Image
+from std_srvs.srv import Empty
+
+from tests.rostools import ros_msg, wait_for
+from tests.vizloc_msgs_py.dead_reckoning import DeadReckoning, DeadReckoningParams
+from vizloc_msgs_py.ros.localizer_node import LocalizerNode
+from vizloc_msgs_py.ros.messages import image_to_msg, msg_to_pose, pose_to_msg, pose_to_odometry, stamp_to_ns
+from vizloc_msgs_py.ros.node import POSE_QOS, SENSOR_QOS
+
+pytestmark = pytest.mark.ros
+
+
+@pytest.fixture
+def graph():
+    rclpy.init()
+    node = LocalizerNode("dr", DeadReckoningParams, DeadReckoning)
+    probe = rclpy.create_node("probe")
+    # one thread, as rclpy.spin in the real node: a multi-threaded executor may run two messages
+    # of one subscription out of their order of arrival
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    executor.add_node(probe)
+    thread = threading.Thread(target=executor.spin, daemon=True)
+    thread.start()
+    try:
+        yield node, probe
+    finally:
+        executor.shutdown()
+        probe.destroy_node()
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def test_image_in_pose_out_stamped_as_image(graph):
+    _node, probe = graph
+    poses: list[PoseWithCovarianceStamped] = []
+    probe.create_subscription(PoseWithCovarianceStamped, "/dr/pose", poses.append, POSE_QOS)
+    odom_pub = probe.create_publisher(Odometry, "/odom", SENSOR_QOS)
+    image_pub = probe.create_publisher(Image, "/camera/image", SENSOR_QOS)
+    assert wait_for(lambda: image_pub.get_subscription_count() > 0 and odom_pub.get_subscription_count() > 0)
+
+    for i, x in enumerate([0.0, 0.2, 0.5]):
+        stamp = 1_000_000_000 * (i + 1)
+        image_pub.publish(ros_msg(image_to_msg(np.zeros(80, np.uint8), stamp)))  # image first: the node waits for odom
+        odom_pub.publish(ros_msg(pose_to_odometry(np.array([x, 0.0, 0.0]), stamp)))
+        assert wait_for(lambda n=i + 1: len(poses) >= n), f"no pose for image {i}"
+    assert [stamp_to_ns(p.header.stamp) for p in poses] == [1_000_000_000, 2_000_000_000, 3_000_000_000]
+    last, _ = msg_to_pose(poses[-1])
+    assert last[0] == pytest.approx(0.5)
+    assert poses[-1].header.frame_id == "map"
+
+
+def test_bad_image_is_dropped_and_next_valid_one_still_gives_a_pose(graph):
+    _node, probe = graph
+    poses: list[PoseWithCovarianceStamped] = []
+    probe.create_subscription(PoseWithCovarianceStamped, "/dr/pose", poses.append, POSE_QOS)
+    image_pub = probe.create_publisher(Image, "/camera/image", SENSOR_QOS)
+    assert wait_for(lambda: image_pub.get_subscription_count() > 0)
+    bad = image_to_msg(np.zeros(79, np.uint8), 1)
+    image_pub.publish(ros_msg(bad))
+    time.sleep(0.3)
+    assert poses == []
+    image_pub.publish(ros_msg(image_to_msg(np.zeros(80, np.uint8), 2)))
+    assert wait_for(lambda: len(poses) == 1)
+
+
+def test_initial_pose_and_global_localization(graph):
+    node, probe = graph
+    init_pub = probe.create_publisher(PoseWithCovarianceStamped, "/initialpose", SENSOR_QOS)
+    assert wait_for(lambda: init_pub.get_subscription_count() > 0)
+    init_pub.publish(ros_msg(pose_to_msg(np.array([1.0, 1.2, 0.3]), np.eye(3) * 0.01, 0)))
+    assert wait_for(lambda: node.core.pose[0] == pytest.approx(1.0))
+    outside = pose_to_msg(np.array([9.0, 9.0, 0.0]), np.eye(3), 0)
+    init_pub.publish(ros_msg(outside))
+    time.sleep(0.3)
+    assert node.core.pose[0] == pytest.approx(1.0), "a pose outside the map must be refused"
+
+    client = probe.create_client(Empty, "/dr/global_localization")
+    assert client.wait_for_service(timeout_sec=10.0)
+    future = client.call_async(Empty.Request())
+    assert wait_for(future.done)
+    assert node.core.pose[0] == pytest.approx(0.0)
+
+
+def test_metrics_published_per_image(graph):
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    _node, probe = graph
+    metrics: list[DiagnosticStatus] = []
+    probe.create_subscription(DiagnosticStatus, "/dr/metrics", metrics.append, SENSOR_QOS)
+    image_pub = probe.create_publisher(Image, "/camera/image", SENSOR_QOS)
+    assert wait_for(lambda: image_pub.get_subscription_count() > 0)
+    image_pub.publish(ros_msg(image_to_msg(np.zeros(80, np.uint8), 5)))
+    assert wait_for(lambda: len(metrics) == 1)
+    values = {kv.key: float(kv.value) for kv in metrics[0].values}
+    assert metrics[0].name == "dr" and values["images"] == 1.0 and values["compute_ms"] >= 0.0

@@ -1,0 +1,44 @@
+"""Parameters declared on a real rclpy node from the documented dataclasses."""
+
+from __future__ import annotations
+
+import pytest
+import rclpy
+from rclpy.parameter import Parameter
+
+from tests.vizloc_msgs_py.test_params import Example, WideCamera
+from vizloc_msgs_py import Camera, ParameterError
+from vizloc_msgs_py.ros.node import declare_params
+
+
+@pytest.fixture
+def ros():
+    rclpy.init()
+    yield
+    rclpy.try_shutdown()
+
+
+def test_declared_ros_parameters_have_descriptors(ros):
+    node = rclpy.create_node(
+        "params_test", parameter_overrides=[Parameter("n", value=7), Parameter("camera.L", value=2.0)]
+    )
+    try:
+        built = declare_params(node, Example)
+        assert built.n == 7 and built.camera.L == 2.0
+        wide = declare_params(node, WideCamera, prefix="wide.")
+        assert wide.camera == Camera(L=4.0, width=120)  # declared with the default instance's values
+        assert node.get_parameter("wide.camera.width").value == 120
+        descriptor = node.describe_parameter("scale")
+        assert descriptor.description == "A scale factor."
+        assert descriptor.floating_point_range[0].to_value == 1.0
+    finally:
+        node.destroy_node()
+
+
+def test_out_of_range_ros_parameter_is_one_line_error(ros):
+    node = rclpy.create_node("params_test_bad", parameter_overrides=[Parameter("n", value=1000)])
+    try:
+        with pytest.raises(ParameterError, match="n: value outside its range"):
+            declare_params(node, Example)
+    finally:
+        node.destroy_node()

@@ -1,0 +1,125 @@
+"""The loop around a core shared by the node and localize_bag, on a known-answer dead-reckoning core."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.vizloc_msgs_py.dead_reckoning import DeadReckoning, DeadReckoningParams
+from vizloc_msgs_py import load_map
+from vizloc_msgs_py.camera import Camera
+from vizloc_msgs_py.driver import Defects, Driver, OdometryBuffer, guard_image, is_odom_jump, localize
+from vizloc_msgs_py.geometry import compose
+
+S = 1_000_000_000
+INCREMENT = np.array([0.1, 0.0, 0.2])
+
+
+def _core() -> DeadReckoning:
+    return DeadReckoning(load_map("robocup"), Camera(), DeadReckoningParams())
+
+
+def test_localize_applies_the_odometry_between_images():
+    odom = [np.zeros(3)]
+    for _ in range(5):
+        odom.append(compose(odom[-1], INCREMENT))
+    stamps = [S + i * S // 10 for i in range(6)]
+    images = [(s, np.full(80, i, np.uint8)) for i, s in enumerate(stamps)]
+    records = []
+    core = _core()
+    run = localize(core, stamps, np.array(odom), images, on_step=records.append)
+    np.testing.assert_allclose(run.poses, np.array(odom), atol=1e-9)
+    assert list(run.stamps) == stamps and [r.index for r in records] == list(range(6))
+    assert [int(im[0]) for im in core.images] == list(range(6))
+    assert records[-1].metrics == {"images": 6.0} and records[-1].compute_ms >= 0.0
+
+
+def test_an_image_before_any_odometry_is_observed_without_motion():
+    core = _core()
+    run = localize(
+        core,
+        [2 * S],
+        np.array([[1.0, 0.0, 0.0]]),
+        [(S, np.zeros(80, np.uint8)), (2 * S, np.zeros(80, np.uint8))],
+    )
+    np.testing.assert_allclose(
+        run.poses, np.zeros((2, 3))
+    )  # no odometry at or before 1 s; then the first pose
+
+
+def test_duplicate_image_stamp_is_skipped_with_one_summary_line():
+    defects = Defects()
+    image = np.zeros(80, np.uint8)
+    run = localize(
+        _core(),
+        [S, 2 * S],
+        np.zeros((2, 3)),
+        [(S, image), (S, image), (S, image), (2 * S, image)],
+        defects=defects,
+    )
+    assert list(run.stamps) == [S, 2 * S]
+    assert defects.count("duplicate") == 2
+    (line,) = defects.summary()
+    assert line.startswith("2 x duplicate, first at stamp 1000000000 ns")
+
+
+def test_unknown_colour_is_no_beacon():
+    core = _core()
+    image = np.zeros(80, np.uint8)
+    image[[3, 9]] = [1, 250]
+    localize(core, [S], np.zeros((1, 3)), [(S, image)], colour_ids=load_map("robocup").colour_ids)
+    assert core.images[0][3] == 1 and core.images[0][9] == 0
+    cleaned, unknown = guard_image(image, load_map("robocup").colour_ids)
+    assert unknown == [250] and cleaned[9] == 0 and image[9] == 250  # the input is not changed
+
+
+def test_odometry_jump_resets_and_small_moves_do_not():
+    odom = np.array([[0.0, 0, 0], [0.3, 0, 0], [5.3, 0, 0], [5.5, 0, 0]])
+    stamps = [S, 2 * S, 3 * S, 4 * S]
+    images = [(s, np.zeros(80, np.uint8)) for s in stamps]
+    defects = Defects()
+    run = localize(_core(), stamps, odom, images, max_odom_jump=2.0, defects=defects)
+    assert run.poses[1, 0] == pytest.approx(0.3)
+    assert run.poses[2, 0] == pytest.approx(0.0), "reset by the 5 m jump"
+    assert run.poses[3, 0] == pytest.approx(0.2)
+    assert defects.count("odom_jump") == 1 and "kidnap" in defects.kinds["odom_jump"].text
+    same = localize(_core(), stamps, odom, images)  # max_odom_jump 0: never
+    assert same.poses[3, 0] == pytest.approx(5.5)
+    assert is_odom_jump(np.array([1.5, 1.5, 0.0]), 2.0) and not is_odom_jump(np.array([1.5, 1.5, 0.0]), 0.0)
+
+
+def test_a_stamp_going_backwards_resets_the_core():
+    core = _core()
+    driver = Driver(core)
+    image = np.zeros(80, np.uint8)
+    driver.step(2 * S, image, np.zeros(3))
+    driver.step(3 * S, image, np.array([1.0, 0.0, 0.0]))
+    assert core.pose[0] == pytest.approx(1.0)
+    driver.step(S, image, np.array([1.5, 0.0, 0.0]))  # a restart: reset, no motion from the old odometry
+    assert core.pose[0] == pytest.approx(0.0) and driver.defects.count("time_jump") == 1
+
+
+def test_defects_emit_the_first_of_a_kind_then_throttled_counts():
+    lines: list[str] = []
+    defects = Defects(lines.append, throttle_s=0.0)
+    defects.note("bad", 5, "bad image")
+    defects.note("bad", 6, "bad image")
+    defects.note("other", 7, "other thing")
+    assert lines[0].startswith("bad image (further ones")
+    assert lines[1].startswith("1 more: bad image (2 in all since 5 ns)")
+    assert lines[2].startswith("other thing")
+    quiet = Defects(lines.append, throttle_s=None)
+    for stamp in range(10):
+        quiet.note("bad", stamp, "bad image")
+    assert len(lines) == 4 and quiet.count("bad") == 10  # one line for ten
+
+
+def test_odometry_buffer_frames_restarts_and_capacity():
+    buffer = OdometryBuffer(capacity=3)
+    assert buffer.at(5) is None and buffer.newest() is None
+    for stamp in (1, 2, 3, 4):
+        assert buffer.add(stamp, np.full(3, float(stamp)), "odom")
+    assert buffer.stamps == [2, 3, 4]
+    assert buffer.at(3)[0] == 3.0 and buffer.at(100)[0] == 4.0 and buffer.at(1) is None
+    assert not buffer.add(5, np.zeros(3), "other_odom")
+    assert buffer.add(1, np.zeros(3), "odom") and buffer.stamps == [1]  # a restart clears it

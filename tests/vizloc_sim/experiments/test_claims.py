@@ -1,0 +1,121 @@
+"""The verdict rules of the paper's claims, on synthetic numbers."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from vizloc_sim.experiments import claims
+from vizloc_sim.experiments.claims import FAILS, HOLDS, NOT_RUN, PARTLY
+from vizloc_sim.experiments.stats import Stats
+
+
+def synthetic(iterations, final_pos=None, **kw) -> Stats:
+    """Stats of made-up runs: ``iterations`` (None = never localized), final errors in metres."""
+    its = np.array([np.inf if i is None else i for i in iterations], dtype=float)
+    pos = np.full(len(its), 0.05) if final_pos is None else np.asarray(final_pos, float)
+    return Stats(iterations=its, final_pos=pos, **kw)
+
+
+def test_range_verdict():
+    assert claims.range_verdict(np.array([2, 3, 3, 4]), 2, 4) == HOLDS
+    assert claims.range_verdict(np.array([1, 3, 3, 9, 9, 9]), 2, 4) == PARTLY  # median 6, 2/6 inside
+    assert claims.range_verdict(np.array([1, 3, 9, 9, 9]), 2, 4) == FAILS  # 1/5 inside
+    assert claims.range_verdict(np.array([10, 12, 14, np.inf]), 2, 4) == FAILS
+
+
+def test_minimum_sufficient_and_growth():
+    assert claims.minimum_sufficient([100, 250, 500, 1000], [0.1, 0.3, 0.85, 0.9]) == 500
+    assert claims.minimum_sufficient([100, 250, 500], [0.0, 0.0, 0.0]) == math.inf
+    cells = [1e6, 2.25e6, 4e6]
+    assert claims.growth_exponent(cells, [10 * c / 1e6 for c in cells]) == pytest.approx(1.0)
+    assert claims.growth_exponent(cells, [(c / 1e6) ** 2 for c in cells]) == pytest.approx(2.0)
+
+
+def test_iteration_rules():
+    assert claims.rule_bayes_iterations({"bayes_ideal": synthetic([2, 3, 3, 4])}).verdict == HOLDS
+    assert claims.rule_bayes_iterations({"bayes_ideal": synthetic([None, None, 9])}).verdict == FAILS
+    # never staying localized, but first within at 2-4 images: partly
+    first = synthetic([None, None, 9], first_within=np.array([2.0, 3.0, 9.0]))
+    assert claims.rule_bayes_iterations({"bayes_ideal": first}).verdict == PARTLY
+    assert claims.rule_mcl_iterations({"mcl_ideal": synthetic([13, 14, 15, 20])}).verdict == HOLDS
+    verdict = claims.rule_mcl_iterations({"mcl_ideal": synthetic([5, 6, None])})
+    assert verdict.verdict == FAILS and "2/3 localized" in verdict.measured
+    stats = {
+        "bayes_beacons_6": synthetic([None, 9, 12]),
+        "bayes_ideal": synthetic([3, 4, 5]),
+        "bayes_beacons_24": synthetic([2, 2, 3]),
+    }
+    assert claims.rule_more_beacons(stats).verdict == HOLDS
+    assert claims.rule_fewer_beacons(stats).verdict == HOLDS  # 2/3 vs 3/3
+    stats["bayes_beacons_24"] = synthetic([9, 9, 9])
+    assert claims.rule_more_beacons(stats).verdict == FAILS
+
+
+def test_accuracy_rules():
+    combined = {
+        "bayes_combined": synthetic([3, 4], final_pos=[0.01, 0.02], final_head=np.radians([2.0, 3.0]))
+    }
+    assert claims.rule_bayes_combined(combined).verdict == HOLDS
+    combined["bayes_combined"].final_head = np.radians([8.0, 9.0])
+    assert claims.rule_bayes_combined(combined).verdict == PARTLY
+    good = synthetic([10] * 5, final_pos=[0.05] * 4 + [0.3], final_dcos=np.array([0.01] * 5))
+    assert claims.rule_mcl_noise({"mcl_noise10": good}).verdict == HOLDS  # 4/5 within
+    most = synthetic([10] * 5, final_pos=[0.05] * 3 + [0.3] * 2, final_dcos=np.array([0.01] * 5))
+    assert claims.rule_mcl_noise({"mcl_noise10": most}).verdict == PARTLY  # medians within, 3/5 runs
+    bad = synthetic([None] * 3, final_pos=[0.5] * 3, final_dcos=np.array([0.5] * 3))
+    assert claims.rule_mcl_noise({"mcl_noise10": bad}).verdict == FAILS
+
+
+def test_sweep_rules():
+    def sweep(kind, values, errors=None, localized=None):
+        out = {}
+        for i, v in enumerate(values):
+            ok = 10 if localized is None else localized[i]
+            its = [5] * ok + [None] * (10 - ok)
+            pos = [0.05] * 10 if errors is None else [errors[i]] * 10
+            out[claims.sweep_name(kind, v)] = synthetic(its, final_pos=pos)
+        return out
+
+    rm = claims.RANDOM_MOVEMENTS  # (0.05, 0.10, 0.15, 0.25, 0.40)
+    assert claims.rule_random_movement(sweep("rm", rm, errors=[0.3, 0.2, 0.1, 0.2, 0.3])).verdict == HOLDS
+    assert claims.rule_random_movement(sweep("rm", rm, errors=[0.1, 0.3, 0.11, 0.3, 0.3])).verdict == PARTLY
+    assert claims.rule_random_movement(sweep("rm", rm, errors=[0.1, 0.3, 0.3, 0.3, 0.3])).verdict == FAILS
+    n = claims.SAMPLE_COUNTS  # (100, 250, 500, 1000, 2000)
+    assert claims.rule_samples(sweep("samples", n, localized=[0, 2, 9, 10, 10])).verdict == HOLDS
+    assert claims.rule_samples(sweep("samples", n, localized=[0, 9, 9, 10, 10])).verdict == PARTLY
+    assert claims.rule_samples(sweep("samples", n, localized=[10, 10, 10, 10, 10])).verdict == FAILS
+    b = claims.BEACON_COUNTS  # (6, 9, 12, 18, 24)
+    assert claims.rule_beacons(sweep("beacons", b, localized=[1, 3, 9, 9, 10])).verdict == HOLDS
+    s = claims.SENSOR_SCALES  # (16, 64, 256, 1024, 4096)
+    assert claims.rule_sensor_model(sweep("scale", s, localized=[0, 5, 9, 6, 1])).verdict == HOLDS
+    assert claims.rule_sensor_model(sweep("scale", s, localized=[0, 9, 9, 6, 1])).verdict == PARTLY
+    assert claims.rule_sensor_model(sweep("scale", s, localized=[10, 9, 2, 6, 1])).verdict == FAILS
+
+
+def test_kidnap_goal_and_comparison_rules():
+    kidnap = claims._kidnap_rule("k")
+    assert kidnap({"k": synthetic([3] * 8 + [None] * 2)}).verdict == HOLDS
+    assert kidnap({"k": synthetic([3] * 6 + [None] * 4)}).verdict == PARTLY
+    assert kidnap({"k": synthetic([None] * 10)}).verdict == FAILS
+    goal = claims._goal_rule("g")
+    assert goal({"g": synthetic([4, 6, 8], final_pos=[0.02, 0.03, 0.2])}).verdict == HOLDS
+    assert goal({"g": synthetic([12, 14, 15, 16, 20], final_pos=[0.08] * 5)}).verdict == PARTLY
+    stats = {"bayes_combined": synthetic([3, 3, None]), "mcl_noise30": synthetic([10, None, None])}
+    assert claims.rule_mcl_vs_bayes_noise(stats).verdict == HOLDS
+    stats = {
+        "bayes_base": synthetic([3], ms=np.array([20.0])),
+        "mcl_base": synthetic([3], ms=np.array([1.0])),
+    }
+    assert claims.rule_mcl_faster(stats).verdict == HOLDS
+    stats["mcl_base"].ms = np.array([30.0])
+    assert claims.rule_mcl_faster(stats).verdict == FAILS
+
+
+def test_missing_conditions_are_not_run():
+    verdicts = claims.evaluate_claims({"mcl_ideal": synthetic([14, 15])})
+    by_key = {claim.key: verdict for claim, verdict in verdicts}
+    assert by_key["mcl_iterations"].verdict == HOLDS
+    assert by_key["bayes_iterations"].verdict == NOT_RUN and "bayes_ideal" in by_key["bayes_iterations"].rule

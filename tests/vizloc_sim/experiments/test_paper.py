@@ -1,0 +1,75 @@
+"""make paper: a reduced run end to end, its condition table and its claims."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from vizloc_sim.experiments import paper
+from vizloc_sim.experiments.claims import CLAIMS, FAILS, HOLDS, NOT_RUN, PARTLY
+
+
+def test_reduced_run_writes_the_claims_table(tmp_path, capsys):
+    out = tmp_path / "paper"
+    argv = [
+        "--out",
+        str(out),
+        "--seeds",
+        "2",
+        "--only",
+        "mcl_ideal",
+        "--steps",
+        "6",
+        "--workers",
+        "1",
+        "--quiet",
+    ]
+    assert paper.main(argv) == 0
+    text = (out / "report.md").read_text(encoding="utf-8")
+    assert "| claim | paper's figure | measured | verdict |" in text
+    row = next(
+        line
+        for line in text.splitlines()
+        if line.startswith("| MCL needs 13-16 iterations to locate the robot (no noise)")
+    )
+    assert any(f"**{v}**" in row for v in (HOLDS, PARTLY, FAILS))
+    assert "/2 localized" in row
+    # every other claim needs a condition that was not run
+    assert text.count(f"**{NOT_RUN}**") == len(CLAIMS) - 1
+    results = json.loads((out / "results.json").read_text(encoding="utf-8"))
+    assert results["conditions"]["mcl_ideal"]["runs"] == 2
+    assert len(results["conditions"]["mcl_ideal"]["final_pos_m"]) == 2
+    assert (out / "mcl_errors.png").stat().st_size > 1000
+    assert "mcl_iterations" in capsys.readouterr().out
+
+
+def test_unknown_condition_is_a_one_line_error(tmp_path, capsys):
+    assert paper.main(["--out", str(tmp_path), "--only", "nope"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: unknown condition 'nope'") and "\n" not in err
+
+
+def test_claims_name_existing_conditions():
+    table = paper.conditions_by_name()
+    for claim in CLAIMS:
+        for name in claim.conditions:
+            assert name in table, (claim.key, name)
+
+
+def test_every_paper_condition_runs_the_paper_presets_but_those_beyond_it():
+    from vizloc_bayes.params import PAPER as BAYES_PAPER
+    from vizloc_mcl.params import PAPER as MCL_PAPER
+
+    for condition in paper.conditions_by_name().values():
+        for method in condition.methods:
+            if "robust" in condition.name:
+                assert method.params not in (BAYES_PAPER, MCL_PAPER), condition.name
+            elif condition.name.startswith("bayes"):
+                assert method.params == BAYES_PAPER, condition.name
+
+
+@pytest.mark.parametrize("bad", [["--seeds", "0"], ["--steps", "1"]])
+def test_bad_arguments_are_refused(tmp_path, capsys, bad):
+    assert paper.main(["--out", str(tmp_path), *bad]) == 2
+    assert capsys.readouterr().err.startswith("error: ")
