@@ -20,19 +20,25 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import math  # noqa: E402
 import time  # noqa: E402
+from collections.abc import Callable  # noqa: E402
 from dataclasses import replace  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from vizloc_mcl.condensation import PAPER, ROBUST, Condensation  # noqa: E402
+from vizloc_mcl.condensation import Condensation  # noqa: E402
+from vizloc_mcl.params import PAPER, ROBUST  # noqa: E402
 from vizloc_msgs_py.camera import Camera, ideal_image, ideal_pixels  # noqa: E402
-from vizloc_msgs_py.distance import BeaconLikelihood, distances_to_image, log_likelihoods_to_image  # noqa: E402
 from vizloc_msgs_py.map_model import load_map  # noqa: E402
+from vizloc_msgs_py.sensor.beacons import log_likelihoods_to_image  # noqa: E402
+from vizloc_msgs_py.sensor.eq4 import distances_to_image  # noqa: E402
 
+#: Timed steps per row (the default of :func:`run`).
 REPEATS = 25
+#: Sample counts N (the default of :func:`run`).
+SIZES = (5_000, 50_000)
 
 
-def _median_ms(fn, repeats: int = REPEATS) -> float:
+def _median_ms(fn: Callable[[], object], repeats: int = REPEATS) -> float:
     times = []
     for _ in range(repeats):
         started = time.perf_counter()
@@ -46,8 +52,13 @@ def _converged(core: Condensation, pose: tuple[float, float, float]) -> None:
     core.initialize(np.array(pose), np.diag([0.03**2, 0.03**2, math.radians(2.0) ** 2]))
 
 
-def run() -> list[tuple[str, float]]:
-    """``(label, median ms)`` rows."""
+def run(sizes: tuple[int, ...] = SIZES, repeats: int = REPEATS) -> list[tuple[str, float]]:
+    """``(label, median ms)`` rows, for each N in ``sizes``, medians of ``repeats`` timings
+    (``run(sizes=(200,), repeats=2)`` is a quick smoke run)."""
+
+    def timed(fn: Callable[[], object]) -> float:
+        return _median_ms(fn, repeats)
+
     field = load_map("robocup")
     camera = Camera()
     truth = (1.2, 1.0, 0.3)
@@ -55,12 +66,12 @@ def run() -> list[tuple[str, float]]:
     increment = np.array([0.1, 0.0, math.radians(10.0)])
     rows = []
     for name, base in (("paper", PAPER), ("robust", ROBUST)):
-        for n in (5_000, 50_000):
+        for n in sizes:
             for phase in ("spread", "tracking"):
                 core = Condensation(field, camera, replace(base, n_samples=n), np.random.default_rng(0))
 
                 times, full = [], []
-                for _ in range(REPEATS):
+                for _ in range(repeats):
                     if phase == "tracking":  # set up outside the timing, before each step
                         _converged(core, truth)
                     else:
@@ -81,31 +92,31 @@ def run() -> list[tuple[str, float]]:
                 core.step(np.zeros(3), image)
                 samples = core.samples.copy()
                 pixels = ideal_pixels(field.beacon_xy, samples, camera)
-                rows.append((f"mcl   predict N={n} [ms]", _median_ms(lambda c=core: c.predict(increment))))
+                rows.append((f"mcl   predict N={n} [ms]", timed(lambda c=core: c.predict(increment))))
                 rows.append(
                     (
                         f"mcl   ideal_pixels N={n} [ms]",
-                        _median_ms(lambda s=samples: ideal_pixels(field.beacon_xy, s, camera)),
+                        timed(lambda s=samples: ideal_pixels(field.beacon_xy, s, camera)),
                     )
                 )
                 rows.append(
                     (
                         f"mcl   distances_to_image N={n} [ms]",
-                        _median_ms(lambda p=pixels: distances_to_image(p, field.beacon_colour_ids, image)),
+                        timed(lambda p=pixels: distances_to_image(p, field.beacon_colour_ids, image)),
                     )
                 )
-                beacons = BeaconLikelihood(ROBUST.beacon_sigma, ROBUST.beacon_p_miss, ROBUST.beacon_p_false)
+                beacons = ROBUST.sensor.beacons
                 rows.append(
                     (
                         f"mcl   log_likelihoods_to_image N={n} [ms]",
-                        _median_ms(
+                        timed(
                             lambda p=pixels, b=beacons: log_likelihoods_to_image(
                                 p, field.beacon_colour_ids, image, b
                             )
                         ),
                     )
                 )
-                rows.append((f"mcl   resample N={n} [ms]", _median_ms(core.resample)))
+                rows.append((f"mcl   resample N={n} [ms]", timed(core.resample)))
     return rows
 
 

@@ -120,19 +120,19 @@ class Condensation:
 
     def initialize(self, pose: ArrayLike, cov: ArrayLike) -> None:
         """Concentrate the samples around ``pose : (3,)`` with covariance ``cov : (3, 3)``."""
-        pose = np.asarray(pose, dtype=np.float64).reshape(3)
-        cov = np.asarray(cov, dtype=np.float64)
-        if cov.shape != (3, 3) or not np.all(np.isfinite(cov)) or not np.all(np.isfinite(pose)):
+        mean = np.asarray(pose, dtype=np.float64).reshape(3)
+        sigma = np.asarray(cov, dtype=np.float64)
+        if sigma.shape != (3, 3) or not np.all(np.isfinite(sigma)) or not np.all(np.isfinite(mean)):
             raise ParameterError(
-                f"initial pose: need a finite pose (3,) and covariance (3, 3), got {cov.shape}"
+                f"initial pose: need a finite pose (3,) and covariance (3, 3), got {sigma.shape}"
             )
-        cov = 0.5 * (cov + cov.T)
-        eigval, eigvec = np.linalg.eigh(cov)
+        sigma = 0.5 * (sigma + sigma.T)
+        eigval, eigvec = np.linalg.eigh(sigma)
         if eigval.min() < -1e-9 * max(1.0, float(eigval.max())):
             raise ParameterError("initial pose: covariance is not positive semi-definite")
         root = eigvec * np.sqrt(np.clip(eigval, 0.0, None))
         n = self._initial_count()
-        samples = pose + self.rng.standard_normal((n, 3)) @ root.T
+        samples = mean + self.rng.standard_normal((n, 3)) @ root.T
         samples[:, 2] = wrap_angle(samples[:, 2])
         motion.clip_to_field(samples, self.field.width, self.field.height)
         self.samples = samples
@@ -189,10 +189,19 @@ class Condensation:
         p = self.params
         sigma_xy, sigma_theta = motion.sigmas(increment, p.random_movement, p.min_sigma_xy, p.min_sigma_theta)
         self._version += 1  # moved in place
-        motion.predict(self.samples, increment, sigma_xy, sigma_theta, p.lateral_ratio, self.rng)
+        motion.predict(
+            self.samples,
+            increment,
+            sigma_xy=sigma_xy,
+            sigma_theta=sigma_theta,
+            lateral_ratio=p.lateral_ratio,
+            rng=self.rng,
+        )
         motion.clip_to_field(self.samples, self.field.width, self.field.height)
 
-    def likelihood(self, image: NDArray[np.uint8], poses: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+    def likelihood(
+        self, image: NDArray[np.uint8], poses: NDArray[np.float64] | None = None
+    ) -> NDArray[np.float64]:
         """Unclamped ``p(v | phi)`` of ``poses : (P, 3)`` (default: the samples) under the sensor model, ``(P,) float64``."""
         # Beacon-major intp pixels, passed as the (P, B) transposed view: each beacon's column
         # is contiguous and already an index array for the per-beacon lookups of eq. 4.
@@ -250,7 +259,9 @@ class Condensation:
         if k <= 0 or image is None:
             return self._uniform(n)
         candidates = self._uniform(recovery.candidate_count(n, k, self.samples.shape[0]))
-        return recovery.sensor_resetting(candidates, self._clamp(self.likelihood(image, candidates)), n, self.rng)
+        return recovery.sensor_resetting(
+            candidates, self._clamp(self.likelihood(image, candidates)), n, self.rng
+        )
 
     # -- helpers ---------------------------------------------------------------------------
 
@@ -289,7 +300,12 @@ class Condensation:
         p = self.params
         parents = self.rng.permutation(resample_indices(p.resampling, self.weights, p.kld_max, self.rng))
         count = kld.kld_count(
-            self.samples[parents], p.kld_bin_xy, p.kld_bin_theta, p.kld_epsilon, p.kld_z, p.kld_min
+            self.samples[parents],
+            bin_xy=p.kld_bin_xy,
+            bin_theta=p.kld_bin_theta,
+            epsilon=p.kld_epsilon,
+            z=p.kld_z,
+            n_min=p.kld_min,
         )
         return parents[:count]
 
@@ -300,11 +316,11 @@ class Condensation:
             mask = main_cluster(
                 self.samples,
                 self.weights,
-                self.field.width,
-                self.field.height,
-                p.cluster_cell,
-                p.cluster_radius,
-                p.cluster_heading_window,
+                width=self.field.width,
+                height=self.field.height,
+                cell=p.cluster_cell,
+                radius=p.cluster_radius,
+                heading_window=p.cluster_heading_window,
             )
             self._cluster = (self._version, mask)
         return self._cluster[1]

@@ -65,7 +65,9 @@ def weighted_pose_stats(
     return mean, 0.5 * (cov + cov.T)
 
 
-def _within(x: NDArray[np.float64], y: NDArray[np.float64], cx: float, cy: float, radius2: float) -> NDArray[np.bool_]:
+def _within(
+    x: NDArray[np.float64], y: NDArray[np.float64], cx: float, cy: float, radius2: float
+) -> NDArray[np.bool_]:
     """``(x - cx)^2 + (y - cy)^2 <= radius2`` for ``x, y : (N,)``, bool ``(N,)``."""
     dx = x - cx
     dx *= dx
@@ -78,6 +80,7 @@ def _within(x: NDArray[np.float64], y: NDArray[np.float64], cx: float, cy: float
 def main_cluster(
     samples: NDArray[np.float64],
     weights: NDArray[np.float64],
+    *,
     width: float,
     height: float,
     cell: float,
@@ -106,9 +109,12 @@ def main_cluster(
     ix += iy
     mass = np.bincount(ix, weights=w, minlength=nx * ny).reshape(nx, ny)
     padded = np.pad(mass, 1)
-    smooth = sum(padded[i : i + nx, j : j + ny] for i in range(3) for j in range(3))
+    smooth = padded[:nx, :ny].copy()  # the 3 x 3 box sum, offsets in row-major order
+    for offset in range(1, 9):
+        i, j = divmod(offset, 3)
+        smooth += padded[i : i + nx, j : j + ny]
     mx, my = np.unravel_index(int(np.argmax(smooth)), smooth.shape)
-    cx, cy = (mx + 0.5) * cell, (my + 0.5) * cell
+    cx, cy = (float(mx) + 0.5) * cell, (float(my) + 0.5) * cell
     radius2 = radius**2
     near = np.ones(s.shape[0], dtype=bool)
     tested: tuple[float, float] | None = None  # the centre that selected ``near``
@@ -139,7 +145,7 @@ def main_cluster(
             if tested is not None
             else np.ones(s_all.shape[0], dtype=bool)
         )
-    mask = near & (np.abs(wrap_near(s_all[:, 2] - centre)) <= heading_window)
+    mask: NDArray[np.bool_] = near & (np.abs(wrap_near(s_all[:, 2] - centre)) <= heading_window)
     if float(w_all @ mask) <= 0.0:
         return near
     return mask

@@ -58,7 +58,7 @@ def bin_keys(samples: NDArray[np.float64], bin_xy: float, bin_theta: float) -> N
 
 
 def kld_count(
-    samples: NDArray[np.float64], bin_xy: float, bin_theta: float, epsilon: float, z: float, n_min: int
+    samples: NDArray[np.float64], *, bin_xy: float, bin_theta: float, epsilon: float, z: float, n_min: int
 ) -> int:
     """How many of ``samples : (M, 3)``, taken in order, KLD sampling keeps: ``1 <= n <= M``.
 

@@ -77,6 +77,7 @@ def standard_normals(rng: np.random.Generator, n: int) -> NDArray[np.float32]:
 def predict(
     samples: NDArray[np.float64],
     increment: ArrayLike,
+    *,
     sigma_xy: float,
     sigma_theta: float,
     lateral_ratio: float,

@@ -125,10 +125,11 @@ PAPER = McParams()
 #: the image), a wider prediction noise for 30 % motion noise with the lateral part a fifth of the
 #: forward one, the per-beacon sensor model (sigma 1 pixel, clamps [1e-9, 1]) and 5000 samples
 #: (a step costs ~1.5 ms). Chosen on the 30 % motion-noise condition of
-#: :mod:`vizloc_sim.mcl_experiments` (seeds 0-19, checked on 200-219). The issue's goal for it
+#: :mod:`vizloc_sim.experiments.studies.mcl` (seeds 0-19, checked on 200-219). The issue's goal for it
 #: (localized in <= 8 iterations) is not reached: even an oracle that knows the previous true
 #: pose and uses the simulator's exact sensor model leaves 10 cm / 10 degrees on ~3.5 % of the
-#: steps at 30 % motion noise (``--oracle``), so staying inside from image 9 to 50 is rare.
+#: steps at 30 % motion noise (the ``oracle`` of :mod:`vizloc_sim.experiments.methods`), so staying
+#: inside from image 9 to 50 is rare.
 ROBUST = replace(
     PAPER,
     n_samples=5000,
@@ -151,7 +152,8 @@ PRESETS: dict[str, McParams] = {"paper": PAPER, "robust": ROBUST}
 
 def preset(name: str) -> McParams:
     """The named preset (``paper`` or ``robust``)."""
-    return choose(PRESETS, name)
+    chosen: McParams = choose(PRESETS, name)
+    return chosen
 
 
 #: The best configuration we have: the node's default (``config/*.yaml``).

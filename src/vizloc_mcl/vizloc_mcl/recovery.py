@@ -62,7 +62,9 @@ def mean_likelihood(weights: NDArray[np.float64], likelihoods: NDArray[np.float6
     return float(weights @ likelihoods)
 
 
-def update_averages(averages: Averages | None, w_avg: float, alpha_slow: float, alpha_fast: float) -> Averages:
+def update_averages(
+    averages: Averages | None, w_avg: float, alpha_slow: float, alpha_fast: float
+) -> Averages:
     """Both averages moved towards ``w_avg``: ``w += alpha * (w_avg - w)``.
 
     The first update (``averages`` None) starts both at ``w_avg``.

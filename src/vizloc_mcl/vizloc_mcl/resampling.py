@@ -22,11 +22,12 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
+from numpy.typing import NDArray
 
 __all__ = ["SCHEMES", "multinomial", "resample_indices", "residual", "stratified", "systematic"]
 
 
-def _cumulative(weights: np.ndarray) -> np.ndarray:
+def _cumulative(weights: NDArray[np.float64]) -> NDArray[np.float64]:
     """Cumulative weights normalised so the last entry is exactly 1."""
     cumsum = np.cumsum(weights, dtype=np.float64)
     cumsum /= cumsum[-1]
@@ -34,14 +35,14 @@ def _cumulative(weights: np.ndarray) -> np.ndarray:
     return cumsum
 
 
-def _pick(cumsum: np.ndarray, u: np.ndarray) -> np.ndarray:
+def _pick(cumsum: NDArray[np.float64], u: NDArray[np.float64]) -> NDArray[np.intp]:
     """Index ``i`` with ``cumsum[i-1] <= u < cumsum[i]`` for ``u : (n,)`` in ``[0, 1)``."""
     idx = np.searchsorted(cumsum, u, side="right")
     np.minimum(idx, cumsum.shape[0] - 1, out=idx)
     return idx
 
 
-def multinomial(weights: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+def multinomial(weights: NDArray[np.float64], n: int, rng: np.random.Generator) -> NDArray[np.intp]:
     """``n`` independent draws ``(n,) int64``, sorted (the paper's "resampling with substitution").
 
     The ``n`` uniforms are drawn directly in sorted order (normalised cumulative sums of
@@ -54,19 +55,19 @@ def multinomial(weights: np.ndarray, n: int, rng: np.random.Generator) -> np.nda
     return _pick(_cumulative(weights), u)
 
 
-def stratified(weights: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+def stratified(weights: NDArray[np.float64], n: int, rng: np.random.Generator) -> NDArray[np.intp]:
     """One draw in each stratum ``[k/n, (k+1)/n)``; ``(n,) int64``, sorted."""
     u = (np.arange(n, dtype=np.float64) + rng.random(n)) / n
     return _pick(_cumulative(weights), u)
 
 
-def systematic(weights: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+def systematic(weights: NDArray[np.float64], n: int, rng: np.random.Generator) -> NDArray[np.intp]:
     """One shared offset for all strata; ``(n,) int64``, sorted."""
     u = (np.arange(n, dtype=np.float64) + rng.random()) / n
     return _pick(_cumulative(weights), u)
 
 
-def residual(weights: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+def residual(weights: NDArray[np.float64], n: int, rng: np.random.Generator) -> NDArray[np.intp]:
     """``floor(n w_i)`` copies of each sample, the remainder drawn multinomially; ``(n,) int64``."""
     w = np.asarray(weights, dtype=np.float64)
     scaled = n * w / w.sum()
@@ -82,7 +83,7 @@ def residual(weights: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarra
 
 
 #: The schemes by parameter name.
-SCHEMES: dict[str, Callable[[np.ndarray, int, np.random.Generator], np.ndarray]] = {
+SCHEMES: dict[str, Callable[[NDArray[np.float64], int, np.random.Generator], NDArray[np.intp]]] = {
     "multinomial": multinomial,
     "systematic": systematic,
     "stratified": stratified,
@@ -90,6 +91,8 @@ SCHEMES: dict[str, Callable[[np.ndarray, int, np.random.Generator], np.ndarray]]
 }
 
 
-def resample_indices(scheme: str, weights: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+def resample_indices(
+    scheme: str, weights: NDArray[np.float64], n: int, rng: np.random.Generator
+) -> NDArray[np.intp]:
     """Parents ``(n,) int64`` drawn by the named scheme (one of :data:`SCHEMES`)."""
     return SCHEMES[scheme](weights, n, rng)

@@ -16,10 +16,10 @@ from vizloc_msgs_py.camera import (
     ideal_pixels_by_beacon,
     render_images,
 )
-from vizloc_msgs_py.map_model import load_map
+from vizloc_msgs_py.map_model import FieldMap, load_map
 
 
-def border_poses(field, camera: Camera, rng: np.random.Generator, n: int) -> np.ndarray:
+def border_poses(field: FieldMap, camera: Camera, rng: np.random.Generator, n: int) -> np.ndarray:
     """``(4 n, 3)`` poses on the fast path's borders (see the module docstring)."""
     beacons = field.beacon_xy[rng.integers(0, len(field.beacons), 4 * n)]
     out = np.empty((4 * n, 3))

@@ -1,7 +1,9 @@
-"""The CONDENSATION core: estimate statistics, prediction, convergence, kidnap recovery, determinism."""
+"""The CONDENSATION loop composed from its pieces: estimate, prediction, update, resampling,
+convergence, kidnap recovery, determinism (each piece has its own test file too)."""
 
 from __future__ import annotations
 
+import copy
 import math
 import subprocess
 import sys
@@ -10,20 +12,28 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from vizloc_mcl.condensation import (
-    PAPER,
-    ROBUST,
-    Condensation,
-    McParams,
-    circular_mean,
-    kld_bound,
-    preset,
-    weighted_pose_stats,
+from vizloc_mcl.condensation import Condensation
+from vizloc_mcl.estimation import main_cluster, weighted_pose_stats
+from vizloc_mcl.kld import kld_bound
+from vizloc_mcl.motion import clip_to_field, predict, sigmas
+from vizloc_mcl.params import PAPER, ROBUST, McParams, preset
+from vizloc_mcl.recovery import (
+    Averages,
+    candidate_count,
+    injection_count,
+    injection_probability,
+    mean_likelihood,
+    sensor_resetting,
+    uniform_poses,
+    update_averages,
 )
-from vizloc_msgs_py.camera import Camera, ideal_image, wrap_angle
+from vizloc_mcl.resampling import systematic
+from vizloc_msgs_py.camera import Camera, ideal_image, ideal_pixels
 from vizloc_msgs_py.errors import ParameterError
+from vizloc_msgs_py.geometry import compose, wrap_angle
 from vizloc_msgs_py.map_model import load_map
-from vizloc_msgs_py.motion import compose
+from vizloc_msgs_py.sensor.beacons import log_likelihoods_to_image
+from vizloc_msgs_py.sensor.model import SensorModel
 
 FIELD = load_map("robocup")
 CAMERA = Camera()
@@ -57,26 +67,7 @@ def run_noise_free(
     return errors
 
 
-# -- statistics -------------------------------------------------------------------------------
-
-
-def test_circular_mean_across_the_seam() -> None:
-    theta = np.radians([179.0, -179.0, 178.0, -178.0])
-    mean = circular_mean(theta)
-    assert abs(abs(mean) - math.pi) < 1e-9  # 180 degrees, not 0
-    weighted = circular_mean(np.radians([170.0, -170.0]), np.array([3.0, 1.0]))
-    assert math.degrees(weighted) == pytest.approx(175.0, abs=0.6)
-
-
-def test_circular_spread_across_the_seam() -> None:
-    rng = np.random.default_rng(1)
-    sigma = math.radians(5.0)
-    theta = wrap_angle(math.pi + sigma * rng.standard_normal(20000))
-    samples = np.column_stack([np.full(20000, 1.0), np.full(20000, 2.0), theta])
-    mean, cov = weighted_pose_stats(samples, np.ones(20000))
-    assert abs(wrap_angle(mean[2] - math.pi)) < math.radians(0.2)
-    assert math.sqrt(cov[2, 2]) == pytest.approx(sigma, rel=0.03)  # naive variance would be ~pi^2
-    assert cov[0, 0] == pytest.approx(0.0, abs=1e-12)
+# -- estimate ---------------------------------------------------------------------------------
 
 
 def test_estimate_takes_the_main_cluster() -> None:
@@ -179,14 +170,16 @@ def test_kld_shrinks_a_concentrated_set() -> None:
 def test_parameters_are_checked() -> None:
     with pytest.raises(ParameterError, match="resampling"):
         McParams(resampling="bogus")
-    with pytest.raises(ParameterError, match="omega_min"):
-        McParams(omega_min=0.9, omega_max=0.5)
+    with pytest.raises(ParameterError, match="p_min"):
+        McParams(sensor=SensorModel(p_min=0.9, p_max=0.5))
     with pytest.raises(ParameterError, match="n_samples"):
         McParams(n_samples=0)
     with pytest.raises(ParameterError, match="alpha_fast"):
         McParams(alpha_slow=0.1, alpha_fast=0.05)
-    with pytest.raises(ParameterError, match="observation_model: must be one of eq4, beacons"):
-        McParams(observation_model="gauss")
+    with pytest.raises(ParameterError, match="model: must be one of eq4, beacons"):
+        McParams(sensor=SensorModel(model="gauss"))
+    with pytest.raises(ParameterError, match="kld_min"):
+        McParams(kld_min=600, kld_max=500)
     assert preset("paper") == PAPER and preset("robust") == ROBUST
     with pytest.raises(ParameterError, match="preset"):
         preset("fast")
@@ -246,7 +239,8 @@ def test_same_seed_same_estimates() -> None:
 
 def test_core_imports_without_ros() -> None:
     code = (
-        "import sys, vizloc_mcl.condensation, vizloc_mcl.resampling;"
+        "import sys, vizloc_mcl.condensation, vizloc_mcl.motion, vizloc_mcl.recovery, vizloc_mcl.kld,"
+        " vizloc_mcl.estimation, vizloc_mcl.resampling, vizloc_mcl.params;"
         "bad = [m for m in sys.modules if m.startswith(('rclpy', 'geometry_msgs', 'sensor_msgs'))];"
         "assert not bad, bad"
     )
@@ -272,20 +266,18 @@ def test_sensor_resetting_injects_samples_that_fit_the_image() -> None:
         for candidates in (0, 10):
             core = make(replace(ROBUST, injection_candidates=candidates), seed)
             core.update(image)
-            injected = core._injected_samples(500)
+            injected = core.injected_samples(500)
             assert injected.shape == (500, 3)
             assert np.all((injected[:, 0] >= 0) & (injected[:, 0] <= FIELD.width))
-            fits.append(float(core._likelihood_of(injected, image).mean()))
+            fits.append(float(core.likelihood(image, injected).mean()))
         assert fits[1] > 2.0 * fits[0], (seed, fits)
 
 
 def test_beacons_sensor_model_weights_by_the_per_beacon_likelihood() -> None:
     """omega is exp of the shared per-beacon log-likelihood; one false positive costs p_false."""
-    from vizloc_msgs_py.camera import ideal_pixels
-    from vizloc_msgs_py.distance import BeaconLikelihood, log_likelihoods_to_image
-
-    beacons = BeaconLikelihood(sigma=1.5)
-    core = make(replace(PAPER, observation_model="beacons", beacons=beacons), seed=3)
+    core = make(replace(PAPER, sensor=replace(PAPER.sensor, model="beacons", sigma=1.5)), seed=3)
+    beacons = core.sensor.beacons
+    assert (beacons.sigma, beacons.p_miss, beacons.p_false) == (1.5, 0.01, 0.002)
     truth = (1.0, 1.2, 0.2)
     image = ideal_image(FIELD, truth, CAMERA)
     assert np.count_nonzero(image) >= 2
@@ -306,3 +298,69 @@ def test_beacons_sensor_model_weights_by_the_per_beacon_likelihood() -> None:
     wrong = np.array([[truth[0], truth[1], truth[2] + math.radians(3.0)]])  # every beacon 4 px off
     core.samples = wrong
     assert core.likelihood(noisy)[0] < 0.1 * beacons.p_false  # the true pose still wins
+
+
+def test_a_step_is_the_pieces_in_order() -> None:
+    """The loop is its pieces, called in this order on one rng: two robust steps, the second after a
+    kidnap (an image from elsewhere), so it resamples with injection by sensor resetting."""
+    p = replace(ROBUST, n_samples=3000)
+    n, width, height = p.n_samples, FIELD.width, FIELD.height
+    core = make(p, seed=5)
+    core.initialize(np.array([1.2, 1.0, 0.3]), np.diag([0.02**2, 0.02**2, math.radians(2.0) ** 2]))
+    rng = copy.deepcopy(core.rng)
+    samples, weights = core.samples.copy(), core.weights.copy()
+    averages: Averages | None = None
+
+    def clamped(image: np.ndarray, poses: np.ndarray) -> np.ndarray:
+        return np.clip(core.likelihood(image, poses), p.sensor.p_min, p.sensor.p_max)
+
+    steps = [
+        (np.array([0.1, 0.0, 0.2]), ideal_image(FIELD, (1.2, 1.0, 0.3), CAMERA)),
+        (np.array([0.1, 0.0, 0.0]), ideal_image(FIELD, (2.2, 1.8, -2.0), CAMERA)),
+    ]
+    injected = []
+    for increment, image in steps:
+        core.step(increment, image)
+        sigma_xy, sigma_theta = sigmas(increment, p.random_movement, p.min_sigma_xy, p.min_sigma_theta)
+        predict(
+            samples,
+            increment,
+            sigma_xy=sigma_xy,
+            sigma_theta=sigma_theta,
+            lateral_ratio=p.lateral_ratio,
+            rng=rng,
+        )
+        clip_to_field(samples, width, height)
+        omega = clamped(image, samples)
+        averages = update_averages(averages, mean_likelihood(weights, omega), p.alpha_slow, p.alpha_fast)
+        weights = weights * omega
+        weights /= weights.sum()
+        probability = injection_probability(averages, p.injection_max)
+        if 1.0 / float(weights @ weights) < p.ess_threshold * n or probability > 0.0:
+            n_random = injection_count(n, probability, rng)
+            new = samples[systematic(weights, n - n_random, rng)]
+            if n_random:
+                candidates = uniform_poses(
+                    candidate_count(n_random, p.injection_candidates, n), width, height, rng
+                )
+                new = np.vstack(
+                    [new, sensor_resetting(candidates, clamped(image, candidates), n_random, rng)]
+                )
+            samples, weights = new, np.full(n, 1.0 / n)
+            injected.append(n_random)
+        np.testing.assert_array_equal(core.samples, samples)
+        np.testing.assert_array_equal(core.weights, weights)
+    assert injected and injected[-1] > 0 and core.metrics()["injected"] == injected[-1]
+    mask = main_cluster(
+        samples,
+        weights,
+        width=width,
+        height=height,
+        cell=p.cluster_cell,
+        radius=p.cluster_radius,
+        heading_window=p.cluster_heading_window,
+    )
+    pose, cov = weighted_pose_stats(samples, weights * mask)
+    estimate = core.estimate()
+    np.testing.assert_array_equal(estimate.pose, pose)
+    np.testing.assert_array_equal(estimate.cov, cov)

@@ -1,0 +1,23 @@
+"""benchmarks/bench_mcl.py still runs against the core (its tiny form: N = 200, 2 repeats)."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+from pathlib import Path
+
+BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_mcl.py"
+
+
+def test_bench_mcl_tiny_run() -> None:
+    spec = importlib.util.spec_from_file_location("bench_mcl", BENCH)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    rows = module.run(sizes=(200,), repeats=2)
+    labels = [label for label, _ in rows]
+    # per preset: 2 phases x (step, step+estimate+metrics); the paper rows add 5 parts
+    assert len(rows) == 2 * 4 + 5
+    assert "mcl robust N=200 tracking step [ms]" in labels
+    assert "mcl   log_likelihoods_to_image N=200 [ms]" in labels
+    assert all(math.isfinite(value) and value > 0.0 for _, value in rows)

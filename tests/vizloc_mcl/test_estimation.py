@@ -1,0 +1,102 @@
+"""The estimate of a sample set (vizloc_mcl.estimation): circular mean across +-pi, weighted
+mean and covariance by hand, and the main cluster of multimodal sets."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from vizloc_mcl.estimation import circular_mean, main_cluster, weighted_pose_stats
+from vizloc_msgs_py.geometry import wrap_angle
+
+CLUSTER = {"width": 3.0, "height": 2.0, "cell": 0.25, "radius": 0.35, "heading_window": math.radians(45.0)}
+
+
+def blob(rng: np.random.Generator, n: int, pose: tuple[float, float, float], sd: float = 0.02) -> np.ndarray:
+    """``n`` poses ``(n, 3)`` around ``pose``, ``sd`` metres and 2.5 ``sd`` radians."""
+    return np.column_stack(
+        [
+            pose[0] + sd * rng.standard_normal(n),
+            pose[1] + sd * rng.standard_normal(n),
+            wrap_angle(pose[2] + 2.5 * sd * rng.standard_normal(n)),
+        ]
+    )
+
+
+def test_circular_mean_by_hand() -> None:
+    assert circular_mean(np.array([0.0, math.pi / 2])) == pytest.approx(math.pi / 4)
+    assert circular_mean(np.array([0.3, 2.0]), np.array([1.0, 0.0])) == pytest.approx(0.3)
+    assert circular_mean(np.array([-3.0, 3.0])) == pytest.approx(math.pi)  # not 0
+
+
+def test_circular_mean_across_the_seam() -> None:
+    theta = np.radians([179.0, -179.0, 178.0, -178.0])
+    mean = circular_mean(theta)
+    assert abs(abs(mean) - math.pi) < 1e-9  # 180 degrees, not 0
+    weighted = circular_mean(np.radians([170.0, -170.0]), np.array([3.0, 1.0]))
+    assert math.degrees(weighted) == pytest.approx(175.0, abs=0.6)
+
+
+def test_circular_spread_across_the_seam() -> None:
+    rng = np.random.default_rng(1)
+    sigma = math.radians(5.0)
+    theta = wrap_angle(math.pi + sigma * rng.standard_normal(20000))
+    samples = np.column_stack([np.full(20000, 1.0), np.full(20000, 2.0), theta])
+    mean, cov = weighted_pose_stats(samples, np.ones(20000))
+    assert abs(wrap_angle(mean[2] - math.pi)) < math.radians(0.2)
+    assert math.sqrt(cov[2, 2]) == pytest.approx(sigma, rel=0.03)  # naive variance would be ~pi^2
+    assert cov[0, 0] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_weighted_pose_stats_by_hand() -> None:
+    samples = np.array([[0.0, 1.0, 0.1], [2.0, 1.0, 0.1]])
+    mean, cov = weighted_pose_stats(samples, np.array([1.0, 3.0]))  # any positive scale
+    np.testing.assert_allclose(mean, [1.5, 1.0, 0.1], atol=1e-7)  # heading via float32 sin/cos
+    # var x = 0.25 * 1.5^2 + 0.75 * 0.5^2 = 0.75; nothing else varies
+    np.testing.assert_allclose(cov, np.diag([0.75, 0.0, 0.0]), atol=1e-12)
+
+
+def test_main_cluster_picks_the_heavier_mode() -> None:
+    # mode a: 300 samples of weight 3 (mass 900); mode b: 700 samples of weight 1 (mass 700)
+    rng = np.random.default_rng(2)
+    a = blob(rng, 300, (0.6, 0.5, math.pi))
+    b = blob(rng, 700, (2.3, 1.5, 0.0))
+    samples = np.vstack([a, b])
+    weights = np.concatenate([np.full(300, 3.0), np.full(700, 1.0)]) / 1600.0
+    mask = main_cluster(samples, weights, **CLUSTER)
+    assert mask.shape == (1000,) and mask.dtype == bool
+    np.testing.assert_array_equal(mask, np.arange(1000) < 300)
+    pose, _ = weighted_pose_stats(samples, weights * mask)
+    np.testing.assert_allclose(pose[:2], a[:, :2].mean(axis=0), atol=1e-12)
+    assert abs(wrap_angle(pose[2] - circular_mean(a[:, 2]))) < 1e-6
+    # the same set with mode b the heavier (mass 2100 against 300; any positive scale): mode b
+    mask_b = main_cluster(samples, np.where(mask, 1.0, 3.0), **CLUSTER)
+    np.testing.assert_array_equal(mask_b, ~mask)
+
+
+def test_main_cluster_splits_by_heading() -> None:
+    # one place, two headings across the seam: 600 at pi - 0.05 / -pi + 0.05, 400 at 0
+    rng = np.random.default_rng(3)
+    seam = blob(rng, 600, (1.5, 1.0, math.pi), sd=0.02)
+    other = blob(rng, 400, (1.5, 1.0, 0.0), sd=0.02)
+    samples = np.vstack([seam, other])
+    mask = main_cluster(samples, np.full(1000, 1e-3), **CLUSTER)
+    np.testing.assert_array_equal(mask, np.arange(1000) < 600)
+    pose, _ = weighted_pose_stats(samples, mask.astype(np.float64))
+    assert abs(wrap_angle(pose[2] - math.pi)) < math.radians(1.0)
+
+
+def test_main_cluster_on_a_large_set_searches_a_stride() -> None:
+    # 20000 samples (the search looks at every 5th); the mask still covers every sample
+    rng = np.random.default_rng(4)
+    samples = np.vstack([blob(rng, 12000, (1.0, 1.2, 0.5)), blob(rng, 8000, (2.4, 0.4, -2.0))])
+    mask = main_cluster(samples, np.full(20000, 1.0 / 20000), **CLUSTER)
+    np.testing.assert_array_equal(mask, np.arange(20000) < 12000)
+
+
+def test_main_cluster_without_weight_is_everything() -> None:
+    rng = np.random.default_rng(5)
+    samples = blob(rng, 100, (1.0, 1.0, 0.0), sd=0.5)
+    assert main_cluster(samples, np.zeros(100), **CLUSTER).all()
