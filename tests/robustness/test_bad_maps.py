@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from tests.msgs.test_map_loader import refusal, write
+from tests.vizloc_msgs_py.test_map_model import refusal, write
 from tests.robustness.helpers import REFERENCE_BAG, one_line_refusal
 from vizloc_sim.tools import make_bag
 

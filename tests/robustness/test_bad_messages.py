@@ -17,10 +17,10 @@ from geometry_msgs.msg import PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Image
 
-from tests.msgs.test_localizer_node import graph  # noqa: F401  (fixture: node + probe over DDS)
+from tests.vizloc_msgs_py.ros.test_localizer_node import graph  # noqa: F401  (fixture: node + probe over DDS)
 from tests.rostools import ros_msg, wait_for
 from vizloc_msgs_py.errors import ImageError
-from vizloc_msgs_py.ros.localizer_node import guard_image
+from vizloc_msgs_py.driver import guard_image
 from vizloc_msgs_py.ros.messages import (
     MessageError,
     image_to_msg,
@@ -76,11 +76,11 @@ def _bad_image(kind: str) -> Image:
     if kind == "width":
         msg = image_to_msg(np.zeros(79, np.uint8), 2 * S)
     elif kind == "height":
-        msg.height, msg.data = 2, bytes(160)
+        msg.height, msg.data = 2, np.zeros(160, np.uint8)
     elif kind == "encoding":
         msg.encoding = "rgb8"
     elif kind == "empty":
-        msg.data = b""
+        msg.data = np.zeros(0, np.uint8)
     return msg
 
 
@@ -181,9 +181,8 @@ def _initial(kind: str) -> PoseWithCovarianceStamped:
     elif kind == "inf":
         msg.pose.pose.orientation.w = math.inf
     elif kind == "nan_covariance":
-        covariance = list(msg.pose.covariance)
-        covariance[0] = math.nan
-        msg.pose.covariance = covariance
+        msg.pose.covariance = msg.pose.covariance.copy()
+        msg.pose.covariance[0] = math.nan
     elif kind == "non_unit_quaternion":
         msg.pose.pose.orientation.z = 0.9
         msg.pose.pose.orientation.w = 0.9
@@ -233,9 +232,9 @@ def test_a_duplicate_odometry_stamp_uses_the_latest(wiring):
     node, wire = wiring
     wire.step(1 * S, x=0.0)
     for x in (0.1, 0.2):  # each waited for, so "received last" is well defined whatever DDS does
-        received = len(node._odom_poses)
+        received = len(node.odometry.poses)
         wire.odom.publish(ros_msg(pose_to_odometry(np.array([x, 0.0, 0.0]), 2 * S)))
-        assert wait_for(lambda n=received: len(node._odom_poses) > n), f"odometry {x} not received"
+        assert wait_for(lambda n=received: len(node.odometry.poses) > n), f"odometry {x} not received"
     wire.image.publish(ros_msg(image_to_msg(np.zeros(80, np.uint8), 2 * S)))
     assert wait_for(lambda: len(wire.poses) == 2)
     assert node.core.pose[0] == pytest.approx(0.2), "the odometry received last for the stamp"

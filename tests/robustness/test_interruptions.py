@@ -113,7 +113,7 @@ def test_recover_command_line(tmp_path):
     mcap = next(damaged.glob("*.mcap"))
     mcap.write_bytes(mcap.read_bytes()[:-100])
     result = subprocess.run(
-        [sys.executable, "-m", "vizloc_msgs_py.bagio", "recover", str(damaged)],
+        [sys.executable, "-m", "vizloc_msgs_py.ros.bagio", "recover", str(damaged)],
         capture_output=True,
         text=True,
         timeout=60,
@@ -122,7 +122,7 @@ def test_recover_command_line(tmp_path):
     assert result.returncode == 0, result.stderr
     assert len(list(read_raw(tmp_path / "cut_recovered"))) > 0
     again = subprocess.run(
-        [sys.executable, "-m", "vizloc_msgs_py.bagio", "recover", str(tmp_path / "nothing")],
+        [sys.executable, "-m", "vizloc_msgs_py.ros.bagio", "recover", str(tmp_path / "nothing")],
         capture_output=True,
         text=True,
         timeout=60,

@@ -15,7 +15,7 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow]
 def test_short_soak_reports_memory_drops_and_latency(tmp_path):
     figures = tmp_path / "soak.json"
     result = subprocess.run(
-        [sys.executable, "-m", "vizloc_sim.soak", "--minutes", "0.6", "--warmup", "10", "--sample-every", "2",
+        [sys.executable, "-m", "vizloc_sim.live.soak", "--minutes", "0.6", "--warmup", "10", "--sample-every", "2",
          "--out", str(tmp_path / "logs"), "--json", str(figures)],
         env=dict(os.environ),
         capture_output=True,

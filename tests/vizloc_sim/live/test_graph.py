@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from vizloc_sim.live import demo
+from vizloc_sim.live import graph
 from vizloc_sim.live.graph import Graph, GraphError
 
 SLEEPER = "import os, sys, time; open(sys.argv[1], 'w').write(str(os.getpid())); time.sleep(120)"
@@ -125,7 +126,7 @@ def test_demo_exits_nonzero_and_leaves_no_process_when_a_node_fails(tmp_path, ca
 @pytest.mark.ros
 def test_demo_sigterm_stops_every_process(tmp_path):
     sleeper = _script(tmp_path, "sleeper", f"import sys\nexec({SLEEPER!r})")
-    argv = [sys.executable, "-m", "vizloc_sim.demo", "--out", str(tmp_path / "out"), "--methods", "mcl"]
+    argv = [sys.executable, "-m", "vizloc_sim.live.demo", "--out", str(tmp_path / "out"), "--methods", "mcl"]
     for name in ("record", "mcl_node", "sim_node"):
         argv += ["--executable", f"{name}={sleeper}"]
     child = subprocess.Popen(argv, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -170,4 +171,4 @@ def test_launch_file_is_installed_parses_and_names_existing_executables():
             executable
         )
     # the demo starts the same executables
-    assert {f"{p}/{e}" for p, e in named} <= {f"{demo.PACKAGES[e]}/{e}" for e in demo.PACKAGES}
+    assert {f"{p}/{e}" for p, e in named} <= {f"{graph.PACKAGES[e]}/{e}" for e in graph.PACKAGES}

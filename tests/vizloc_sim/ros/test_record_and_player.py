@@ -19,7 +19,7 @@ from vizloc_msgs_py.ros import messages
 from vizloc_msgs_py.ros.bagio import bag_topics, read_messages, read_raw
 from vizloc_msgs_py.ros.node import SENSOR_QOS
 
-from ..rostools import executable, probe_node, wait_for
+from tests.rostools import executable, probe_node, wait_for
 
 pytestmark = pytest.mark.ros
 

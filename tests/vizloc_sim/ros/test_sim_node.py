@@ -15,7 +15,7 @@ from vizloc_msgs_py import topics
 from vizloc_msgs_py.ros import messages
 from vizloc_msgs_py.ros.node import LATCHED_QOS, SENSOR_QOS
 
-from ..rostools import executable, probe_node, wait_for
+from tests.rostools import executable, probe_node, wait_for
 
 pytestmark = pytest.mark.ros
 

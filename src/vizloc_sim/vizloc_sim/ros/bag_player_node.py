@@ -26,6 +26,7 @@ from rosbags.rosbag2 import Reader
 from vizloc_msgs_py import topics
 from vizloc_msgs_py.errors import VizlocError
 from vizloc_msgs_py.ros.bagio import BagMessage, bag_topics, read_raw
+from vizloc_msgs_py.ros.messages import clock_msg, serialize
 from vizloc_msgs_py.ros.node import message_class
 
 __all__ = ["latched_topics", "main", "play"]
@@ -82,7 +83,7 @@ def play(
         if not _sleep_until(start + (message.stamp_ns - first) / 1e9 / rate, node.context):
             return False
         if clock is not None:
-            clock.publish(messages.serialize(messages.clock_msg(message.stamp_ns)))
+            clock.publish(serialize(clock_msg(message.stamp_ns)))
         publishers[message.topic].publish(message.data)
     return True
 
