@@ -1,4 +1,4 @@
-# sim_node parameters (vizloc_sim.sim_node). Every key is a ROS parameter declared from the
+# sim_node parameters (vizloc_sim.ros.sim_node). Every key is a ROS parameter declared from the
 # documented dataclasses SimNodeParams and SimParams; each comment is its description.
 # Use: sim_node --ros-args --params-file config/sim.yaml   (-p name:=value overrides).
 # use_sim_time (standard ROS parameter): true = publish /clock and stamp with simulated time.

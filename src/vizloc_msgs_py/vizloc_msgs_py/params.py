@@ -4,7 +4,7 @@ Every core takes a frozen dataclass of parameters. Each field is declared with
 :func:`param`, which records its one-line description and allowed range in the
 field's metadata; :func:`check_ranges` refuses out-of-range values with a message
 naming the parameter and the range, and the nodes declare ROS parameters from the
-same metadata (:mod:`vizloc_msgs_py.ros_params`), so the sentence a user reads in
+same metadata (:mod:`vizloc_msgs_py.ros.node`), so the sentence a user reads in
 ``ros2 param describe`` is the one in the code::
 
     @dataclass(frozen=True)

@@ -1,7 +1,7 @@
 """The vizloc graph for a real ROS 2 install: ``ros2 launch vizloc_sim vizloc.launch.py``.
 
 Starts the simulator, both localizers and (optionally) a recorder, the same graph as
-``make demo`` (which runs it here without ``ros2 launch``, via vizloc_sim.launch_graph):
+``make demo`` (which runs it here without ``ros2 launch``, via vizloc_sim.live.graph):
 
 - ``sim_node`` (vizloc_sim), the paper's scenario on the chosen map,
 - ``bayes_node`` (vizloc_bayes) and ``mcl_node`` (vizloc_mcl),
