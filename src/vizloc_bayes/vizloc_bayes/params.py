@@ -120,7 +120,8 @@ PRESETS: dict[str, BayesParams] = {"paper": PAPER, "robust": ROBUST}
 
 def preset(name: str) -> BayesParams:
     """The named preset (``paper`` or ``robust``)."""
-    return choose(PRESETS, name)
+    chosen: BayesParams = choose(PRESETS, name)
+    return chosen
 
 
 #: The best configuration we have: the node's default (``config/*.yaml``).

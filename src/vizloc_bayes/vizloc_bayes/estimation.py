@@ -1,0 +1,146 @@
+"""The pose estimate of the probability cube (paper section 2.1), as functions over the cube array.
+
+The paper takes the most probable cell of the cube as the robot's pose. After eq. 1-3 each
+cell holds ``log r_map``, the log-odds of "the robot is in this cell"; the odds ``r_map`` are,
+up to a constant, that cell's posterior under a uniform prior (in the normalised mode the cube
+holds ``log bel`` and ``exp(log bel)`` is the posterior up to a constant). Here:
+
+- :func:`mode`: the most probable cell. The cube's clamps make many cells tie at the ceiling;
+  among the tied ones the cell whose 3 x 3 x 3 neighbourhood holds the most odds wins.
+- :func:`window_estimate`: the mode refined by the odds-weighted mean of the cells in a
+  window around it, with their weighted covariance plus the variance of a uniform cell
+  (:func:`cell_variance`: ``res^2 / 12``, ``dtheta^2 / 12``).
+- :func:`top_indices`: the most probable cells, most probable first (the grid's particles).
+
+The heading axis is circular; the cube may be stored rolled (physical slice ``k`` holding
+logical heading ``(k + offset) mod NT``, :mod:`vizloc_bayes.motion`): these functions work on
+physical indices and leave the offset to the caller.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["cell_variance", "mode", "top_indices", "window_estimate"]
+
+#: Cells within this much log-odds of the maximum count as tied with it.
+TIE_TOLERANCE = 1e-3
+#: At most this many tied cells (evenly sampled) are scored by :func:`mode`.
+MAX_TIED = 20_000
+
+
+def cell_variance(resolution: float, dtheta: float) -> NDArray[np.float64]:
+    """``(3,) float64``: the variance of a pose uniform over one cell, ``(res^2, res^2, dtheta^2) / 12``."""
+    return np.array([resolution**2 / 12, resolution**2 / 12, dtheta**2 / 12])
+
+
+def mode(cube: NDArray[np.float32]) -> tuple[int, int, int]:
+    """The most probable cell ``(k, i, j)`` of ``cube : (NT, NX, NY) float32`` (heading axis circular).
+
+    Cells within :data:`TIE_TOLERANCE` of the maximum are tied; among them (at most
+    :data:`MAX_TIED`, evenly sampled in flat order) the one whose 3 x 3 x 3 neighbourhood
+    (wrapping in heading, cut at the x and y edges) has the largest sum of
+    ``exp(value - max)`` wins; among equal sums the first in flat order.
+    """
+    nt, nx, ny = cube.shape
+    flat = cube.reshape(-1)
+    top = flat.max()
+    tied = np.flatnonzero(flat >= top - TIE_TOLERANCE)
+    if len(tied) > MAX_TIED:
+        tied = tied[np.linspace(0, len(tied) - 1, MAX_TIED).round().astype(np.int64)]
+    if len(tied) == 1:
+        k0, i0, j0 = np.unravel_index(int(tied[0]), cube.shape)
+        return int(k0), int(i0), int(j0)
+    k, i, j = np.unravel_index(tied, cube.shape)
+    score = np.zeros(len(tied))
+    for dk in (-1, 0, 1):
+        kk = (k + dk) % nt
+        for di in (-1, 0, 1):
+            ii = i + di
+            inside_i = (ii >= 0) & (ii < nx)
+            for dj in (-1, 0, 1):
+                jj = j + dj
+                inside = inside_i & (jj >= 0) & (jj < ny)
+                values = cube[kk, np.clip(ii, 0, nx - 1), np.clip(jj, 0, ny - 1)]
+                score += np.where(inside, np.exp(values.astype(np.float64) - top), 0.0)
+    best = int(np.argmax(score))
+    return int(k[best]), int(i[best]), int(j[best])
+
+
+def window_estimate(
+    cube: NDArray[np.float32],
+    cell: tuple[int, int, int],
+    *,
+    half_xy: int,
+    half_t: int,
+    xs: NDArray[np.float64],
+    ys: NDArray[np.float64],
+    resolution: float,
+    dtheta: float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The odds-weighted mean and covariance of the window around ``cell = (k, i, j)``.
+
+    cube : (NT, NX, NY) float32, log-odds (or log-belief); weights ``exp(value - max)``
+    half_xy : half-width in x and y, cells (cut at the edges); half_t : in heading, cells
+        (circular; at most ``(NT - 1) // 2``)
+    xs : (NX,) and ys : (NY,) float64, the cell centres, metres; ``dtheta`` the heading cell, radians
+    returns : mean ``(3,)`` = (x, y, heading *relative to slice k*, radians) and cov ``(3, 3)``,
+        the weighted covariance plus :func:`cell_variance`
+    """
+    nt, nx, ny = cube.shape
+    k, i, j = cell
+    half_t = min(half_t, (nt - 1) // 2)
+    i0, i1 = max(0, i - half_xy), min(nx, i + half_xy + 1)
+    j0, j1 = max(0, j - half_xy), min(ny, j + half_xy + 1)
+    ks = (k + np.arange(-half_t, half_t + 1)) % nt
+    window = cube[ks, i0:i1, j0:j1].astype(np.float64)
+    weights = np.exp(window - window.max())
+    weights /= weights.sum()
+    dt = np.arange(-half_t, half_t + 1) * dtheta
+    gx = xs[i0:i1][None, :, None]
+    gy = ys[j0:j1][None, None, :]
+    gt = dt[:, None, None]
+    mean = np.array([(weights * gx).sum(), (weights * gy).sum(), (weights * gt).sum()])
+    devs = [gx - mean[0], gy - mean[1], gt - mean[2]]
+    cov = np.empty((3, 3))
+    for a in range(3):
+        for b in range(a, 3):
+            cov[a, b] = cov[b, a] = float((weights * devs[a] * devs[b]).sum())
+    cov += np.diag(cell_variance(resolution, dtheta))
+    return mean, cov
+
+
+def top_indices(values: NDArray[np.float32], count: int) -> NDArray[np.intp]:
+    """Indices of the ``count`` largest of ``values : (N,)``, largest first (``count <= N``).
+
+    A threshold from a strided sample keeps the exact selection to few candidates. Where
+    many values tie at the threshold (a cube mostly at the floor), the tied ones are taken
+    evenly spread over the array (in index order after the larger ones).
+    """
+    n = values.shape[0]
+    stride = 64 if n > 4096 else 1
+    sample = values[::stride]
+    rank = min(len(sample) - 1, 2 * (count // stride) + 4)
+    threshold = np.partition(sample, len(sample) - 1 - rank)[len(sample) - 1 - rank]
+    above = np.flatnonzero(values > threshold)
+    while len(above) >= 4 * count + 4096:  # the sample misjudged: raise the threshold
+        threshold = np.partition(values[above], len(above) - count)[len(above) - count]
+        above = np.flatnonzero(values > threshold)
+        if len(above) < count:
+            break
+    if len(above) < count:
+        ties = np.flatnonzero(values == threshold)
+        need = count - len(above)
+        picked = (
+            ties[np.linspace(0, len(ties) - 1, need).round().astype(np.int64)] if need < len(ties) else ties
+        )
+        above = np.concatenate([above, picked])
+        if len(above) < count:  # values below the threshold are needed too
+            rest = np.flatnonzero(values < threshold)
+            rest = rest[np.argsort(-values[rest], kind="stable")[: count - len(above)]]
+            above = np.concatenate([above, rest])
+    elif len(above) > count:
+        above = above[np.argpartition(values[above], len(above) - count)[len(above) - count :]]
+    order: NDArray[np.intp] = above[np.argsort(-values[above], kind="stable")]
+    return order
