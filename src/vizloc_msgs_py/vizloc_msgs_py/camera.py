@@ -126,7 +126,7 @@ def ideal_pixels_by_beacon(
     """
     beacon_xy = np.asarray(beacon_xy, dtype=np.float64).reshape(-1, 2)
     poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
-    out = np.empty((beacon_xy.shape[0], poses.shape[0]), dtype=dtype)
+    out: np.ndarray = np.empty((beacon_xy.shape[0], poses.shape[0]), dtype=dtype)
     for start in range(0, poses.shape[0], _CHUNK):
         chunk = poses[start : start + _CHUNK]
         out[:, start : start + chunk.shape[0]] = _ideal_pixels_chunk(beacon_xy, chunk, camera)

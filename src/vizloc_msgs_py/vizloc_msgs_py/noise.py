@@ -47,7 +47,7 @@ def apply_noise(
         else:
             shifted[: width + shift] = out[-shift:] if -shift < width else shifted[: width + shift]
         out = shifted
-    flips = rng.random(width) < noise.p_mutation
+    flips = np.less(rng.random(width), noise.p_mutation)
     if flips.any():
         palette = np.asarray(colour_ids, dtype=np.uint8)
         new_colours = palette[rng.integers(0, len(palette), size=width)]

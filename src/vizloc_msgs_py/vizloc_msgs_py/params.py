@@ -207,7 +207,8 @@ def node_values(values: dict[str, Any], driver_cls: type) -> tuple[dict[str, Any
     """Split a node's flat parameters into ``(those of driver_cls, those of the core)``; the keys of
     the node itself (:data:`NODE_KEYS`: map, camera.*, use_sim_time) are dropped."""
     driver_names = {info.name for info in param_infos(driver_cls)}
-    driver, core = {}, {}
+    driver: dict[str, Any] = {}
+    core: dict[str, Any] = {}
     for key, value in values.items():
         head = key.split(".")[0]
         if head in NODE_KEYS:

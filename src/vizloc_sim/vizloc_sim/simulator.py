@@ -301,7 +301,14 @@ class _Policy:
 class _Planner(_Policy):
     """Shared helpers of the generated scenarios: keep commanded moves inside the planner region."""
 
-    def __init__(self, field_map, params, rng, *, planner_margin: float = 0.30) -> None:
+    def __init__(
+        self,
+        field_map: FieldMap,
+        params: SimParams,
+        rng: np.random.Generator,
+        *,
+        planner_margin: float = 0.30,
+    ) -> None:
         super().__init__(field_map, params, rng)
         planner_margin = float(planner_margin)
         if not params.field_margin <= planner_margin < min(field_map.width, field_map.height) / 2:
@@ -314,7 +321,7 @@ class _Planner(_Policy):
         x = truth[0] + forward * math.cos(truth[2])
         y = truth[1] + forward * math.sin(truth[2])
         m = self.margin
-        return m <= x <= self.field.width - m and m <= y <= self.field.height - m
+        return bool(m <= x <= self.field.width - m and m <= y <= self.field.height - m)
 
     def turn_to_centre(self, truth: np.ndarray, least: float = math.radians(30.0)) -> float:
         """A turn towards the field centre, at least ``least`` and at most 90 degrees."""
@@ -348,7 +355,15 @@ def _pose_option(value: Any, name: str) -> np.ndarray:
 class _PaperPolicy(_Planner):
     default_steps = None
 
-    def __init__(self, field_map, params, rng, *, start=_PAPER_START, planner_margin: float = 0.30) -> None:
+    def __init__(
+        self,
+        field_map: FieldMap,
+        params: SimParams,
+        rng: np.random.Generator,
+        *,
+        start: Any = _PAPER_START,
+        planner_margin: float = 0.30,
+    ) -> None:
         super().__init__(field_map, params, rng, planner_margin=planner_margin)
         self._start = _pose_option(start, "start")
         self._first_seen: set[int] | None = None
@@ -393,11 +408,11 @@ class _PaperPolicy(_Planner):
 class _RandomWalkPolicy(_Planner):
     def __init__(
         self,
-        field_map,
-        params,
-        rng,
+        field_map: FieldMap,
+        params: SimParams,
+        rng: np.random.Generator,
         *,
-        start=None,
+        start: Any = None,
         planner_margin: float = 0.30,
         p_turn: float = 0.25,
         forward_min: float = 0.10,
@@ -437,7 +452,15 @@ class _RandomWalkPolicy(_Planner):
 
 class _KidnapPolicy(_RandomWalkPolicy):
     def __init__(
-        self, field_map, params, rng, *, steps: int, kidnap_step=None, kidnap_pose=None, **walk
+        self,
+        field_map: FieldMap,
+        params: SimParams,
+        rng: np.random.Generator,
+        *,
+        steps: int,
+        kidnap_step: int | None = None,
+        kidnap_pose: Any = None,
+        **walk: Any,
     ) -> None:
         super().__init__(field_map, params, rng, **walk)
         self.kidnap_step = max(1, steps // 2) if kidnap_step is None else int(kidnap_step)
@@ -460,7 +483,9 @@ class _KidnapPolicy(_RandomWalkPolicy):
 
 
 class _FilePolicy(_Policy):
-    def __init__(self, field_map, params, rng, scenario: ScenarioFile) -> None:
+    def __init__(
+        self, field_map: FieldMap, params: SimParams, rng: np.random.Generator, scenario: ScenarioFile
+    ) -> None:
         super().__init__(field_map, params, rng)
         self.scenario = scenario
         self.default_steps = len(scenario.commands) + 1

@@ -29,7 +29,15 @@ from types import TracebackType
 from typing import Any
 
 import yaml
-from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+from rosbags.interfaces import (
+    MessageDefinitionFormat,
+    Qos,
+    QosDurability,
+    QosHistory,
+    QosLiveliness,
+    QosReliability,
+    QosTime,
+)
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import get_types_from_msg
 
@@ -245,7 +253,10 @@ def _learn_types(path: str | Path) -> None:
     reader = _open_reader(path)
     try:
         for connection in reader.connections:
-            if connection.msgtype in _TYPESTORE.fielddefs or connection.msgdef.format != "msg":
+            if (
+                connection.msgtype in _TYPESTORE.fielddefs
+                or connection.msgdef.format != MessageDefinitionFormat.MSG
+            ):
                 continue
             try:
                 _TYPESTORE.register(get_types_from_msg(connection.msgdef.data, connection.msgtype))

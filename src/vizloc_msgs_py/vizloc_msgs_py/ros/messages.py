@@ -87,6 +87,12 @@ Duration = _T["builtin_interfaces/msg/Duration"]
 
 POSE_ARRAY = "geometry_msgs/msg/PoseArray"
 
+# Constants of the message definitions (visualization_msgs/Marker, diagnostic_msgs/DiagnosticStatus).
+_ADD: int = getattr(Marker, "ADD")  # noqa: B009 - the type store's classes carry them untyped
+_LINE_LIST: int = getattr(Marker, "LINE_LIST")  # noqa: B009
+_CYLINDER: int = getattr(Marker, "CYLINDER")  # noqa: B009
+_OK: int = getattr(DiagnosticStatus, "OK")  # noqa: B009
+
 _POSE_AXES = (0, 1, 5)  # x, y, yaw in the 6x6 covariance
 _QUATERNION_TOLERANCE = 1e-3
 _CDR_LE = b"\x00\x01\x00\x00"  # CDR encapsulation header: plain CDR, little endian
@@ -338,7 +344,7 @@ def _marker(ns: str, marker_id: int, kind: int, stamp_ns: int, frame_id: str, **
         "ns": ns,
         "id": marker_id,
         "type": kind,
-        "action": Marker.ADD,
+        "action": _ADD,
         "pose": _pose(0.0, 0.0, 0.0),
         "scale": Vector3(x=1.0, y=1.0, z=1.0),
         "color": _rgba((255, 255, 255)),
@@ -377,7 +383,7 @@ def map_to_markers(field: FieldMap, stamp_ns: int = 0, frame_id: str = FRAME_MAP
     lines = _marker(
         "field_lines",
         0,
-        Marker.LINE_LIST,
+        _LINE_LIST,
         stamp_ns,
         frame_id,
         scale=Vector3(x=0.02, y=0.0, z=0.0),
@@ -391,7 +397,7 @@ def map_to_markers(field: FieldMap, stamp_ns: int = 0, frame_id: str = FRAME_MAP
             _marker(
                 "beacons",
                 beacon.id,
-                Marker.CYLINDER,
+                _CYLINDER,
                 stamp_ns,
                 frame_id,
                 pose=pose,
@@ -447,7 +453,7 @@ def metrics_to_status(method: str, compute_ms: float, metrics: dict[str, float])
     """
     values = [KeyValue(key="compute_ms", value=f"{compute_ms:.4f}")]
     values += [KeyValue(key=k, value=repr(float(v))) for k, v in metrics.items()]
-    return DiagnosticStatus(level=DiagnosticStatus.OK, name=method, message="", hardware_id="", values=values)
+    return DiagnosticStatus(level=_OK, name=method, message="", hardware_id="", values=values)
 
 
 def status_to_metrics(msg: Any) -> dict[str, float]:

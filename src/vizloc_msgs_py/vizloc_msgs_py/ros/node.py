@@ -73,7 +73,8 @@ def message_class(msgtype: str) -> type:
     """The rclpy message class of a type name such as ``sensor_msgs/msg/Image``."""
     try:
         package, kind, name = msgtype.split("/")
-        return getattr(importlib.import_module(f"{package}.{kind}"), name)  # type: ignore[no-any-return]
+        cls: type = getattr(importlib.import_module(f"{package}.{kind}"), name)
+        return cls
     except (ValueError, ImportError, AttributeError):
         raise BagError(f"unknown message type {msgtype!r}") from None
 
@@ -86,9 +87,9 @@ def _descriptor(info: Any) -> ParameterDescriptor:
     if isinstance(info.default, bool) or (info.lo is None and info.hi is None):
         return descriptor
     if isinstance(info.default, int):
-        lo = int(info.lo) if info.lo is not None else -(2**62)
-        hi = int(info.hi) if info.hi is not None else 2**62
-        descriptor.integer_range = [IntegerRange(from_value=lo, to_value=hi, step=1)]
+        lo_int = int(info.lo) if info.lo is not None else -(2**62)
+        hi_int = int(info.hi) if info.hi is not None else 2**62
+        descriptor.integer_range = [IntegerRange(from_value=lo_int, to_value=hi_int, step=1)]
     elif isinstance(info.default, float):
         lo = float(info.lo) if info.lo is not None else -_BIG
         hi = float(info.hi) if info.hi is not None else _BIG

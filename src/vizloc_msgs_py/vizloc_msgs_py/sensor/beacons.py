@@ -53,7 +53,7 @@ class BeaconLikelihood:
     def __post_init__(self) -> None:
         check_ranges(self)
 
-    def term(self, d: np.ndarray, floor: float) -> np.ndarray:
+    def term(self, d: np.ndarray | float, floor: float) -> np.ndarray:
         """``log((1 - floor) g(d) + floor)`` for distances ``d`` in pixels (inf: no counterpart)."""
         g = np.exp(-np.square(np.asarray(d, dtype=np.float64)) / (4.0 * self.sigma**2))
         return np.log((1.0 - floor) * g + floor)

@@ -193,7 +193,8 @@ class GridCache:
         table = (s_ideal * np.float32(0.5 / n_r))[:, None] + (0.5 * s_real)[:, None] * self._inv_n_values[
             None, :
         ]
-        return table.astype(np.float32).reshape(-1)
+        out: np.ndarray = table.astype(np.float32).reshape(-1)
+        return out
 
     def _correction(self, group: ColourCells, targets: np.ndarray, n_r: int) -> np.ndarray:
         """The correction of ``d`` on ``group.cells``, column by column (colours seen 3+ times)."""
@@ -209,4 +210,5 @@ class GridCache:
                 np.minimum(nearest, np.take(table, row), out=nearest)
             s_real += nearest
         corr += s_real * (np.float32(0.5) * group.inv_n)
-        return corr
+        result: np.ndarray = corr
+        return result

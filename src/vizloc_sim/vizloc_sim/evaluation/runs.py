@@ -236,7 +236,7 @@ def match(
 def spread_series(run: MethodRun) -> dict[str, np.ndarray]:
     """Fig. 4/5 series of matched steps: std_x, std_y, std_cos (metrics, else from particles), likely."""
     ok = run.matched
-    series = {}
+    series: dict[str, np.ndarray] = {}
     for key in ("std_x", "std_y", "std_cos", "likely", "n_samples"):
         if key in run.metrics and np.isfinite(run.metrics[key][ok]).any():
             series[key] = run.metrics[key][ok]

@@ -63,8 +63,8 @@ def make_core(
             _BUILD_S[key] = time.perf_counter() - started
         return core, _BUILD_S[key]
     params = optimal_params(condition) if method.kind == "optimal" else method.params
-    core = make_condensation(field, camera, replace(params, seed=int(seed)))
-    return core, time.perf_counter() - started
+    sampler = make_condensation(field, camera, replace(params, seed=int(seed)))
+    return sampler, time.perf_counter() - started
 
 
 _BUILD_S: dict[tuple[Any, ...], float] = {}

@@ -76,9 +76,9 @@ def _mcl(name: str, label: str, params: McParams = MCL_PAPER, **world: Any) -> C
 def _conditions() -> list[Condition]:
     paper, robust = MCL_PAPER, MCL_ROBUST
     b, m = _bayes, _mcl
-    hard = {"motion_noise": 0.30, **COMBINED_IMAGE}
-    noisy10 = {"motion_noise": 0.10, **COMBINED_IMAGE}
-    exact = {"motion_noise": 0.0, "noise_floors": False}
+    hard: dict[str, Any] = {"motion_noise": 0.30, **COMBINED_IMAGE}
+    noisy10: dict[str, Any] = {"motion_noise": 0.10, **COMBINED_IMAGE}
+    exact: dict[str, Any] = {"motion_noise": 0.0, "noise_floors": False}
     out = [
         b("bayes_ideal", "Bayes (paper), no noise", **exact),
         b("bayes_base", "Bayes (paper), 10% motion noise"),

@@ -194,9 +194,12 @@ def _figures(out: Path, stats: dict[str, Stats]) -> list[tuple[str, str]]:
     if all(n in stats for n in beacon_names):
         fig, ax = plt.subplots(figsize=(5, 3.5))
         steps = stats["bayes_ideal"].curves["pos_err"].shape[1]
-        for n, count in zip(beacon_names, (6, 12, 24), strict=True):
-            for values, dx, colour in ((stats[n].iterations, -0.8, "C0"), (stats[n].first_within, 0.8, "C2")):
-                shown = np.where(np.isfinite(values), values, steps + 1)
+        for name, count in zip(beacon_names, (6, 12, 24), strict=True):
+            for counts, dx, colour in (
+                (stats[name].iterations, -0.8, "C0"),
+                (stats[name].first_within, 0.8, "C2"),
+            ):
+                shown = np.where(np.isfinite(counts), counts, steps + 1)
                 ax.boxplot(
                     [shown],
                     positions=[count + dx],

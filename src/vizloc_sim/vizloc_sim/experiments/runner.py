@@ -221,7 +221,8 @@ def executor_for(spec: str, workers: int = 2) -> concurrent.futures.Executor:
             client = Client(cluster)
         else:
             client = Client(spec.replace("dask://", "tcp://", 1))
-        return client.get_executor()  # type: ignore[no-any-return]
+        executor: concurrent.futures.Executor = client.get_executor()
+        return executor
     raise VizlocError(f"--executor: expected local, dask or dask://HOST:PORT, got {spec!r}")
 
 

@@ -30,12 +30,15 @@ import os
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from vizloc_msgs_py import Camera, ImageNoise, load_map
 from vizloc_msgs_py.driver import localize
+from vizloc_msgs_py.localizer import Localizer
 from vizloc_sim.evaluation.metrics import run_metrics
 from vizloc_sim.live.graph import (
     DemoError,
@@ -71,9 +74,9 @@ def image_row(image: np.ndarray, letters: dict[int, str]) -> str:
     return "".join(letters.get(int(v), "?") if v else "." for v in image)
 
 
-def localizers(field, camera, seed: int):
+def localizers(field: Any, camera: Camera, seed: int) -> dict[str, Callable[[], Localizer]]:
     """The localizer cores that exist, by name."""
-    cores = {}
+    cores: dict[str, Callable[[], Localizer]] = {}
     try:
         from vizloc_bayes.grid import BayesGrid
         from vizloc_bayes.params import BayesParams

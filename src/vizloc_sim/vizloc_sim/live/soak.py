@@ -32,6 +32,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -87,9 +88,9 @@ class SoakResult:
     images_received: int
     methods: dict[str, MethodFigures]
 
-    def summary(self) -> dict[str, dict[str, float | int | None]]:
+    def summary(self) -> dict[str, dict[str, Any]]:
         """Per method: rss_start_kib, rss_end_kib, rss_peak_kib, rss_growth, images, poses, dropped, p50/p99/max ms."""
-        out: dict[str, dict[str, float | int | None]] = {}
+        out: dict[str, dict[str, Any]] = {}
         for method, figures in self.methods.items():
             after = [kib for t, kib in figures.rss_samples if t >= self.warmup_s]
             start = after[0] if after else None
@@ -99,7 +100,7 @@ class SoakResult:
                 "rss_start_kib": start,
                 "rss_end_kib": end,
                 "rss_peak_kib": max(after) if after else None,
-                "rss_growth": (end - start) / start if start else None,
+                "rss_growth": (end - start) / start if start and end is not None else None,
                 "rss_samples": len(after),
                 "images": figures.images,
                 "poses": figures.poses,
@@ -188,10 +189,10 @@ class Observer:
                 SENSOR_QOS,
             )
 
-    def _on_image(self, msg: object) -> None:
+    def _on_image(self, msg: Any) -> None:
         self.image_arrival.setdefault(self._stamp_to_ns(msg.header.stamp), time.monotonic_ns())
 
-    def _on_pose(self, method: str, msg: object) -> None:
+    def _on_pose(self, method: str, msg: Any) -> None:
         self.pose_arrival[method].setdefault(self._stamp_to_ns(msg.header.stamp), time.monotonic_ns())
 
     def spin(self, seconds: float) -> None:

@@ -16,6 +16,7 @@ import argparse
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import rclpy
 from rclpy.node import Node
@@ -71,7 +72,7 @@ def play(
     node: Node,
     messages: list[BagMessage],
     publishers: dict,
-    clock: object | None,
+    clock: Any,
     rate: float,
 ) -> bool:
     """Publish ``messages`` once with their timing scaled by ``rate``; False if interrupted."""

@@ -22,6 +22,7 @@ import dataclasses
 import math
 import sys
 from collections.abc import Iterator
+from typing import Any
 
 import numpy as np
 from rclpy.clock import Clock, ClockType
@@ -98,7 +99,7 @@ class SimNode(Node):
             self._clock_pub.publish(messages.serialize(messages.clock_msg(first_stamp)))
         self._markers.publish(messages.serialize(messages.map_to_markers(self.field, first_stamp)))
         # the timer runs on the steady clock: with use_sim_time the ROS clock is the one we publish
-        self._step_timer = None
+        self._step_timer: Any = None
         if self.node_params.start_delay > 0.0:
             self._delay_timer = self.create_timer(
                 self.node_params.start_delay, self._begin, clock=Clock(clock_type=ClockType.STEADY_TIME)
@@ -138,7 +139,8 @@ class SimNode(Node):
     def _tick(self) -> None:
         step = self._next_step()
         if step is None:
-            self._step_timer.cancel()
+            if self._step_timer is not None:
+                self._step_timer.cancel()
             self.get_logger().info(f"scenario finished after {self._count} steps; idling")
             return
         self._last = step

@@ -9,6 +9,7 @@ simulator's own noise models) and the exact-noise oracle (:mod:`vizloc_sim.exper
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import replace
 from typing import Any
 
@@ -19,11 +20,11 @@ from vizloc_sim.experiments.conditions import Condition, Method
 __all__ = ["GROUPS", "group"]
 
 _NOISY = {"p_offset": 0.2, "p_mutation": 0.001}
-_M10 = {"motion_noise": 0.10, **_NOISY}
-_M30 = {"motion_noise": 0.30, **_NOISY}
+_M10: dict[str, Any] = {"motion_noise": 0.10, **_NOISY}
+_M30: dict[str, Any] = {"motion_noise": 0.30, **_NOISY}
 
 
-def _world(name: str, label: str, methods: dict[str, McParams | None], **world: Any) -> Condition:
+def _world(name: str, label: str, methods: Mapping[str, McParams | None], **world: Any) -> Condition:
     """A condition; a method whose params are None is the yardstick of that name (optimal, oracle)."""
     return Condition(
         name,
