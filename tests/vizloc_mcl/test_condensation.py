@@ -15,7 +15,7 @@ import pytest
 from vizloc_mcl.condensation import Condensation
 from vizloc_mcl.estimation import main_cluster, weighted_pose_stats
 from vizloc_mcl.kld import kld_bound
-from vizloc_mcl.motion import clip_to_field, predict, sigmas
+from vizloc_mcl.motion import as_increment, clip_to_field, predict, sigmas
 from vizloc_mcl.params import PAPER, ROBUST, McParams, preset
 from vizloc_mcl.recovery import (
     Averages,
@@ -321,10 +321,11 @@ def test_a_step_is_the_pieces_in_order() -> None:
     injected = []
     for increment, image in steps:
         core.step(increment, image)
-        sigma_xy, sigma_theta = sigmas(increment, p.random_movement, p.min_sigma_xy, p.min_sigma_theta)
+        a = as_increment(increment)
+        sigma_xy, sigma_theta = sigmas(a, p.random_movement, p.min_sigma_xy, p.min_sigma_theta)
         predict(
             samples,
-            increment,
+            a,
             sigma_xy=sigma_xy,
             sigma_theta=sigma_theta,
             lateral_ratio=p.lateral_ratio,

@@ -8,23 +8,31 @@ import math
 import numpy as np
 import pytest
 
-from vizloc_mcl.motion import clip_to_field, predict, sigmas, standard_normals
+from vizloc_mcl.motion import as_increment, clip_to_field, predict, sigmas, standard_normals
 from vizloc_msgs_py.geometry import compose, wrap_angle
+
+
+def test_as_increment_gives_python_floats() -> None:
+    a = as_increment(np.array([[0.3], [0.4], [-0.5]], dtype=np.float32))
+    assert a == pytest.approx((0.3, 0.4, -0.5)) and all(type(v) is float for v in a)
+    assert as_increment([1, 2, 3]) == (1.0, 2.0, 3.0)
+    with pytest.raises(ValueError):
+        as_increment(np.zeros(4))
 
 
 def test_sigmas_are_the_random_movement_fraction_with_floors() -> None:
     # |(0.3, 0.4)| = 0.5 m and |-0.5| rad, 10 % of each
-    assert sigmas(np.array([0.3, 0.4, -0.5]), 0.10, 0.01, 0.02) == pytest.approx((0.05, 0.05))
+    assert sigmas((0.3, 0.4, -0.5), 0.10, 0.01, 0.02) == pytest.approx((0.05, 0.05))
     # standing still: the floors
-    assert sigmas(np.zeros(3), 0.15, 0.01, 0.02) == (0.01, 0.02)
+    assert sigmas((0.0, 0.0, 0.0), 0.15, 0.01, 0.02) == (0.01, 0.02)
     # a tiny motion: the floor wins in x, y and the fraction in theta
-    assert sigmas([0.01, 0.0, 1.0], 0.15, 0.01, 0.02) == pytest.approx((0.01, 0.15))
+    assert sigmas((0.01, 0.0, 1.0), 0.15, 0.01, 0.02) == pytest.approx((0.01, 0.15))
 
 
 def test_zero_noise_is_compose_and_uses_no_randomness() -> None:
     samples = np.array([[1.0, 1.0, 0.0], [1.0, 1.0, math.pi / 2], [2.0, 1.5, -3.0], [1.5, 1.2, math.pi]])
-    increment = np.array([0.2, 0.05, 0.4])
-    expected = compose(samples, increment)
+    increment = (0.2, 0.05, 0.4)
+    expected = compose(samples, np.array(increment))
     rng = np.random.default_rng(0)
     state = rng.bit_generator.state
     predict(samples, increment, sigma_xy=0.0, sigma_theta=0.0, lateral_ratio=1.0, rng=rng)
@@ -46,7 +54,7 @@ def test_noise_along_and_across_the_heading() -> None:
         samples = np.tile([1.0, 1.0, heading], (n, 1))
         predict(
             samples,
-            np.array([0.5, 0.0, 0.0]),
+            (0.5, 0.0, 0.0),
             sigma_xy=0.075,
             sigma_theta=0.1,
             lateral_ratio=0.2,
@@ -69,7 +77,7 @@ def test_no_rotation_noise_leaves_the_heading() -> None:
     samples = np.tile([1.0, 1.0, -2.5], (1000, 1))
     predict(
         samples,
-        [0.3, 0.0, 0.0],
+        (0.3, 0.0, 0.0),
         sigma_xy=0.05,
         sigma_theta=0.0,
         lateral_ratio=1.0,

@@ -187,11 +187,12 @@ class Condensation:
         """Move every sample by ``increment = (forward, lateral, rotation)`` in its own frame, plus noise
         (:func:`vizloc_mcl.motion.predict`), and keep it on the field."""
         p = self.params
-        sigma_xy, sigma_theta = motion.sigmas(increment, p.random_movement, p.min_sigma_xy, p.min_sigma_theta)
+        a = motion.as_increment(increment)
+        sigma_xy, sigma_theta = motion.sigmas(a, p.random_movement, p.min_sigma_xy, p.min_sigma_theta)
         self._version += 1  # moved in place
         motion.predict(
             self.samples,
-            increment,
+            a,
             sigma_xy=sigma_xy,
             sigma_theta=sigma_theta,
             lateral_ratio=p.lateral_ratio,

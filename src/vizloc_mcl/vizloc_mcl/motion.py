@@ -27,26 +27,33 @@ from numpy.typing import ArrayLike, NDArray
 
 from vizloc_msgs_py.geometry import wrap_angle, wrap_near
 
-__all__ = ["clip_to_field", "predict", "sigmas", "standard_normals"]
+__all__ = ["Increment", "as_increment", "clip_to_field", "predict", "sigmas", "standard_normals"]
 
 _TWO_PI = 2.0 * math.pi
 
+#: A robot-frame motion ``(forward, lateral, rotation)``: metres, metres, radians.
+Increment = tuple[float, float, float]
 
-def _components(increment: ArrayLike) -> tuple[float, float, float]:
-    """``(forward, lateral, rotation)`` as floats from an increment of shape ``(3,)``."""
+
+def as_increment(increment: ArrayLike) -> Increment:
+    """The :data:`Increment` of an array-like of shape ``(3,)``, as Python floats.
+
+    Python floats matter: they enter the float32 noise arithmetic of :func:`predict` without
+    promoting it to float64.
+    """
     forward, lateral, rotation = (float(v) for v in np.asarray(increment, dtype=np.float64).reshape(3))
     return forward, lateral, rotation
 
 
 def sigmas(
-    increment: ArrayLike, random_movement: float, min_sigma_xy: float, min_sigma_theta: float
+    increment: Increment, random_movement: float, min_sigma_xy: float, min_sigma_theta: float
 ) -> tuple[float, float]:
-    """The prediction noise deviations ``(sigma_xy, sigma_theta)`` for ``increment : (3,)``.
+    """The prediction noise deviations ``(sigma_xy, sigma_theta)`` for ``increment``.
 
     ``sigma_xy = max(random_movement * hypot(forward, lateral), min_sigma_xy)`` (metres) and
     ``sigma_theta = max(random_movement * |rotation|, min_sigma_theta)`` (radians).
     """
-    forward, lateral, rotation = _components(increment)
+    forward, lateral, rotation = increment
     sigma_xy = max(random_movement * math.hypot(forward, lateral), min_sigma_xy)
     sigma_theta = max(random_movement * abs(rotation), min_sigma_theta)
     return sigma_xy, sigma_theta
@@ -76,14 +83,14 @@ def standard_normals(rng: np.random.Generator, n: int) -> NDArray[np.float32]:
 
 def predict(
     samples: NDArray[np.float64],
-    increment: ArrayLike,
+    increment: Increment,
     *,
     sigma_xy: float,
     sigma_theta: float,
     lateral_ratio: float,
     rng: np.random.Generator,
 ) -> None:
-    """Move ``samples : (N, 3) float64`` in place by ``increment : (3,)`` in each one's frame, plus noise.
+    """Move ``samples : (N, 3) float64`` in place by ``increment`` in each one's frame, plus noise.
 
     The noise on ``(forward, lateral, rotation)`` has deviations ``(sigma_xy, lateral_ratio *
     sigma_xy, sigma_theta)``; it is drawn as one block of ``3 N`` float32 normals (forward,
@@ -92,7 +99,7 @@ def predict(
     :func:`vizloc_msgs_py.geometry.compose`. Headings are wrapped into ``(-pi, pi]``; the
     positions are not clipped (:func:`clip_to_field`).
     """
-    forward, lateral, rotation = _components(increment)
+    forward, lateral, rotation = float(increment[0]), float(increment[1]), float(increment[2])
     s = samples
     n = s.shape[0]
     theta = s[:, 2]
