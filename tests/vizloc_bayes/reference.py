@@ -10,15 +10,18 @@ import math
 
 import numpy as np
 
-from vizloc_msgs_py.camera import Camera, ideal_pixels, render_images, wrap_angle
-from vizloc_msgs_py.distance import image_distance, image_log_likelihood
+from vizloc_bayes.params import BayesParams
+from vizloc_msgs_py.camera import Camera, ideal_pixels, render_images
+from vizloc_msgs_py.geometry import wrap_angle
 from vizloc_msgs_py.map_model import FieldMap
+from vizloc_msgs_py.sensor.beacons import image_log_likelihood
+from vizloc_msgs_py.sensor.eq4 import image_distance
 
 
 class ReferenceGrid:
     """Paper eq. 1-4 and the shift-by-odometry motion update, without any speed trick."""
 
-    def __init__(self, field: FieldMap, camera: Camera, params) -> None:
+    def __init__(self, field: FieldMap, camera: Camera, params: BayesParams) -> None:
         self.params = params
         res = params.resolution
         self.res = res
@@ -34,8 +37,8 @@ class ReferenceGrid:
         self.ideal = render_images(pixels, field.beacon_colour_ids, camera.width).reshape(
             self.nt, self.nx, self.ny, camera.width
         )
-        self.lo = math.log(params.p_min / (1 - params.p_min))
-        self.hi = math.log(params.p_max / (1 - params.p_max))
+        self.lo = math.log(params.cube_p_min / (1 - params.cube_p_min))
+        self.hi = math.log(params.cube_p_max / (1 - params.cube_p_max))
         self.entering = 0.0  # cells from outside: the prior, log-odds 0
         if params.normalised:  # log-belief in [log floor, 0]; cells from outside at the floor
             self.lo, self.hi = math.log(params.belief_floor), 0.0
@@ -46,15 +49,16 @@ class ReferenceGrid:
 
     def p_obs(self, ideal: np.ndarray, image: np.ndarray, lo: float, hi: float) -> float:
         """``p(position | obs)`` of one cell, clamped to ``[lo, hi]``: eq. 4 or the beacons model."""
-        p = self.params
-        if p.observation_model == "beacons":
-            likelihood = math.exp(image_log_likelihood(ideal, image, p.beacons))
+        sensor = self.params.sensor
+        if sensor.model == "beacons":
+            likelihood = math.exp(image_log_likelihood(ideal, image, sensor.beacons))
         else:
-            d = max(image_distance(ideal, image, p.penalty) - p.d_tolerance, 0.0)
-            likelihood = math.exp(-(d**2) / p.s**2)
+            d = max(image_distance(ideal, image, sensor.penalty) - sensor.d_tolerance, 0.0)
+            likelihood = math.exp(-(d**2) / sensor.scale)
         return min(max(likelihood, lo), hi)
 
     def update(self, image: np.ndarray) -> None:
+        """Eq. 1-3 cell by cell (or :meth:`update_normalised`)."""
         if self.params.normalised:
             self.update_normalised(image)
             return
@@ -62,7 +66,9 @@ class ReferenceGrid:
         for h in range(self.nt):
             for i in range(self.nx):
                 for j in range(self.ny):
-                    p = self.p_obs(self.ideal[h, i, j], image, self.params.p_obs_min, self.params.p_obs_max)
+                    p = self.p_obs(
+                        self.ideal[h, i, j], image, self.params.sensor.p_min, self.params.sensor.p_max
+                    )
                     r_obs = p / (1 - p)
                     r_map = math.exp(self.logodds[h, i, j]) * r_obs / r_apriori
                     self.logodds[h, i, j] = min(max(math.log(r_map), self.lo), self.hi)
@@ -73,7 +79,7 @@ class ReferenceGrid:
         for h in range(self.nt):
             for i in range(self.nx):
                 for j in range(self.ny):
-                    likelihood = self.p_obs(self.ideal[h, i, j], image, p.p_obs_min, p.p_obs_max)
+                    likelihood = self.p_obs(self.ideal[h, i, j], image, p.sensor.p_min, p.sensor.p_max)
                     self.logodds[h, i, j] = p.memory * self.logodds[h, i, j] + math.log(likelihood)
         self.logodds -= self.logodds.max()
         self.logodds = np.maximum(self.logodds, self.lo)
@@ -113,7 +119,8 @@ class ReferenceGrid:
             self.logodds -= self.logodds.max()
         self.logodds = np.clip(self.logodds, self.lo, self.hi)
 
-    def predict(self, increment) -> None:
+    def predict(self, increment: np.ndarray | tuple[float, float, float]) -> None:
+        """Each slice shifted cell by cell, residuals kept; the headings rolled; the blur."""
         forward, lateral, rotation = increment
         if forward == 0 and lateral == 0 and rotation == 0:
             return

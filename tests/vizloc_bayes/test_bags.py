@@ -1,8 +1,7 @@
 """Bag-driven system tests: the core over the committed reference bags, no node running.
 
-Each bag is one recorded run (bags/README.md). Tolerances: the measured error on that bag
-(``python -m vizloc_sim.bayes_experiments --bags bags --settings paper,robust``) with a margin;
-the robust preset's numbers are in the comments. *tail* = median position error over the
+Each bag is one recorded run (bags/README.md). Tolerances: the error measured on that bag
+(by :func:`run_bag`) with a margin; the robust preset's numbers are in the comments. *tail* = median position error over the
 last 10 images; *recovered* = images after the kidnap until the estimate stays within
 10 cm and 10 degrees to the end. The ``large`` bag (4 million cells, ~30 s) is left to the
 experiments: the robust preset does not localize it (final 29 cm, 25 degrees).
@@ -16,19 +15,37 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vizloc_bayes.grid import BayesGrid, BayesParams, preset
+from vizloc_bayes.grid import BayesGrid
 from vizloc_bayes.localize_bag import main as localize_bag_main
+from vizloc_bayes.params import BayesParams, preset
 from vizloc_msgs_py import topics
-from vizloc_msgs_py.bagio import bag_metadata, read_messages
-from vizloc_msgs_py.conversions import odometry_to_pose, stamp_to_ns
-from vizloc_msgs_py.distance import ObservationModel
+from vizloc_msgs_py.driver import localize
 from vizloc_msgs_py.map_model import load_map
-from vizloc_msgs_py.offline import load_inputs, localize
-from vizloc_sim.evaluation import iterations_to_localize, pose_errors
+from vizloc_msgs_py.ros.bagio import bag_metadata, read_messages
+from vizloc_msgs_py.ros.localize_bag import load_inputs
+from vizloc_msgs_py.ros.messages import odometry_to_pose, stamp_to_ns
+from vizloc_msgs_py.sensor.grid_cache import GridCache
+from vizloc_sim.evaluation.metrics import (
+    HEADING_TOLERANCE,
+    POSITION_TOLERANCE,
+    inside,
+    pose_errors,
+    stays_within_from,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 BAGS = ROOT / "bags"
-_MODELS: dict[tuple, ObservationModel] = {}  # one eq. 4 model per map for the whole file
+_MODELS: dict[tuple[str, float, float, float], GridCache] = {}  # one sensor cache per map for the whole file
+
+
+def iterations_to_localize(
+    position: np.ndarray,
+    heading: np.ndarray,
+    position_tolerance: float = POSITION_TOLERANCE,
+    heading_tolerance: float = HEADING_TOLERANCE,
+) -> int | None:
+    """The 1-based image from which the error stays within both tolerances to the end; None if never."""
+    return stays_within_from(inside(position, heading, position_tolerance, heading_tolerance))
 
 
 def truth_of(bag: Path) -> dict[int, np.ndarray]:
@@ -45,11 +62,11 @@ def run_bag(name: str, params: BayesParams) -> tuple[np.ndarray, np.ndarray, dic
         pytest.skip(f"{path} not generated")
     meta = bag_metadata(path)
     field = load_map(meta.get("map", "robocup"))
-    key = (meta.get("map", "robocup"), params.resolution, params.angle_resolution_deg, params.penalty)
+    key = (meta.get("map", "robocup"), params.resolution, params.angle_resolution_deg, params.sensor.penalty)
     core = BayesGrid(field, params=params, observation=_MODELS.get(key))
     _MODELS[key] = core.observation
-    odom_stamps, odom_poses, images = load_inputs(path)
-    run = localize(core, odom_stamps, odom_poses, images)
+    inputs = load_inputs(path)
+    run = localize(core, inputs.odom_stamps, inputs.odom_poses, inputs.images)
     truth = truth_of(path)
     position, heading = pose_errors(run.poses, np.array([truth[s] for s in run.stamps]))
     return position, heading, meta
@@ -92,12 +109,14 @@ def test_paper_preset_over_fig2() -> None:
     assert np.median(position[-10:]) < 0.10
 
 
-def test_localize_bag_writes_poses_and_times(tmp_path: Path, capsys) -> None:
+def test_localize_bag_writes_poses_belief_and_times(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     path = BAGS / "fig2"
     if not path.exists():
         pytest.skip(f"{path} not generated")
     out = tmp_path / "out"
-    robust = str(ROOT / "config" / "bayes_robust.yaml")
+    robust = str(ROOT / "config" / "bayes.yaml")  # the best configuration: the robust preset
     assert (
         localize_bag_main(
             [str(path), "--out", str(out), "--params-file", robust, "-p", "top_k=50", "--quiet"]
@@ -106,7 +125,7 @@ def test_localize_bag_writes_poses_and_times(tmp_path: Path, capsys) -> None:
     )
     assert "step median" in capsys.readouterr().out
     topics_seen = {m.topic for m in read_messages(out)}
-    assert topics_seen == {"/bayes/pose", "/bayes/particles", "/bayes/metrics"}
+    assert topics_seen == {"/bayes/pose", "/bayes/particles", "/bayes/metrics", "/bayes/belief"}
     assert float(bag_metadata(out)["median_compute_ms"]) > 0.0
     poses = [m.msg for m in read_messages(out, ["/bayes/pose"])]
     truth = truth_of(path)

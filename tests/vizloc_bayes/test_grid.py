@@ -1,28 +1,34 @@
-"""The grid Bayes core: odds arithmetic, the motion shift, the fast path against the reference."""
+"""The grid Bayes core composed: odds arithmetic, the motion shift, the fast path against the reference.
+
+The pieces have their own tests (test_motion.py, test_estimation.py); here the cube as a whole.
+"""
 
 from __future__ import annotations
 
 import math
 import subprocess
 import sys
+from dataclasses import replace
+from typing import Any
 
 import numpy as np
 import pytest
 
-from vizloc_bayes.grid import BayesGrid, BayesParams, _gaussian, _top_indices, convolve_axis, logit, preset
+from tests.vizloc_bayes.reference import ReferenceGrid
+from vizloc_bayes.grid import BayesGrid, log_odds_of, logit
+from vizloc_bayes.params import PAPER_SENSOR, ROBUST, BayesParams, preset
 from vizloc_msgs_py.camera import Camera, grid_pixels, ideal_image, ideal_pixels
-from vizloc_msgs_py.distance import BeaconLikelihood
 from vizloc_msgs_py.errors import ImageError, ParameterError
-from vizloc_msgs_py.map_model import load_map, map_from_dict
-from vizloc_msgs_py.motion import compose, relative_motion
+from vizloc_msgs_py.geometry import compose, relative_motion
+from vizloc_msgs_py.map_model import FieldMap, load_map, map_from_dict
 from vizloc_msgs_py.noise import ImageNoise, apply_noise
-
-from .reference import ReferenceGrid
 
 PALETTE = {f"c{k}": {"id": k, "rgb": [10 * k, 0, 0]} for k in range(1, 7)}
 
 
-def random_map(rng: np.random.Generator, n_beacons: int, n_colours: int, size=(1.0, 0.8)) -> object:
+def random_map(
+    rng: np.random.Generator, n_beacons: int, n_colours: int, size: tuple[float, float] = (1.0, 0.8)
+) -> FieldMap:
     """Beacons on the border and inside; colours reused so that some appear 1, 2 or 3+ times."""
     beacons = []
     for k in range(n_beacons):
@@ -36,7 +42,7 @@ def random_map(rng: np.random.Generator, n_beacons: int, n_colours: int, size=(1
     return map_from_dict({"name": "random", "size": list(size), "colours": PALETTE, "beacons": beacons})
 
 
-def tiny_map() -> object:
+def tiny_map() -> FieldMap:
     """0.2 m x 0.1 m, one beacon on the right edge, at the height of the cell centres."""
     return map_from_dict(
         {
@@ -105,14 +111,17 @@ def test_odds_arithmetic_on_a_tiny_cube() -> None:
     np.testing.assert_allclose(cube[0], math.log(r_obs) + ceiling + floor, rtol=1e-4, atol=1e-4)
     np.testing.assert_allclose(cube[1:], 0.0, atol=1e-5)  # floor + ceiling
 
-    wide = BayesGrid(tiny_map(), params=BayesParams(resolution=0.1, angle_resolution_deg=90, s=2.0))
+    wide_sensor = replace(PAPER_SENSOR, scale=2.0**2)  # the paper's s = 2 pixels: exp(-d^2 / s^2)
+    wide = BayesGrid(
+        tiny_map(), params=BayesParams(resolution=0.1, angle_resolution_deg=90, sensor=wide_sensor)
+    )
     wide.update(image_with({41: 7}))
     p = math.exp(-1 / 4)
     np.testing.assert_allclose(wide.logical_logodds()[0], math.log(p / (1 - p)), rtol=1e-5)
 
 
 # -- motion ------------------------------------------------------------------------------
-def hot_grid(h: int, i: int, j: int, **kw) -> BayesGrid:
+def hot_grid(h: int, i: int, j: int, **kw: Any) -> BayesGrid:
     grid = BayesGrid(load_map("robocup"), params=BayesParams(**kw))
     grid.logodds.fill(-5.0)
     grid.logodds[h, i, j] = 5.0
@@ -186,11 +195,11 @@ def test_fast_path_equals_reference_on_random_runs(seed: int) -> None:
     rng = np.random.default_rng(100 + seed)
     field = random_map(rng, int(rng.integers(3, 10)), int(rng.integers(1, 5)), size=(0.8, 0.6))
     camera = Camera(L=1.0)
+    s = float(rng.choice([1.0, 3.0]))
     params = BayesParams(
         resolution=0.1,
         angle_resolution_deg=15.0,
-        s=float(rng.choice([1.0, 3.0])),
-        penalty=float(rng.choice([80.0, 25.0])),
+        sensor=replace(PAPER_SENSOR, scale=s**2, penalty=float(rng.choice([80.0, 25.0]))),
     )
     fast = BayesGrid(field, camera, params)
     slow = ReferenceGrid(field, camera, params)
@@ -221,7 +230,7 @@ def test_fig2_run_noise_free_true_cell_most_probable_within_4_images(p_max: floa
     cell is *a* most probable cell, tied with a few; with a higher ceiling, with fewer.
     """
     field, camera = load_map("robocup"), Camera()
-    grid = BayesGrid(field, camera, BayesParams(p_max=p_max))
+    grid = BayesGrid(field, camera, BayesParams(cube_p_max=p_max))
     pose = np.array([1.225, 1.175, math.pi])  # cell (24, 23), heading 180: facing beacon L
     commands = [(0.0, 0.0), (0.50, 0.0), (0.0, math.radians(45.0)), (0.0, math.radians(45.0))]
     ties = []
@@ -266,38 +275,9 @@ def test_initialize_estimate_particles_reset() -> None:
     assert grid.metrics()["mode_cells"] == grid.size
 
 
-@pytest.mark.parametrize("seed", range(20))
-def test_top_indices_are_the_largest(seed: int) -> None:
-    rng = np.random.default_rng(seed)
-    n = int(rng.integers(1, 200_000))
-    count = int(rng.integers(1, min(n, 3000) + 1))
-    values = np.round(rng.normal(size=n) * rng.choice([0.1, 3.0, 100.0])).astype(np.float32)
-    if seed % 3 == 0:
-        values[:] = -13.8
-        values[rng.integers(0, n, 5)] = 1.0
-    top = _top_indices(values, count)
-    assert len(np.unique(top)) == count
-    np.testing.assert_array_equal(values[top], np.sort(values)[::-1][:count])
-
-
-@pytest.mark.parametrize(
-    ("kw", "message"),
-    [
-        ({"angle_resolution_deg": 7.0}, "angle_resolution_deg"),
-        ({"resolution": 0.0}, "resolution"),
-        ({"p_min": 0.3, "p_max": 0.2}, "p_"),
-        ({"s": -1.0}, "s: must be"),
-        ({"observation_model": "gauss"}, "observation_model: must be one of eq4, beacons"),
-    ],
-)
-def test_bad_parameters_are_refused(kw: dict, message: str) -> None:
-    with pytest.raises(ParameterError, match=message):
-        BayesParams(**kw)
-
-
 def test_core_imports_without_ros() -> None:
     code = (
-        "import sys; import vizloc_bayes.grid; "
+        "import sys; import vizloc_bayes.grid, vizloc_bayes.motion, vizloc_bayes.estimation; "
         "bad = [m for m in sys.modules if m.startswith(('rclpy', 'geometry_msgs', 'sensor_msgs', 'nav_msgs'))]; "
         "assert not bad, bad"
     )
@@ -322,37 +302,41 @@ def test_normalised_arithmetic_on_a_tiny_cube() -> None:
     assert metrics["max_probability"] == pytest.approx(0.5, rel=1e-4)  # two tied cells, the rest ~0
     assert metrics["floor_fraction"] == pytest.approx(6 / 8)
 
-    faded = BayesGrid(tiny_map(), params=BayesParams(**{**params.__dict__, "memory": 0.5}))
+    faded = BayesGrid(tiny_map(), params=replace(params, memory=0.5))
     faded.update(image_with({41: 7}))
     faded.update(image_with({41: 7}))  # 0.5 x (-12.8) - 12.8
     np.testing.assert_allclose(faded.logical_logodds()[1:], 1.5 * (log_p_min + 1.0), rtol=1e-5)
 
 
 @pytest.mark.parametrize(
-    "kw",
+    ("kw", "sensor_kw"),
     [
-        {"normalised": True, "s": 3.0, "p_obs_min": 1e-3, "motion_blur": 0.4, "blur_floor_cells": 0.5},
-        {"normalised": True, "s": 2.0, "memory": 0.8, "blur_floor_deg": 20.0, "blur_max_heading_cells": 30},
-        {"motion_blur": 0.3, "blur_floor_deg": 10.0},  # the paper's odds with a blur
-        {
-            "normalised": True,
-            "observation_model": "beacons",
-            "p_obs_min": 1e-10,
-            "beacons": BeaconLikelihood(2.0),
-        },
-        {
-            "observation_model": "beacons",
-            "beacons": BeaconLikelihood(p_miss=0.05),
-            "p_min": 1e-3,
-            "p_max": 0.999,
-        },
+        ({"normalised": True, "motion_blur": 0.4, "blur_floor_cells": 0.5}, {"scale": 3.0**2, "p_min": 1e-3}),
+        (
+            {"normalised": True, "memory": 0.8, "blur_floor_deg": 20.0, "blur_max_heading_cells": 30},
+            {"scale": 4.0},
+        ),
+        ({"motion_blur": 0.3, "blur_floor_deg": 10.0}, {}),  # the paper's odds with a blur
+        ({"normalised": True}, {"model": "beacons", "p_min": 1e-10, "sigma": 2.0}),
+        ({"cube_p_min": 1e-3, "cube_p_max": 0.999}, {"model": "beacons", "sigma": 1.0, "p_miss": 0.05}),
+        # the robust preset as it is, on cells the reference can afford
+        (
+            {
+                k: getattr(ROBUST, k)
+                for k in ("normalised", "motion_blur", "blur_floor_cells", "blur_floor_deg")
+            },
+            {"scale": ROBUST.sensor.scale, "p_min": ROBUST.sensor.p_min},
+        ),
     ],
 )
-def test_fast_path_equals_reference_with_normalised_mode_and_blur(kw: dict) -> None:
+def test_fast_path_equals_reference_with_normalised_mode_and_blur(
+    kw: dict[str, Any], sensor_kw: dict[str, Any]
+) -> None:
     rng = np.random.default_rng(7)
     field = random_map(rng, 8, 4, size=(0.8, 0.6))
     camera = Camera(L=1.0)
-    params = BayesParams(resolution=0.1, angle_resolution_deg=15.0, penalty=25.0, **kw)
+    sensor = replace(PAPER_SENSOR, penalty=25.0, **sensor_kw)
+    params = BayesParams(resolution=0.1, angle_resolution_deg=15.0, sensor=sensor, **kw)
     fast, slow = BayesGrid(field, camera, params), ReferenceGrid(field, camera, params)
     pose = np.array([0.4, 0.3, 0.0])
     spread = 0.0
@@ -373,33 +357,10 @@ def test_fast_path_equals_reference_with_normalised_mode_and_blur(kw: dict) -> N
     assert spread > 1.0
 
 
-@pytest.mark.parametrize(("n", "sigma", "circular"), [(48, 1.3, False), (360, 12.0, True), (5, 3.0, True)])
-def test_convolve_axis_is_a_convolution(n: int, sigma: float, circular: bool) -> None:
-    rng = np.random.default_rng(n)
-    values = rng.random((n, 3, 4)).astype(np.float32)
-    kernel = _gaussian(sigma, 40)
-    for axis in (0, 1, 2):
-        lines = np.moveaxis(values, axis, 0).astype(np.float64)
-        m, radius = lines.shape[0], len(kernel) // 2
-        expected = np.zeros_like(lines)
-        for k in range(-radius, radius + 1):
-            if circular:
-                expected += kernel[radius + k] * np.roll(lines, k, axis=0)
-            else:
-                shifted = np.full_like(lines, 0.25)  # the outside value
-                if abs(k) < m:
-                    src = lines[max(0, -k) : m - max(0, k)]
-                    shifted[max(0, k) : m - max(0, -k)] = src
-                expected += kernel[radius + k] * shifted
-        got = convolve_axis(values, kernel, axis, circular=circular, outside=0.25)
-        np.testing.assert_allclose(np.moveaxis(got, axis, 0), expected, rtol=1e-5, atol=1e-6)
-    assert abs(float(convolve_axis(values, kernel, 0, circular=True).sum() - values.sum())) < 1e-2
-
-
 def test_both_presets_recover_from_a_wrong_initial_pose_on_noise_free_images() -> None:
     """Belief concentrated on a wrong pose; noise-free images from the true one. Robust: the
     belief floor keeps the true cell alive and each image costs the wrong one at most
-    log p_obs_min (measured: 5 images). Paper: the clamps do the same (2 images); on the noisy
+    log sensor.p_min (measured: 5 images). Paper: the clamps do the same (2 images); on the noisy
     kidnap bag the paper preset does not recover (test_bags)."""
     field, camera = load_map("robocup"), Camera()
     truth = np.array([0.725, 1.525, 0.3])
@@ -420,7 +381,36 @@ def test_both_presets_recover_from_a_wrong_initial_pose_on_noise_free_images() -
     assert all(n is not None and n <= 8 for n in recovered.values()), recovered
 
 
-def test_presets() -> None:
-    assert preset("paper") == BayesParams() and preset("robust").normalised
-    with pytest.raises(ParameterError, match="preset: must be one of paper, robust"):
-        preset("fast")
+def test_observation_cache_is_shared_between_equal_cubes_and_refused_otherwise() -> None:
+    field = tiny_map()
+    params = BayesParams(resolution=0.1, angle_resolution_deg=90)
+    first = BayesGrid(field, params=params)
+    key = BayesGrid.observation_key(field, first.camera, params)
+    robust = replace(ROBUST, resolution=0.1, angle_resolution_deg=90)
+    assert BayesGrid.observation_key(field, first.camera, robust) == key  # same cells and penalty
+    shared = BayesGrid(field, params=robust, observation=first.observation)
+    assert shared.observation is first.observation
+    other = replace(params, sensor=replace(params.sensor, penalty=25.0))
+    assert BayesGrid.observation_key(field, first.camera, other) != key
+    with pytest.raises(ParameterError, match="observation: built for 8 cells and penalty 80"):
+        BayesGrid(field, params=other, observation=first.observation)
+
+
+def test_log_odds_of_equals_logit() -> None:
+    p = np.array([1e-6, 0.1, 0.5, 0.9, 0.999999], dtype=np.float32)
+    got = log_odds_of(np.log(p))
+    np.testing.assert_allclose(got, [logit(float(v)) for v in p], rtol=1e-5)
+    assert got.dtype == np.float32
+
+
+def test_rolled_cube_reports_logical_headings() -> None:
+    """After a rotation the data stay in place and the offset moves: the estimate, the particles
+    and the belief slice still name the logical heading."""
+    grid = hot_grid(10, 20, 24, estimate_window_cells=0, estimate_window_deg=0.0)
+    grid.predict((0.0, 0.0, math.radians(30.0)))
+    assert grid.motion.offset == 30 and grid.logodds[10, 20, 24] == 5.0  # physical slice 10 = logical 40
+    estimate = grid.estimate()
+    np.testing.assert_allclose(estimate.pose, [grid.xs[20], grid.ys[24], math.radians(40.0)], atol=1e-12)
+    np.testing.assert_allclose(grid.particles(1)[0], estimate.pose, atol=1e-12)
+    assert np.argmax(grid.belief_slice(math.radians(40.0))) == 20 * grid.ny + 24
+    assert grid.belief_slice(math.radians(10.0)).max() < 0.01

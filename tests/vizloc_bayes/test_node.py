@@ -8,8 +8,8 @@ from nav_msgs.msg import OccupancyGrid
 from vizloc_msgs_py.conversions import stamp_to_ns
 from vizloc_msgs_py.qos import LATCHED_QOS
 
-from ..localizer_wiring import ROOT, check_bad_parameter, check_wiring
-from ..rostools import executable, probe_node, wait_for
+from tests.localizer_wiring import ROOT, check_bad_parameter, check_wiring
+from tests.rostools import executable, probe_node, wait_for
 
 pytestmark = pytest.mark.ros
 

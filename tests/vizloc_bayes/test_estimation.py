@@ -1,0 +1,140 @@
+"""The estimate's pieces (vizloc_bayes.estimation) on tiny hand-computed arrays."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from vizloc_bayes.estimation import MAX_TIED, cell_variance, mode, top_indices, window_estimate
+
+RES, DTHETA = 0.1, math.radians(90.0)
+XS = (np.arange(6) + 0.5) * RES
+YS = (np.arange(5) + 0.5) * RES
+
+
+def cube_of(value: float = -10.0, shape: tuple[int, int, int] = (4, 6, 5)) -> np.ndarray:
+    return np.full(shape, value, dtype=np.float32)
+
+
+def estimate(cube: np.ndarray, cell: tuple[int, int, int], half_xy: int = 2, half_t: int = 1) -> tuple:
+    return window_estimate(
+        cube, cell, half_xy=half_xy, half_t=half_t, xs=XS, ys=YS, resolution=RES, dtheta=DTHETA
+    )
+
+
+# -- mode ---------------------------------------------------------------------------------------
+def test_mode_of_a_single_maximum() -> None:
+    cube = cube_of()
+    cube[3, 1, 4] = 2.0
+    assert mode(cube) == (3, 1, 4)
+
+
+def test_mode_tie_break_prefers_the_cell_with_more_odds_around_it() -> None:
+    cube = cube_of()
+    cube[1, 1, 1] = cube[2, 4, 3] = 0.0  # tied at the maximum
+    cube[2, 4, 4] = -1.0  # a probable neighbour of the second
+    assert mode(cube) == (2, 4, 3)
+    cube[1, 1, 1] = 0.0005  # within the tie tolerance (1e-3): still tied, the neighbour decides
+    assert mode(cube) == (2, 4, 3)
+    cube[1, 1, 1] = 0.01  # no longer tied
+    assert mode(cube) == (1, 1, 1)
+
+
+def test_mode_tie_break_wraps_in_heading_and_cuts_at_the_edges() -> None:
+    cube = cube_of()
+    cube[0, 0, 0] = cube[1, 3, 2] = 0.0
+    cube[3, 0, 0] = -0.5  # the heading neighbour of slice 0 is slice NT - 1
+    assert mode(cube) == (0, 0, 0)
+    cube[3, 0, 0] = -10.0
+    cube[0, 5, 4] = -0.5  # not a neighbour of (0, 0, 0): x and y do not wrap
+    cube[1, 3, 3] = -0.6
+    assert mode(cube) == (1, 3, 2)
+
+
+def test_mode_among_equal_scores_is_the_first_in_flat_order() -> None:
+    cube = cube_of()
+    cube[2, 3, 3] = cube[0, 4, 1] = cube[3, 1, 1] = 0.0
+    assert mode(cube) == (0, 4, 1)
+
+
+def test_mode_scores_at_most_max_tied_cells_evenly_sampled() -> None:
+    cube = np.zeros((10, 60, 50), dtype=np.float32)  # 30,000 tied cells
+    assert cube.size > MAX_TIED
+    k, i, j = mode(cube)
+    assert 0 <= k < 10 and 0 < i < 59 and 0 < j < 49  # an inner cell: 27 neighbours in the map
+
+
+# -- window_estimate ----------------------------------------------------------------------------------
+def test_window_mean_of_a_symmetric_blob_is_its_centre() -> None:
+    cube = cube_of(-50.0)
+    cube[:, 1:4, 1:4] = -1.0  # a 3 x 3 blob around (2, 2), on every heading ...
+    cube[:, 2, 2] = 0.0
+    cube[1:4:2] -= 1.0  # ... the headings either side of slice 2 equally less probable
+    mean, cov = estimate(cube, (2, 2, 2))
+    np.testing.assert_allclose(mean, [XS[2], YS[2], 0.0], atol=1e-12)
+    assert cov[0, 1] == pytest.approx(0.0, abs=1e-15) and cov[0, 2] == pytest.approx(0.0, abs=1e-15)
+    assert cov[0, 0] == pytest.approx(cov[1, 1])
+
+
+def test_window_covariance_by_hand() -> None:
+    cube = cube_of(-200.0)
+    cube[1, 2:5, 2] = 0.0  # three equal cells in a row along x, one heading
+    mean, cov = estimate(cube, (1, 3, 2))
+    np.testing.assert_allclose(mean, [XS[3], YS[2], 0.0], atol=1e-12)
+    uniform = cell_variance(RES, DTHETA)
+    np.testing.assert_allclose(uniform, [RES**2 / 12, RES**2 / 12, DTHETA**2 / 12])
+    # x: 1/3 each at -res, 0, +res: variance 2/3 res^2, plus the uniform cell
+    np.testing.assert_allclose(
+        np.diag(cov), [2 / 3 * RES**2 + uniform[0], uniform[1], uniform[2]], rtol=1e-12
+    )
+
+
+def test_window_heading_is_relative_to_the_mode_slice_and_wraps() -> None:
+    cube = cube_of(-200.0)
+    cube[0, 2, 2] = cube[3, 2, 2] = 0.0  # slice 0 and its circular neighbour NT - 1, equal
+    mean, _ = estimate(cube, (0, 2, 2))
+    assert mean[2] == pytest.approx(-DTHETA / 2)
+    mean, _ = estimate(cube, (3, 2, 2))
+    assert mean[2] == pytest.approx(DTHETA / 2)
+
+
+def test_window_is_cut_at_the_edges_and_the_heading_half_width_capped() -> None:
+    cube = cube_of(0.0)  # uniform
+    mean, cov = estimate(cube, (0, 0, 0), half_xy=2, half_t=5)
+    np.testing.assert_allclose(mean[:2], [XS[1], YS[1]])  # cells 0, 1, 2 only
+    # half_t capped at (NT - 1) // 2 = 1: three headings, variance 2/3 dtheta^2 (not 11 with repeats)
+    assert cov[2, 2] == pytest.approx(2 / 3 * DTHETA**2 + DTHETA**2 / 12)
+
+
+# -- top_indices --------------------------------------------------------------------------------------
+def test_top_indices_by_hand() -> None:
+    values = np.array([3.0, 1.0, 3.0, 2.0], dtype=np.float32)
+    np.testing.assert_array_equal(top_indices(values, 3), [0, 2, 3])  # largest first, ties in index order
+    assert top_indices(values, 1).tolist() in ([0], [2])  # one of the two largest: no order among them
+    np.testing.assert_array_equal(top_indices(values, 4), [0, 2, 3, 1])
+
+
+def test_top_indices_ties_at_the_threshold_are_spread_evenly() -> None:
+    values = np.array([0, 0, 0, 0, 0, 1], dtype=np.float32)
+    np.testing.assert_array_equal(top_indices(values, 3), [5, 0, 4])  # then the first and last tied
+    flat = np.full(100_000, -13.8, dtype=np.float32)
+    flat[[10, 99_000]] = 1.0
+    top = top_indices(flat, 5)
+    np.testing.assert_array_equal(top[:2], [10, 99_000])
+    assert len(set(top.tolist())) == 5 and top[2] < top[3] < top[4] and top[4] - top[2] > 50_000
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_top_indices_are_the_largest(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 200_000))
+    count = int(rng.integers(1, min(n, 3000) + 1))
+    values = np.round(rng.normal(size=n) * rng.choice([0.1, 3.0, 100.0])).astype(np.float32)
+    if seed % 3 == 0:
+        values[:] = -13.8
+        values[rng.integers(0, n, 5)] = 1.0
+    top = top_indices(values, count)
+    assert len(np.unique(top)) == count
+    np.testing.assert_array_equal(values[top], np.sort(values)[::-1][:count])
