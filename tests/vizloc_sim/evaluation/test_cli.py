@@ -87,7 +87,9 @@ def test_known_offset_gives_the_known_error_and_iterations(tmp_path, capsys, see
     assert math.degrees(summary["final_heading"]) == pytest.approx(5.0, abs=1e-6)
     assert not summary["final_fine"]
     assert summary["max_position"] > 1.0
-    assert summary["ms_per_step"] == pytest.approx(float(np.median(compute_ms)), abs=1e-4)  # written to 4 places
+    assert summary["ms_per_step"] == pytest.approx(
+        float(np.median(compute_ms)), abs=1e-4
+    )  # written to 4 places
     assert summary["ms_source"] == "compute"
     printed = capsys.readouterr().out
     row = next(line for line in printed.splitlines() if line.startswith("mcl "))

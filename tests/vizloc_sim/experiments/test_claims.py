@@ -34,24 +34,46 @@ def test_minimum_sufficient_and_growth():
     assert claims.growth_exponent(cells, [(c / 1e6) ** 2 for c in cells]) == pytest.approx(2.0)
 
 
-def test_iteration_rules():
-    assert claims.rule_bayes_iterations({"bayes_ideal": synthetic([2, 3, 3, 4])}).verdict == HOLDS
-    assert claims.rule_bayes_iterations({"bayes_ideal": synthetic([None, None, 9])}).verdict == FAILS
-    # never staying localized, but first within at 2-4 images: partly
-    first = synthetic([None, None, 9], first_within=np.array([2.0, 3.0, 9.0]))
-    assert claims.rule_bayes_iterations({"bayes_ideal": first}).verdict == PARTLY
-    assert claims.rule_mcl_iterations({"mcl_ideal": synthetic([13, 14, 15, 20])}).verdict == HOLDS
-    verdict = claims.rule_mcl_iterations({"mcl_ideal": synthetic([5, 6, None])})
-    assert verdict.verdict == FAILS and "2/3 localized" in verdict.measured
+def firsts(values, **kw) -> Stats:
+    """Stats whose runs first get within at ``values`` (None = never) and stay within from there."""
+    first = np.array([np.inf if v is None else v for v in values], dtype=float)
+    curves = {"pos_err": np.zeros((len(first), 50))}
+    return synthetic(list(values), first_within=first, curves=curves, **kw)
+
+
+def test_iteration_rules_read_first_within():
+    assert claims.rule_bayes_iterations({"bayes_ideal": firsts([2, 3, 3, 4])}).verdict == HOLDS
+    assert claims.rule_bayes_iterations({"bayes_ideal": firsts([None, None, 9])}).verdict == FAILS
+    # first within at 2-4 images in a third of the runs: partly
+    assert claims.rule_bayes_iterations({"bayes_ideal": firsts([2, 9, 9])}).verdict == PARTLY
+    # staying within does not count, first within does: never staying but first within at 3 holds
+    first_only = synthetic([None, None, None], first_within=np.array([3.0, 3.0, 3.0]))
+    assert claims.rule_bayes_iterations({"bayes_ideal": first_only}).verdict == HOLDS
+    assert claims.rule_mcl_iterations({"mcl_ideal": firsts([13, 14, 15, 20])}).verdict == HOLDS
+    verdict = claims.rule_mcl_iterations({"mcl_ideal": firsts([5, 6, None])})
+    assert verdict.verdict == FAILS and "2/3 runs" in verdict.measured and "first within" in verdict.rule
     stats = {
-        "bayes_beacons_6": synthetic([None, 9, 12]),
-        "bayes_ideal": synthetic([3, 4, 5]),
-        "bayes_beacons_24": synthetic([2, 2, 3]),
+        "bayes_beacons_6": firsts([None, 9, 12]),
+        "bayes_ideal": firsts([3, 4, 5]),
+        "bayes_beacons_24": firsts([2, 2, 3]),
     }
     assert claims.rule_more_beacons(stats).verdict == HOLDS
-    assert claims.rule_fewer_beacons(stats).verdict == HOLDS  # 2/3 vs 3/3
-    stats["bayes_beacons_24"] = synthetic([9, 9, 9])
+    stats["bayes_beacons_24"] = firsts([9, 9, 9])
     assert claims.rule_more_beacons(stats).verdict == FAILS
+    same = {"bayes_ideal": firsts([2, 3, 3]), "bayes_symmetric": firsts([3, 3, 4])}
+    assert claims.rule_symmetric_iterations(same).verdict == HOLDS
+    same["bayes_symmetric"] = firsts([8, 9, 9])
+    assert claims.rule_symmetric_iterations(same).verdict == FAILS
+
+
+def test_fewer_beacons_degrade_gracefully():
+    base = firsts([2, 3, 3], inside_after=np.array([1.0, 0.9, 0.8]))
+    few = firsts([4, 6, None], inside_after=np.array([0.7, 0.5, np.nan]))
+    assert claims.rule_fewer_beacons({"bayes_beacons_6": few, "bayes_ideal": base}).verdict == HOLDS
+    poor = firsts([4, None, None], inside_after=np.array([0.1, np.nan, np.nan]))
+    assert claims.rule_fewer_beacons({"bayes_beacons_6": poor, "bayes_ideal": base}).verdict == PARTLY
+    never = firsts([None, None, None], inside_after=np.full(3, np.nan))
+    assert claims.rule_fewer_beacons({"bayes_beacons_6": never, "bayes_ideal": base}).verdict == FAILS
 
 
 def test_accuracy_rules():
@@ -97,25 +119,36 @@ def test_sweep_rules():
 
 def test_kidnap_goal_and_comparison_rules():
     kidnap = claims._kidnap_rule("k")
-    assert kidnap({"k": synthetic([3] * 8 + [None] * 2)}).verdict == HOLDS
-    assert kidnap({"k": synthetic([3] * 6 + [None] * 4)}).verdict == PARTLY
-    assert kidnap({"k": synthetic([None] * 10)}).verdict == FAILS
+
+    def recovered(values):
+        return synthetic(
+            [None] * len(values), recovery=np.array([np.inf if v is None else v for v in values], float)
+        )
+
+    assert kidnap({"k": recovered([3] * 8 + [None] * 2)}).verdict == HOLDS
+    assert kidnap({"k": recovered([3] * 6 + [None] * 4)}).verdict == PARTLY
+    assert kidnap({"k": recovered([None] * 10)}).verdict == FAILS
     goal = claims._goal_rule("g")
-    assert goal({"g": synthetic([4, 6, 8], final_pos=[0.02, 0.03, 0.2])}).verdict == HOLDS
-    assert goal({"g": synthetic([12, 14, 15, 16, 20], final_pos=[0.08] * 5)}).verdict == PARTLY
-    stats = {"bayes_combined": synthetic([3, 3, None]), "mcl_noise30": synthetic([10, None, None])}
-    assert claims.rule_mcl_vs_bayes_noise(stats).verdict == HOLDS
+    assert goal({"g": firsts([4, 6, 8], final_pos=[0.02, 0.03, 0.2])}).verdict == HOLDS
+    assert goal({"g": firsts([12, 14, 15, 16, 20], final_pos=[0.08] * 5)}).verdict == PARTLY
+    tracking = {
+        "h2h_noise30/bayes_paper": firsts([3, 3, None], inside_after=np.array([0.9, 0.8, np.nan])),
+        "h2h_noise30/mcl_paper": firsts([10, None, None], inside_after=np.array([0.5, np.nan, np.nan])),
+    }
+    assert claims.rule_mcl_vs_bayes_noise(tracking).verdict == HOLDS
+    tracking["h2h_noise30/mcl_paper"] = firsts([2, 2, 2], inside_after=np.array([1.0, 1.0, 1.0]))
+    assert claims.rule_mcl_vs_bayes_noise(tracking).verdict == FAILS
     stats = {
-        "bayes_base": synthetic([3], ms=np.array([20.0])),
-        "mcl_base": synthetic([3], ms=np.array([1.0])),
+        "h2h_noise10/bayes_paper": synthetic([3], ms=np.array([20.0])),
+        "h2h_noise10/mcl_paper": synthetic([3], ms=np.array([1.0])),
     }
     assert claims.rule_mcl_faster(stats).verdict == HOLDS
-    stats["mcl_base"].ms = np.array([30.0])
+    stats["h2h_noise10/mcl_paper"].ms = np.array([30.0])
     assert claims.rule_mcl_faster(stats).verdict == FAILS
 
 
 def test_missing_conditions_are_not_run():
-    verdicts = claims.evaluate_claims({"mcl_ideal": synthetic([14, 15])})
+    verdicts = claims.evaluate_claims({"mcl_ideal": firsts([14, 15])})
     by_key = {claim.key: verdict for claim, verdict in verdicts}
     assert by_key["mcl_iterations"].verdict == HOLDS
     assert by_key["bayes_iterations"].verdict == NOT_RUN and "bayes_ideal" in by_key["bayes_iterations"].rule

@@ -34,7 +34,7 @@ def test_reduced_run_writes_the_claims_table(tmp_path, capsys):
         if line.startswith("| MCL needs 13-16 iterations to locate the robot (no noise)")
     )
     assert any(f"**{v}**" in row for v in (HOLDS, PARTLY, FAILS))
-    assert "/2 localized" in row
+    assert "/2 runs" in row and "first within" in row
     # every other claim needs a condition that was not run
     assert text.count(f"**{NOT_RUN}**") == len(CLAIMS) - 1
     results = json.loads((out / "results.json").read_text(encoding="utf-8"))
@@ -52,9 +52,13 @@ def test_unknown_condition_is_a_one_line_error(tmp_path, capsys):
 
 def test_claims_name_existing_conditions():
     table = paper.conditions_by_name()
+    keys = {key for condition in table.values() for key in condition.keys()}
     for claim in CLAIMS:
         for name in claim.conditions:
-            assert name in table, (claim.key, name)
+            assert name in keys, (claim.key, name)
+    for name in paper.HEAD_TO_HEAD:  # every head-to-head condition runs all six methods on one bag
+        assert [m.name for m in table[name].methods] == [m.name for m in paper.HEAD_TO_HEAD_METHODS]
+        assert table[name].steps == 50
 
 
 def test_every_paper_condition_runs_the_paper_presets_but_those_beyond_it():

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vizloc_sim.experiments.stats import Stats, median
+from vizloc_sim.experiments.stats import Stats, median, quantile
 from vizloc_sim.maps import build_map
 
 __all__ = [
@@ -92,8 +92,13 @@ def images_text(value: float) -> str:
 
 
 def _iter_text(s: Stats) -> str:
-    lo, hi = s.iqr()
-    return f"median {images_text(s.median_iterations)} (IQR {images_text(lo)}-{images_text(hi)}), {s.localized}/{s.runs} localized"
+    """First within (the paper's "iterations to locate") and, beside it, stays within from."""
+    lo, hi = quantile(s.first_within, 25), quantile(s.first_within, 75)
+    return (
+        f"first within: median {images_text(s.median_first_within)} (IQR {images_text(lo)}-{images_text(hi)}), "
+        f"{int(np.isfinite(s.first_within).sum())}/{s.runs} runs; stays within from: median "
+        f"{images_text(s.median_iterations)}, {s.localized}/{s.runs} runs"
+    )
 
 
 def cm_text(metres: float) -> str:
@@ -143,27 +148,15 @@ def _neighbours(values: Sequence[float], target: float) -> list[float]:
 # Each rule below returns its rule in words (Verdict.rule), printed next to the verdict in the report.
 
 
-def _iteration_verdict(r: Stats, lo: float, hi: float) -> str:
-    verdict = range_verdict(r.iterations, lo, hi)
-    if verdict == FAILS and len(r.first_within) and lo <= median(r.first_within) <= hi:
-        return PARTLY
-    return verdict
-
-
 def _iteration_rule(name: str, lo: float, hi: float) -> Callable[[dict[str, Stats]], Verdict]:
-    """Iterations to localize of condition ``name`` against the paper's ``[lo, hi]``."""
+    """The paper's "locates the robot in [lo, hi] iterations", read as first within, for ``name``."""
 
     def rule(s: dict[str, Stats]) -> Verdict:
         r = s[name]
-        first = (
-            f"; first within at image {images_text(median(r.first_within))} (median)"
-            if len(r.first_within)
-            else ""
-        )
         return Verdict(
-            _iter_text(r) + first,
-            _iteration_verdict(r, lo, hi),
-            f"median iterations in [{lo:g}, {hi:g}]; partly if >= 25% of runs are, or the median first-within is",
+            _iter_text(r),
+            range_verdict(r.first_within, lo, hi),
+            f"median first within in [{lo:g}, {hi:g}] images; partly if >= 25% of runs are",
         )
 
     return rule
@@ -187,20 +180,11 @@ def rule_bayes_combined(s: dict[str, Stats]) -> Verdict:
 
 def rule_symmetric_iterations(s: dict[str, Stats]) -> Verdict:
     base, sym = s["bayes_ideal"], s["bayes_symmetric"]
-    a, b = base.median_iterations, sym.median_iterations
-    fa, fb = median(base.first_within), median(sym.first_within)
-    same = math.isfinite(a) and math.isfinite(b) and abs(a - b) <= 1
-    same_first = math.isfinite(fa) and math.isfinite(fb) and abs(fa - fb) <= 1
-    verdict = HOLDS if same else PARTLY if same_first else FAILS
-    measured = (
-        f"robocup: {_iter_text(base)}, first within {images_text(fa)}; symmetric: {_iter_text(sym)}, "
-        f"first within {images_text(fb)}"
-    )
-    return Verdict(
-        measured,
-        verdict,
-        "median iterations differ by at most 1; partly if the median first-within images do",
-    )
+    fa, fb = base.median_first_within, sym.median_first_within
+    both = math.isfinite(fa) and math.isfinite(fb)
+    verdict = HOLDS if both and abs(fa - fb) <= 1 else PARTLY if both and abs(fa - fb) <= 2 else FAILS
+    measured = f"robocup: {_iter_text(base)}; symmetric: {_iter_text(sym)}"
+    return Verdict(measured, verdict, "median first within differs by at most 1 image; partly if by 2")
 
 
 def rule_symmetric_likelihood(s: dict[str, Stats]) -> Verdict:
@@ -225,34 +209,36 @@ def _decreasing(values: Sequence[float]) -> bool:
 
 def rule_more_beacons(s: dict[str, Stats]) -> Verdict:
     runs = [s["bayes_beacons_6"], s["bayes_ideal"], s["bayes_beacons_24"]]
-    med = [r.median_iterations for r in runs]
-    first = [median(r.first_within) for r in runs]
-    verdict = HOLDS if _decreasing(med) else PARTLY if _decreasing(first) else FAILS
-    measured = "; ".join(
-        f"{n} beacons: {_iter_text(r)}, first within {images_text(f)}"
-        for n, r, f in zip((6, 12, 24), runs, first, strict=True)
-    )
+    first = [r.median_first_within for r in runs]
+    mean_first = [float(np.mean(np.minimum(r.first_within, r.curves["pos_err"].shape[1] + 1))) for r in runs]
+    verdict = HOLDS if _decreasing(first) else PARTLY if _decreasing(mean_first) else FAILS
+    measured = "; ".join(f"{n} beacons: {_iter_text(r)}" for n, r in zip((6, 12, 24), runs, strict=True))
     return Verdict(
         measured,
         verdict,
-        "median iterations 6 >= 12 >= 24 beacons and 6 > 24; partly if the median first-within images are",
+        "median first within 6 >= 12 >= 24 beacons and 6 > 24; partly if the mean first within is (never = "
+        "the run's length + 1)",
     )
 
 
 def rule_fewer_beacons(s: dict[str, Stats]) -> Verdict:
     few, base = s["bayes_beacons_6"], s["bayes_ideal"]
-    ok = few.success > 0 and few.success >= 0.5 * base.success
     ever = (few.ever_within, base.ever_within)
-    verdict = HOLDS if ok else PARTLY if ever[0] > 0 and ever[0] >= 0.5 * ever[1] else FAILS
+    inside = (few.nanmedian("inside_after"), base.nanmedian("inside_after"))
+    tracks = math.isfinite(inside[0]) and math.isfinite(inside[1]) and inside[0] >= 0.5 * inside[1]
+    verdict = (
+        HOLDS if ever[0] > 0 and ever[0] >= 0.5 * ever[1] and tracks else PARTLY if ever[0] > 0 else FAILS
+    )
     measured = (
-        f"localized {few.localized}/{few.runs} with 6 beacons vs {base.localized}/{base.runs} with 12 "
-        f"(ever within: {ever[0]:.0%} vs {ever[1]:.0%}); final error median {cm_text(few.median_final_pos)} vs "
-        f"{cm_text(base.median_final_pos)}"
+        f"within at some image: {ever[0]:.0%} of runs with 6 beacons vs {ever[1]:.0%} with 12; inside after "
+        f"(median) {inside[0]:.2f} vs {inside[1]:.2f}; {_iter_text(few)}; final error median "
+        f"{cm_text(few.median_final_pos)} vs {cm_text(base.median_final_pos)}"
     )
     return Verdict(
         measured,
         verdict,
-        "6 beacons localize at least half as often as 12 (and > 0); partly if they are ever within that often",
+        "with 6 beacons runs get within at least half as often as with 12 (and some do) and track at least half "
+        "as well (inside after); partly if some get within",
     )
 
 
@@ -322,14 +308,27 @@ def rule_mcl_more_noise(s: dict[str, Stats]) -> Verdict:
     )
 
 
+def _tracked(s: Stats) -> float:
+    """The share of the images, over all runs, inside the tolerance after first within (0 for a run never within)."""
+    values = np.where(np.isfinite(s.inside_after), s.inside_after, 0.0)
+    return float(np.mean(values)) if len(values) else float("nan")
+
+
 def rule_mcl_vs_bayes_noise(s: dict[str, Stats]) -> Verdict:
-    b, m = s["bayes_combined"], s["mcl_noise30"]
-    verdict = HOLDS if m.success < b.success else FAILS
+    b, m = s["h2h_noise30/bayes_paper"], s["h2h_noise30/mcl_paper"]
+    tb, tm = _tracked(b), _tracked(m)
+    verdict = HOLDS if tm < tb and m.ever_within <= b.ever_within else PARTLY if tm < tb else FAILS
     measured = (
-        f"combined noise, paper settings: Bayes localized {b.localized}/{b.runs} "
-        f"(final {cm_text(b.median_final_pos)}), MCL {m.localized}/{m.runs} (final {cm_text(m.median_final_pos)})"
+        f"the same bags, 30% motion + image noise, paper presets: Bayes within at some image in "
+        f"{b.ever_within:.0%} of runs, tracked {tb:.2f}, final {cm_text(b.median_final_pos)}; MCL "
+        f"{m.ever_within:.0%}, tracked {tm:.2f}, final {cm_text(m.median_final_pos)}"
     )
-    return Verdict(measured, verdict, "MCL localizes fewer runs than Bayes under the same combined noise")
+    return Verdict(
+        measured,
+        verdict,
+        "on the same bags MCL tracks less (mean inside after, 0 for a run never within) and gets within no more "
+        "often than Bayes; partly if it only tracks less",
+    )
 
 
 def _sweep(s: dict[str, Stats], kind: str, values: Sequence[float]) -> list[Stats]:
@@ -412,7 +411,7 @@ def rule_large_ratio(s: dict[str, Stats]) -> Verdict:
 
 
 def rule_mcl_faster(s: dict[str, Stats]) -> Verdict:
-    b, m = s["bayes_base"], s["mcl_base"]
+    b, m = s["h2h_noise10/bayes_paper"], s["h2h_noise10/mcl_paper"]
     ratio = b.median_ms / m.median_ms
     verdict = HOLDS if ratio >= 2 else PARTLY if ratio > 1 else FAILS
     measured = (
@@ -438,13 +437,16 @@ def rule_mcl_scales(s: dict[str, Stats]) -> Verdict:
 def _goal_rule(name: str) -> Callable[[dict[str, Stats]], Verdict]:
     def rule(s: dict[str, Stats]) -> Verdict:
         r = s[name]
-        ok = r.median_final_pos <= 0.05 and r.median_iterations <= 8
-        verdict = HOLDS if ok else PARTLY if r.success >= 0.8 else FAILS
-        measured = f"final error median {cm_text(r.median_final_pos)}, heading {r.median_final_head_deg:.1f}°; {_iter_text(r)}"
+        ok = r.median_final_pos <= 0.05 and r.median_first_within <= 8
+        verdict = HOLDS if ok else PARTLY if r.ever_within >= 0.8 else FAILS
+        measured = (
+            f"final error median {cm_text(r.median_final_pos)}, heading {r.median_final_head_deg:.1f}°; "
+            f"{_iter_text(r)}; inside after median {r.nanmedian('inside_after'):.2f}"
+        )
         return Verdict(
             measured,
             verdict,
-            "median final error <= 5 cm and median iterations <= 8; partly if >= 80% localized",
+            "median final error <= 5 cm and median first within <= 8 images; partly if >= 80% of runs get within",
         )
 
     return rule
@@ -453,9 +455,16 @@ def _goal_rule(name: str) -> Callable[[dict[str, Stats]], Verdict]:
 def _kidnap_rule(name: str) -> Callable[[dict[str, Stats]], Verdict]:
     def rule(s: dict[str, Stats]) -> Verdict:
         r = s[name]
-        verdict = HOLDS if r.success >= 0.8 else PARTLY if r.success >= 0.5 else FAILS
-        measured = f"after the kidnap (image {r.start + 1}): {_iter_text(r)}, final error median {cm_text(r.median_final_pos)}"
-        return Verdict(measured, verdict, ">= 80% of runs localized again by the end; partly if >= 50%")
+        recovered = float(np.mean(np.isfinite(r.recovery))) if len(r.recovery) else 0.0
+        verdict = HOLDS if recovered >= 0.8 else PARTLY if recovered >= 0.5 else FAILS
+        measured = (
+            f"after the kidnap (image {r.start + 1}): recovered (first within again) in "
+            f"{int(np.isfinite(r.recovery).sum())}/{r.runs} runs, median {images_text(median(r.recovery))} images; "
+            f"stays within from: {r.localized}/{r.runs} runs; final error median {cm_text(r.median_final_pos)}"
+        )
+        return Verdict(
+            measured, verdict, ">= 80% of runs within the tolerance again after the kidnap; partly if >= 50%"
+        )
 
     return rule
 
@@ -607,7 +616,7 @@ CLAIMS: tuple[Claim, ...] = (
         _BOTH,
         "MCL is more sensitive to actuation and sensor errors than Bayes",
         "Bayes copes with 30%, MCL with 10%",
-        ("bayes_combined", "mcl_noise30"),
+        ("h2h_noise30/bayes_paper", "h2h_noise30/mcl_paper"),
         rule_mcl_vs_bayes_noise,
     ),
     Claim(
@@ -615,7 +624,7 @@ CLAIMS: tuple[Claim, ...] = (
         _BOTH,
         "MCL iterations are much faster than Bayes ones",
         "4 s vs 24-48 s / 2-4 iterations",
-        ("bayes_base", "mcl_base"),
+        ("h2h_noise10/bayes_paper", "h2h_noise10/mcl_paper"),
         rule_mcl_faster,
     ),
     Claim(

@@ -26,9 +26,11 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from vizloc_bayes.params import BEST as BAYES_BEST
 from vizloc_bayes.params import PAPER as BAYES_PAPER
 from vizloc_bayes.params import ROBUST as BAYES_ROBUST
 from vizloc_bayes.params import BayesParams
+from vizloc_mcl.params import BEST as MCL_BEST
 from vizloc_mcl.params import PAPER as MCL_PAPER
 from vizloc_mcl.params import ROBUST as MCL_ROBUST
 from vizloc_mcl.params import McParams
@@ -46,12 +48,24 @@ from vizloc_sim.experiments.report import code_version, write_report
 from vizloc_sim.experiments.runner import executor_for, run
 from vizloc_sim.experiments.stats import collect
 
-__all__ = ["BAYES_STEPS", "KIDNAP_STEPS", "MCL_STEPS", "conditions_by_name", "main"]
+__all__ = [
+    "BAYES_STEPS",
+    "HEAD_TO_HEAD",
+    "HEAD_TO_HEAD_METHODS",
+    "KIDNAP_STEPS",
+    "MCL_STEPS",
+    "conditions_by_name",
+    "main",
+]
 
-#: Images per run: the Bayes and MCL walks, and the kidnap runs (kidnapped half-way).
-BAYES_STEPS = 30
+#: Images per run: the walks of both methods (the same length, so the same bags), and the kidnap
+#: runs of the claims (kidnapped half-way).
+BAYES_STEPS = 50
 MCL_STEPS = 50
 KIDNAP_STEPS = 60
+
+#: The head-to-head: every method on the same bags, 50 images each (kidnapped half-way).
+HEAD_TO_HEAD_STEPS = 50
 
 #: The timing-only Bayes conditions (larger fields): seeds and images.
 TIMING_SEEDS = 4
@@ -191,10 +205,65 @@ def _conditions() -> list[Condition]:
     return out
 
 
+#: The methods of the head-to-head, in table order: the paper's and the best form of both filters,
+#: the near-optimal particle filter and the exact-noise oracle (vizloc_sim.experiments.methods).
+HEAD_TO_HEAD_METHODS = (
+    Method("bayes_paper", "bayes", BAYES_PAPER, "Bayes (paper)"),
+    Method("bayes_best", "bayes", BAYES_BEST, "Bayes (best)"),
+    Method("mcl_paper", "mcl", MCL_PAPER, "MCL (paper)"),
+    Method("mcl_best", "mcl", MCL_BEST, "MCL (best)"),
+    Method("optimal", "optimal", None, "near-optimal PF"),
+    Method("oracle", "oracle", None, "exact-noise oracle"),
+)
+
+
+def _head_to_head() -> list[Condition]:
+    """Every method on the same bags: three motion-noise levels, then the variants at 10 %."""
+    noisy: dict[str, Any] = {"steps": HEAD_TO_HEAD_STEPS, **COMBINED_IMAGE}
+
+    def h(name: str, label: str, **world: Any) -> Condition:
+        return Condition(name, label, HEAD_TO_HEAD_METHODS, **{**noisy, **world})
+
+    return [
+        Condition(
+            "h2h_noise0",
+            "no noise",
+            HEAD_TO_HEAD_METHODS,
+            steps=HEAD_TO_HEAD_STEPS,
+            motion_noise=0.0,
+            noise_floors=False,
+        ),
+        h("h2h_noise10", "10% motion noise, P_offset 0.2, P_mutation 0.001", motion_noise=0.10),
+        h(
+            "h2h_noise30",
+            "30% motion noise, P_offset 0.2, P_mutation 0.001 (the paper's hardest)",
+            motion_noise=0.30,
+        ),
+        h("h2h_kidnap", "kidnap half-way, 10% motion + image noise", scenario="kidnap", motion_noise=0.10),
+        h(
+            "h2h_symmetric",
+            "symmetric colours, 10% motion + image noise",
+            map_spec="robocup_symmetric",
+            motion_noise=0.10,
+        ),
+        h("h2h_few", "6 beacons, 10% motion + image noise", map_spec="robocup_few", motion_noise=0.10),
+        h(
+            "h2h_large",
+            "large map (5.80 m x 4.80 m), 10% motion + image noise",
+            map_spec="large",
+            motion_noise=0.10,
+        ),
+    ]
+
+
+#: The head-to-head conditions, in report order; the first three are the motion-noise series.
+HEAD_TO_HEAD = tuple(c.name for c in _head_to_head())
+
+
 @functools.cache
 def conditions_by_name() -> dict[str, Condition]:
-    """Every condition of the paper run, by name."""
-    return {c.name: c for c in _conditions()}
+    """Every condition of the paper run, by name: the claims' conditions, then the head-to-head."""
+    return {c.name: c for c in [*_conditions(), *_head_to_head()]}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -204,7 +273,9 @@ def main(argv: list[str] | None = None) -> int:
         description="Re-measure the paper's section 4 claims over many seeds; writes DIR/report.md "
         "(claim | paper's figure | measured | verdict), figures and results.json.",
     )
-    parser.add_argument("--out", required=True, help="output directory (created; its PNGs are replaced)")
+    parser.add_argument(
+        "--out", help="output directory (created; its PNGs are replaced); required but with --list"
+    )
     parser.add_argument("--seeds", type=int, default=20, help="seeds per condition (default 20)")
     parser.add_argument("--first-seed", type=int, default=0, help="the first seed (default 0)")
     parser.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
@@ -284,7 +355,9 @@ def main(argv: list[str] | None = None) -> int:
         "load": load,
         "code": code,
     }
-    path = write_report(Path(args.out), stats, verdicts, command, info)
+    path = write_report(
+        Path(args.out), stats, verdicts, command, info, head_to_head=HEAD_TO_HEAD, series=HEAD_TO_HEAD[:3]
+    )
     width = max(len(c.key) for c, _ in verdicts)
     for claim, verdict in verdicts:
         print(f"{claim.key:<{width}}  {verdict.verdict:<13}  {verdict.measured}")

@@ -9,11 +9,13 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from vizloc_sim.evaluation.metrics import NEES_CONSISTENT
 from vizloc_sim.experiments.claims import (
     BEACON_COUNTS,
     FAILS,
@@ -330,18 +332,115 @@ def _condition_rows(stats: dict[str, Stats]) -> list[str]:
     return rows
 
 
+#: The metrics of the head-to-head figures: (Stats attribute, axis label, scale for display, log axis).
+_H2H_METRICS = (
+    ("first_within", "first within, image", 1.0, False),
+    ("inside_after", "inside after (fraction of images)", 1.0, False),
+    ("rmse_after", "RMSE after, cm", 100.0, True),
+    ("final_pos", "final position error, cm", 100.0, True),
+    ("nees", "2-D NEES (median of the run)", 1.0, True),
+)
+
+
+def _method_values(s: Stats, attribute: str) -> np.ndarray:
+    values = np.asarray(getattr(s, attribute), float)
+    return values
+
+
+def head_to_head_figures(out: Path, stats: dict[str, Stats], series: Sequence[str]) -> list[tuple[str, str]]:
+    """One figure per metric against motion noise (the conditions ``series``), a line per method:
+    the median over seeds with the interquartile band. ``[(file, caption)]``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from vizloc_sim.evaluation.figures import save as save_figure
+
+    present = [c for c in series if any(k.startswith(f"{c}/") for k in stats)]
+    if len(present) < 2:
+        return []
+    conditions = [next(s.condition for k, s in stats.items() if k.startswith(f"{c}/")) for c in present]
+    noise = [100 * c.motion_noise for c in conditions if c is not None]
+    methods = [m for m in conditions[0].methods] if conditions[0] is not None else []
+    written = []
+    for attribute, label, scale, log in _H2H_METRICS:
+        fig, ax = plt.subplots(figsize=(6.4, 4.0))
+        for i, method in enumerate(methods):
+            if method.bound and attribute == "first_within":
+                continue
+            rows = [stats.get(f"{c}/{method.name}") for c in present]
+            if any(r is None for r in rows):
+                continue
+            values = [scale * _method_values(r, attribute) for r in rows if r is not None]
+            finite = [v[np.isfinite(v)] for v in values]
+            mid = [float(np.median(v)) if v.size else np.nan for v in finite]
+            lo = [float(np.percentile(v, 25)) if v.size else np.nan for v in finite]
+            hi = [float(np.percentile(v, 75)) if v.size else np.nan for v in finite]
+            style = "--" if method.kind in ("optimal", "oracle") else "-"
+            ax.plot(noise, mid, style, marker="o", color=f"C{i}", label=method.title)
+            ax.fill_between(noise, lo, hi, color=f"C{i}", alpha=0.15, linewidth=0)
+        ax.set_xticks(noise, [f"{n:g}%" for n in noise])
+        ax.set_xlabel("motion noise (P_offset 0.2, P_mutation 0.001 at 10% and 30%)")
+        ax.set_ylabel(label)
+        if log:
+            ax.set_yscale("log")
+            ax.yaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:g}"))
+        ax.set_title(
+            f"Head-to-head, same bags: {label.split(',')[0]} against motion noise\n(median over seeds, band: interquartile range)",
+            fontsize=9,
+        )
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7)
+        name = f"h2h_{attribute}.png"
+        save_figure(fig, out / name, dpi=100)
+        written.append((name, f"Head-to-head: {label} against motion noise, every method on the same bags."))
+    return written
+
+
+def head_to_head_table(stats: dict[str, Stats], condition: str) -> list[str]:
+    """The markdown table of one head-to-head condition: a row per method, medians over seeds."""
+    rows = [
+        "| method | runs within at some image | first within (median) | inside after | RMSE after | final error | "
+        "final within 2.5 cm and 5° | NEES (2-D) | NEES (heading) | stays within from | recovery | ms / image |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for key, s in stats.items():
+        if not key.startswith(f"{condition}/") or s.method is None:
+            continue
+        bound = s.method.bound
+        ever = int(np.isfinite(s.first_within).sum())
+        recovery = "–" if bound or not len(s.recovery) else images_text(median(s.recovery))
+        rows.append(
+            f"| {s.method.title} | {ever}/{s.runs} | {'–' if bound else images_text(s.median_first_within)} | "
+            f"{_num(s.nanmedian('inside_after'), '.3f')} | {_num(100 * s.nanmedian('rmse_after'), '.1f')} cm | "
+            f"{cm_text(s.median_final_pos)}, {s.median_final_head_deg:.1f}° | {int(s.final_fine.sum())}/{s.runs} | "
+            f"{_num(s.nanmedian('nees'), '.2f')} | {_num(s.nanmedian('nees_heading'), '.2f')} | "
+            f"{'–' if bound else images_text(s.median_iterations)} | {recovery} | {_num(s.median_ms, '.2f')} |"
+        )
+    return rows
+
+
 def write_report(
     out: Path,
     stats: dict[str, Stats],
     verdicts: list[tuple[Claim, Verdict]],
     command: str,
     info: dict[str, Any],
+    *,
+    head_to_head: Sequence[str] = (),
+    series: Sequence[str] = (),
 ) -> Path:
-    """``out/report.md`` + figures + ``out/results.json``; returns the report's path."""
+    """``out/report.md`` + figures + ``out/results.json``; returns the report's path.
+
+    head_to_head : the conditions of the head-to-head section, in order; series : those of them
+    that form the motion-noise series of its figures.
+    """
     out.mkdir(parents=True, exist_ok=True)
     for old in out.glob("*.png"):
         old.unlink()
     figures = _figures(out, stats)
+    h2h_figures = head_to_head_figures(out, stats, series)
     counts = {v: sum(1 for _, x in verdicts if x.verdict == v) for v in (HOLDS, PARTLY, FAILS, NOT_RUN)}
     lines = [
         "# The paper's claims, re-measured",
@@ -374,7 +473,32 @@ def write_report(
             lines.append(f"| **{section}** | | | |")
         cells = [claim.text, claim.paper, verdict.measured, f"**{verdict.verdict}** ({verdict.rule})"]
         lines.append("| " + " | ".join(cell.replace("|", "\\|") for cell in cells) + " |")
-    lines += ["", "## Conditions", "", *_condition_rows(stats), ""]
+    present = [c for c in head_to_head if any(k.startswith(f"{c}/") for k in stats)]
+    if present:
+        lines += [
+            "",
+            "## Head-to-head: every method on the same bags",
+            "",
+            f"Each condition is one set of bags (seed s is the same simulated run for every method, "
+            f"{next(s.condition.steps for k, s in stats.items() if s.condition and s.condition.name == present[0])} images); "
+            "on it run the paper-faithful and the best configuration of both filters (`config/*_paper.yaml`, "
+            "`config/*.yaml`), the near-optimal particle filter (50,000 samples, the simulator's own motion and "
+            "image-noise models) and the exact-noise oracle (it knows the previous true pose: the bound no "
+            'filter beats on average). *First within* is the paper\'s "iterations to locate"; *inside after* '
+            "is the fraction of the images from then on within 10 cm and 10°, *RMSE after* the position error "
+            "over them; *final* is the last image; *NEES* the median over runs of each run's median 2-D (and "
+            f"heading) NEES after first within, about {NEES_CONSISTENT:.2f} (and 0.45) for an honest covariance. "
+            "Medians over runs; a kidnap run is scored from the image after the kidnap (recovery = its first within).",
+            "",
+        ]
+        for condition in present:
+            c = next(s.condition for k, s in stats.items() if k.startswith(f"{condition}/"))
+            lines += [f"### {c.label if c else condition} (`{condition}`: {c.describe() if c else ''})", ""]
+            lines += [*head_to_head_table(stats, condition), ""]
+        for name, caption in h2h_figures:
+            lines += [f"![{caption}]({name})", "", caption, ""]
+    claims_only = {k: s for k, s in stats.items() if not any(k.startswith(f"{c}/") for c in head_to_head)}
+    lines += ["", "## Conditions of the claims", "", *_condition_rows(claims_only), ""]
     lines += [
         "Settings: *paper* = `vizloc_bayes.params.PAPER` (5 cm x 5 cm x 1° cells, p = e^{-d²}, clamps 1e-6 / "
         "0.999999) and `vizloc_mcl.params.PAPER` (1000 samples, e^{-d²/256} clamped to [0.30, 0.95], 15% "
