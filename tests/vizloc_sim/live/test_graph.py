@@ -126,7 +126,7 @@ def test_demo_exits_nonzero_and_leaves_no_process_when_a_node_fails(tmp_path, ca
 @pytest.mark.ros
 def test_demo_sigterm_stops_every_process(tmp_path):
     sleeper = _script(tmp_path, "sleeper", f"import sys\nexec({SLEEPER!r})")
-    argv = [sys.executable, "-m", "vizloc_sim.live.demo", "--out", str(tmp_path / "out"), "--methods", "mcl"]
+    argv = [sys.executable, "-m", "vizloc_sim.live.demo", "--out", str(tmp_path / "out"), "--localizers", "paper/mcl"]
     for name in ("record", "mcl_node", "sim_node"):
         argv += ["--executable", f"{name}={sleeper}"]
     child = subprocess.Popen(argv, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -172,3 +172,20 @@ def test_launch_file_is_installed_parses_and_names_existing_executables():
         )
     # the demo starts the same executables
     assert {f"{p}/{e}" for p, e in named} <= {f"{graph.PACKAGES[e]}/{e}" for e in graph.PACKAGES}
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_the_demo_compares_the_four_localizers_live(tmp_path):
+    """The real graph, briefly: four localizer nodes in /paper and /best, one table row each."""
+    argv = [sys.executable, "-m", "vizloc_sim.live.demo", "--out", str(tmp_path / "out"), "--steps", "6"]
+    argv += ["--rate", "3", "--sim-delay", "2"]
+    result = subprocess.run(argv, capture_output=True, text=True, timeout=240, check=False)
+    assert result.returncode == 0, (result.stdout[-3000:], result.stderr[-3000:])
+    rows = [line.split() for line in result.stdout.splitlines() if line.startswith(("paper/", "best/"))]
+    assert sorted(row[0] for row in rows) == ["best/bayes", "best/mcl", "paper/bayes", "paper/mcl"]
+    assert all(row[1] == "6" for row in rows)  # every localizer estimated every image
+    assert "first image within the tolerance" in result.stdout
+    assert (tmp_path / "out" / "report" / "errors.png").stat().st_size > 1000
+    params = (tmp_path / "out" / "params" / "paper_mcl.yaml").read_text(encoding="utf-8")
+    assert "/paper/mcl_node:" in params and "n_samples: 1000" in params

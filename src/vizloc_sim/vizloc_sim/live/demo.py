@@ -1,45 +1,41 @@
-"""``make demo``: the live ROS 2 pipeline on the default map, then the evaluation.
+"""``make demo``: the paper's and the best form of both methods, live on one simulated run, compared.
 
 ``python -m vizloc_sim.live.demo`` starts, as separate processes over DDS on a private
 ``ROS_DOMAIN_ID`` (discovery on this machine only):
 
-1. ``record`` (all topics of the graph into an MCAP bag),
-2. ``bayes_node`` and ``mcl_node``, and waits until both are subscribed to
-   ``/camera/image`` (the Bayes cube precomputes first) and ``record`` to their poses,
-3. ``sim_node`` with the paper's scenario (the Fig. 2 run: observe, forward 0.50 m,
-   turn 45 degrees until the next beacon shows, continued) and the paper's combined
-   noise (10% motion, P_offset 0.2, P_mutation 0.001),
+1. ``record`` (every topic of the graph into an MCAP bag),
+2. four localizers, each a node in a namespace of its own: ``bayes_node`` and ``mcl_node`` with the
+   paper-faithful presets in ``/paper`` (``config/bayes_paper.yaml``, ``config/mcl_paper.yaml``) and
+   with the best configurations, their defaults, in ``/best`` (``config/bayes.yaml``,
+   ``config/mcl.yaml``): ``/paper/bayes/pose``, ``/best/mcl/pose``, ...; it waits until all four are
+   subscribed to ``/camera/image`` (the grids precompute first) and ``record`` to their poses,
+3. ``sim_node`` on the paper's hardest condition: a random walk with 30% motion noise, P_offset 0.2
+   and P_mutation 0.001 (``--motion-noise`` and the other options change it),
 
-waits for every image's estimates, stops the graph (SIGINT, as ``ros2 launch`` does),
-runs ``evaluate`` on the recorded bag and prints the comparison (iterations to localize,
-final error, ms per step) and where the report, figures and TUM trajectories are.
-Every process it started is stopped, also on failure, Ctrl-C or SIGTERM; it exits 1 if
-any node failed or a method published no estimate. Output in ``--out`` (default
-``reports/tmp/demo``): ``bag/``, ``logs/<process>.log``, ``report/``.
+waits for every image's estimates, stops the graph (SIGINT, as ``ros2 launch`` does), runs
+``evaluate`` on the recorded bag and prints its table for the four localizers (first within,
+inside after, RMSE after, final error, NEES, ...) and where the report, the error figure
+(``report/errors.png``) and the TUM trajectories are. Every process it started is stopped, also on
+failure, Ctrl-C or SIGTERM; it exits 1 if any node failed or a localizer published no estimate.
+Output in ``--out`` (default ``reports/tmp/demo``): ``bag/``, ``logs/<process>.log``, ``params/``,
+``report/``.
 
-``--offline`` runs the earlier in-process form instead (no ROS processes): the Fig. 2
-camera run printed as text, then both cores on one random walk.
+``--offline`` runs the same four configurations in this process instead (no ROS): the experiment
+runner on the same simulated run, the same table.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
-import math
 import os
 import subprocess
 import sys
 import time
-from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
-import numpy as np
+import yaml
 
-from vizloc_msgs_py import Camera, ImageNoise, load_map
-from vizloc_msgs_py.driver import localize
-from vizloc_msgs_py.localizer import Localizer
-from vizloc_sim.evaluation.metrics import run_metrics
+from vizloc_msgs_py.errors import VizlocError
 from vizloc_sim.live.graph import (
     DemoError,
     Graph,
@@ -48,99 +44,50 @@ from vizloc_sim.live.graph import (
     private_domain,
     sigterm_as_interrupt,
 )
-from vizloc_sim.simulator import SimParams, simulate
 
 __all__ = ["main", "run_live", "run_offline"]
 
-METHODS = ("bayes", "mcl")
-RECORDED = (
-    "/odom",
-    "/camera/image",
-    "/camera/image_color",
-    "/ground_truth",
-    "/field_markers",
-    "/bayes/pose",
-    "/bayes/particles",
-    "/bayes/belief",
-    "/bayes/metrics",
-    "/mcl/pose",
-    "/mcl/particles",
-    "/mcl/metrics",
-)
-
-
-def image_row(image: np.ndarray, letters: dict[int, str]) -> str:
-    """An image as text: '.' for no beacon, the colour's initial otherwise."""
-    return "".join(letters.get(int(v), "?") if v else "." for v in image)
-
-
-def localizers(field: Any, camera: Camera, seed: int) -> dict[str, Callable[[], Localizer]]:
-    """The localizer cores that exist, by name."""
-    cores: dict[str, Callable[[], Localizer]] = {}
-    try:
-        from vizloc_bayes.grid import BayesGrid
-        from vizloc_bayes.params import BayesParams
-
-        cores["bayes"] = lambda: BayesGrid(field, camera, BayesParams())
-    except ImportError as error:
-        print(f"(bayes localizer not available: {error})")
-    try:
-        from vizloc_mcl.condensation import Condensation
-        from vizloc_mcl.params import PAPER
-
-        cores["mcl"] = lambda: Condensation(field, camera, PAPER, np.random.default_rng(seed))
-    except ImportError as error:
-        print(f"(mcl localizer not available: {error})")
-    return cores
+#: The localizers of the comparison: ``namespace/method``, each with its parameter file of config/.
+LOCALIZERS = {
+    "paper/bayes": "bayes_paper.yaml",
+    "best/bayes": "bayes.yaml",
+    "paper/mcl": "mcl_paper.yaml",
+    "best/mcl": "mcl.yaml",
+}
+SIM_TOPICS = ("/odom", "/camera/image", "/camera/image_color", "/ground_truth", "/field_markers")
+_OUTPUTS = ("pose", "particles", "metrics", "belief")
 
 
 def run_offline(args: argparse.Namespace) -> int:
-    """The offline form: the Fig. 2 camera run, then both cores on one random walk in this process."""
+    """The four configurations on one simulated run in this process (the experiment runner)."""
+    from vizloc_sim.experiments import paper
+    from vizloc_sim.experiments.conditions import Condition
+    from vizloc_sim.experiments.report import stats_table
+    from vizloc_sim.experiments.runner import run
+    from vizloc_sim.experiments.stats import collect
 
-    field = load_map(args.map)
-    camera = Camera()
-    letters = {c.id: c.name[0].upper() for c in field.colours}
-    print(f"vizloc demo on {field.name}: {field.width} m x {field.height} m, {len(field.beacons)} beacons")
-    print("(offline form: no ROS processes; `python -m vizloc_sim.live.demo` runs the live pipeline)\n")
-
-    print("1. The paper's Fig. 2 run: what the cone camera sees (alpha 60 deg, L 2.5 m)")
-    for step in simulate(field, "paper", SimParams(camera=camera), seed=args.seed):
-        x, y, theta = step.truth
-        print(
-            f"  step {step.index:2d}  ({x:4.2f}, {y:4.2f}, {math.degrees(theta):6.1f} deg)  |{image_row(step.image, letters)}|"
-        )
-
-    noise = ImageNoise(p_offset=0.2, p_mutation=0.001)
-    params = SimParams(motion_noise_trans=0.10, motion_noise_rot=0.10, camera=camera, image_noise=noise)
-    steps = simulate(field, "random_walk", params, seed=args.seed, steps=args.steps)
-    stamps = [s.stamp_ns for s in steps]
-    odom = np.array([s.odom for s in steps])
-    images = [(s.stamp_ns, s.image) for s in steps]
-    truth = np.array([s.truth for s in steps])
-    print(
-        f"\n2. Random walk, {len(steps)} images, 10% motion noise, P_offset 0.2, P_mutation 0.001, seed {args.seed}"
+    methods = tuple(m for m in paper.HEAD_TO_HEAD_METHODS if m.kind in ("bayes", "mcl"))
+    condition = Condition(
+        "demo",
+        "the demo's run",
+        methods,
+        map_spec=args.map,
+        scenario=args.scenario,
+        steps=args.steps,
+        motion_noise=args.motion_noise,
+        p_offset=args.p_offset,
+        p_mutation=args.p_mutation,
     )
-    print(f"  {'method':<8}{'iterations':>12}{'final cm':>10}{'final deg':>11}{'ms/step':>10}{'total s':>9}")
-    cores = localizers(field, camera, args.seed)
-    for name, make in cores.items():
-        started = time.perf_counter()
-        run = localize(make(), stamps, odom, images)
-        total = time.perf_counter() - started
-        summary = run_metrics(run.poses, run.covs, truth, run.compute_ms)
-        iterations = "never" if summary.stays_within_from is None else str(summary.stays_within_from)
-        print(
-            f"  {name:<8}{iterations:>12}{100 * summary.final_position:>10.1f}"
-            f"{math.degrees(summary.final_heading):>11.1f}{summary.median_ms:>10.1f}{total:>9.1f}"
-        )
-    if not cores:
-        print("  no localizer is available yet")
+    print(f"vizloc demo (offline, no ROS processes): {condition.describe()}, seed {args.seed}")
+    results = run([condition], [args.seed], workers=1, progress=False)
+    print("\n".join(stats_table(collect([condition], results))))
     return 0
 
 
 class Watcher:
     """An rclpy node of the demo itself: graph queries and message counts, never in the data path."""
 
-    def __init__(self, methods: list[str]) -> None:
+    def __init__(self, localizers: list[str]) -> None:
         import rclpy
         from geometry_msgs.msg import PoseWithCovarianceStamped
         from nav_msgs.msg import Odometry
@@ -153,21 +100,21 @@ class Watcher:
         rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
         self.node = rclpy.create_node("vizloc_demo_watcher")
         self.truth = 0
-        self.poses = dict.fromkeys(methods, 0)
+        self.poses = dict.fromkeys(localizers, 0)
         self.node.create_subscription(Odometry, "/ground_truth", self._on_truth, SENSOR_QOS)
-        for method in methods:
+        for name in localizers:
             self.node.create_subscription(
                 PoseWithCovarianceStamped,
-                f"/{method}/pose",
-                lambda _m, k=method: self._on_pose(k),
+                f"/{name}/pose",
+                lambda _m, k=name: self._on_pose(k),
                 SENSOR_QOS,
             )
 
     def _on_truth(self, _msg: object) -> None:
         self.truth += 1
 
-    def _on_pose(self, method: str) -> None:
-        self.poses[method] += 1
+    def _on_pose(self, name: str) -> None:
+        self.poses[name] += 1
 
     def spin(self, seconds: float) -> None:
         self.rclpy.spin_once(self.node, timeout_sec=seconds)
@@ -212,13 +159,35 @@ def sim_arguments(args: argparse.Namespace) -> list[str]:
     return out
 
 
+def params_file(name: str, config: str, out: Path, args: argparse.Namespace) -> Path:
+    """The parameter file of ``namespace/method``: ``config`` of the installed package (or the source
+    tree), keyed by the node's full name so that it applies in its namespace; the map and seed of the run."""
+    from vizloc_msgs_py.params import read_params_file
+    from vizloc_msgs_py.paths import shipped_dir
+
+    namespace, method = name.split("/")
+    directory = shipped_dir(f"vizloc_{method}", "config", "config")
+    if directory is None or not (directory / config).is_file():
+        raise DemoError(f"{config}: parameter file not found (run `make setup`)")
+    values = read_params_file(directory / config, f"{method}_node")
+    values["map"] = args.map
+    if method == "mcl":
+        values["seed"] = args.seed
+    path = out / "params" / f"{namespace}_{method}.yaml"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(
+        yaml.safe_dump({f"/{namespace}/{method}_node": {"ros__parameters": values}}), encoding="utf-8"
+    )
+    return path
+
+
 def run_live(args: argparse.Namespace) -> int:
     """The live pipeline; returns the exit status."""
-    methods = [m for m in args.methods.split(",") if m]
-    unknown = sorted(set(methods) - set(METHODS))
-    if unknown or not methods:
+    names = [n for n in args.localizers.split(",") if n]
+    unknown = sorted(set(names) - set(LOCALIZERS))
+    if unknown or not names:
         print(
-            f"demo: error: --methods: expected some of {', '.join(METHODS)}, got {args.methods!r}",
+            f"demo: error: --localizers: expected some of {', '.join(LOCALIZERS)}, got {args.localizers!r}",
             file=sys.stderr,
         )
         return 1
@@ -237,31 +206,39 @@ def run_live(args: argparse.Namespace) -> int:
     status = 1
     try:
         exes = {name: executable(name, overrides) for name in ("record", "sim_node", "evaluate")}
+        methods = sorted({n.split("/")[1] for n in names})
         exes.update({f"{m}_node": executable(f"{m}_node", overrides) for m in methods})
         out.mkdir(parents=True, exist_ok=True)
+        files = {name: params_file(name, LOCALIZERS[name], out, args) for name in names}
+        recorded = [*SIM_TOPICS, *(f"/{n}/{kind}" for n in names for kind in _OUTPUTS)]
         print(
-            f"vizloc demo: live ROS 2 pipeline on ROS_DOMAIN_ID {env['ROS_DOMAIN_ID']} (localhost), map {args.map}, "
-            f"scenario {args.scenario}, {args.steps} steps at {args.rate:g} Hz, seed {args.seed}, "
-            f"motion noise {args.motion_noise:g}, P_offset {args.p_offset:g}, P_mutation {args.p_mutation:g}"
+            f"vizloc demo: {', '.join(names)} live on ROS_DOMAIN_ID {env['ROS_DOMAIN_ID']} (localhost); map "
+            f"{args.map}, {args.scenario}, {args.steps} images at {args.rate:g} Hz, seed {args.seed}, motion noise "
+            f"{args.motion_noise:g}, P_offset {args.p_offset:g}, P_mutation {args.p_mutation:g}"
         )
         with sigterm_as_interrupt(), Graph(out / "logs", env) as graph:
-            watcher = Watcher(methods)
-            graph.start("record", [exes["record"], str(bag), *RECORDED, "--overwrite"])
-            for method in methods:
+            watcher = Watcher(names)
+            graph.start("record", [exes["record"], str(bag), *recorded, "--overwrite"])
+            for name in names:
+                namespace, method = name.split("/")
                 graph.start(
-                    f"{method}_node",
-                    [exes[f"{method}_node"], "--ros-args", "-p", f"map:={args.map}"]
-                    + (["-p", f"seed:={args.seed}"] if method == "mcl" else []),
+                    f"{namespace}_{method}_node",
+                    [
+                        exes[f"{method}_node"],
+                        "--ros-args",
+                        "-r",
+                        f"__ns:=/{namespace}",
+                        "--params-file",
+                        str(files[name]),
+                    ],
                 )
-            print(
-                f"  started record and {', '.join(f'{m}_node' for m in methods)}; waiting for them to subscribe"
-            )
+            print(f"  started record and {len(names)} localizers; waiting for them to subscribe")
             took = _wait(
                 graph,
                 watcher,
                 lambda: (
-                    watcher.subscribers("/camera/image") >= len(methods)
-                    and all(watcher.subscribers(f"/{m}/pose") >= 2 for m in methods)
+                    watcher.subscribers("/camera/image") >= len(names)
+                    and all(watcher.subscribers(f"/{n}/pose") >= 2 for n in names)
                 ),
                 args.startup_timeout,
                 "the localizers to subscribe to /camera/image and record to their poses",
@@ -276,7 +253,7 @@ def run_live(args: argparse.Namespace) -> int:
                 if watcher.truth // 10 != last[0] // 10 or watcher.truth == expected:
                     if watcher.truth != last[0]:
                         counts = ", ".join(f"{m} {n}" for m, n in watcher.poses.items())
-                        print(f"  step {watcher.truth}/{expected}: estimates {counts}")
+                        print(f"  image {watcher.truth}/{expected}: estimates {counts}")
                     last[0] = watcher.truth
                 return watcher.truth >= expected
 
@@ -292,10 +269,12 @@ def run_live(args: argparse.Namespace) -> int:
             except DemoError as error:
                 print(f"  warning: {error}; estimates so far: {watcher.poses}")
             watcher.spin(0.3)
-            for name in ["sim_node", *(f"{m}_node" for m in methods), "record"]:
-                graph.stop(graph.get(name))
+            for process in list(graph.processes):
+                if process.name != "record":
+                    graph.stop(process)
+            graph.stop(graph.get("record"))
             graph.check()
-        print(f"  graph stopped; recorded {bag}  ({graph.get('record').log_tail(1)})")
+        print(f"  graph stopped after {time.monotonic() - started:.0f} s; recorded {bag}")
         missing = [m for m, n in watcher.poses.items() if n == 0]
         if missing:
             raise DemoError(f"no estimate arrived from {', '.join(missing)}")
@@ -306,24 +285,17 @@ def run_live(args: argparse.Namespace) -> int:
             text=True,
             check=False,
         )
-        print("\nevaluate:\n" + result.stdout.rstrip())
         if result.returncode != 0:
             raise DemoError(f"evaluate failed: {result.stderr.strip()}")
+        print("\nThe four localizers on the same live run (evaluate):\n" + result.stdout.rstrip())
         if result.stderr.strip():
             print(result.stderr.rstrip())
-        summary = json.loads((report / "summary.json").read_text(encoding="utf-8"))
-        print("\nComparison (live, identical data for both methods):")
-        for method, s in summary.items():
-            iterations = "never" if s["stays_within_from"] is None else s["stays_within_from"]
-            ms = "n/a" if s["ms_per_step"] is None else f"{s['ms_per_step']:.1f} ms ({s['ms_source']})"
-            print(
-                f"  {method:<6} localized after {iterations} iterations (of {s['steps']}), final error "
-                f"{100 * s['final_position']:.1f} cm / {math.degrees(s['final_heading']):.1f} deg, per step {ms}"
-            )
-        print(f"\nreport: {report / 'report.md'}  (figures: {report}/*.png, TUM: {report / 'tum'})")
+        print(
+            f"\nerror figure: {report / 'errors.png'}   report: {report / 'report.md'}   TUM: {report / 'tum'}"
+        )
         print(f"bag: {bag}   node logs: {out / 'logs'}   total {time.monotonic() - started:.0f} s")
         status = 0
-    except (DemoError, GraphError) as error:
+    except (DemoError, GraphError, VizlocError) as error:
         print(f"demo: error: {error}", file=sys.stderr)
     except KeyboardInterrupt:
         print("demo: interrupted; every process stopped", file=sys.stderr)
@@ -340,14 +312,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--map", default="robocup", help="map name or path (default robocup)")
     parser.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
     parser.add_argument("--steps", type=int, default=40, help="images in the run (default 40)")
-    parser.add_argument("--scenario", default="paper", help="sim_node scenario (default paper)")
+    parser.add_argument("--scenario", default="random_walk", help="sim_node scenario (default random_walk)")
     parser.add_argument("--rate", type=float, default=2.0, help="simulator steps per second (default 2)")
     parser.add_argument(
-        "--motion-noise", type=float, default=0.1, help="actuation noise fraction (default 0.1)"
+        "--motion-noise",
+        type=float,
+        default=0.3,
+        help="actuation noise fraction (default 0.3, the paper's hardest)",
     )
     parser.add_argument("--p-offset", type=float, default=0.2, help="image offset probability (default 0.2)")
     parser.add_argument("--p-mutation", type=float, default=0.001, help="pixel mutation probability (0.001)")
-    parser.add_argument("--methods", default=",".join(METHODS), help="localizers to run (default bayes,mcl)")
+    parser.add_argument(
+        "--localizers",
+        default=",".join(LOCALIZERS),
+        help=f"namespace/method to run, comma-separated (default all four: {','.join(LOCALIZERS)})",
+    )
     parser.add_argument(
         "--out", default="reports/tmp/demo", help="output directory (default reports/tmp/demo)"
     )
