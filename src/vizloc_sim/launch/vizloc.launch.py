@@ -7,19 +7,20 @@ Starts the simulator, both localizers and (optionally) a recorder, the same grap
 - ``bayes_node`` (vizloc_bayes) and ``mcl_node`` (vizloc_mcl),
 - ``record`` (vizloc_sim) into ``bag:=DIR`` when ``record:=true``.
 
-Arguments: ``map`` (default robocup), ``scenario`` (paper), ``steps`` (40), ``rate`` (2.0),
-``seed`` (1), ``start_delay`` (4.0 s before the first step, so the localizers and the
-recorder are connected), ``record`` (false), ``bag`` (vizloc_run). Visualise with RViz:
-``/field_markers``, ``/mcl/particles``, ``/bayes/belief``, ``/bayes/pose``, ``/mcl/pose``
-in frame ``map``. Evaluate a recording with ``ros2 run vizloc_sim evaluate DIR --out report``.
+Arguments: ``preset`` (``best``, the default: config/bayes.yaml and config/mcl.yaml; or ``paper``:
+config/bayes_paper.yaml and config/mcl_paper.yaml, the paper-faithful localizers), ``map``
+(default robocup), ``scenario`` (paper), ``steps`` (40), ``rate`` (2.0), ``seed`` (1), ``start_delay``
+(4.0 s before the first step, so the localizers and the recorder are connected), ``record``
+(false), ``bag`` (vizloc_run). Visualise with ``rviz2 -d $(ros2 pkg prefix vizloc_sim)/share/vizloc_sim/config/vizloc.rviz``.
+Evaluate a recording with ``ros2 run vizloc_sim evaluate DIR --out report``.
 """
 
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, ExecuteProcess
 from launch.conditions import IfCondition
-from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
+from launch.substitutions import LaunchConfiguration, PathJoinSubstitution, PythonExpression
 from launch_ros.actions import Node
-from launch_ros.substitutions import FindPackagePrefix
+from launch_ros.substitutions import FindPackagePrefix, FindPackageShare
 
 RECORDED = [
     "/odom",
@@ -32,11 +33,25 @@ RECORDED = [
     "/bayes/belief",
     "/mcl/pose",
     "/mcl/particles",
+    "/bayes/metrics",
+    "/mcl/metrics",
 ]
+
+
+def _params_file(package: str, method: str) -> PathJoinSubstitution:
+    """share/<package>/config/<method>.yaml, or <method>_paper.yaml with preset:=paper."""
+    name = PythonExpression(
+        [f"'{method}_paper.yaml' if '", LaunchConfiguration("preset"), f"' == 'paper' else '{method}.yaml'"]
+    )
+    return PathJoinSubstitution([FindPackageShare(package), "config", name])
 
 
 def generate_launch_description() -> LaunchDescription:
     arguments = {
+        "preset": (
+            "best",
+            "Localizer parameters: best (config/bayes.yaml, config/mcl.yaml) or paper (*_paper.yaml).",
+        ),
         "map": ("robocup", "Map: a shipped map name or a YAML path."),
         "scenario": ("paper", "Simulator scenario: paper, random_walk, kidnap, or a scenario file."),
         "steps": ("40", "Images in the run (0 = the scenario's own length)."),
@@ -63,14 +78,14 @@ def generate_launch_description() -> LaunchDescription:
                 package="vizloc_bayes",
                 executable="bayes_node",
                 name="bayes_node",
-                parameters=[{"map": map_name}],
+                parameters=[_params_file("vizloc_bayes", "bayes"), {"map": map_name}],
                 output="screen",
             ),
             Node(
                 package="vizloc_mcl",
                 executable="mcl_node",
                 name="mcl_node",
-                parameters=[{"map": map_name, "seed": seed}],
+                parameters=[_params_file("vizloc_mcl", "mcl"), {"map": map_name, "seed": seed}],
                 output="screen",
             ),
             Node(

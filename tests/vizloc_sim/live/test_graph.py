@@ -170,6 +170,11 @@ def test_launch_file_is_installed_parses_and_names_existing_executables():
         assert os.access(Path(get_package_prefix(package)) / "lib" / package / executable, os.X_OK), (
             executable
         )
+    # preset:=best|paper picks the parameter files, both installed
+    assert '"preset": ("best"' in path.read_text(encoding="utf-8")
+    for package, method in (("vizloc_bayes", "bayes"), ("vizloc_mcl", "mcl")):
+        for name in (f"{method}.yaml", f"{method}_paper.yaml"):
+            assert (Path(get_package_share_directory(package)) / "config" / name).is_file(), name
     # the demo starts the same executables
     assert {f"{p}/{e}" for p, e in named} <= {f"{graph.PACKAGES[e]}/{e}" for e in graph.PACKAGES}
 
