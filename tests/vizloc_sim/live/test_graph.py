@@ -171,7 +171,8 @@ def test_launch_file_is_installed_parses_and_names_existing_executables():
             executable
         )
     # preset:=best|paper picks the parameter files, both installed
-    assert '"preset": ("best"' in path.read_text(encoding="utf-8")
+    text = path.read_text(encoding="utf-8")
+    assert 'LaunchConfiguration("preset")' in text and '"preset": (\n            "best",' in text
     for package, method in (("vizloc_bayes", "bayes"), ("vizloc_mcl", "mcl")):
         for name in (f"{method}.yaml", f"{method}_paper.yaml"):
             assert (Path(get_package_share_directory(package)) / "config" / name).is_file(), name
