@@ -97,14 +97,14 @@ class BayesParams:
             )
 
 
-#: The paper-faithful configuration (section 2.1; config/bayes.yaml).
+#: The paper-faithful configuration (section 2.1; config/bayes_paper.yaml).
 PAPER = BayesParams()
 
-#: The robust configuration (config/bayes_robust.yaml): the normalised-posterior mode with
-#: the paper's sensor width (s = 1 pixel was too sharp only for the clamped odds; here s 1.5)
-#: and a likelihood floor of 1e-3 per image, and a motion blur in probability space of 0.6 x
+#: The robust configuration (config/bayes.yaml, as :data:`BEST`): the normalised-posterior mode with
+#: a wider sensor, s = 1.5 pixels (``sensor.scale = s^2``; the paper's s = 1 was too sharp only for
+#: the clamped odds) and a likelihood floor of 1e-3 per image, and a motion blur in probability space of 0.6 x
 #: the motion (plus 0.3 cell and 0.5 degree). Chosen on the 30 %-motion-noise condition of
-#: :mod:`vizloc_sim.bayes_experiments` (20 seeds per candidate, seeds 100-119; see the issue note).
+#: :mod:`vizloc_sim.experiments.studies.bayes` (20 seeds per candidate, seeds 100-119; see the issue note).
 ROBUST = BayesParams(
     normalised=True,
     sensor=replace(PAPER_SENSOR, scale=1.5**2, p_min=1e-3),
