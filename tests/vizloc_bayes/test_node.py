@@ -5,11 +5,10 @@ from __future__ import annotations
 import pytest
 from nav_msgs.msg import OccupancyGrid
 
-from vizloc_msgs_py.conversions import stamp_to_ns
-from vizloc_msgs_py.qos import LATCHED_QOS
-
 from tests.localizer_wiring import ROOT, check_bad_parameter, check_wiring
 from tests.rostools import executable, probe_node, wait_for
+from vizloc_msgs_py.ros.messages import stamp_to_ns
+from vizloc_msgs_py.ros.node import LATCHED_QOS
 
 pytestmark = pytest.mark.ros
 

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import pytest
 
-from ..localizer_wiring import ROOT, check_bad_parameter, check_wiring
-from ..rostools import executable, probe_node
+from tests.localizer_wiring import ROOT, check_bad_parameter, check_wiring
+from tests.rostools import executable, probe_node
 
 pytestmark = pytest.mark.ros
 
 
 def test_images_in_poses_and_particles_out_and_initial_pose():
-    params = str(ROOT / "config" / "mcl_robust.yaml")
+    params = str(ROOT / "config" / "mcl.yaml")
     with (
         executable(
             "mcl_node", "--ros-args", "--params-file", params, "-p", "n_samples:=500", package="vizloc_mcl"
