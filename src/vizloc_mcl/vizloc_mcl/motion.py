@@ -3,8 +3,8 @@
 Every sample moves by the odometry increment ``a = (forward, lateral, rotation)`` expressed in
 its own heading, plus independent Gaussian noise on each of the three components. The
 paper's "random movement" makes the noise deviation a fraction of the motion (best at
-15 %); here it has floors, so that a robot standing still still spreads its samples a
-little and they never collapse onto one pose (:func:`sigmas`):
+15 %); here it has floors, so that the samples of a robot standing still keep a little
+spread and never collapse onto one pose (:func:`sigmas`):
 
     sigma_xy    = max(random_movement * |(forward, lateral)|, min_sigma_xy)
     sigma_theta = max(random_movement * |rotation|, min_sigma_theta)
