@@ -12,6 +12,7 @@ export AMENT_PREFIX_PATH := $(VENV)
 export PATH := $(VENV)/bin:$(PATH)
 export PYTHONDONTWRITEBYTECODE := 1
 
+PACKAGES := vizloc_msgs_py vizloc_sim vizloc_bayes vizloc_mcl
 PACKAGE_FILES := $(wildcard src/*/setup.py src/*/setup.cfg src/*/package.xml src/*/resource/*)
 DATA_FILES := $(wildcard config/*.yaml config/*.rviz config/foxglove/*.json config/maps/*.yaml config/scenarios/*.yaml src/*/launch/*.py)
 
@@ -21,7 +22,7 @@ all: setup
 
 help:
 	@echo "make demo    set up, then run the main job on the default map"
-	@echo "make test    set up, then lint and run the whole test suite"
+	@echo "make test    set up, then lint (ruff), type-check (mypy) and run the whole test suite"
 	@echo "make bench   speed benchmarks (single-threaded, medians)"
 	@echo "make bags    regenerate the reference bags in bags/"
 	@echo "make paper   regenerate the paper's claims table and figures in reports/paper/"
@@ -50,6 +51,7 @@ setup: $(VENV)/.built
 lint: setup
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/mypy $(foreach p,$(PACKAGES),src/$(p)/$(p))
 
 format: setup
 	$(VENV)/bin/ruff format .

@@ -1,0 +1,34 @@
+"""The paper presets of config/*_paper.yaml behave exactly as the cores' defaults did when those were the paper's.
+
+``tests/fixtures/paper_presets.npz`` holds the estimates of ``BayesParams()`` and ``McParams()`` over
+``bags/walk_noise10`` from the commit where the defaults were the paper presets
+(``tests/fixtures/make_paper_presets.py``). ``localize_bag --params-file config/*_paper.yaml`` over
+the same bag must give them again.
+"""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.robustness.helpers import REFERENCE_BAG, REPO
+from vizloc_msgs_py.ros import messages
+from vizloc_msgs_py.ros.bagio import read_messages
+
+EXPECTED = np.load(Path(__file__).resolve().parents[2] / "fixtures" / "paper_presets.npz")
+
+
+@pytest.mark.parametrize("method", ["bayes", "mcl"])
+def test_the_paper_preset_file_gives_the_old_defaults_estimates(tmp_path, method):
+    main = importlib.import_module(f"vizloc_{method}.localize_bag").main
+    out = tmp_path / "out"
+    params = REPO / "config" / f"{method}_paper.yaml"
+    assert main([str(REFERENCE_BAG), "--out", str(out), "--params-file", str(params), "--quiet"]) == 0
+    poses, covs = zip(
+        *(messages.msg_to_pose(m.msg) for m in read_messages(out, [f"/{method}/pose"])), strict=True
+    )
+    np.testing.assert_allclose(np.array(poses), EXPECTED[f"{method}_poses"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(np.array(covs), EXPECTED[f"{method}_covs"], rtol=0, atol=1e-12)
