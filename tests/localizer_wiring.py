@@ -15,12 +15,11 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Image
 from std_srvs.srv import Empty
 
+from tests.rostools import ros_msg, wait_for
 from vizloc_msgs_py.camera import Camera, ideal_image
 from vizloc_msgs_py.map_model import load_map
 from vizloc_msgs_py.ros.messages import image_to_msg, msg_to_pose, pose_to_msg, pose_to_odometry, stamp_to_ns
 from vizloc_msgs_py.ros.node import POSE_QOS, SENSOR_QOS
-
-from tests.rostools import ros_msg, wait_for
 
 ROOT = Path(__file__).resolve().parents[1]
 TRUTH = np.array([1.2, 1.0, 0.3])

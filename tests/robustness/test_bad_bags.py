@@ -9,8 +9,8 @@ import pytest
 from tests.robustness.helpers import one_line_refusal
 from vizloc_msgs_py.errors import BagError
 from vizloc_msgs_py.ros.bagio import read_messages
-from vizloc_sim.ros import bag_player_node as bag_player
 from vizloc_sim.evaluation import cli as evaluate
+from vizloc_sim.ros import bag_player_node as bag_player
 from vizloc_sim.ros import record_node as record
 
 #: bag -> words the refusal must hold

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from tests.vizloc_msgs_py.test_map_model import refusal, write
 from tests.robustness.helpers import REFERENCE_BAG, one_line_refusal
+from tests.vizloc_msgs_py.test_map_model import refusal, write
 from vizloc_sim.tools import make_bag
 
 

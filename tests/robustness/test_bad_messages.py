@@ -17,10 +17,10 @@ from geometry_msgs.msg import PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Image
 
-from tests.vizloc_msgs_py.ros.test_localizer_node import graph  # noqa: F401  (fixture: node + probe over DDS)
 from tests.rostools import ros_msg, wait_for
-from vizloc_msgs_py.errors import ImageError
+from tests.vizloc_msgs_py.ros.test_localizer_node import graph  # noqa: F401  (fixture: node + probe over DDS)
 from vizloc_msgs_py.driver import guard_image
+from vizloc_msgs_py.errors import ImageError
 from vizloc_msgs_py.ros.messages import (
     MessageError,
     image_to_msg,

@@ -54,7 +54,8 @@ def test_image_in_pose_out_stamped_as_image(graph):
 
     for i, x in enumerate([0.0, 0.2, 0.5]):
         stamp = 1_000_000_000 * (i + 1)
-        image_pub.publish(ros_msg(image_to_msg(np.zeros(80, np.uint8), stamp)))  # image first: the node waits for odom
+        # image first: the node waits for its odometry
+        image_pub.publish(ros_msg(image_to_msg(np.zeros(80, np.uint8), stamp)))
         odom_pub.publish(ros_msg(pose_to_odometry(np.array([x, 0.0, 0.0]), stamp)))
         assert wait_for(lambda n=i + 1: len(poses) >= n), f"no pose for image {i}"
     assert [stamp_to_ns(p.header.stamp) for p in poses] == [1_000_000_000, 2_000_000_000, 3_000_000_000]

@@ -11,8 +11,8 @@ import pytest
 
 from vizloc_msgs_py.ros import messages
 from vizloc_msgs_py.ros.bagio import BagWriter, read_messages
-from vizloc_sim.evaluation.metrics import read_tum, write_tum
 from vizloc_sim.evaluation.cli import main
+from vizloc_sim.evaluation.metrics import read_tum, write_tum
 
 T = 20
 FAR = 5  # the first FAR estimates are 1 m off, the rest off by OFFSET
@@ -44,7 +44,13 @@ def _estimates(poses: np.ndarray) -> np.ndarray:
 
 
 def _write_estimates(
-    path: Path, method: str, stamps: np.ndarray, estimates: np.ndarray, compute_ms: np.ndarray, belief=False
+    path: Path,
+    method: str,
+    stamps: np.ndarray,
+    estimates: np.ndarray,
+    compute_ms: np.ndarray,
+    *,
+    belief=False,
 ) -> None:
     with BagWriter(path) as writer:
         writer.add_topic(f"/{method}/pose", "geometry_msgs/msg/PoseWithCovarianceStamped")

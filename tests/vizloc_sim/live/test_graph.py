@@ -12,8 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from vizloc_sim.live import demo
-from vizloc_sim.live import graph
+from vizloc_sim.live import demo, graph
 from vizloc_sim.live.graph import Graph, GraphError
 
 SLEEPER = "import os, sys, time; open(sys.argv[1], 'w').write(str(os.getpid())); time.sleep(120)"
@@ -126,7 +125,15 @@ def test_demo_exits_nonzero_and_leaves_no_process_when_a_node_fails(tmp_path, ca
 @pytest.mark.ros
 def test_demo_sigterm_stops_every_process(tmp_path):
     sleeper = _script(tmp_path, "sleeper", f"import sys\nexec({SLEEPER!r})")
-    argv = [sys.executable, "-m", "vizloc_sim.live.demo", "--out", str(tmp_path / "out"), "--localizers", "paper/mcl"]
+    argv = [
+        sys.executable,
+        "-m",
+        "vizloc_sim.live.demo",
+        "--out",
+        str(tmp_path / "out"),
+        "--localizers",
+        "paper/mcl",
+    ]
     for name in ("record", "mcl_node", "sim_node"):
         argv += ["--executable", f"{name}={sleeper}"]
     child = subprocess.Popen(argv, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

@@ -14,12 +14,11 @@ from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image
 
+from tests.rostools import executable, probe_node, wait_for
 from vizloc_msgs_py import topics
 from vizloc_msgs_py.ros import messages
 from vizloc_msgs_py.ros.bagio import bag_topics, read_messages, read_raw
 from vizloc_msgs_py.ros.node import SENSOR_QOS
-
-from tests.rostools import executable, probe_node, wait_for
 
 pytestmark = pytest.mark.ros
 

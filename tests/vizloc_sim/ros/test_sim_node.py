@@ -11,11 +11,10 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image
 from visualization_msgs.msg import MarkerArray
 
+from tests.rostools import executable, probe_node, wait_for
 from vizloc_msgs_py import topics
 from vizloc_msgs_py.ros import messages
 from vizloc_msgs_py.ros.node import LATCHED_QOS, SENSOR_QOS
-
-from tests.rostools import executable, probe_node, wait_for
 
 pytestmark = pytest.mark.ros
 
