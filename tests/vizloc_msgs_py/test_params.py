@@ -18,6 +18,7 @@ from vizloc_msgs_py.params import (
     params_from_file,
     parse_assignments,
     read_params_file,
+    updated,
 )
 
 
@@ -125,3 +126,15 @@ def test_assignments_parse_as_yaml():
     }
     with pytest.raises(ParameterError, match="-p n3: expected name=value"):
         parse_assignments(["n3"])
+
+
+def test_updated_applies_only_its_own_fields_and_validates_the_whole():
+    base = Example(n=42)
+    assert updated(base, {"odom_wait": 0.1}) is base  # not one of its fields
+    assert updated(base, {"n": 7, "other": 1}) == Example(n=7)
+    camera = updated(Camera(), {"camera.L": 3.0, "n": 7}, "camera.")
+    assert camera == Camera(L=3.0)
+    with pytest.raises(ParameterError, match=r"^camera\.L: must be"):
+        updated(Camera(), {"camera.L": -1.0}, "camera.")
+    with pytest.raises(ParameterError, match=r"^scale: must be in"):
+        updated(base, {"scale": 2.0})

@@ -39,6 +39,7 @@ __all__ = [
     "params_from_file",
     "parse_assignments",
     "read_params_file",
+    "updated",
 ]
 
 #: Keys of a node parameter file that configure the node itself, not its core.
@@ -242,3 +243,20 @@ def describe_params(cls: type, prefix: str = "") -> str:
             rng = f" [{lo}, {hi}]"
         lines.append(f"  {name} (default {info.default!r}){rng}: {info.description}")
     return "\n".join(lines)
+
+
+def updated(value: Any, changes: dict[str, Any], prefix: str = "") -> Any:
+    """``value`` (a parameter dataclass) with those of ``changes`` (flat, dotted names) that name one
+    of its fields under ``prefix``, validated as a whole; ``value`` itself when none does.
+
+    Raises :class:`ParameterError` naming the parameter (``camera.L: must be in ...``, or a rule
+    between fields such as ``kld_min: must not exceed kld_max``)."""
+    names = {name for name, _ in flat_param_infos(value, prefix)}
+    mine = {name[len(prefix) :]: v for name, v in changes.items() if name in names}
+    if not mine:
+        return value
+    try:
+        return params_from_dict(type(value), mine, base=value)
+    except ParameterError as error:
+        text = str(error)
+        raise ParameterError(text if not prefix or text.startswith(prefix) else f"{prefix}{text}") from None

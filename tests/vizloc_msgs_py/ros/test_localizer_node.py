@@ -11,6 +11,7 @@ import rclpy
 from geometry_msgs.msg import PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
 from sensor_msgs.msg import Image
 from std_srvs.srv import Empty
 
@@ -108,3 +109,50 @@ def test_metrics_published_per_image(graph):
     assert wait_for(lambda: len(metrics) == 1)
     values = {kv.key: float(kv.value) for kv in metrics[0].values}
     assert metrics[0].name == "dr" and values["images"] == 1.0 and values["compute_ms"] >= 0.0
+
+
+class Reconfigurable(DeadReckoning):
+    """The dead-reckoning core with the ``reconfigure`` of the real cores: it keeps its pose."""
+
+    def reconfigure(self, params: DeadReckoningParams) -> bool:
+        self.start = np.array([params.start_x, 0.0, 0.0])
+        return True
+
+
+def test_runtime_parameters_apply_at_the_next_image(graph):
+    node, probe = graph
+    wire_odom = probe.create_publisher(Odometry, "/odom", SENSOR_QOS)
+    wire_image = probe.create_publisher(Image, "/camera/image", SENSOR_QOS)
+    assert wait_for(lambda: wire_image.get_subscription_count() > 0)
+
+    def step(stamp: int, x: float) -> None:
+        steps = node.driver.steps
+        wire_odom.publish(ros_msg(pose_to_odometry(np.array([x, 0.0, 0.0]), stamp)))
+        assert wait_for(lambda: node.odometry.newest() == stamp)
+        wire_image.publish(ros_msg(image_to_msg(np.zeros(80, np.uint8), stamp)))
+        assert wait_for(lambda: node.driver.steps > steps)
+
+    step(1_000_000_000, 0.0)
+    step(2_000_000_000, 0.5)
+    assert node.core.pose[0] == pytest.approx(0.5)
+    # a core without reconfigure is rebuilt: position unknown (the new start)
+    result = node.set_parameters([Parameter("start_x", value=2.0)])[0]
+    assert result.successful, result.reason
+    assert node.params.start_x == 0.0, "applies at the next image, not before"
+    step(3_000_000_000, 0.6)
+    assert node.params.start_x == 2.0 and node.core.pose[0] == pytest.approx(2.1)  # the new start, moved
+    # a core with reconfigure keeps its belief
+    node.core = node.driver.core = Reconfigurable(None, None, node.params)
+    node.core.pose = np.array([1.0, 0.0, 0.0])
+    node.set_parameters([Parameter("start_x", value=3.0)])
+    step(4_000_000_000, 0.7)
+    assert node.core.pose[0] == pytest.approx(1.1), "kept and moved, not reset"
+    # the node's own parameters apply at once; a bad value is refused with its name
+    assert node.set_parameters([Parameter("max_odom_jump", value=0.05)])[0].successful
+    assert node.driver.max_odom_jump == 0.05
+    refused = node.set_parameters([Parameter("start_x", value=500.0)])[0]
+    assert not refused.successful and "start_x" in refused.reason
+    # a new camera rebuilds the core
+    assert node.set_parameters([Parameter("camera.L", value=3.0)])[0].successful
+    step(5_000_000_000, 0.72)
+    assert not isinstance(node.core, Reconfigurable) and node.camera.L == 3.0

@@ -11,17 +11,28 @@ resets to "position unknown". Messages travel as serialized bytes, converted onc
 :mod:`vizloc_msgs_py.ros.messages`. Bad messages are dropped and summarised, one warning per kind of
 defect and then a count at most every ``_THROTTLE_S`` seconds; the node keeps running. Odometry in
 another frame than its first message's is dropped, ``/initialpose`` in a frame other than ``map``.
+
+Every parameter applies at runtime (``ros2 param set``), as nav2_amcl's do. A set is checked as a
+whole before it is accepted: a value out of range is refused by its descriptor, a set that makes
+the parameters inconsistent (``kld_min`` above ``kld_max``, an unknown map) is refused with a reason
+naming the parameter. An accepted change applies at the next image: a new map or camera rebuilds
+the core ("position unknown", logged); new core parameters go to the core's ``reconfigure``, which
+keeps the belief where the change allows it (a new ``n_samples`` resamples the current set) and says
+whether it did (logged); a core without one is rebuilt. The node's own parameters (``max_particles``,
+``odom_wait``, ``max_odom_jump``) apply at once.
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from std_srvs.srv import Empty
 
 from vizloc_msgs_py import topics
@@ -30,6 +41,7 @@ from vizloc_msgs_py.driver import Defects, Driver, DriverParams, OdometryBuffer,
 from vizloc_msgs_py.errors import VizlocError
 from vizloc_msgs_py.localizer import Localizer
 from vizloc_msgs_py.map_model import FieldMap, load_map
+from vizloc_msgs_py.params import updated
 from vizloc_msgs_py.ros import messages
 from vizloc_msgs_py.ros.node import LATCHED_QOS, POSE_QOS, SENSOR_QOS, declare_params, message_class
 from vizloc_msgs_py.ros.outputs import Outputs
@@ -41,6 +53,30 @@ _DEFAULT_INITIAL_COV = np.diag([0.1**2, 0.1**2, np.radians(10.0) ** 2])
 _ODOM_HISTORY = 200
 #: Seconds between two summary lines of one kind of defect while such messages keep coming.
 _THROTTLE_S = 10.0
+
+
+@dataclass(frozen=True)
+class Setup:
+    """Everything the node's parameters set: the map (name and loaded), camera, the loop's and the core's."""
+
+    map_name: str
+    field: FieldMap
+    camera: Camera
+    driver: DriverParams
+    core: Any
+
+    def changed(self, changes: dict[str, Any]) -> Setup:
+        """This setup with ``changes`` (parameter name -> value), validated; ParameterError or MapError
+        (naming the parameter) when they do not make a consistent setup."""
+        setup = replace(
+            self,
+            camera=updated(self.camera, changes, "camera."),
+            driver=updated(self.driver, changes),
+            core=updated(self.core, changes),
+        )
+        if "map" in changes and changes["map"] != self.map_name:
+            setup = replace(setup, map_name=str(changes["map"]), field=load_map(str(changes["map"])))
+        return setup
 
 
 class LocalizerNode(Node):
@@ -57,38 +93,106 @@ class LocalizerNode(Node):
     ) -> None:
         super().__init__(node_name or f"{method}_node")
         self.method = method
+        self.make_core = make_core
         map_name = self.declare_parameter(
-            "map", "robocup", ParameterDescriptor(description="Map: a shipped map name or a YAML path.")
+            "map",
+            "robocup",
+            ParameterDescriptor(
+                description="Map: a shipped map name or a YAML path (a new one: position unknown)."
+            ),
         ).value
-        self.field = load_map(map_name)
-        self.camera = declare_params(self, Camera, "camera.")
-        self.driver_params = declare_params(self, DriverParams)
-        self.params = declare_params(self, params_cls)
+        self.setup = Setup(
+            str(map_name),
+            load_map(str(map_name)),
+            declare_params(self, Camera, "camera."),
+            declare_params(self, DriverParams),
+            declare_params(self, params_cls),
+        )
         started = time.perf_counter()
-        self.core = make_core(self.field, self.camera, self.params)
+        self.core = make_core(self.setup.field, self.setup.camera, self.setup.core)
         self.get_logger().info(
-            f"{method}: map {self.field.name} ({len(self.field.beacons)} beacons), "
+            f"{method}: map {self.setup.field.name} ({len(self.setup.field.beacons)} beacons), "
             f"ready in {time.perf_counter() - started:.2f} s"
         )
         self.defects = Defects(self.get_logger().warning, throttle_s=_THROTTLE_S)
-        self.driver = Driver(self.core, self.field.colour_ids, self.driver_params.max_odom_jump, self.defects)
+        self.driver = Driver(
+            self.core, self.setup.field.colour_ids, self.setup.driver.max_odom_jump, self.defects
+        )
         self.odometry = OdometryBuffer(_ODOM_HISTORY)
-        self.outputs = Outputs(method, self.driver_params.max_particles, belief=belief)
-        self._pending: list[tuple[int, np.ndarray, float]] = []
+        self.outputs = Outputs(method, self.setup.driver.max_particles, belief=belief)
+        self._waiting: list[tuple[int, np.ndarray, float]] = []
+        self._next_setup: Setup | None = None
 
+        topics_out = [self.outputs.pose, self.outputs.particles, self.outputs.metrics]
+        topics_out += [self.outputs.belief_topic] if belief else []
         self._output_pubs = {
             topic.name: self.create_publisher(
                 message_class(topic.msgtype),
                 topic.name,
                 (POSE_QOS if topic is self.outputs.pose else LATCHED_QOS) if topic.latched else SENSOR_QOS,
             )
-            for topic in self.outputs.topics
+            for topic in topics_out
         }
         self._subscribe(topics.ODOM, self._on_odom)
         self._subscribe(topics.CAMERA_IMAGE, self._on_image)
         self._subscribe(topics.INITIAL_POSE, self._on_initial_pose)
         self.create_service(Empty, f"{method}/global_localization", self._on_global_localization)
-        self.create_timer(0.05, self._flush_pending)
+        self.create_timer(0.05, self._flush_waiting)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+    # -- parameters at runtime -------------------------------------------------------------
+    @property
+    def field(self) -> FieldMap:
+        return self.setup.field
+
+    @property
+    def camera(self) -> Camera:
+        return self.setup.camera
+
+    @property
+    def params(self) -> Any:
+        return self.setup.core
+
+    def _on_set_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
+        """Accept a set only if the parameters stay consistent; it applies at the next image."""
+        changes = {p.name: p.value for p in parameters if p.name != "use_sim_time"}
+        try:
+            base = self._next_setup or self.setup
+            upcoming = base.changed(changes)
+        except VizlocError as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        if upcoming != base:
+            self._next_setup = upcoming
+            self.driver.max_odom_jump = upcoming.driver.max_odom_jump  # the loop's apply at once
+            self.outputs.max_particles = upcoming.driver.max_particles
+        return SetParametersResult(successful=True)
+
+    def _apply_setup(self) -> None:
+        """Apply the parameters set since the last image."""
+        upcoming, self._next_setup = self._next_setup, None
+        if upcoming is None:
+            return
+        old, self.setup = self.setup, upcoming
+        if (upcoming.map_name, upcoming.camera) != (old.map_name, old.camera):
+            self._rebuild(f"map {upcoming.field.name}, camera changed")
+        elif upcoming.core != old.core:
+            reconfigure = getattr(self.core, "reconfigure", None)
+            if reconfigure is None:
+                self._rebuild("new parameters")
+            elif reconfigure(upcoming.core):
+                self.get_logger().info(f"{self.method}: new parameters applied, belief kept")
+            else:
+                self.get_logger().info(f"{self.method}: new parameters applied: position unknown")
+        if upcoming.field is not old.field:
+            self.driver.colour_ids = upcoming.field.colour_ids
+
+    def _rebuild(self, why: str) -> None:
+        started = time.perf_counter()
+        self.core = self.make_core(self.setup.field, self.setup.camera, self.setup.core)
+        self.driver.core = self.core
+        self.get_logger().info(
+            f"{self.method}: {why}: core rebuilt in {time.perf_counter() - started:.2f} s, position unknown"
+        )
 
     def _subscribe(self, topic: str, callback: Callable[[Any, int], None]) -> None:
         """A subscription to the serialized bytes of ``topic``; ``callback(msg, stamp_ns)`` gets the
@@ -119,7 +223,7 @@ class LocalizerNode(Node):
                 f"/odom in frame {msg.header.frame_id!r}, earlier ones in {self.odometry.frame!r} (dropped)",
             )
             return
-        self._flush_pending()
+        self._flush_waiting()
 
     def _on_image(self, msg: Any, stamp: int) -> None:
         try:
@@ -127,22 +231,22 @@ class LocalizerNode(Node):
         except VizlocError as error:
             self.defects.note("bad /camera/image", stamp, f"bad /camera/image message: {error} (dropped)")
             return
-        self._pending.append((stamp, image, time.monotonic()))
-        self._flush_pending()
+        self._waiting.append((stamp, image, time.monotonic()))
+        self._flush_waiting()
 
-    def _flush_pending(self) -> None:
+    def _flush_waiting(self) -> None:
         """Process waiting images whose odometry has arrived (or waited long enough)."""
-        while self._pending:
-            stamp, image, arrived = self._pending[0]
+        while self._waiting:
+            stamp, image, arrived = self._waiting[0]
             newest = self.odometry.newest()
-            if (
-                newest is None or newest < stamp
-            ) and time.monotonic() - arrived < self.driver_params.odom_wait:
+            waited = time.monotonic() - arrived
+            if (newest is None or newest < stamp) and waited < self.setup.driver.odom_wait:
                 return
-            self._pending.pop(0)
+            self._waiting.pop(0)
             self._process(stamp, image)
 
     def _process(self, stamp: int, image: np.ndarray) -> None:
+        self._apply_setup()
         elapsed = self.driver.step(stamp, image, self.odometry.at(stamp))
         if elapsed is None:
             return

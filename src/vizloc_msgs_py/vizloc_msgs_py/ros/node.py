@@ -82,8 +82,9 @@ def message_class(msgtype: str) -> type:
 _BIG = sys.float_info.max
 
 
-def _descriptor(info: Any) -> ParameterDescriptor:
-    descriptor = ParameterDescriptor(description=info.description)
+def _descriptor(info: Any, read_only: str | None = None) -> ParameterDescriptor:
+    description = info.description if read_only is None else f"{info.description} Read-only: {read_only}"
+    descriptor = ParameterDescriptor(description=description, read_only=read_only is not None)
     if isinstance(info.default, bool) or (info.lo is None and info.hi is None):
         return descriptor
     if isinstance(info.default, int):
@@ -97,12 +98,17 @@ def _descriptor(info: Any) -> ParameterDescriptor:
     return descriptor
 
 
-def declare_params(node: Node, cls: type, prefix: str = "") -> Any:
-    """Declare ``cls``'s documented fields as ROS parameters and build ``cls`` from their values."""
+def declare_params(node: Node, cls: type, prefix: str = "", read_only: dict[str, str] | None = None) -> Any:
+    """Declare ``cls``'s documented fields as ROS parameters and build ``cls`` from their values.
+
+    ``read_only`` maps the names of parameters that cannot change at runtime to why (the descriptor is
+    read-only and its description says why: ``ros2 param set`` refuses them, ``describe`` tells why).
+    """
     values: dict[str, Any] = {}
+    reasons = read_only or {}
     for name, info in flat_param_infos(cls, prefix):
         try:
-            parameter = node.declare_parameter(name, info.default, _descriptor(info))
+            parameter = node.declare_parameter(name, info.default, _descriptor(info, reasons.get(name)))
             values[name[len(prefix) :]] = parameter.value
         except InvalidParameterValueException:
             raise ParameterError(f"{name}: value outside its range (see --help)") from None

@@ -14,6 +14,9 @@ At the scenario's end the node stops publishing and idles (the markers stay
 available), or with ``loop:=true`` runs the scenario again: simulated time and the
 odometry continue, the robot is back at the start pose, which a localizer sees as a
 kidnap. It logs one line every ``log_every`` steps.
+
+``rate``, ``loop`` and ``log_every`` apply at runtime (``ros2 param set``); the others are read-only,
+their descriptions say why: the run is drawn from them at start-up.
 """
 
 from __future__ import annotations
@@ -25,14 +28,17 @@ from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from vizloc_msgs_py import topics
+from vizloc_msgs_py.errors import VizlocError
 from vizloc_msgs_py.geometry import compose
 from vizloc_msgs_py.map_model import load_map
-from vizloc_msgs_py.params import check_ranges, param
+from vizloc_msgs_py.params import check_ranges, flat_param_infos, param, updated
 from vizloc_msgs_py.ros import messages
 from vizloc_msgs_py.ros.node import LATCHED_QOS, SENSOR_QOS, declare_params, message_class, run_node
 from vizloc_sim.simulator import T0_NS, SimParams, Step, run
@@ -64,13 +70,29 @@ class SimNodeParams:
         check_ranges(self)
 
 
+#: Why the parameters of the run cannot change while it runs.
+_FIXED = (
+    "the run is drawn from it at start-up (with map, scenario, seed, steps); restart sim_node to change it."
+)
+#: The parameters that apply at runtime; every other one is read-only.
+RUNTIME = ("rate", "loop", "log_every")
+
+
+def read_only() -> dict[str, str]:
+    """Every parameter of the node but :data:`RUNTIME`, with why it is read-only."""
+    names = [n for n, _ in flat_param_infos(SimNodeParams)] + [n for n, _ in flat_param_infos(SimParams)]
+    why = {name: _FIXED for name in names if name not in RUNTIME}
+    why["start_delay"] = "only the time before the first step; it has passed once the node runs."
+    return why
+
+
 class SimNode(Node):
     """Publishes a simulated run step by step."""
 
     def __init__(self) -> None:
         super().__init__("sim_node")
-        self.node_params: SimNodeParams = declare_params(self, SimNodeParams)
-        self.sim_params: SimParams = declare_params(self, SimParams)
+        self.node_params: SimNodeParams = declare_params(self, SimNodeParams, read_only=read_only())
+        self.sim_params: SimParams = declare_params(self, SimParams, read_only=read_only())
         self.field = load_map(self.node_params.map)
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
         self._lap_steps = self._lap(T0_NS)  # fails here, at start-up, on a bad scenario
@@ -106,11 +128,27 @@ class SimNode(Node):
             )
         else:
             self._begin()
+        self.add_on_set_parameters_callback(self._on_set_parameters)
         p = self.node_params
         self.get_logger().info(
             f"simulating {p.scenario} on {self.field.name}, seed {p.seed}, {p.rate:g} Hz, "
             f"{'simulated' if self.sim_time else 'wall-clock'} time{', looping' if p.loop else ''}"
         )
+
+    def _on_set_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
+        """``rate``, ``loop`` and ``log_every`` apply at once (the others are read-only)."""
+        changes = {p.name: p.value for p in parameters if p.name in RUNTIME}
+        try:
+            params = updated(self.node_params, changes)
+        except VizlocError as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        rate_changed = params.rate != self.node_params.rate
+        self.node_params = params
+        if rate_changed and self._step_timer is not None and not self._step_timer.is_canceled():
+            self._step_timer.cancel()
+            self._begin()
+            self.get_logger().info(f"rate {params.rate:g} Hz")
+        return SetParametersResult(successful=True)
 
     def _begin(self) -> None:
         if self.node_params.start_delay > 0.0:
