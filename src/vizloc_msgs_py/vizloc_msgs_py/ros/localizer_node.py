@@ -90,8 +90,10 @@ class LocalizerNode(Node):
         node_name: str | None = None,
         *,
         belief: bool = False,
+        **node_options: Any,
     ) -> None:
-        super().__init__(node_name or f"{method}_node")
+        """``node_options`` go to rclpy's ``Node`` (``context``, ``parameter_overrides``)."""
+        super().__init__(node_name or f"{method}_node", **node_options)
         self.method = method
         self.make_core = make_core
         map_name = self.declare_parameter(
@@ -122,6 +124,10 @@ class LocalizerNode(Node):
         self.outputs = Outputs(method, self.setup.driver.max_particles, belief=belief)
         self._waiting: list[tuple[int, np.ndarray, float]] = []
         self._next_setup: Setup | None = None
+        #: The serialized-message handlers of the inputs, by topic (the subscriptions call them).
+        self.inputs: dict[str, Callable[[bytes], None]] = {}
+        #: What the last processed image gave (None before the first).
+        self.last_record: StepRecord | None = None
 
         topics_out = [self.outputs.pose, self.outputs.particles, self.outputs.metrics]
         topics_out += [self.outputs.belief_topic] if belief else []
@@ -207,6 +213,7 @@ class LocalizerNode(Node):
                 return
             callback(msg, messages.stamp_to_ns(msg.header.stamp))
 
+        self.inputs[topic] = on_bytes
         self.create_subscription(message_class(msgtype), topic, on_bytes, SENSOR_QOS, raw=True)
 
     # -- callbacks ------------------------------------------------------------------------
@@ -253,6 +260,7 @@ class LocalizerNode(Node):
         record = StepRecord(self.driver.steps - 1, stamp, self.core.estimate(), elapsed, self.core.metrics())
         for topic, data in self.outputs.messages(self.core, record):
             self._output_pubs[topic.name].publish(data)
+        self.last_record = record
         if self.driver.steps % 20 == 1:
             x, y, theta = record.estimate.pose
             self.get_logger().info(
