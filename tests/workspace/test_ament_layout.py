@@ -78,3 +78,19 @@ def test_maps_are_installed_in_share():
     share = Path(get_package_share_directory("vizloc_msgs_py")) / "maps"
     shipped = sorted(p.name for p in (ROOT / "config" / "maps").glob("*.yaml"))
     assert sorted(p.name for p in share.glob("*.yaml")) == shipped
+
+
+@pytest.mark.parametrize(
+    ("package", "files"),
+    [
+        ("vizloc_sim", ["config/sim.yaml", "config/vizloc.rviz", "config/foxglove/vizloc_layout.json"]),
+        ("vizloc_bayes", ["config/bayes.yaml", "config/bayes_paper.yaml"]),
+        ("vizloc_mcl", ["config/mcl.yaml", "config/mcl_paper.yaml"]),
+    ],
+)
+def test_parameter_files_and_viewer_configurations_are_installed_in_share(package, files):
+    share = Path(get_package_share_directory(package))
+    for name in files:
+        installed = share / name
+        assert installed.is_file(), f"{installed} missing"
+        assert installed.read_bytes() == (ROOT / name).read_bytes(), f"{installed} is stale"
