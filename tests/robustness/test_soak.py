@@ -24,7 +24,7 @@ def test_short_soak_reports_memory_drops_and_latency(tmp_path):
         check=False,
     )  # fmt: skip
     assert result.returncode == 0, result.stdout + result.stderr
-    assert "goal bayes.p99<=50ms" in result.stdout
+    assert "goal bayes.p99<=25ms" in result.stdout
     data = json.loads(figures.read_text(encoding="utf-8"))
     assert data["images_received"] > 200, "10 Hz for 36 s"
     for method in ("bayes", "mcl"):

@@ -1,6 +1,7 @@
 """``make soak``: the live pipeline for a long time, watching memory, drops and latency.
 
-Starts ``bayes_node`` and ``mcl_node`` (the installed executables, as processes of a
+Starts ``bayes_node`` and ``mcl_node`` with their default, best configurations (``config/bayes.yaml``,
+``config/mcl.yaml``; the installed executables, as processes of a
 :class:`~vizloc_sim.live.graph.Graph`), waits until both subscribe to the camera, then
 ``sim_node`` at ``--rate`` Hz (default 10) of wall-clock time, scenario ``random_walk``
 (``--lap`` steps per run, ``loop:=true``, so the simulator never stops; each new lap
@@ -16,7 +17,7 @@ when each ``/camera/image`` and each ``/<method>/pose`` arrives; every
 - images the observer received vs poses received for them (goal: none dropped;
   images of the last second, whose poses may still be in flight, are not counted);
 - p50 / p99 / max image-to-pose latency: the pose's arrival minus the arrival of the
-  image with the same stamp, both at the observer (goal <= 50 ms).
+  image with the same stamp, both at the observer (goal <= 25 ms).
 
 ``--json`` writes the figures as JSON. Exit status 0 when the run completed (goals
 met or not, see the report; ``--strict`` makes a missed goal exit 2), 1 when a
@@ -49,7 +50,7 @@ __all__ = ["SoakResult", "main", "rss_kib"]
 
 METHODS = ("bayes", "mcl")
 GOAL_RSS_GROWTH = 0.05
-GOAL_LATENCY_MS = 50.0
+GOAL_LATENCY_MS = 25.0
 #: Images this close to the end (seconds) may still have their pose in flight: not counted.
 _TAIL_S = 1.0
 
@@ -118,7 +119,7 @@ class SoakResult:
         for method, s in self.summary().items():
             met[f"{method}.rss_growth<5%"] = s["rss_growth"] is not None and s["rss_growth"] < GOAL_RSS_GROWTH
             met[f"{method}.none_dropped"] = s["images"] > 0 and s["dropped"] == 0
-            met[f"{method}.p99<=50ms"] = (
+            met[f"{method}.p99<=25ms"] = (
                 s["latency_p99_ms"] is not None and s["latency_p99_ms"] <= GOAL_LATENCY_MS
             )
         return met
@@ -225,6 +226,16 @@ def figures_of(observer: Observer, method: str, end_ns: int) -> MethodFigures:
     return figures
 
 
+def config_file(method: str) -> Path:
+    """The method's default (best) parameter file, ``config/<method>.yaml``, as installed."""
+    from vizloc_msgs_py.paths import shipped_dir
+
+    directory = shipped_dir(f"vizloc_{method}", "config", "config")
+    if directory is None or not (directory / f"{method}.yaml").is_file():
+        raise DemoError(f"{method}.yaml: parameter file not found (run `make setup`)")
+    return directory / f"{method}.yaml"
+
+
 def soak(args: argparse.Namespace) -> SoakResult:
     """Run the graph for ``args.minutes``; GraphError/DemoError on a failed process."""
     methods = list(METHODS)
@@ -248,9 +259,8 @@ def soak(args: argparse.Namespace) -> SoakResult:
             nodes = {}
             for method in methods:
                 extra = ["-p", f"seed:={args.seed}"] if method == "mcl" else []
-                nodes[method] = graph.start(
-                    f"{method}_node", [exes[f"{method}_node"], "--ros-args", "-p", f"map:={args.map}", *extra]
-                )
+                argv = [exes[f"{method}_node"], "--ros-args", "--params-file", str(config_file(method))]
+                nodes[method] = graph.start(f"{method}_node", [*argv, "-p", f"map:={args.map}", *extra])
             deadline = time.monotonic() + args.startup_timeout
             while not (
                 observer.subscribers("/camera/image") >= 1 + len(methods)
