@@ -365,3 +365,133 @@ def test_a_step_is_the_pieces_in_order() -> None:
     estimate = core.estimate()
     np.testing.assert_array_equal(estimate.pose, pose)
     np.testing.assert_array_equal(estimate.cov, cov)
+
+
+# -- start by sensor resetting ----------------------------------------------------------------
+
+
+def test_start_by_sensor_resetting_draws_the_set_from_poses_that_fit_the_first_image() -> None:
+    truth = (1.2, 1.0, 0.3)
+    image = ideal_image(FIELD, truth, CAMERA)
+    params = replace(ROBUST, n_samples=2000, start_candidates=100_000)
+    core = make(params)
+    core.step(np.zeros(3), image)
+    assert core.samples.shape == (2000, 3)
+    np.testing.assert_allclose(core.weights, 1.0 / 2000)
+    fit = core.likelihood(image)  # the drawn samples fit the image; uniform ones rarely do
+    uniform = make(params)
+    assert np.median(fit) > 0.5 > np.median(uniform.likelihood(image, uniform.samples))
+    assert core.metrics()["likely"] > 100
+    # the second image is an ordinary update: the set moves and is weighted
+    before = core.samples.copy()
+    core.step(np.array([0.0, 0.0, 0.1]), ideal_image(FIELD, (1.2, 1.0, 0.4), CAMERA))
+    assert not np.array_equal(core.samples, before)
+
+
+def test_start_by_sensor_resetting_locates_sooner_on_noise_free_images() -> None:
+    """Two starts x seeds 0-4 (all 10 pass): within 10 cm / 10 degrees by the fourth image, which
+    the uniform start reaches in at most 4 of the 10."""
+
+    def first_within(params: McParams, start: tuple[float, float, float], seed: int) -> int | None:
+        errors = run_noise_free(make(params, seed=seed), start, 4)
+        return next((i + 1 for i, (p, h) in enumerate(errors) if p < 0.1 and h < math.radians(10.0)), None)
+
+    cases = [(start, seed) for start in ((1.2, 1.0, 0.3), (2.0, 0.8, -2.5)) for seed in range(5)]
+    located = [first_within(replace(ROBUST, start_candidates=50_000), *case) for case in cases]
+    assert all(f is not None for f in located), located
+    assert sum(first_within(ROBUST, *case) is not None for case in cases) <= 4
+
+
+def test_start_candidates_zero_is_the_ordinary_first_update() -> None:
+    image = ideal_image(FIELD, (1.2, 1.0, 0.3), CAMERA)
+    a, b = make(ROBUST, seed=5), make(ROBUST, seed=5)
+    a.step(np.zeros(3), image)
+    b.predict(np.zeros(3))
+    b.update(image)
+    if b._needs_resampling():
+        b.resample()
+    np.testing.assert_array_equal(a.samples, b.samples)
+
+
+def test_a_reset_starts_by_sensor_resetting_again_initialize_does_not() -> None:
+    image = ideal_image(FIELD, (1.2, 1.0, 0.3), CAMERA)
+    core = make(replace(ROBUST, n_samples=1000, start_candidates=20_000))
+    core.step(np.zeros(3), image)
+    core.reset()
+    uniform = np.median(core.likelihood(image))
+    core.step(np.zeros(3), image)
+    assert np.median(core.likelihood(image)) > 1000 * uniform
+    core.initialize(np.array([2.0, 2.0, 0.0]), np.diag([1e-4, 1e-4, 1e-4]))
+    core.step(np.zeros(3), image)  # an ordinary update: the set stays around (2, 2)
+    assert np.hypot(*(core.estimate().pose[:2] - 2.0)) < 0.1
+
+
+# -- reconfigure --------------------------------------------------------------------------------
+
+
+def _tracking(params: McParams = ROBUST, seed: int = 0) -> Condensation:
+    core = make(params, seed)
+    core.initialize(np.array([1.2, 1.0, 0.3]), np.diag([0.05**2, 0.05**2, math.radians(5.0) ** 2]))
+    core.step(np.array([0.1, 0.0, 0.1]), ideal_image(FIELD, (1.3, 1.03, 0.4), CAMERA))
+    return core
+
+
+def test_reconfigure_keeps_the_set() -> None:
+    core = _tracking()
+    samples, weights = core.samples.copy(), core.weights.copy()
+    sensor = replace(ROBUST.sensor, sigma=2.0)
+    new = replace(ROBUST, sensor=sensor, random_movement=0.1, kld=True, alpha_slow=0.05, alpha_fast=0.5)
+    assert core.reconfigure(new) is True
+    np.testing.assert_array_equal(core.samples, samples)
+    np.testing.assert_array_equal(core.weights, weights)
+    assert core.params == new and core.sensor == sensor
+
+
+def test_reconfigure_to_a_new_size_resamples_by_the_weights() -> None:
+    core = _tracking(replace(ROBUST, n_samples=1000))
+    core.weights = np.where(np.arange(1000) < 500, 2e-3 - 1e-9, 1e-9 * 2 / 1000)  # mass on the first half
+    core.weights = core.weights / core.weights.sum()
+    old = core.samples.copy()
+    assert core.reconfigure(replace(ROBUST, n_samples=3000)) is True
+    assert core.samples.shape == (3000, 3) and core.weights.shape == (3000,)
+    np.testing.assert_allclose(core.weights, 1.0 / 3000)
+    rows = {tuple(r) for r in old[:500]}
+    assert sum(tuple(r) in rows for r in core.samples) >= 2990  # drawn from the weighted half
+    assert core.reconfigure(replace(ROBUST, n_samples=200)) is True
+    assert core.samples.shape == (200, 3)
+    core.step(np.array([0.1, 0.0, 0.0]), ideal_image(FIELD, (1.4, 1.05, 0.4), CAMERA))
+    assert core.samples.shape == (200, 3)  # the next steps keep the new size
+
+
+def test_reconfigure_new_parameters_act_on_the_next_step() -> None:
+    core = _tracking()
+    exact = replace(ROBUST, random_movement=0.0, min_sigma_xy=0.0, min_sigma_theta=0.0)
+    assert core.reconfigure(exact)
+    before = core.samples.copy()
+    core.predict(np.array([0.2, 0.0, 0.3]))
+    np.testing.assert_allclose(core.samples, compose(before, np.array([0.2, 0.0, 0.3])), atol=1e-9)
+
+
+def test_reconfigure_a_new_seed_gives_the_core_its_generator() -> None:
+    a, b = _tracking(), _tracking()
+    assert a.reconfigure(replace(ROBUST, seed=7))
+    b.rng = np.random.default_rng(7)
+    b.params = replace(ROBUST, seed=7)
+    image = ideal_image(FIELD, (1.4, 1.05, 0.4), CAMERA)
+    a.step(np.array([0.1, 0.0, 0.0]), image)
+    b.step(np.array([0.1, 0.0, 0.0]), image)
+    np.testing.assert_array_equal(a.samples, b.samples)
+    same = _tracking()
+    state = copy.deepcopy(same.rng.bit_generator.state)
+    assert same.reconfigure(replace(ROBUST, random_movement=0.2))  # same seed: the generator goes on
+    assert same.rng.bit_generator.state == state
+
+
+def test_reconfigure_an_unknown_position_stays_unknown_at_the_new_size() -> None:
+    core = make(ROBUST)
+    assert core.reconfigure(replace(ROBUST, n_samples=700, start_candidates=10_000)) is False
+    assert core.samples.shape == (700, 3)
+    image = ideal_image(FIELD, (1.2, 1.0, 0.3), CAMERA)
+    uniform = np.median(core.likelihood(image))
+    core.step(np.zeros(3), image)  # the new start acts on the first image
+    assert np.median(core.likelihood(image)) > 1000 * uniform

@@ -51,13 +51,16 @@ from numpy.typing import ArrayLike, NDArray
 from vizloc_mcl import kld, motion, recovery
 from vizloc_mcl.estimation import main_cluster, weighted_pose_stats
 from vizloc_mcl.params import McParams
-from vizloc_mcl.resampling import resample_indices
+from vizloc_mcl.resampling import resample_indices, systematic
 from vizloc_msgs_py.camera import Camera, ideal_pixels_by_beacon
 from vizloc_msgs_py.errors import ParameterError
 from vizloc_msgs_py.geometry import PoseEstimate, wrap_angle
 from vizloc_msgs_py.map_model import FieldMap
 
 __all__ = ["Condensation", "make_condensation"]
+
+#: Candidates scored at once by :meth:`Condensation.locate` (bounds its memory).
+_START_CHUNK = 65_536
 
 
 def make_condensation(field: FieldMap, camera: Camera, params: McParams) -> Condensation:
@@ -89,6 +92,7 @@ class Condensation:
         self._likely = 0
         self._ess = 0.0
         self._injected = 0
+        self._unknown = True  # position unknown: the next image may start by sensor resetting
         self.reset()
 
     @property
@@ -117,6 +121,7 @@ class Condensation:
         """Position unknown: ``N`` samples uniform over the field and all headings, equal weights."""
         self.samples = self._uniform(self._initial_count())
         self._reset_state()
+        self._unknown = True
 
     def initialize(self, pose: ArrayLike, cov: ArrayLike) -> None:
         """Concentrate the samples around ``pose : (3,)`` with covariance ``cov : (3, 3)``."""
@@ -137,9 +142,48 @@ class Condensation:
         motion.clip_to_field(samples, self.field.width, self.field.height)
         self.samples = samples
         self._reset_state()
+        self._unknown = False
+
+    def reconfigure(self, params: McParams) -> bool:
+        """Take ``params`` from the next image on, keeping the belief where the change allows it.
+
+        Returns True when the set was kept, False when the filter was reset to "position unknown":
+        only when it was unknown already (no image since :meth:`reset`), which it then stays, at the
+        new size. Otherwise every change keeps the set: a new ``n_samples`` (or, with KLD on, a size
+        outside ``[kld_min, kld_max]``) resamples it to the new size by its weights (the scheme of
+        ``params.resampling``); a new ``seed`` gives the core ``numpy.random.default_rng(seed)``;
+        turning injection on restarts its averages; the sensor model, the motion noise, KLD and the
+        injection settings simply act on the next step.
+        """
+        old = self.params
+        self.params = params
+        self.sensor = params.sensor
+        if params.seed != old.seed:
+            self.rng = np.random.default_rng(params.seed)
+        if params.injection and not old.injection:
+            self._averages = None
+        if self._unknown:
+            self.reset()
+            return False
+        n = self.samples.shape[0]
+        target = min(max(n, params.kld_min), params.kld_max) if params.kld else params.n_samples
+        if target != n:
+            parents = resample_indices(params.resampling, self.weights, target, self.rng)
+            self.samples = np.take(self.samples, parents, axis=0)
+            self.weights = np.full(target, 1.0 / target)
+            self._ess = float(target)
+        return True
 
     def step(self, increment: ArrayLike, image: NDArray[np.uint8]) -> None:
-        """One CONDENSATION iteration: predict by ``increment : (3,)``, update by ``image : (W,)``, resample."""
+        """One CONDENSATION iteration: predict by ``increment : (3,)``, update by ``image : (W,)``, resample.
+
+        The first image of an unknown position (after :meth:`reset`) with ``start_candidates > 0``
+        draws the set by sensor resetting instead (:meth:`locate`; a motion of uniform samples
+        changes nothing, so there is no prediction).
+        """
+        if self._unknown and self.params.start_candidates > 0:
+            self.locate(image)
+            return
         self.predict(increment)
         self.update(image)
         if self._needs_resampling():
@@ -231,6 +275,40 @@ class Condensation:
             weights = np.full_like(weights, 1.0 / weights.shape[0])
         self.weights = weights
         self._ess = 1.0 / float(weights @ weights)
+        self._unknown = False
+
+    def locate(self, image: NDArray[np.uint8]) -> None:
+        """Start by sensor resetting: the set is drawn from ``start_candidates`` uniform poses in
+        proportion to their clamped likelihood for ``image`` (systematic draw), weights ``1/n``.
+
+        What the grid does by scoring every cell, on a sample of the poses; the size of the set is
+        kept. ``ess`` reports the candidates' effective size scaled to the set's size.
+        """
+        p = self.params
+        n = self.samples.shape[0]
+        k = max(p.start_candidates, n)
+        self._image = image
+        candidates = self._uniform(k)
+        omega = np.empty(k)
+        for start in range(0, k, _START_CHUNK):
+            omega[start : start + _START_CHUNK] = self.likelihood(
+                image, candidates[start : start + _START_CHUNK]
+            )
+        likely = omega > p.likely_threshold
+        self._clamp(omega)
+        total = float(omega.sum())
+        if not (total > 0.0 and math.isfinite(total)):  # every likelihood vanished: no information
+            omega = np.ones(k)
+            total = float(k)
+        if p.injection:
+            self._averages = recovery.update_averages(None, total / k, p.alpha_slow, p.alpha_fast)
+        parents = systematic(omega, n, self.rng)
+        self.samples = np.take(candidates, parents, axis=0)
+        self.weights = np.full(n, 1.0 / n)
+        self._likely = int(np.count_nonzero(likely[parents]))
+        self._ess = total * total / float(omega @ omega) * (n / k)
+        self._injected = 0
+        self._unknown = False
 
     def resample(self) -> None:
         """Draw the new set (size ``N`` or by KLD), with injected samples; weights ``1/n``."""

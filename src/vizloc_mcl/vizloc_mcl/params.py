@@ -61,6 +61,13 @@ class McParams:
         0,
         1000,
     )
+    start_candidates: int = param(
+        0,
+        "Start by sensor resetting: the first image after a reset draws the N samples from this many uniform "
+        "candidates in proportion to their likelihood; 0 weighs the N uniform samples (the paper).",
+        0,
+        10_000_000,
+    )
     lateral_ratio: float = param(
         1.0,
         "Prediction: lateral noise deviation as a fraction of the forward one (1: isotropic, the paper).",
