@@ -1,13 +1,16 @@
 """Monte Carlo (CONDENSATION) step time: prediction + update + resampling, median ms, one core.
 
-Targets (issue 5): one step (predict + update + resample, the "step" rows) <= 2 ms median at
-N = 5,000 and <= 20 ms at N = 50,000. Each preset and N is
-timed in two phases: ``spread`` (the step after the first image from a uniform start, samples all
-over the field) and ``tracking`` (samples concentrated around the true pose, as for most of a
-run); each row pair gives the step alone and the step plus the ``estimate()`` and ``metrics()``
-the drivers call after it. The ``paper`` rows also split the step into its parts (prediction,
-the camera model ``ideal_pixels``, the eq. 4 ``distances_to_image``, the robust preset's
-per-beacon ``log_likelihoods_to_image``, resampling).
+Targets (issue 13): the best preset's step with its estimate (predict, weight, resample, estimate:
+the "step+estimate" rows) no slower than a C++ particle filter with a bearing sensor model on this
+machine, about 0.24 ms at N = 500, 2.5 ms at N = 5,000 and 27 ms at N = 50,000; the work the node
+and ``localize_bag`` do around a step at N = 5,000, ``estimate()`` + ``particles(500)`` +
+``metrics()`` (the "estimate+particles+metrics" rows), <= 0.5 ms. Each preset (paper, robust: the
+old best, best) and N is timed in two phases: ``spread`` (the step after the first image from a
+uniform start, samples all over the field) and ``tracking`` (samples concentrated around the true
+pose, as for most of a run); each phase gives the step alone, the step with its estimate, and the
+work around the step. The ``paper`` rows also split the step into its parts (prediction, the camera
+model ``ideal_pixels``, the eq. 4 ``distances_to_image``, the per-beacon
+``log_likelihoods_to_image``, resampling).
 Run as ``python benchmarks/bench_mcl.py`` or through ``make bench`` (``run()``).
 """
 
@@ -26,7 +29,7 @@ from dataclasses import replace  # noqa: E402
 import numpy as np  # noqa: E402
 
 from vizloc_mcl.condensation import Condensation  # noqa: E402
-from vizloc_mcl.params import PAPER, ROBUST  # noqa: E402
+from vizloc_mcl.params import BEST, PAPER, ROBUST  # noqa: E402
 from vizloc_msgs_py.camera import Camera, ideal_image, ideal_pixels  # noqa: E402
 from vizloc_msgs_py.map_model import load_map  # noqa: E402
 from vizloc_msgs_py.sensor.beacons import log_likelihoods_to_image  # noqa: E402
@@ -35,7 +38,7 @@ from vizloc_msgs_py.sensor.eq4 import distances_to_image  # noqa: E402
 #: Timed steps per row (the default of :func:`run`).
 REPEATS = 25
 #: Sample counts N (the default of :func:`run`).
-SIZES = (5_000, 50_000)
+SIZES = (500, 5_000, 50_000)
 
 
 def _median_ms(fn: Callable[[], object], repeats: int = REPEATS) -> float:
@@ -65,12 +68,12 @@ def run(sizes: tuple[int, ...] = SIZES, repeats: int = REPEATS) -> list[tuple[st
     image = ideal_image(field, truth, camera)
     increment = np.array([0.1, 0.0, math.radians(10.0)])
     rows = []
-    for name, base in (("paper", PAPER), ("robust", ROBUST)):
+    for name, base in (("paper", PAPER), ("robust", ROBUST), ("best", BEST)):
         for n in sizes:
             for phase in ("spread", "tracking"):
                 core = Condensation(field, camera, replace(base, n_samples=n), np.random.default_rng(0))
 
-                times, full = [], []
+                step, with_estimate, around = [], [], []
                 for _ in range(repeats):
                     if phase == "tracking":  # set up outside the timing, before each step
                         _converged(core, truth)
@@ -79,14 +82,19 @@ def run(sizes: tuple[int, ...] = SIZES, repeats: int = REPEATS) -> list[tuple[st
                         core.step(np.zeros(3), image)  # after one image: still spread, as early on
                     started = time.perf_counter()
                     core.step(increment, image)
-                    middle = time.perf_counter()
+                    stepped = time.perf_counter()
                     core.estimate()
+                    estimated = time.perf_counter()
+                    core.particles(500)
                     core.metrics()
-                    times.append(middle - started)
-                    full.append(time.perf_counter() - started)
+                    done = time.perf_counter()
+                    step.append(stepped - started)
+                    with_estimate.append(estimated - started)
+                    around.append(done - stepped)
                 label = f"mcl {name} N={n} {phase}"
-                rows.append((f"{label} step [ms]", 1000.0 * float(np.median(times))))
-                rows.append((f"{label} step+estimate+metrics [ms]", 1000.0 * float(np.median(full))))
+                rows.append((f"{label} step [ms]", 1000.0 * float(np.median(step))))
+                rows.append((f"{label} step+estimate [ms]", 1000.0 * float(np.median(with_estimate))))
+                rows.append((f"{label} estimate+particles+metrics [ms]", 1000.0 * float(np.median(around))))
             if name == "paper":
                 core = Condensation(field, camera, replace(base, n_samples=n), np.random.default_rng(0))
                 core.step(np.zeros(3), image)

@@ -55,6 +55,8 @@ mcl_node:
     injection_max: 0.25
     # Sensor resetting: injected samples are drawn from this many uniform candidates each (at most N in all), in proportion to their likelihood for the last image; 0 injects uniform samples (plain augmented MCL).
     injection_candidates: 10
+    # Sensor resetting: the most uniform candidates one injecting step scores; 0: N, the size of the set.
+    injection_budget: 0
     # Start by sensor resetting: the first image after a reset draws the N samples from this many uniform candidates in proportion to their likelihood; 0 weighs the N uniform samples (the paper).
     start_candidates: 0
     # Prediction: lateral noise deviation as a fraction of the forward one (1: isotropic, the paper).

@@ -16,8 +16,11 @@ def test_bench_mcl_tiny_run() -> None:
     spec.loader.exec_module(module)
     rows = module.run(sizes=(200,), repeats=2)
     labels = [label for label, _ in rows]
-    # per preset: 2 phases x (step, step+estimate+metrics); the paper rows add 5 parts
-    assert len(rows) == 2 * 4 + 5
+    # per preset (paper, robust, best): 2 phases x (step, step+estimate, the work around it);
+    # the paper rows add 5 parts
+    assert len(rows) == 3 * 6 + 5
     assert "mcl robust N=200 tracking step [ms]" in labels
+    assert "mcl best N=200 tracking step+estimate [ms]" in labels
+    assert "mcl best N=200 tracking estimate+particles+metrics [ms]" in labels
     assert "mcl   log_likelihoods_to_image N=200 [ms]" in labels
     assert all(math.isfinite(value) and value > 0.0 for _, value in rows)

@@ -289,7 +289,7 @@ def test_beacons_sensor_model_weights_by_the_per_beacon_likelihood() -> None:
             beacons,
         ).astype(np.float64)
     )
-    np.testing.assert_allclose(core.likelihood(image), expected, rtol=1e-6)
+    np.testing.assert_allclose(core.likelihood(image), expected, rtol=1e-4)  # float32 sums there
     core.samples = np.array([truth])
     noisy = image.copy()
     noisy[np.flatnonzero(noisy == 0)[0]] = FIELD.colour_ids[0]  # a false positive

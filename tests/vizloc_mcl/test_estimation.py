@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from vizloc_mcl.estimation import circular_mean, main_cluster, weighted_pose_stats
+from vizloc_mcl.estimation import circular_mean, main_cluster, main_cluster_reference, weighted_pose_stats
 from vizloc_msgs_py.geometry import wrap_angle
 
 CLUSTER = {"width": 3.0, "height": 2.0, "cell": 0.25, "radius": 0.35, "heading_window": math.radians(45.0)}
@@ -100,3 +100,26 @@ def test_main_cluster_without_weight_is_everything() -> None:
     rng = np.random.default_rng(5)
     samples = blob(rng, 100, (1.0, 1.0, 0.0), sd=0.5)
     assert main_cluster(samples, np.zeros(100), **CLUSTER).all()
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_main_cluster_equals_the_full_search(seed: int) -> None:
+    """Tracking blobs (the fast path), wider ones, two modes, headings across the seam, zero weights."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.choice([50, 500, 5000, 9000]))
+    sd = float(rng.choice([0.005, 0.02, 0.04, 0.1]))
+    pose = (float(rng.uniform(0.3, 2.7)), float(rng.uniform(0.3, 1.7)), float(rng.choice([0.3, math.pi])))
+    samples = blob(rng, n, pose, sd)
+    if seed % 3 == 2:  # a second mode
+        samples[: n // 4] = blob(rng, n // 4, (2.5, 0.4, -1.0), sd)
+    weights = rng.random(n)
+    if seed % 4 == 1:
+        weights[rng.random(n) < 0.3] = 0.0
+    mask = main_cluster(samples, weights, **CLUSTER)
+    np.testing.assert_array_equal(mask, main_cluster_reference(samples, weights, **CLUSTER))
+
+
+def test_the_fast_path_is_taken_for_a_tracking_set() -> None:
+    rng = np.random.default_rng(0)
+    samples = blob(rng, 5000, (1.5, 1.0, math.pi), 0.01)
+    assert main_cluster(samples, np.ones(5000), **CLUSTER).all()

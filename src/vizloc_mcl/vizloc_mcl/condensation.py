@@ -56,10 +56,12 @@ from vizloc_msgs_py.camera import Camera, ideal_pixels_by_beacon
 from vizloc_msgs_py.errors import ParameterError
 from vizloc_msgs_py.geometry import PoseEstimate, wrap_angle
 from vizloc_msgs_py.map_model import FieldMap
+from vizloc_msgs_py.sensor.model import SensorModel
+from vizloc_msgs_py.sensor.scorer import Scorer, image_scorer
 
 __all__ = ["Condensation", "make_condensation"]
 
-#: Candidates scored at once by :meth:`Condensation.locate` (bounds its memory).
+#: Candidates scored at once by sensor resetting (bounds its memory).
 _START_CHUNK = 65_536
 
 
@@ -93,6 +95,7 @@ class Condensation:
         self._ess = 0.0
         self._injected = 0
         self._unknown = True  # position unknown: the next image may start by sensor resetting
+        self._scorer: tuple[tuple[SensorModel, bytes], Scorer] | None = None
         self.reset()
 
     @property
@@ -251,11 +254,17 @@ class Condensation:
         # Beacon-major intp pixels, passed as the (P, B) transposed view: each beacon's column
         # is contiguous and already an index array for the per-beacon lookups of eq. 4.
         poses = self.samples if poses is None else poses
-        pixels = ideal_pixels_by_beacon(self._beacon_xy, poses, self.camera, dtype=np.intp).T
-        log_p: NDArray[np.float64] = self.sensor.log_likelihoods(
-            pixels, self._colour_ids, image, self.camera.width
-        )
+        pixels = ideal_pixels_by_beacon(self._beacon_xy, poses, self.camera, dtype=np.intp)
+        log_p = self._scorer_of(image)(pixels)
         return np.exp(log_p, out=log_p)
+
+    def _scorer_of(self, image: NDArray[np.uint8]) -> Scorer:
+        """The sensor's scorer of ``image`` (:mod:`vizloc_msgs_py.sensor.scorer`), kept for the image."""
+        key = (self.sensor, np.asarray(image).tobytes())
+        if self._scorer is None or self._scorer[0] != key:
+            scorer = image_scorer(self.sensor, self._colour_ids, np.asarray(image), self.camera.width)
+            self._scorer = (key, scorer)
+        return self._scorer[1]
 
     def update(self, image: NDArray[np.uint8]) -> None:
         """Weight every sample by the clamped observation likelihood of ``image : (W,) uint8``."""
@@ -289,11 +298,7 @@ class Condensation:
         k = max(p.start_candidates, n)
         self._image = image
         candidates = self._uniform(k)
-        omega = np.empty(k)
-        for start in range(0, k, _START_CHUNK):
-            omega[start : start + _START_CHUNK] = self.likelihood(
-                image, candidates[start : start + _START_CHUNK]
-            )
+        omega = self._chunked_likelihood(image, candidates)
         likely = omega > p.likely_threshold
         self._clamp(omega)
         total = float(omega.sum())
@@ -337,12 +342,24 @@ class Condensation:
         image = self._image
         if k <= 0 or image is None:
             return self._uniform(n)
-        candidates = self._uniform(recovery.candidate_count(n, k, self.samples.shape[0]))
+        budget = self.params.injection_budget or self.samples.shape[0]
+        candidates = self._uniform(recovery.candidate_count(n, k, budget))
         return recovery.sensor_resetting(
-            candidates, self._clamp(self.likelihood(image, candidates)), n, self.rng
+            candidates, self._clamp(self._chunked_likelihood(image, candidates)), n, self.rng
         )
 
     # -- helpers ---------------------------------------------------------------------------
+
+    def _chunked_likelihood(
+        self, image: NDArray[np.uint8], poses: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """:meth:`likelihood` of ``poses : (P, 3)``, ``_START_CHUNK`` at a time (bounded memory)."""
+        if poses.shape[0] <= _START_CHUNK:
+            return self.likelihood(image, poses)
+        out = np.empty(poses.shape[0])
+        for start in range(0, poses.shape[0], _START_CHUNK):
+            out[start : start + _START_CHUNK] = self.likelihood(image, poses[start : start + _START_CHUNK])
+        return out
 
     def _clamp(self, likelihoods: NDArray[np.float64]) -> NDArray[np.float64]:
         """``likelihoods : (P,)`` clamped in place to ``[sensor.p_min, sensor.p_max]``."""

@@ -15,6 +15,14 @@ AMCL's cluster-based estimation:
 The centre and the heading are searched on at most ``_SEARCH_SAMPLES`` evenly strided
 samples (the mode of a weighted histogram needs no more); the mask then tests every sample.
 
+A tracking set needs no search (:func:`main_cluster`'s fast path): when every sample lies within
+``0.49 radius`` of the weighted mean position, every centre the search can reach is a weighted
+mean of samples, so within ``0.49 radius`` of it too, and the spatial cluster is every sample;
+when moreover every heading lies within ``(heading_window - 1.5 bin) / 2`` of the circular mean
+(``bin`` the 22.5 degree heading bin: the smoothed mode is at most 1.5 bins from a sample), the
+heading window holds them all and the cluster is the whole set. The search itself is
+:func:`main_cluster_reference`, which the fast path equals mask for mask.
+
 :func:`weighted_pose_stats` gives the weighted mean pose (circular in the heading) and its
 covariance; :func:`circular_mean` the weighted circular mean of angles
 ``atan2(sum w sin theta, sum w cos theta)``, correct across +-pi.
@@ -29,12 +37,15 @@ from numpy.typing import NDArray
 
 from vizloc_msgs_py.geometry import wrap_angle, wrap_near
 
-__all__ = ["circular_mean", "main_cluster", "weighted_pose_stats"]
+__all__ = ["circular_mean", "main_cluster", "main_cluster_reference", "weighted_pose_stats"]
 
 _HEADING_BINS = 16
 _TWO_PI = 2.0 * math.pi
 #: Samples the main-cluster search looks at (evenly strided); the mask covers them all.
 _SEARCH_SAMPLES = 4096
+#: Each heading bin's circular neighbours.
+_PREVIOUS_BIN = np.roll(np.arange(_HEADING_BINS), 1)
+_NEXT_BIN = np.roll(np.arange(_HEADING_BINS), -1)
 
 
 def circular_mean(theta: NDArray[np.float64], weights: NDArray[np.float64] | None = None) -> float:
@@ -65,16 +76,23 @@ def weighted_pose_stats(
     return mean, 0.5 * (cov + cov.T)
 
 
-def _within(
-    x: NDArray[np.float64], y: NDArray[np.float64], cx: float, cy: float, radius2: float
-) -> NDArray[np.bool_]:
-    """``(x - cx)^2 + (y - cy)^2 <= radius2`` for ``x, y : (N,)``, bool ``(N,)``."""
+def _squared_distance(
+    x: NDArray[np.float64], y: NDArray[np.float64], cx: float, cy: float
+) -> NDArray[np.float64]:
+    """``(x - cx)^2 + (y - cy)^2`` for ``x, y : (N,)``, ``(N,)``."""
     dx = x - cx
     dx *= dx
     dy = y - cy
     dy *= dy
     dx += dy
-    return dx <= radius2
+    return dx
+
+
+def _within(
+    x: NDArray[np.float64], y: NDArray[np.float64], cx: float, cy: float, radius2: float
+) -> NDArray[np.bool_]:
+    """``(x - cx)^2 + (y - cy)^2 <= radius2`` for ``x, y : (N,)``, bool ``(N,)``."""
+    return _squared_distance(x, y, cx, cy) <= radius2
 
 
 def main_cluster(
@@ -87,7 +105,43 @@ def main_cluster(
     radius: float,
     heading_window: float,
 ) -> NDArray[np.bool_]:
-    """The mask ``(N,) bool`` of the main cluster of ``samples : (N, 3)`` with ``weights : (N,)``.
+    """The mask ``(N,) bool`` of the main cluster; equal to :func:`main_cluster_reference`, with
+    the fast path of the module docstring for a set that is one cluster already."""
+    n = samples.shape[0]
+    total = float(weights.sum())
+    if n and total > 0.0 and math.isfinite(total):
+        x, y = samples[:, 0], samples[:, 1]
+        mx, my = float(weights @ x) / total, float(weights @ y) / total
+        if float(np.max(_squared_distance(x, y, mx, my))) <= (0.49 * radius) ** 2:
+            half = 0.5 * (heading_window - 1.5 * _TWO_PI / _HEADING_BINS)
+            if half > 0.0:
+                theta = samples[:, 2]
+                mean = circular_mean(theta, weights)
+                if float(np.max(np.abs(wrap_near(theta - mean)))) <= half:
+                    return np.ones(n, dtype=bool)
+    return main_cluster_reference(
+        samples,
+        weights,
+        width=width,
+        height=height,
+        cell=cell,
+        radius=radius,
+        heading_window=heading_window,
+    )
+
+
+def main_cluster_reference(
+    samples: NDArray[np.float64],
+    weights: NDArray[np.float64],
+    *,
+    width: float,
+    height: float,
+    cell: float,
+    radius: float,
+    heading_window: float,
+) -> NDArray[np.bool_]:
+    """The mask ``(N,) bool`` of the main cluster of ``samples : (N, 3)`` with ``weights : (N,)``, by
+    the full search (the straightforward form :func:`main_cluster` is tested against).
 
     ``width x height`` is the field's extent (the histogram's), ``cell`` the histogram cell and
     ``radius`` the cluster's radius (metres), ``heading_window`` the half-width of the heading
@@ -108,7 +162,8 @@ def main_cluster(
     ix *= ny
     ix += iy
     mass = np.bincount(ix, weights=w, minlength=nx * ny).reshape(nx, ny)
-    padded = np.pad(mass, 1)
+    padded = np.zeros((nx + 2, ny + 2))  # numpy.pad(mass, 1), without its overhead
+    padded[1:-1, 1:-1] = mass
     smooth = padded[:nx, :ny].copy()  # the 3 x 3 box sum, offsets in row-major order
     for offset in range(1, 9):
         i, j = divmod(offset, 3)
@@ -133,7 +188,7 @@ def main_cluster(
     bins = ((theta + math.pi) * (_HEADING_BINS / _TWO_PI)).astype(np.int64)
     np.clip(bins, 0, _HEADING_BINS - 1, out=bins)
     hist = np.bincount(bins, weights=w_near, minlength=_HEADING_BINS)
-    smooth_h = hist + np.roll(hist, 1) + np.roll(hist, -1)
+    smooth_h = hist + hist[_PREVIOUS_BIN] + hist[_NEXT_BIN]  # numpy.roll by 1 and -1
     mode = -math.pi + (int(np.argmax(smooth_h)) + 0.5) * _TWO_PI / _HEADING_BINS
     window = np.abs(wrap_near(theta - mode)) <= heading_window
     centre = circular_mean(theta[window], w_near[window])

@@ -61,6 +61,12 @@ class McParams:
         0,
         1000,
     )
+    injection_budget: int = param(
+        0,
+        "Sensor resetting: the most uniform candidates one injecting step scores; 0: N, the size of the set.",
+        0,
+        10_000_000,
+    )
     start_candidates: int = param(
         0,
         "Start by sensor resetting: the first image after a reset draws the N samples from this many uniform "
