@@ -18,13 +18,13 @@ mcl_node:
     # Odometry translation between two images beyond which the filter resets (a kidnap), m; 0 = never.
     max_odom_jump: 2.0
     # Number of samples N (the paper: 1000, at least 500).
-    n_samples: 5000
+    n_samples: 10000
     # Prediction noise deviation as a fraction of the motion (the paper's random movement).
     random_movement: 0.3
     # Floor of the prediction noise deviation in x and y, metres (samples never stall).
     min_sigma_xy: 0.005
     # Floor of the prediction noise deviation in theta, radians.
-    min_sigma_theta: 0.01
+    min_sigma_theta: 0.008726646259971648
     # Sensor model: eq4 (the paper: p = exp(-d^2 / scale), d the eq. 4 image distance) or beacons (the per-beacon likelihood, sensor.sigma, sensor.p_miss, sensor.p_false).
     sensor.model: beacons
     # eq4: p = exp(-d^2 / scale), pixels^2 (the paper: 1 for the grid, 256 for the samples).
@@ -56,9 +56,9 @@ mcl_node:
     # Sensor resetting: injected samples are drawn from this many uniform candidates each (at most N in all), in proportion to their likelihood for the last image; 0 injects uniform samples (plain augmented MCL).
     injection_candidates: 10
     # Sensor resetting: the most uniform candidates one injecting step scores; 0: N, the size of the set.
-    injection_budget: 0
+    injection_budget: 50000
     # Start by sensor resetting: the first image after a reset draws the N samples from this many uniform candidates in proportion to their likelihood; 0 weighs the N uniform samples (the paper).
-    start_candidates: 0
+    start_candidates: 50000
     # Prediction: lateral noise deviation as a fraction of the forward one (1: isotropic, the paper).
     lateral_ratio: 0.2
     # KLD-adaptive sample size (Fox 2003) instead of a fixed N.

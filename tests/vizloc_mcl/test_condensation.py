@@ -16,7 +16,7 @@ from vizloc_mcl.condensation import Condensation
 from vizloc_mcl.estimation import main_cluster, weighted_pose_stats
 from vizloc_mcl.kld import kld_bound
 from vizloc_mcl.motion import as_increment, clip_to_field, predict, sigmas
-from vizloc_mcl.params import PAPER, ROBUST, McParams, preset
+from vizloc_mcl.params import BEST, PAPER, ROBUST, McParams, preset
 from vizloc_mcl.recovery import (
     Averages,
     candidate_count,
@@ -180,7 +180,7 @@ def test_parameters_are_checked() -> None:
         McParams(sensor=SensorModel(model="gauss"))
     with pytest.raises(ParameterError, match="kld_min"):
         McParams(kld_min=600, kld_max=500)
-    assert preset("paper") == PAPER and preset("robust") == ROBUST
+    assert preset("paper") == PAPER and preset("robust") == ROBUST and preset("best") == BEST
     with pytest.raises(ParameterError, match="preset"):
         preset("fast")
 

@@ -1,7 +1,8 @@
 """Parameters of the CONDENSATION localizer and its presets (no ROS here).
 
-Presets (:func:`preset`): ``paper`` (section 2.2, the reproduction: ``config/mcl_paper.yaml``)
-and ``robust`` (beyond the paper).
+Presets (:func:`preset`): ``paper`` (section 2.2, the reproduction: ``config/mcl_paper.yaml``),
+``robust`` (beyond the paper: the previous best, kept for comparison) and ``best`` (``BEST``, the
+best we have: ``config/mcl.yaml``).
 """
 
 from __future__ import annotations
@@ -133,7 +134,7 @@ class McParams:
 #: The paper-faithful configuration (section 2.2).
 PAPER = McParams()
 
-#: The robust configuration: low-variance and selective resampling, recovery by injection with
+#: The robust configuration (the best until issue 13, kept for comparison): low-variance and selective resampling, recovery by injection with
 #: sensor resetting (injected samples drawn from uniform candidates in proportion to their fit to
 #: the image), a wider prediction noise for 30 % motion noise with the lateral part a fifth of the
 #: forward one, the per-beacon sensor model (sigma 1 pixel, clamps [1e-9, 1]) and 5000 samples
@@ -159,15 +160,34 @@ ROBUST = replace(
     injection_candidates=10,
 )
 
+#: The best configuration we have (issue 13; ``config/mcl.yaml``): ``ROBUST`` with
+#:
+#: - the start by sensor resetting: the first image after a reset draws the set from 50,000
+#:   uniform candidates by their fit (what the grid does by scoring every cell): first within in
+#:   3 images instead of 5-9 at 30 % motion noise, 2 instead of 6 at 10 %;
+#: - the simulator's rotation-noise floor (0.5 degrees) in the prediction, the lateral noise a
+#:   fifth of the forward one (the simulator's is 0; 0.2 keeps the set wide enough on the 6-beacon
+#:   and large maps);
+#: - 10,000 samples: at 30 % motion noise, 5,000 leave ~12.7 % of the images 10-50 outside the
+#:   tolerance, 10,000 ~10.5 %, 20,000 ~10 %, the near-optimal filter (50,000) ~10 %;
+#: - an injecting step scores up to 50,000 sensor-resetting candidates (instead of N): recovery
+#:   after a kidnap in a median of 6 images instead of 7.5.
+#:
+#: Chosen on seeds 1000-1029 of the ``tune*`` groups of :mod:`vizloc_sim.experiments.studies.mcl`
+#: (``CANDIDATES``: the steps from ``ROBUST`` here, and what failed); the reporting seeds are 0-19.
+BEST = replace(
+    ROBUST,
+    n_samples=10_000,
+    min_sigma_theta=math.radians(0.5),
+    start_candidates=50_000,
+    injection_budget=50_000,
+)
+
 #: Presets by name.
-PRESETS: dict[str, McParams] = {"paper": PAPER, "robust": ROBUST}
+PRESETS: dict[str, McParams] = {"paper": PAPER, "robust": ROBUST, "best": BEST}
 
 
 def preset(name: str) -> McParams:
-    """The named preset (``paper`` or ``robust``)."""
+    """The named preset (``paper``, ``robust`` or ``best``)."""
     chosen: McParams = choose(PRESETS, name)
     return chosen
-
-
-#: The best configuration we have: the node's default (``config/*.yaml``).
-BEST = ROBUST

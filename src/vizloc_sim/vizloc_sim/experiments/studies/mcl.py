@@ -5,19 +5,27 @@ motion and image noise) and the MCL settings compared on it, so they see the sam
 ``bound`` group adds the yardsticks: the near-optimal particle filter (50,000 samples, the
 simulator's own noise models) and the exact-noise oracle (:mod:`vizloc_sim.experiments.methods`).
 ``python -m vizloc_sim.experiments.studies mcl presets --seeds 20 --first-seed 100``.
+
+The tuning of ``BEST`` (issue 13) is the ``tune*`` groups, on seeds 1000-1029 only
+(``--first-seed 1000 --seeds 30``; the reporting seeds 0-19 of ``make paper`` were not looked at
+while choosing): :data:`CANDIDATES`, the steps from ``ROBUST`` to ``BEST``, on the 50-image walks
+at 30 % and 10 % motion noise (``tune30``, ``tune10``), the kidnap at 10 % (``tune_kidnap``) and the
+6-beacon and large maps at 10 % (``tune_maps``); ``tune_sensor`` the variations around the
+matched motion model with the start by sensor resetting at 30 %.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import replace
 from typing import Any
 
-from vizloc_mcl.params import PAPER, ROBUST, McParams
+from vizloc_mcl.params import BEST, PAPER, ROBUST, McParams
 from vizloc_msgs_py.errors import VizlocError
 from vizloc_sim.experiments.conditions import Condition, Method
 
-__all__ = ["GROUPS", "group"]
+__all__ = ["CANDIDATES", "GROUPS", "group"]
 
 _NOISY = {"p_offset": 0.2, "p_mutation": 0.001}
 _M10: dict[str, Any] = {"motion_noise": 0.10, **_NOISY}
@@ -32,6 +40,76 @@ def _world(name: str, label: str, methods: Mapping[str, McParams | None], **worl
         tuple(Method(n, n if p is None else "mcl", p) for n, p in methods.items()),
         **world,
     )
+
+
+#: The motion model of the simulator (translation noise along the heading only, its floors).
+_MATCHED = replace(ROBUST, lateral_ratio=0.0, min_sigma_theta=math.radians(0.5))
+_STARTED = replace(_MATCHED, start_candidates=50_000)
+_LATERAL = replace(_STARTED, lateral_ratio=0.2)
+
+#: The steps from ROBUST to BEST, in the order they were tried (seeds 1000-1029).
+CANDIDATES: dict[str, McParams] = {
+    "robust": ROBUST,
+    "robust + start 50k": replace(ROBUST, start_candidates=50_000),
+    "robust + start 200k": replace(ROBUST, start_candidates=200_000),
+    "matched motion": _MATCHED,
+    "matched + start 50k": _STARTED,
+    "+ lateral 0.2": _LATERAL,
+    "+ lateral 0.2, N 10k": replace(_LATERAL, n_samples=10_000),
+    "+ lateral 0.2, injection budget 50k": replace(_LATERAL, injection_budget=50_000),
+    "best (+ lateral 0.2, N 10k, injection budget 50k)": BEST,
+}
+
+
+def _sensor_variants() -> Condition:
+    s = _STARTED.sensor
+    methods: dict[str, McParams | None] = {
+        "matched + start 50k": _STARTED,
+        **{f"sigma {g:g}": replace(_STARTED, sensor=replace(s, sigma=g)) for g in (0.5, 0.7, 1.5)},
+        "optimal's sensor (0.7, 0.001, 0.0002)": replace(
+            _STARTED, sensor=replace(s, sigma=0.7, p_miss=0.001, p_false=0.0002)
+        ),
+        "p_miss 0.05, p_false 0.01": replace(_STARTED, sensor=replace(s, p_miss=0.05, p_false=0.01)),
+        "N 10k": replace(_STARTED, n_samples=10_000),
+        "N 20k": replace(_STARTED, n_samples=20_000),
+        "random movement 0.35": replace(_STARTED, random_movement=0.35),
+        "ess threshold 1 (always)": replace(_STARTED, ess_threshold=1.0),
+        "no injection": replace(_STARTED, alpha_slow=0.0, alpha_fast=0.0),
+    }
+    return _world("tune_sensor30", "30% motion + image noise", methods, **_M30)
+
+
+def _tuning() -> dict[str, list[Condition]]:
+    return {
+        "tune30": [_world("tune30", "30% motion + image noise", CANDIDATES, **_M30)],
+        "tune10": [_world("tune10", "10% motion + image noise", CANDIDATES, **_M10)],
+        "tune_kidnap": [
+            _world(
+                "tune_kidnap",
+                "kidnap half-way of 50, 10% motion + image noise",
+                CANDIDATES,
+                scenario="kidnap",
+                **_M10,
+            )
+        ],
+        "tune_maps": [
+            _world(
+                "tune_few",
+                "6 beacons (robocup_few), 10% motion + image noise",
+                CANDIDATES,
+                map_spec="robocup_few",
+                **_M10,
+            ),
+            _world(
+                "tune_large",
+                "large 5.80 x 4.80, 10% motion + image noise",
+                CANDIDATES,
+                map_spec="large",
+                **_M10,
+            ),
+        ],
+        "tune_sensor": [_sensor_variants()],
+    }
 
 
 def _presets() -> list[Condition]:
@@ -144,18 +222,20 @@ def _groups() -> dict[str, list[Condition]]:
             ),
         ],
         "bags": _bags(),
+        **_tuning(),
     }
 
 
-#: The group names (``all`` runs every group but ``bags``, which needs the reference bags).
+#: The group names (``all`` runs every group but ``bags``, which needs the reference bags, and the
+#: ``tune*`` groups).
 GROUPS = tuple(_groups())
 
 
 def group(name: str) -> list[Condition]:
-    """The named group of conditions (``all``: every group but ``bags``)."""
+    """The named group of conditions (``all``: every group but ``bags`` and ``tune*``)."""
     groups = _groups()
     if name == "all":
-        return [c for n, g in groups.items() if n != "bags" for c in g]
+        return [c for n, g in groups.items() if n != "bags" and not n.startswith("tune") for c in g]
     if name not in groups:
         raise VizlocError(f"unknown group {name!r}; one of {', '.join(groups)}, all")
     return groups[name]
