@@ -44,6 +44,7 @@ from vizloc_sim.live.graph import (
     private_domain,
     sigterm_as_interrupt,
 )
+from vizloc_sim.live.probe import Probe
 
 __all__ = ["main", "run_live", "run_offline"]
 
@@ -84,50 +85,7 @@ def run_offline(args: argparse.Namespace) -> int:
     return 0
 
 
-class Watcher:
-    """An rclpy node of the demo itself: graph queries and message counts, never in the data path."""
-
-    def __init__(self, localizers: list[str]) -> None:
-        import rclpy
-        from geometry_msgs.msg import PoseWithCovarianceStamped
-        from nav_msgs.msg import Odometry
-        from rclpy.signals import SignalHandlerOptions
-
-        from vizloc_msgs_py.ros.node import SENSOR_QOS
-
-        self.rclpy = rclpy
-        # no rclpy signal handlers: Ctrl-C must raise KeyboardInterrupt here so the graph is stopped
-        rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
-        self.node = rclpy.create_node("vizloc_demo_watcher")
-        self.truth = 0
-        self.poses = dict.fromkeys(localizers, 0)
-        self.node.create_subscription(Odometry, "/ground_truth", self._on_truth, SENSOR_QOS)
-        for name in localizers:
-            self.node.create_subscription(
-                PoseWithCovarianceStamped,
-                f"/{name}/pose",
-                lambda _m, k=name: self._on_pose(k),
-                SENSOR_QOS,
-            )
-
-    def _on_truth(self, _msg: object) -> None:
-        self.truth += 1
-
-    def _on_pose(self, name: str) -> None:
-        self.poses[name] += 1
-
-    def spin(self, seconds: float) -> None:
-        self.rclpy.spin_once(self.node, timeout_sec=seconds)
-
-    def subscribers(self, topic: str) -> int:
-        return self.node.count_subscribers(topic)
-
-    def close(self) -> None:
-        self.node.destroy_node()
-        self.rclpy.try_shutdown()
-
-
-def _wait(graph: Graph, watcher: Watcher, done, timeout: float, what: str) -> float:
+def _wait(graph: Graph, watcher: Probe, done, timeout: float, what: str) -> float:
     """Spin and watch the graph until ``done()``; DemoError after ``timeout`` seconds. Returns seconds taken."""
     started = time.monotonic()
     while not done():
@@ -202,7 +160,7 @@ def run_live(args: argparse.Namespace) -> int:
     )
     os.environ.update(ROS_DOMAIN_ID=env["ROS_DOMAIN_ID"], ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     started = time.monotonic()
-    watcher = None
+    watcher: Probe | None = None
     status = 1
     try:
         exes = {name: executable(name, overrides) for name in ("record", "sim_node", "evaluate")}
@@ -217,7 +175,7 @@ def run_live(args: argparse.Namespace) -> int:
             f"{args.motion_noise:g}, P_offset {args.p_offset:g}, P_mutation {args.p_mutation:g}"
         )
         with sigterm_as_interrupt(), Graph(out / "logs", env) as graph:
-            watcher = Watcher(names)
+            watcher = Probe("vizloc_demo_watcher", names)
             graph.start("record", [exes["record"], str(bag), *recorded, "--overwrite"])
             for name in names:
                 namespace, method = name.split("/")
@@ -250,19 +208,19 @@ def run_live(args: argparse.Namespace) -> int:
             last = [-1]
 
             def progress() -> bool:
-                if watcher.truth // 10 != last[0] // 10 or watcher.truth == expected:
-                    if watcher.truth != last[0]:
+                if watcher.truths // 10 != last[0] // 10 or watcher.truths == expected:
+                    if watcher.truths != last[0]:
                         counts = ", ".join(f"{m} {n}" for m, n in watcher.poses.items())
-                        print(f"  image {watcher.truth}/{expected}: estimates {counts}")
-                    last[0] = watcher.truth
-                return watcher.truth >= expected
+                        print(f"  image {watcher.truths}/{expected}: estimates {counts}")
+                    last[0] = watcher.truths
+                return watcher.truths >= expected
 
             _wait(graph, watcher, progress, run_timeout, f"{expected} ground-truth messages from sim_node")
             try:
                 _wait(
                     graph,
                     watcher,
-                    lambda: all(n >= watcher.truth for n in watcher.poses.values()),
+                    lambda: all(n >= watcher.truths for n in watcher.poses.values()),
                     args.settle_timeout,
                     "the last estimates",
                 )

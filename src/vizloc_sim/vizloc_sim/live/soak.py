@@ -45,6 +45,7 @@ from vizloc_sim.live.graph import (
     private_domain,
     sigterm_as_interrupt,
 )
+from vizloc_sim.live.probe import Probe
 
 __all__ = ["SoakResult", "main", "rss_kib"]
 
@@ -163,51 +164,7 @@ class SoakResult:
         }
 
 
-class Observer:
-    """An rclpy node that timestamps the arrival of every image and pose (by image stamp)."""
-
-    def __init__(self, methods: list[str]) -> None:
-        import rclpy
-        from geometry_msgs.msg import PoseWithCovarianceStamped
-        from rclpy.signals import SignalHandlerOptions
-        from sensor_msgs.msg import Image
-
-        from vizloc_msgs_py.ros.messages import stamp_to_ns
-        from vizloc_msgs_py.ros.node import SENSOR_QOS
-
-        self.rclpy = rclpy
-        self._stamp_to_ns = stamp_to_ns
-        rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
-        self.node = rclpy.create_node("vizloc_soak_observer")
-        self.image_arrival: dict[int, int] = {}  # stamp -> monotonic ns
-        self.pose_arrival: dict[str, dict[int, int]] = {m: {} for m in methods}
-        self.node.create_subscription(Image, "/camera/image", self._on_image, SENSOR_QOS)
-        for method in methods:
-            self.node.create_subscription(
-                PoseWithCovarianceStamped,
-                f"/{method}/pose",
-                lambda msg, m=method: self._on_pose(m, msg),
-                SENSOR_QOS,
-            )
-
-    def _on_image(self, msg: Any) -> None:
-        self.image_arrival.setdefault(self._stamp_to_ns(msg.header.stamp), time.monotonic_ns())
-
-    def _on_pose(self, method: str, msg: Any) -> None:
-        self.pose_arrival[method].setdefault(self._stamp_to_ns(msg.header.stamp), time.monotonic_ns())
-
-    def spin(self, seconds: float) -> None:
-        self.rclpy.spin_once(self.node, timeout_sec=seconds)
-
-    def subscribers(self, topic: str) -> int:
-        return self.node.count_subscribers(topic)
-
-    def close(self) -> None:
-        self.node.destroy_node()
-        self.rclpy.try_shutdown()
-
-
-def figures_of(observer: Observer, method: str, end_ns: int) -> MethodFigures:
+def figures_of(observer: Probe, method: str, end_ns: int) -> MethodFigures:
     """Images, poses matched by stamp, drops (images older than the tail without a pose), latencies."""
     figures = MethodFigures()
     poses = observer.pose_arrival[method]
@@ -253,7 +210,7 @@ def soak(args: argparse.Namespace) -> SoakResult:
         f"logs in {args.out}",
         flush=True,
     )
-    observer = Observer(methods)
+    observer = Probe("vizloc_soak_observer", methods)
     try:
         with sigterm_as_interrupt(), Graph(Path(args.out), env) as graph:
             nodes = {}
@@ -264,7 +221,7 @@ def soak(args: argparse.Namespace) -> SoakResult:
             deadline = time.monotonic() + args.startup_timeout
             while not (
                 observer.subscribers("/camera/image") >= 1 + len(methods)
-                and all(observer.node.count_publishers(f"/{m}/pose") >= 1 for m in methods)
+                and all(observer.publishers(f"/{m}/pose") >= 1 for m in methods)
             ):
                 graph.check()
                 if time.monotonic() > deadline:
