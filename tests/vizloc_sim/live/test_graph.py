@@ -192,7 +192,7 @@ def test_launch_file_is_installed_parses_and_names_existing_executables():
 def test_the_demo_compares_the_four_localizers_live(tmp_path):
     """The real graph, briefly: four localizer nodes in /paper and /best, one table row each."""
     argv = [sys.executable, "-m", "vizloc_sim.live.demo", "--out", str(tmp_path / "out"), "--steps", "6"]
-    argv += ["--rate", "3", "--sim-delay", "2"]
+    argv += ["--rate", "3"]
     result = subprocess.run(argv, capture_output=True, text=True, timeout=240, check=False)
     assert result.returncode == 0, (result.stdout[-3000:], result.stderr[-3000:])
     rows = [line.split() for line in result.stdout.splitlines() if line.startswith(("paper/", "best/"))]
