@@ -73,7 +73,7 @@ def test_bag_player_publishes_the_bag_in_order_with_clock():
         probe.create_subscription(Image, topics.CAMERA_IMAGE, images.append, SENSOR_QOS)
         probe.create_subscription(Odometry, topics.ODOM, odom.append, SENSOR_QOS)
         probe.create_subscription(Clock, topics.CLOCK, clock.append, 10)
-        with executable("bag_player", str(bag), "--rate", "10", "--delay", "3") as player:
+        with executable("bag_player", str(bag), "--rate", "10", "--delay", "5") as player:
             output, _ = player.communicate(timeout=60)
             assert player.returncode == 0, output
             assert "done" in output
