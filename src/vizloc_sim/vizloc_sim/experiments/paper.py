@@ -151,40 +151,30 @@ def _conditions() -> list[Condition]:
             steps=KIDNAP_STEPS,
         ),
     ]
-    for rm in RANDOM_MOVEMENTS:
-        if rm != paper.random_movement:
-            out.append(
-                m(
-                    f"mcl_rm_{rm:g}",
-                    f"MCL random movement {rm:.0%}",
-                    params=replace(paper, random_movement=rm),
-                    **noisy10,
-                )
-            )
-    for n in SAMPLE_COUNTS:
-        if n != paper.n_samples:
-            out.append(
-                m(
-                    f"mcl_samples_{n}",
-                    f"MCL {n} samples",
-                    params=replace(paper, n_samples=n),
-                    **noisy10,
-                )
-            )
+    sweeps = [
+        (f"mcl_rm_{rm:g}", f"MCL random movement {rm:.0%}", replace(paper, random_movement=rm))
+        for rm in RANDOM_MOVEMENTS
+        if rm != paper.random_movement
+    ]
+    sweeps += [
+        (f"mcl_samples_{n}", f"MCL {n} samples", replace(paper, n_samples=n))
+        for n in SAMPLE_COUNTS
+        if n != paper.n_samples
+    ]
+    sweeps += [
+        (
+            f"mcl_scale_{scale:g}",
+            f"MCL sensor model exp(-d^2/{scale:g})",
+            replace(paper, sensor=replace(paper.sensor, scale=scale)),
+        )
+        for scale in SENSOR_SCALES
+        if scale != paper.sensor.scale
+    ]
+    out += [m(name, label, params=params, **noisy10) for name, label, params in sweeps]
     for count in BEACON_COUNTS:
         if count != 12:
             spec = "robocup_few" if count == 6 else f"robocup:beacons={count}"
             out.append(m(f"mcl_beacons_{count}", f"MCL {count} beacons", map_spec=spec, **noisy10))
-    for scale in SENSOR_SCALES:
-        if scale != paper.sensor.scale:
-            out.append(
-                m(
-                    f"mcl_scale_{scale:g}",
-                    f"MCL sensor model exp(-d^2/{scale:g})",
-                    params=replace(paper, sensor=replace(paper.sensor, scale=scale)),
-                    **noisy10,
-                )
-            )
     robust_bayes = BAYES_ROBUST
     if robust_bayes is not None:
         out += [
