@@ -128,9 +128,6 @@ def test_kidnap_goal_and_comparison_rules():
     assert kidnap({"k": recovered([3] * 8 + [None] * 2)}).verdict == HOLDS
     assert kidnap({"k": recovered([3] * 6 + [None] * 4)}).verdict == PARTLY
     assert kidnap({"k": recovered([None] * 10)}).verdict == FAILS
-    goal = claims._goal_rule("g")
-    assert goal({"g": firsts([4, 6, 8], final_pos=[0.02, 0.03, 0.2])}).verdict == HOLDS
-    assert goal({"g": firsts([12, 14, 15, 16, 20], final_pos=[0.08] * 5)}).verdict == PARTLY
     tracking = {
         "h2h_noise30/bayes_paper": firsts([3, 3, None], inside_after=np.array([0.9, 0.8, np.nan])),
         "h2h_noise30/mcl_paper": firsts([10, None, None], inside_after=np.array([0.5, np.nan, np.nan])),
@@ -152,3 +149,50 @@ def test_missing_conditions_are_not_run():
     by_key = {claim.key: verdict for claim, verdict in verdicts}
     assert by_key["mcl_iterations"].verdict == HOLDS
     assert by_key["bayes_iterations"].verdict == NOT_RUN and "bayes_ideal" in by_key["bayes_iterations"].rule
+
+
+def tracked(first, inside, rmse, nees, **kw) -> Stats:
+    """Stats of runs first within at ``first`` with the same inside after, RMSE after and NEES each."""
+    n = len(first)
+    return firsts(
+        first,
+        inside_after=np.full(n, inside),
+        rmse_after=np.full(n, rmse),
+        nees=np.full(n, nees),
+        **kw,
+    )
+
+
+def test_hardest_goal_checks_every_figure_and_names_the_bound():
+    goal = claims._hardest_goal("best")
+    good = tracked([3, 3, 4], 0.93, 0.055, 1.2)
+    optimal = tracked([3, 3, 3], 0.94, 0.05, 1.0)
+    verdict = goal({"h2h_noise30/best": good, "h2h_noise30/optimal": optimal})
+    assert verdict.verdict == HOLDS and "near-optimal: first within 3" in verdict.measured
+    # one run never within: most checks hold, not all
+    assert goal({"h2h_noise30/best": tracked([3, 3, None], 0.93, 0.055, 1.2)}).verdict == PARTLY
+    # over-confident covariance (NEES 4) and loose tracking
+    verdict = goal({"h2h_noise30/best": tracked([3, 3, 4], 0.80, 0.07, 4.0)})
+    assert verdict.verdict == FAILS and "NEES 4.00 ✗" in verdict.measured
+    assert goal({"h2h_noise30/best": tracked([3, 3, 4], 0.93, 0.055, 0.5)}).verdict == PARTLY
+
+
+def test_tracking_recovery_and_maps_goals():
+    assert claims._tracking_goal("b")({"h2h_noise10/b": tracked([2, 2], 0.98, 0.04, 1)}).verdict == HOLDS
+    assert claims._tracking_goal("b")({"h2h_noise10/b": tracked([2, 2], 0.95, 0.04, 1)}).verdict == FAILS
+    recovery = claims._recovery_goal("b")
+    assert (
+        recovery({"h2h_kidnap/b": synthetic([None] * 3, recovery=np.array([4.0, 6.0, 9.0]))}).verdict == HOLDS
+    )
+    assert (
+        recovery({"h2h_kidnap/b": synthetic([None] * 3, recovery=np.array([4.0, 7.0, np.inf]))}).verdict
+        == FAILS
+    )
+    maps = claims._no_worse_goal("b", "r")
+    same = {f"h2h_{m}/{k}": tracked([5, 6], 0.9, 0.05, 1) for m in ("few", "large") for k in ("b", "r")}
+    assert maps(same).verdict == HOLDS
+    # within the slack of inside after, still no worse; a later first within on one map is a miss
+    assert maps({**same, "h2h_few/b": tracked([5, 6], 0.895, 0.05, 1)}).verdict == HOLDS
+    assert maps({**same, "h2h_large/b": tracked([9, 9], 0.9, 0.05, 1)}).verdict == PARTLY
+    worse = tracked([9, 9], 0.8, 0.05, 1)
+    assert maps({**same, "h2h_few/b": worse, "h2h_large/b": worse}).verdict == FAILS

@@ -56,21 +56,30 @@ def test_claims_name_existing_conditions():
     for claim in CLAIMS:
         for name in claim.conditions:
             assert name in keys, (claim.key, name)
+    six = [m.name for m in paper.HEAD_TO_HEAD_METHODS]
     for name in paper.HEAD_TO_HEAD:  # every head-to-head condition runs all six methods on one bag
-        assert [m.name for m in table[name].methods] == [m.name for m in paper.HEAD_TO_HEAD_METHODS]
+        assert [m.name for m in table[name].methods][:6] == six
         assert table[name].steps == 50
+    # the goals' conditions also run the robust presets (before and after on the same bags)
+    for claim in CLAIMS:
+        for key in claim.conditions:
+            if key.endswith("_robust"):
+                condition = key.split("/")[0]
+                assert [m.name for m in table[condition].methods][6:] == ["bayes_robust", "mcl_robust"]
 
 
-def test_every_paper_condition_runs_the_paper_presets_but_those_beyond_it():
-    from vizloc_bayes.params import PAPER as BAYES_PAPER
-    from vizloc_mcl.params import PAPER as MCL_PAPER
+def test_every_condition_runs_the_preset_its_methods_name():
+    from vizloc_bayes import params as bayes
+    from vizloc_mcl import params as mcl
 
+    presets = {"bayes": bayes, "mcl": mcl}
     for condition in paper.conditions_by_name().values():
         for method in condition.methods:
-            if "robust" in condition.name:
-                assert method.params not in (BAYES_PAPER, MCL_PAPER), condition.name
+            if condition.name in paper.HEAD_TO_HEAD and method.kind in presets:
+                preset = method.name.split("_")[1].upper()  # bayes_paper -> PAPER
+                assert method.params == getattr(presets[method.kind], preset), (condition.name, method.name)
             elif condition.name.startswith("bayes"):
-                assert method.params == BAYES_PAPER, condition.name
+                assert method.params == bayes.PAPER, condition.name
 
 
 @pytest.mark.parametrize("bad", [["--seeds", "0"], ["--steps", "1"]])

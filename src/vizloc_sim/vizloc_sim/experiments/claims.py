@@ -9,6 +9,7 @@ when a result it needs is missing), and the rule in words, printed beside the ve
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from collections.abc import Callable, Sequence
@@ -434,19 +435,128 @@ def rule_mcl_scales(s: dict[str, Stats]) -> Verdict:
     )
 
 
-def _goal_rule(name: str) -> Callable[[dict[str, Stats]], Verdict]:
-    def rule(s: dict[str, Stats]) -> Verdict:
-        r = s[name]
-        ok = r.median_final_pos <= 0.05 and r.median_first_within <= 8
-        verdict = HOLDS if ok else PARTLY if r.ever_within >= 0.8 else FAILS
-        measured = (
-            f"final error median {cm_text(r.median_final_pos)}, heading {r.median_final_head_deg:.1f}°; "
-            f"{_iter_text(r)}; inside after median {r.nanmedian('inside_after'):.2f}"
+#: The goals of the best configurations (issue 13) on the head-to-head bags: at 30% motion noise
+#: (P_offset 0.2, P_mutation 0.001) as good as the near-optimal filter; tracking at 10%; recovery.
+GOAL_FIRST_WITHIN = 4
+GOAL_INSIDE_AFTER = 0.90
+GOAL_RMSE_AFTER = 0.062
+GOAL_NEES = (0.6, 2.5)
+GOAL_INSIDE_AFTER_10 = 0.97
+GOAL_RECOVERY = 6
+#: "No worse than before" on the 6-beacon and large maps allows this much less inside after (one
+#: image in a hundred): the medians over 20 seeds move by that much between seed sets.
+GOAL_INSIDE_SLACK = 0.01
+
+
+def _check(text: str, ok: bool) -> str:
+    return f"{text} {'✓' if ok else '✗'}"
+
+
+def _goal_verdict(checks: Sequence[tuple[str, bool]], rule: str) -> Verdict:
+    """HOLDS when every check holds, PARTLY when most do, else FAILS; the measured text marks each."""
+    passed = sum(ok for _, ok in checks)
+    verdict = HOLDS if passed == len(checks) else PARTLY if 2 * passed > len(checks) else FAILS
+    return Verdict("; ".join(_check(t, ok) for t, ok in checks), verdict, rule)
+
+
+def _bound_text(s: dict[str, Stats], condition: str) -> str:
+    """The near-optimal filter's and the oracle's figures on the same bags, where they ran."""
+    parts = []
+    optimal, oracle = s.get(f"{condition}/optimal"), s.get(f"{condition}/oracle")
+    if optimal is not None:
+        parts.append(
+            f"near-optimal: first within {images_text(optimal.median_first_within)}, inside after "
+            f"{optimal.nanmedian('inside_after'):.3f}, RMSE after {100 * optimal.nanmedian('rmse_after'):.1f} cm, "
+            f"NEES {optimal.nanmedian('nees'):.2f}"
         )
-        return Verdict(
-            measured,
-            verdict,
-            "median final error <= 5 cm and median first within <= 8 images; partly if >= 80% of runs get within",
+    if oracle is not None:
+        parts.append(f"oracle: inside after {oracle.nanmedian('inside_after'):.3f}")
+    return f" (same bags: {'; '.join(parts)})" if parts else ""
+
+
+def _hardest_goal(method: str, condition: str = "h2h_noise30") -> Callable[[dict[str, Stats]], Verdict]:
+    def rule(s: dict[str, Stats]) -> Verdict:
+        r = s[f"{condition}/{method}"]
+        first, inside = r.median_first_within, r.nanmedian("inside_after")
+        rmse, nees = r.nanmedian("rmse_after"), r.nanmedian("nees")
+        ever = int(np.isfinite(r.first_within).sum())
+        checks = [
+            (f"first within {images_text(first)}", first <= GOAL_FIRST_WITHIN),
+            (f"inside after {inside:.3f}", inside >= GOAL_INSIDE_AFTER),
+            (f"RMSE after {100 * rmse:.1f} cm", rmse <= GOAL_RMSE_AFTER),
+            (f"NEES {nees:.2f}", GOAL_NEES[0] <= nees <= GOAL_NEES[1]),
+            (f"within at some image {ever}/{r.runs}", ever == r.runs),
+        ]
+        verdict = _goal_verdict(
+            checks,
+            f"median first within <= {GOAL_FIRST_WITHIN}, inside after >= {GOAL_INSIDE_AFTER}, RMSE after <= "
+            f"{100 * GOAL_RMSE_AFTER:.1f} cm, NEES in [{GOAL_NEES[0]}, {GOAL_NEES[1]}], every run within at some "
+            "image; partly if most",
+        )
+        return dataclasses.replace(verdict, measured=verdict.measured + _bound_text(s, condition))
+
+    return rule
+
+
+def _tracking_goal(method: str, condition: str = "h2h_noise10") -> Callable[[dict[str, Stats]], Verdict]:
+    def rule(s: dict[str, Stats]) -> Verdict:
+        inside = s[f"{condition}/{method}"].nanmedian("inside_after")
+        verdict = _goal_verdict(
+            [(f"inside after {inside:.3f}", inside >= GOAL_INSIDE_AFTER_10)],
+            f"median inside after >= {GOAL_INSIDE_AFTER_10}",
+        )
+        return dataclasses.replace(verdict, measured=verdict.measured + _bound_text(s, condition))
+
+    return rule
+
+
+def _recovery_goal(method: str, condition: str = "h2h_kidnap") -> Callable[[dict[str, Stats]], Verdict]:
+    def rule(s: dict[str, Stats]) -> Verdict:
+        r = s[f"{condition}/{method}"]
+        recovery = median(r.recovery)
+        recovered = int(np.isfinite(r.recovery).sum())
+        verdict = _goal_verdict(
+            [
+                (
+                    f"recovery {images_text(recovery)} images ({recovered}/{r.runs} runs)",
+                    recovery <= GOAL_RECOVERY,
+                )
+            ],
+            f"median recovery (first within again after the kidnap) <= {GOAL_RECOVERY} images",
+        )
+        optimal = s.get(f"{condition}/optimal")
+        bound = f" (near-optimal: {images_text(median(optimal.recovery))})" if optimal is not None else ""
+        return dataclasses.replace(verdict, measured=verdict.measured + bound)
+
+    return rule
+
+
+def _no_worse_goal(
+    method: str, before: str, conditions: Sequence[str] = ("h2h_few", "h2h_large")
+) -> Callable[[dict[str, Stats]], Verdict]:
+    def rule(s: dict[str, Stats]) -> Verdict:
+        checks = []
+        for condition in conditions:
+            now, then = s[f"{condition}/{method}"], s[f"{condition}/{before}"]
+            first = (now.median_first_within, then.median_first_within)
+            inside = (now.nanmedian("inside_after"), then.nanmedian("inside_after"))
+            where = condition.removeprefix("h2h_")
+            checks.append(
+                (
+                    f"{where}: first within {images_text(first[0])} (before {images_text(first[1])})",
+                    first[0] <= first[1],
+                )
+            )
+            checks.append(
+                (
+                    f"{where}: inside after {inside[0]:.3f} (before {inside[1]:.3f})",
+                    inside[0] >= inside[1] - GOAL_INSIDE_SLACK,
+                )
+            )
+        return _goal_verdict(
+            checks,
+            f"on each map median first within no later and median inside after at most {GOAL_INSIDE_SLACK} lower "
+            f"than {before} on the same bags; partly if most",
         )
 
     return rule
@@ -636,20 +746,70 @@ CLAIMS: tuple[Claim, ...] = (
         rule_mcl_scales,
     ),
     Claim(
-        "mcl_robust",
+        "bayes_best_hardest",
         _BEYOND,
-        "Robust MCL preset on the hardest condition (30% motion, P_offset 0.2, P_mutation 0.001)",
-        "— (project goal: <= 5 cm, <= 8 iterations)",
-        ("mcl_robust_combined",),
-        _goal_rule("mcl_robust_combined"),
+        "Bayes (best, the default) on the hardest condition (30% motion, P_offset 0.2, P_mutation 0.001): "
+        "as good as the near-optimal filter",
+        "— (goal)",
+        ("h2h_noise30/bayes_best",),
+        _hardest_goal("bayes_best"),
     ),
     Claim(
-        "bayes_robust",
+        "bayes_best_tracking",
         _BEYOND,
-        "Robust Bayes settings (config/bayes_robust.yaml) on the hardest condition",
-        "— (project goal: <= 5 cm, <= 8 iterations)",
-        ("bayes_robust_combined",),
-        _goal_rule("bayes_robust_combined"),
+        "Bayes (best) tracks at 10% motion noise + image noise",
+        "— (goal)",
+        ("h2h_noise10/bayes_best",),
+        _tracking_goal("bayes_best"),
+    ),
+    Claim(
+        "bayes_best_recovery",
+        _BEYOND,
+        "Bayes (best) recovers from a kidnap",
+        "— (goal)",
+        ("h2h_kidnap/bayes_best",),
+        _recovery_goal("bayes_best"),
+    ),
+    Claim(
+        "bayes_best_maps",
+        _BEYOND,
+        "Bayes (best) on the 6-beacon and the large map: no worse than the robust preset (the best before)",
+        "— (goal)",
+        ("h2h_few/bayes_best", "h2h_few/bayes_robust", "h2h_large/bayes_best", "h2h_large/bayes_robust"),
+        _no_worse_goal("bayes_best", "bayes_robust"),
+    ),
+    Claim(
+        "mcl_best_hardest",
+        _BEYOND,
+        "MCL (best, the default) on the hardest condition (30% motion, P_offset 0.2, P_mutation 0.001): "
+        "as good as the near-optimal filter",
+        "— (goal)",
+        ("h2h_noise30/mcl_best",),
+        _hardest_goal("mcl_best"),
+    ),
+    Claim(
+        "mcl_best_tracking",
+        _BEYOND,
+        "MCL (best) tracks at 10% motion noise + image noise",
+        "— (goal)",
+        ("h2h_noise10/mcl_best",),
+        _tracking_goal("mcl_best"),
+    ),
+    Claim(
+        "mcl_best_recovery",
+        _BEYOND,
+        "MCL (best) recovers from a kidnap",
+        "— (goal)",
+        ("h2h_kidnap/mcl_best",),
+        _recovery_goal("mcl_best"),
+    ),
+    Claim(
+        "mcl_best_maps",
+        _BEYOND,
+        "MCL (best) on the 6-beacon and the large map: no worse than the robust preset (the best before)",
+        "— (goal)",
+        ("h2h_few/mcl_best", "h2h_few/mcl_robust", "h2h_large/mcl_best", "h2h_large/mcl_robust"),
+        _no_worse_goal("mcl_best", "mcl_robust"),
     ),
     Claim(
         "mcl_kidnap",
@@ -660,28 +820,12 @@ CLAIMS: tuple[Claim, ...] = (
         _kidnap_rule("mcl_kidnap"),
     ),
     Claim(
-        "mcl_robust_kidnap",
-        _BEYOND,
-        "Kidnap recovery, MCL robust preset (augmented-MCL injection)",
-        "—",
-        ("mcl_robust_kidnap",),
-        _kidnap_rule("mcl_robust_kidnap"),
-    ),
-    Claim(
         "bayes_kidnap",
         _BEYOND,
         "Kidnap recovery, Bayes paper settings",
         "—",
         ("bayes_kidnap",),
         _kidnap_rule("bayes_kidnap"),
-    ),
-    Claim(
-        "bayes_robust_kidnap",
-        _BEYOND,
-        "Kidnap recovery, Bayes robust settings",
-        "—",
-        ("bayes_robust_kidnap",),
-        _kidnap_rule("bayes_robust_kidnap"),
     ),
 )
 

@@ -88,7 +88,7 @@ def _mcl(name: str, label: str, params: McParams = MCL_PAPER, **world: Any) -> C
 
 
 def _conditions() -> list[Condition]:
-    paper, robust = MCL_PAPER, MCL_ROBUST
+    paper = MCL_PAPER
     b, m = _bayes, _mcl
     hard: dict[str, Any] = {"motion_noise": 0.30, **COMBINED_IMAGE}
     noisy10: dict[str, Any] = {"motion_noise": 0.10, **COMBINED_IMAGE}
@@ -142,14 +142,6 @@ def _conditions() -> list[Condition]:
             **noisy10,
         ),
         m("mcl_kidnap", "MCL (paper), kidnap", scenario="kidnap", steps=KIDNAP_STEPS),
-        m("mcl_robust_combined", "MCL (robust), combined noise (30%)", params=robust, **hard),
-        m(
-            "mcl_robust_kidnap",
-            "MCL (robust), kidnap",
-            params=robust,
-            scenario="kidnap",
-            steps=KIDNAP_STEPS,
-        ),
     ]
     sweeps = [
         (f"mcl_rm_{rm:g}", f"MCL random movement {rm:.0%}", replace(paper, random_movement=rm))
@@ -175,23 +167,6 @@ def _conditions() -> list[Condition]:
         if count != 12:
             spec = "robocup_few" if count == 6 else f"robocup:beacons={count}"
             out.append(m(f"mcl_beacons_{count}", f"MCL {count} beacons", map_spec=spec, **noisy10))
-    robust_bayes = BAYES_ROBUST
-    if robust_bayes is not None:
-        out += [
-            b(
-                "bayes_robust_combined",
-                "Bayes (robust), combined noise",
-                params=robust_bayes,
-                **hard,
-            ),
-            b(
-                "bayes_robust_kidnap",
-                "Bayes (robust), kidnap",
-                params=robust_bayes,
-                scenario="kidnap",
-                steps=KIDNAP_STEPS,
-            ),
-        ]
     return out
 
 
@@ -206,13 +181,20 @@ HEAD_TO_HEAD_METHODS = (
     Method("oracle", "oracle", None, "exact-noise oracle"),
 )
 
+#: The best configurations before the best presets (the robust presets), run beside them on the
+#: conditions of the goals (claims ``*_best_*``), so the report shows before and after on the same bags.
+BEFORE_METHODS = (
+    Method("bayes_robust", "bayes", BAYES_ROBUST, "Bayes (robust: the best before)"),
+    Method("mcl_robust", "mcl", MCL_ROBUST, "MCL (robust: the best before)"),
+)
+
 
 def _head_to_head() -> list[Condition]:
     """Every method on the same bags: three motion-noise levels, then the variants at 10 %."""
     noisy: dict[str, Any] = {"steps": HEAD_TO_HEAD_STEPS, **COMBINED_IMAGE}
 
     def h(name: str, label: str, **world: Any) -> Condition:
-        return Condition(name, label, HEAD_TO_HEAD_METHODS, **{**noisy, **world})
+        return Condition(name, label, HEAD_TO_HEAD_METHODS + BEFORE_METHODS, **{**noisy, **world})
 
     return [
         Condition(

@@ -104,18 +104,17 @@ def _figures(out: Path, stats: dict[str, Stats]) -> list[tuple[str, str]]:
             "bayes_symmetric",
             "bayes_beacons_6",
             "bayes_beacons_24",
-            "bayes_robust_combined",
         ],
         "bayes_errors.png",
         "Bayes: median error against iteration per condition (dashed: 10 cm / 10°).",
     )
     error_plot(
-        ["mcl_ideal", "mcl_base", "mcl_noise10", "mcl_noise30", "mcl_large", "mcl_robust_combined"],
+        ["mcl_ideal", "mcl_base", "mcl_noise10", "mcl_noise30", "mcl_large"],
         "mcl_errors.png",
         "MCL: median error against iteration per condition (dashed: 10 cm / 10°).",
     )
     error_plot(
-        ["bayes_kidnap", "bayes_robust_kidnap", "mcl_kidnap", "mcl_robust_kidnap"],
+        ["bayes_kidnap", "mcl_kidnap"],
         "kidnap.png",
         "Kidnap: median error against iteration (dotted: the kidnap).",
         kidnap=True,
@@ -484,7 +483,9 @@ def write_report(
             "on it run the paper-faithful and the best configuration of both filters (`config/*_paper.yaml`, "
             "`config/*.yaml`), the near-optimal particle filter (50,000 samples, the simulator's own motion and "
             "image-noise models) and the exact-noise oracle (it knows the previous true pose: the bound no "
-            'filter beats on average). *First within* is the paper\'s "iterations to locate"; *inside after* '
+            "filter beats on average); beside them on the conditions of the goals, the robust presets, the best "
+            "configurations before the best ones (so before and after read on the same bags). "
+            '*First within* is the paper\'s "iterations to locate"; *inside after* '
             "is the fraction of the images from then on within 10 cm and 10°, *RMSE after* the position error "
             "over them; *final* is the last image; *NEES* the median over runs of each run's median 2-D (and "
             f"heading) NEES after first within, about {NEES_CONSISTENT:.2f} (and 0.45) for an honest covariance. "
@@ -502,7 +503,8 @@ def write_report(
     lines += [
         "Settings: *paper* = `vizloc_bayes.params.PAPER` (5 cm x 5 cm x 1° cells, p = e^{-d²}, clamps 1e-6 / "
         "0.999999) and `vizloc_mcl.params.PAPER` (1000 samples, e^{-d²/256} clamped to [0.30, 0.95], 15% "
-        "random movement, multinomial resampling); *robust* = the `robust` presets of both. Seed s drives the "
+        "random movement, multinomial resampling); *best* = the `best` presets (the nodes' defaults, "
+        "`config/bayes.yaml`, `config/mcl.yaml`), *robust* = the `robust` presets (the best before them). Seed s drives the "
         "simulator and, as `numpy.random.default_rng(s)`, every method that samples (the seeding rule of "
         "`vizloc_sim.experiments.conditions`). Scenario `random_walk` from a random start; `kidnap`: the robot is carried "
         "at least 1 m away half-way. Derived maps: `robocup:beacons=N` (a subset of the border beacons, or "
