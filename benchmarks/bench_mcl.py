@@ -10,7 +10,14 @@ uniform start, samples all over the field) and ``tracking`` (samples concentrate
 pose, as for most of a run); each phase gives the step alone, the step with its estimate, and the
 work around the step. The ``paper`` rows also split the step into its parts (prediction, the camera
 model ``ideal_pixels``, the eq. 4 ``distances_to_image``, the per-beacon
-``log_likelihoods_to_image``, resampling).
+``log_likelihoods_to_image``, resampling). The image of a timed step is the one taken after its
+motion (the samples' own prediction of it), so it fits as a tracking filter's images do.
+
+The ``walk`` rows time every image of :data:`WALKS` 50-image walks at 30 % motion and image noise with a
+kidnap half-way (the first image after the reset and the kidnap's images included, where sensor
+resetting scores its candidates): the median, p99 and max of the step with its estimate, per preset
+at its own N (issue 13: every step of the best preset under about 15 ms at N = 10,000, for the
+live soak's p99 image-to-pose <= 25 ms at 10 Hz).
 Run as ``python benchmarks/bench_mcl.py`` or through ``make bench`` (``run()``).
 """
 
@@ -27,18 +34,25 @@ from collections.abc import Callable  # noqa: E402
 from dataclasses import replace  # noqa: E402
 
 import numpy as np  # noqa: E402
+from numpy.typing import NDArray  # noqa: E402
 
 from vizloc_mcl.condensation import Condensation  # noqa: E402
-from vizloc_mcl.params import BEST, PAPER, ROBUST  # noqa: E402
+from vizloc_mcl.params import BEST, PAPER, ROBUST, McParams  # noqa: E402
 from vizloc_msgs_py.camera import Camera, ideal_image, ideal_pixels  # noqa: E402
+from vizloc_msgs_py.geometry import compose, relative_motion  # noqa: E402
 from vizloc_msgs_py.map_model import load_map  # noqa: E402
 from vizloc_msgs_py.sensor.beacons import log_likelihoods_to_image  # noqa: E402
 from vizloc_msgs_py.sensor.eq4 import distances_to_image  # noqa: E402
+from vizloc_sim.experiments.conditions import Condition, Method, method_rng  # noqa: E402
+from vizloc_sim.maps import build_map  # noqa: E402
+from vizloc_sim.simulator import simulate  # noqa: E402
 
 #: Timed steps per row (the default of :func:`run`).
 REPEATS = 25
 #: Sample counts N (the default of :func:`run`).
 SIZES = (500, 5_000, 50_000)
+#: Walks (seeds 0, 1, ...) of the ``walk`` rows (the default of :func:`run`).
+WALKS = 5
 
 
 def _median_ms(fn: Callable[[], object], repeats: int = REPEATS) -> float:
@@ -55,9 +69,42 @@ def _converged(core: Condensation, pose: tuple[float, float, float]) -> None:
     core.initialize(np.array(pose), np.diag([0.03**2, 0.03**2, math.radians(2.0) ** 2]))
 
 
-def run(sizes: tuple[int, ...] = SIZES, repeats: int = REPEATS) -> list[tuple[str, float]]:
-    """``(label, median ms)`` rows, for each N in ``sizes``, medians of ``repeats`` timings
-    (``run(sizes=(200,), repeats=2)`` is a quick smoke run)."""
+def walk_times(params: McParams, walks: int, steps: int = 50) -> NDArray[np.float64]:
+    """Milliseconds of ``step`` + ``estimate`` at every image of ``walks`` simulated walks (seeds 0, 1, ...)
+    of ``steps`` images, 30 % motion and image noise, a kidnap half-way; ``(walks * steps,)``."""
+    condition = Condition(
+        "walk",
+        "",
+        (Method("m", "mcl", params),),
+        scenario="kidnap",
+        steps=steps,
+        motion_noise=0.30,
+        p_offset=0.2,
+        p_mutation=0.001,
+    )
+    field = build_map(condition.map_spec)
+    camera = Camera()
+    times = []
+    for seed in range(walks):
+        run = simulate(field, condition.scenario, condition.sim_params(camera), seed, steps)
+        core = Condensation(field, camera, params, method_rng(seed))
+        previous = None
+        for step in run:
+            odom = np.asarray(step.odom)
+            increment = np.zeros(3) if previous is None else relative_motion(previous, odom)
+            previous = odom
+            started = time.perf_counter()
+            core.step(increment, step.image)
+            core.estimate()
+            times.append(time.perf_counter() - started)
+    return 1000.0 * np.array(times)
+
+
+def run(
+    sizes: tuple[int, ...] = SIZES, repeats: int = REPEATS, walks: int = WALKS
+) -> list[tuple[str, float]]:
+    """``(label, median ms)`` rows, for each N in ``sizes``, medians of ``repeats`` timings, and the
+    ``walk`` rows over ``walks`` walks (``run(sizes=(200,), repeats=2, walks=1)`` is a quick smoke run)."""
 
     def timed(fn: Callable[[], object]) -> float:
         return _median_ms(fn, repeats)
@@ -67,6 +114,7 @@ def run(sizes: tuple[int, ...] = SIZES, repeats: int = REPEATS) -> list[tuple[st
     truth = (1.2, 1.0, 0.3)
     image = ideal_image(field, truth, camera)
     increment = np.array([0.1, 0.0, math.radians(10.0)])
+    moved = ideal_image(field, tuple(compose(np.array(truth), increment)), camera)  # after the motion
     rows = []
     for name, base in (("paper", PAPER), ("robust", ROBUST), ("best", BEST)):
         for n in sizes:
@@ -81,7 +129,7 @@ def run(sizes: tuple[int, ...] = SIZES, repeats: int = REPEATS) -> list[tuple[st
                         core.reset()
                         core.step(np.zeros(3), image)  # after one image: still spread, as early on
                     started = time.perf_counter()
-                    core.step(increment, image)
+                    core.step(increment, moved)
                     stepped = time.perf_counter()
                     core.estimate()
                     estimated = time.perf_counter()
@@ -125,6 +173,12 @@ def run(sizes: tuple[int, ...] = SIZES, repeats: int = REPEATS) -> list[tuple[st
                     )
                 )
                 rows.append((f"mcl   resample N={n} [ms]", timed(core.resample)))
+        if walks > 0:
+            ms = walk_times(base, walks)
+            label = f"mcl {name} N={base.n_samples} walk step+estimate"
+            rows.append((f"{label} median [ms]", float(np.median(ms))))
+            rows.append((f"{label} p99 [ms]", float(np.percentile(ms, 99))))
+            rows.append((f"{label} max [ms]", float(ms.max())))
     return rows
 
 

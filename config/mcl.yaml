@@ -20,7 +20,7 @@ mcl_node:
     # Number of samples N (the paper: 1000, at least 500).
     n_samples: 10000
     # Prediction noise deviation as a fraction of the motion (the paper's random movement).
-    random_movement: 0.3
+    random_movement: 0.27
     # Floor of the prediction noise deviation in x and y, metres (samples never stall).
     min_sigma_xy: 0.005
     # Floor of the prediction noise deviation in theta, radians.
@@ -34,7 +34,7 @@ mcl_node:
     # eq4: pixels taken off d first, d -> max(d - d_tolerance, 0) (0 = the paper).
     sensor.d_tolerance: 0.0
     # beacons: deviation of a beacon's pixel (camera, pose error), pixels.
-    sensor.sigma: 1.0
+    sensor.sigma: 0.8
     # beacons: probability that a beacon in view is not in the image.
     sensor.p_miss: 0.01
     # beacons: probability of a received beacon the ideal image lacks.
@@ -48,17 +48,25 @@ mcl_node:
     # Resample only when ESS < ess_threshold * N; 0 resamples every step (the paper).
     ess_threshold: 0.5
     # Augmented MCL: rate of the slow likelihood average; 0 disables injection (the paper).
-    alpha_slow: 0.02
+    alpha_slow: 0.0
     # Augmented MCL: rate of the fast likelihood average (must exceed alpha_slow).
-    alpha_fast: 0.3
+    alpha_fast: 0.0
     # Augmented MCL: largest fraction of uniform random samples injected per step.
     injection_max: 0.25
     # Sensor resetting: injected samples are drawn from this many uniform candidates each (at most N in all), in proportion to their likelihood for the last image; 0 injects uniform samples (plain augmented MCL).
     injection_candidates: 10
     # Sensor resetting: the most uniform candidates one injecting step scores; 0: N, the size of the set.
-    injection_budget: 50000
+    injection_budget: 100000
+    # Kidnap test: prior probability that the robot was carried away before an image; 0 disables the test.
+    kidnap_prior: 0.01
+    # Kidnap test: uniform candidates whose mean likelihood is the image's likelihood anywhere on the field.
+    kidnap_candidates: 2000
+    # Kidnap test: the posterior of a kidnap from which that fraction of the set is drawn by sensor resetting.
+    kidnap_threshold: 0.1
     # Start by sensor resetting: the first image after a reset draws the N samples from this many uniform candidates in proportion to their likelihood; 0 weighs the N uniform samples (the paper).
-    start_candidates: 50000
+    start_candidates: 100000
+    # Draw the uniform candidates (start, kidnap test, sensor resetting) once, keeping their ideal pixels; each use scores the first ones it needs (False: fresh candidates each time).
+    candidate_pool: true
     # Prediction: lateral noise deviation as a fraction of the forward one (1: isotropic, the paper).
     lateral_ratio: 0.2
     # KLD-adaptive sample size (Fox 2003) instead of a fixed N.

@@ -58,8 +58,16 @@ mcl_node:
     injection_candidates: 0
     # Sensor resetting: the most uniform candidates one injecting step scores; 0: N, the size of the set.
     injection_budget: 0
+    # Kidnap test: prior probability that the robot was carried away before an image; 0 disables the test.
+    kidnap_prior: 0.0
+    # Kidnap test: uniform candidates whose mean likelihood is the image's likelihood anywhere on the field.
+    kidnap_candidates: 0
+    # Kidnap test: the posterior of a kidnap from which that fraction of the set is drawn by sensor resetting.
+    kidnap_threshold: 0.1
     # Start by sensor resetting: the first image after a reset draws the N samples from this many uniform candidates in proportion to their likelihood; 0 weighs the N uniform samples (the paper).
     start_candidates: 0
+    # Draw the uniform candidates (start, kidnap test, sensor resetting) once, keeping their ideal pixels; each use scores the first ones it needs (False: fresh candidates each time).
+    candidate_pool: false
     # Prediction: lateral noise deviation as a fraction of the forward one (1: isotropic, the paper).
     lateral_ratio: 1.0
     # KLD-adaptive sample size (Fox 2003) instead of a fixed N.

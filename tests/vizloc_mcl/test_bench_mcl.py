@@ -1,4 +1,4 @@
-"""benchmarks/bench_mcl.py still runs against the core (its tiny form: N = 200, 2 repeats)."""
+"""benchmarks/bench_mcl.py still runs against the core (its tiny form: N = 200, 2 repeats, one walk)."""
 
 from __future__ import annotations
 
@@ -14,13 +14,14 @@ def test_bench_mcl_tiny_run() -> None:
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    rows = module.run(sizes=(200,), repeats=2)
+    rows = module.run(sizes=(200,), repeats=2, walks=1)
     labels = [label for label, _ in rows]
-    # per preset (paper, robust, best): 2 phases x (step, step+estimate, the work around it);
-    # the paper rows add 5 parts
-    assert len(rows) == 3 * 6 + 5
+    # per preset (paper, robust, best): 2 phases x (step, step+estimate, the work around it) and the
+    # walk's median, p99 and max; the paper rows add 5 parts
+    assert len(rows) == 3 * (6 + 3) + 5
     assert "mcl robust N=200 tracking step [ms]" in labels
     assert "mcl best N=200 tracking step+estimate [ms]" in labels
     assert "mcl best N=200 tracking estimate+particles+metrics [ms]" in labels
     assert "mcl   log_likelihoods_to_image N=200 [ms]" in labels
+    assert "mcl best N=10000 walk step+estimate max [ms]" in labels
     assert all(math.isfinite(value) and value > 0.0 for _, value in rows)

@@ -1,5 +1,6 @@
 """The CONDENSATION loop composed from its pieces: estimate, prediction, update, resampling,
-convergence, kidnap recovery, determinism (each piece has its own test file too)."""
+convergence, kidnap recovery (augmented MCL, the kidnap test), the start by sensor resetting, the
+candidate pool, reconfigure, determinism (each piece has its own test file too)."""
 
 from __future__ import annotations
 
@@ -22,6 +23,7 @@ from vizloc_mcl.recovery import (
     candidate_count,
     injection_count,
     injection_probability,
+    kidnap_probability,
     mean_likelihood,
     sensor_resetting,
     uniform_poses,
@@ -365,6 +367,98 @@ def test_a_step_is_the_pieces_in_order() -> None:
     estimate = core.estimate()
     np.testing.assert_array_equal(estimate.pose, pose)
     np.testing.assert_array_equal(estimate.cov, cov)
+
+
+# -- the kidnap test and the candidate pool -----------------------------------------------------
+
+#: BEST at a size for tests: 2000 samples, a pool of 20,000 candidates.
+SMALL_BEST = replace(BEST, n_samples=2000, start_candidates=20_000, injection_budget=20_000)
+
+
+def kidnap_run(params: McParams, seed: int) -> tuple[list[float], list[dict[str, float]]]:
+    """:func:`kidnap_errors` with the core's metrics after each step."""
+    core = make(params, seed)
+    core.initialize(np.array([1.2, 1.0, 0.3]), np.diag([0.02**2, 0.02**2, math.radians(2.0) ** 2]))
+    truth = np.array([1.2, 1.0, 0.3])
+    errors, metrics = [], []
+    for k, increment in enumerate(sweep_commands(40)):
+        if k == 25:
+            truth = np.array([2.2, 1.8, -2.0])
+            increment = np.zeros(3)
+        else:
+            truth = compose(truth, increment)
+            truth[:2] = np.clip(truth[:2], 0.3, [FIELD.width - 0.3, FIELD.height - 0.3])
+        core.step(increment, ideal_image(FIELD, tuple(truth), CAMERA))
+        errors.append(float(np.hypot(*(core.estimate().pose[:2] - truth[:2]))))
+        metrics.append(core.metrics())
+    return errors, metrics
+
+
+def test_the_kidnap_test_replaces_the_set_at_the_kidnap_s_first_image() -> None:
+    """Seeds 0-5: before the kidnap the posterior stays below 0.001 and nothing is injected; at its
+    first image it is 0.18-0.99 and that fraction of the set is drawn anew; within 10 cm 0-5 images
+    later on seeds 0-4 (seed 5: 21). Augmented MCL (ROBUST) needs 2-14 images (1 of 6 within 5)."""
+    recovered = 0
+    for seed in range(6):
+        errors, metrics = kidnap_run(SMALL_BEST, seed)
+        assert max(errors[:25]) < 0.05 and max(m["kidnap"] for m in metrics[:25]) < 0.001, seed
+        assert all(m["injected"] == 0 for m in metrics[:25])
+        q, injected = metrics[25]["kidnap"], metrics[25]["injected"]
+        assert q > SMALL_BEST.kidnap_threshold and injected == pytest.approx(q * 2000, abs=150), seed
+        recovered += min(errors[25:31]) < 0.10
+    assert recovered >= 5
+    robust = [min(kidnap_run(ROBUST, seed)[0][25:31]) < 0.10 for seed in range(6)]
+    assert sum(robust) <= 2
+
+
+def test_the_kidnap_posterior_is_the_set_against_the_pool_s_first_candidates() -> None:
+    core = make(SMALL_BEST, seed=3)
+    core.initialize(np.array([1.2, 1.0, 0.3]), np.diag([0.03**2, 0.03**2, math.radians(3.0) ** 2]))
+    pool = core._pool_of(0)[0]
+    image = ideal_image(FIELD, (2.0, 0.6, 2.5), CAMERA)  # taken elsewhere
+    prior = core.weights.copy()
+    core.predict(np.array([0.05, 0.0, 0.0]))
+    p = SMALL_BEST.sensor
+    w_avg = prior @ np.clip(core.likelihood(image), p.p_min, p.p_max)
+    fit = np.clip(core.likelihood(image, pool[: SMALL_BEST.kidnap_candidates]), p.p_min, p.p_max)
+    core.update(image)
+    expected = kidnap_probability(float(w_avg), float(fit.mean()), SMALL_BEST.kidnap_prior)
+    assert core.metrics()["kidnap"] == pytest.approx(expected, rel=1e-12) and expected > 0.99
+    assert make(PAPER).params.kidnap_test is False and ROBUST.kidnap_test is False
+
+
+def test_the_kidnap_test_with_a_pool_draws_nothing_while_it_does_not_inject() -> None:
+    """The test scores the pool's candidates: until it injects, the run is the run without it."""
+    with_test = _tracking(SMALL_BEST, seed=4)
+    without = _tracking(replace(SMALL_BEST, kidnap_prior=0.0), seed=4)
+    for k in range(1, 6):
+        image = ideal_image(FIELD, (1.3 + 0.05 * k, 1.03, 0.4), CAMERA)
+        with_test.step(np.array([0.05, 0.0, 0.0]), image)
+        without.step(np.array([0.05, 0.0, 0.0]), image)
+        assert with_test.metrics()["injected"] == 0 and with_test.metrics()["kidnap"] > 0.0
+    np.testing.assert_array_equal(with_test.samples, without.samples)
+
+
+def test_the_candidate_pool_is_drawn_once_and_grown_or_dropped_by_reconfigure() -> None:
+    params = replace(ROBUST, n_samples=500, start_candidates=5000, candidate_pool=True)
+    core = make(params)
+    poses, pixels = core._pool_of(0)
+    assert poses.shape == (5000, 3) and pixels.shape == (len(FIELD.beacons), 5000)
+    np.testing.assert_array_equal(pixels, ideal_pixels(FIELD.beacon_xy, poses, CAMERA).T)
+    image = ideal_image(FIELD, (1.2, 1.0, 0.3), CAMERA)
+    candidates, fit = core._candidates(image, 1000, 3000)
+    np.testing.assert_array_equal(candidates, poses[1000:4000])
+    np.testing.assert_array_equal(fit, core.likelihood(image, poses[1000:4000]))
+    members = {tuple(r) for r in poses}
+    for truth in ((1.2, 1.0, 0.3), (2.0, 0.6, 2.5)):  # a start, a reset, another start: the same pool
+        core.reset()
+        core.step(np.zeros(3), ideal_image(FIELD, truth, CAMERA))
+        assert all(tuple(r) in members for r in core.samples)
+    assert core.reconfigure(replace(params, start_candidates=8000))
+    grown = core._pool_of(0)[0]
+    assert grown.shape == (8000, 3)
+    np.testing.assert_array_equal(grown[:5000], poses)
+    assert core.reconfigure(replace(params, candidate_pool=False)) and core._pool is None
 
 
 # -- start by sensor resetting ----------------------------------------------------------------

@@ -1,5 +1,6 @@
-"""Augmented MCL and sensor resetting (vizloc_mcl.recovery): the averages and the injection
-probability by hand, the injected count, uniform poses, and draws that fit the image."""
+"""Augmented MCL, the kidnap test and sensor resetting (vizloc_mcl.recovery): the averages, the
+injection and kidnap probabilities by hand, the injected count, uniform poses, and draws that fit the
+image."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from vizloc_mcl.recovery import (
     candidate_count,
     injection_count,
     injection_probability,
+    kidnap_probability,
     mean_likelihood,
     sensor_resetting,
     uniform_poses,
@@ -40,6 +42,15 @@ def test_injection_probability_by_hand() -> None:
     assert injection_probability(Averages(0.5, 0.7), 0.5) == 0.0  # images fit better than usual
     assert injection_probability(Averages(0.0, 0.0), 0.5) == 0.0
     assert injection_probability(None, 0.5) == 0.0
+
+
+def test_kidnap_probability_by_hand() -> None:
+    # prior 0.01: 0.01 * 0.002 / (0.01 * 0.002 + 0.99 * 0.3)
+    assert kidnap_probability(0.3, 0.002, 0.01) == pytest.approx(2e-5 / (2e-5 + 0.297))
+    assert kidnap_probability(1e-7, 0.002, 0.01) == pytest.approx(2e-5 / (2e-5 + 9.9e-8))  # a collapse
+    assert kidnap_probability(0.0, 0.002, 0.01) == 1.0  # no sample explains the image
+    assert kidnap_probability(0.3, 0.002, 0.0) == 0.0
+    assert kidnap_probability(0.0, 0.0, 0.01) == 0.0  # nothing explains it: no evidence either way
 
 
 def test_a_sudden_drop_injects_then_fades() -> None:

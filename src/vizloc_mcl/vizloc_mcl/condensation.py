@@ -26,8 +26,19 @@ Beyond the paper, each switched by a parameter (the ``PAPER`` preset has all off
 - *augmented MCL* and *sensor resetting* (:mod:`vizloc_mcl.recovery`; Thrun et al.,
   Probabilistic Robotics, table 8.3): a fraction ``max(0, 1 - w_fast / w_slow)`` (at most
   ``injection_max``) of the new samples is injected, uniform over the field or, with
-  ``injection_candidates > 0``, drawn from that many uniform candidates each by their fit to
-  the image. A step that injects always resamples;
+  ``injection_candidates > 0``, drawn from that many uniform candidates each (at most
+  ``injection_budget``) by their fit to the image. A step that injects always resamples;
+- the *kidnap test* (:func:`vizloc_mcl.recovery.kidnap_probability`): at each image, the mean
+  likelihood of the image under the predicted set against its mean over ``kidnap_candidates``
+  uniform candidates, with a prior ``kidnap_prior``, gives the posterior probability ``q`` that the
+  robot was carried away; from ``q >= kidnap_threshold`` on, a fraction ``q`` of the new samples is
+  injected by sensor resetting (the larger of this and augmented MCL's fraction), so a kidnap
+  replaces the set at its first image;
+- the *start by sensor resetting* (:meth:`Condensation.locate`): the first image after a reset
+  draws the set from ``start_candidates`` uniform candidates by their fit;
+- a *candidate pool* (``candidate_pool``): the uniform candidates of the three above are drawn
+  once, with their ideal pixels; each use scores the first ones it needs, so a candidate costs
+  its scoring only (the pool is drawn from the rng when the core is built or reconfigured);
 - *KLD-adaptive sample size* (:mod:`vizloc_mcl.kld`; Fox 2003): the new set is cut from
   ``kld_max`` parents in random order at Fox's bound, within ``[kld_min, kld_max]``.
 
@@ -38,7 +49,8 @@ multimodal set does not report a pose between its modes; the heading is a circul
 **Metrics** (paper Fig. 4 and 5), over the whole set: ``std_x``, ``std_y``, ``std_cos``
 (standard deviation of ``cos theta``), ``likely`` (samples with ``p(phi | v_t) > 0.8`` for
 the last image, before resampling), ``n_samples``, ``ess`` (before resampling),
-``cluster_mass`` (weight in the main cluster), ``injected`` (samples injected).
+``cluster_mass`` (weight in the main cluster), ``injected`` (samples injected), ``kidnap`` (the
+kidnap test's posterior for the last image, 0 without the test).
 """
 
 from __future__ import annotations
@@ -61,8 +73,8 @@ from vizloc_msgs_py.sensor.scorer import Scorer, image_scorer
 
 __all__ = ["Condensation", "make_condensation"]
 
-#: Candidates scored at once by sensor resetting (bounds its memory).
-_START_CHUNK = 65_536
+#: Poses scored at once: the scorer's gathers stay in cache, and sensor resetting's memory is bounded.
+_CHUNK = 8192
 
 
 def make_condensation(field: FieldMap, camera: Camera, params: McParams) -> Condensation:
@@ -94,8 +106,13 @@ class Condensation:
         self._likely = 0
         self._ess = 0.0
         self._injected = 0
+        self._kidnap = 0.0  # the kidnap test's posterior for the last image
+        self._tested: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None  # its candidates
         self._unknown = True  # position unknown: the next image may start by sensor resetting
         self._scorer: tuple[tuple[SensorModel, bytes], Scorer] | None = None
+        self._pool: tuple[NDArray[np.float64], NDArray[np.intp]] | None = None  # the candidate pool
+        if params.candidate_pool:
+            self._pool_of(self._pool_size())
         self.reset()
 
     @property
@@ -155,8 +172,9 @@ class Condensation:
         new size. Otherwise every change keeps the set: a new ``n_samples`` (or, with KLD on, a size
         outside ``[kld_min, kld_max]``) resamples it to the new size by its weights (the scheme of
         ``params.resampling``); a new ``seed`` gives the core ``numpy.random.default_rng(seed)``;
-        turning injection on restarts its averages; the sensor model, the motion noise, KLD and the
-        injection settings simply act on the next step.
+        turning injection on restarts its averages; with ``candidate_pool`` the pool is drawn or grown
+        to what the new parameters need (and dropped without it); the sensor model, the motion noise,
+        KLD, the injection and kidnap-test settings simply act on the next step.
         """
         old = self.params
         self.params = params
@@ -165,6 +183,10 @@ class Condensation:
             self.rng = np.random.default_rng(params.seed)
         if params.injection and not old.injection:
             self._averages = None
+        if params.candidate_pool:
+            self._pool_of(self._pool_size())
+        else:
+            self._pool = None
         if self._unknown:
             self.reset()
             return False
@@ -226,6 +248,7 @@ class Condensation:
             "ess": float(self._ess),
             "cluster_mass": float(w[mask].sum()),
             "injected": float(self._injected),
+            "kidnap": float(self._kidnap),
         }
 
     # -- the three phases ------------------------------------------------------------------
@@ -255,8 +278,20 @@ class Condensation:
         # is contiguous and already an index array for the per-beacon lookups of eq. 4.
         poses = self.samples if poses is None else poses
         pixels = ideal_pixels_by_beacon(self._beacon_xy, poses, self.camera, dtype=np.intp)
-        log_p = self._scorer_of(image)(pixels)
+        log_p = self._score(image, pixels)
         return np.exp(log_p, out=log_p)
+
+    def _score(self, image: NDArray[np.uint8], pixels: NDArray[np.intp]) -> NDArray[np.float64]:
+        """``log p(image | pose)`` of beacon-major ``pixels : (B, P)``, ``(P,)``, ``_CHUNK`` poses at a time
+        (the same numbers as one call: each pose's sum is its own)."""
+        scorer = self._scorer_of(image)
+        count = pixels.shape[1]
+        if count <= _CHUNK:
+            return scorer(pixels)
+        out = np.empty(count)
+        for start in range(0, count, _CHUNK):
+            out[start : start + _CHUNK] = scorer(pixels[:, start : start + _CHUNK])
+        return out
 
     def _scorer_of(self, image: NDArray[np.uint8]) -> Scorer:
         """The sensor's scorer of ``image`` (:mod:`vizloc_msgs_py.sensor.scorer`), kept for the image."""
@@ -267,15 +302,24 @@ class Condensation:
         return self._scorer[1]
 
     def update(self, image: NDArray[np.uint8]) -> None:
-        """Weight every sample by the clamped observation likelihood of ``image : (W,) uint8``."""
+        """Weight every sample by the clamped observation likelihood of ``image : (W,) uint8`` (and
+        update augmented MCL's averages, run the kidnap test)."""
         p = self.params
         self._image = image
         raw = self.likelihood(image)
         self._likely = int(np.count_nonzero(raw > p.likely_threshold))
         omega = self._clamp(raw)
-        if p.injection:
+        self._tested = None
+        self._kidnap = 0.0
+        if p.injection or p.kidnap_test:
             w_avg = recovery.mean_likelihood(self.weights, omega)  # under the prior weights
-            self._averages = recovery.update_averages(self._averages, w_avg, p.alpha_slow, p.alpha_fast)
+            if p.injection:
+                self._averages = recovery.update_averages(self._averages, w_avg, p.alpha_slow, p.alpha_fast)
+            if p.kidnap_test:  # its candidates are the first ones an injection draws from
+                candidates, fit = self._candidates(image, 0, p.kidnap_candidates)
+                self._clamp(fit)
+                self._tested = (candidates, fit)
+                self._kidnap = recovery.kidnap_probability(w_avg, float(fit.mean()), p.kidnap_prior)
         weights = self.weights * omega
         total = weights.sum()
         if total > 0.0 and math.isfinite(total):
@@ -287,8 +331,9 @@ class Condensation:
         self._unknown = False
 
     def locate(self, image: NDArray[np.uint8]) -> None:
-        """Start by sensor resetting: the set is drawn from ``start_candidates`` uniform poses in
-        proportion to their clamped likelihood for ``image`` (systematic draw), weights ``1/n``.
+        """Start by sensor resetting: the set is drawn from ``start_candidates`` uniform poses (the
+        pool's first, with ``candidate_pool``) in proportion to their clamped likelihood for ``image``
+        (systematic draw), weights ``1/n``.
 
         What the grid does by scoring every cell, on a sample of the poses; the size of the set is
         kept. ``ess`` reports the candidates' effective size scaled to the set's size.
@@ -297,8 +342,7 @@ class Condensation:
         n = self.samples.shape[0]
         k = max(p.start_candidates, n)
         self._image = image
-        candidates = self._uniform(k)
-        omega = self._chunked_likelihood(image, candidates)
+        candidates, omega = self._candidates(image, 0, k)
         likely = omega > p.likely_threshold
         self._clamp(omega)
         total = float(omega.sum())
@@ -313,6 +357,8 @@ class Condensation:
         self._likely = int(np.count_nonzero(likely[parents]))
         self._ess = total * total / float(omega @ omega) * (n / k)
         self._injected = 0
+        self._kidnap = 0.0
+        self._tested = None
         self._unknown = False
 
     def resample(self) -> None:
@@ -337,28 +383,67 @@ class Condensation:
 
     def injected_samples(self, n: int) -> NDArray[np.float64]:
         """``n`` samples ``(n, 3)`` to inject: uniform over the field, or by sensor resetting for the
-        last image when ``injection_candidates > 0`` (:mod:`vizloc_mcl.recovery`). Uses the rng."""
+        last image when ``injection_candidates > 0`` (:mod:`vizloc_mcl.recovery`), from the kidnap
+        test's candidates and more up to the count. Uses the rng."""
         k = self.params.injection_candidates
         image = self._image
         if k <= 0 or image is None:
             return self._uniform(n)
         budget = self.params.injection_budget or self.samples.shape[0]
-        candidates = self._uniform(recovery.candidate_count(n, k, budget))
-        return recovery.sensor_resetting(
-            candidates, self._clamp(self._chunked_likelihood(image, candidates)), n, self.rng
-        )
+        count = recovery.candidate_count(n, k, budget)
+        tested = self._tested
+        if tested is None:
+            candidates, fit = self._candidates(image, 0, count)
+            self._clamp(fit)
+        else:  # the kidnap test's candidates, and more up to the count
+            first = tested[0].shape[0]
+            extra, extra_fit = self._candidates(image, first, max(0, count - first))
+            candidates = np.concatenate([tested[0], extra])
+            fit = np.concatenate([tested[1], self._clamp(extra_fit)])
+        return recovery.sensor_resetting(candidates, fit, n, self.rng)
 
     # -- helpers ---------------------------------------------------------------------------
+
+    def _candidates(
+        self, image: NDArray[np.uint8], first: int, count: int
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``count`` uniform candidate poses ``(count, 3)`` and their unclamped likelihood for ``image``
+        ``(count,)``: fresh draws, or with ``candidate_pool`` the pool's ``first .. first + count``."""
+        if not self.params.candidate_pool:
+            poses = self._uniform(count)
+            return poses, self._chunked_likelihood(image, poses)
+        pool_poses, pool_pixels = self._pool_of(first + count)
+        log_p = self._score(image, pool_pixels[:, first : first + count])
+        return pool_poses[first : first + count], np.exp(log_p, out=log_p)
+
+    def _pool_of(self, size: int) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
+        """The candidate pool, at least ``size`` poses ``(K, 3)`` and their pixels ``(B, K)`` (grown with
+        fresh uniform poses when it is smaller)."""
+        pool = self._pool
+        have = 0 if pool is None else pool[0].shape[0]
+        if pool is None or have < size:
+            poses = self._uniform(size - have)
+            pixels = ideal_pixels_by_beacon(self._beacon_xy, poses, self.camera, dtype=np.intp)
+            if pool is not None:
+                poses = np.concatenate([pool[0], poses])
+                pixels = np.concatenate([pool[1], pixels], axis=1)
+            pool = self._pool = (poses, pixels)
+        return pool
+
+    def _pool_size(self) -> int:
+        """The pool the parameters need: the start's, the kidnap test's and an injection's candidates."""
+        p = self.params
+        return max(p.start_candidates, p.kidnap_candidates, p.injection_budget or self._initial_count())
 
     def _chunked_likelihood(
         self, image: NDArray[np.uint8], poses: NDArray[np.float64]
     ) -> NDArray[np.float64]:
-        """:meth:`likelihood` of ``poses : (P, 3)``, ``_START_CHUNK`` at a time (bounded memory)."""
-        if poses.shape[0] <= _START_CHUNK:
+        """:meth:`likelihood` of ``poses : (P, 3)``, ``_CHUNK`` at a time (bounded memory)."""
+        if poses.shape[0] <= _CHUNK:
             return self.likelihood(image, poses)
         out = np.empty(poses.shape[0])
-        for start in range(0, poses.shape[0], _START_CHUNK):
-            out[start : start + _START_CHUNK] = self.likelihood(image, poses[start : start + _START_CHUNK])
+        for start in range(0, poses.shape[0], _CHUNK):
+            out[start : start + _CHUNK] = self.likelihood(image, poses[start : start + _CHUNK])
         return out
 
     def _clamp(self, likelihoods: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -376,14 +461,17 @@ class Condensation:
         self._likely = 0
         self._ess = float(n)
         self._injected = 0
+        self._kidnap = 0.0
+        self._tested = None
 
     def _uniform(self, n: int) -> NDArray[np.float64]:
         return recovery.uniform_poses(n, self.field.width, self.field.height, self.rng)
 
     def _injection_probability(self) -> float:
-        if not self.params.injection:
-            return 0.0
-        return recovery.injection_probability(self._averages, self.params.injection_max)
+        p = self.params
+        augmented = recovery.injection_probability(self._averages, p.injection_max) if p.injection else 0.0
+        kidnap = self._kidnap if self._kidnap >= p.kidnap_threshold else 0.0
+        return max(augmented, kidnap)
 
     def _needs_resampling(self) -> bool:
         p = self.params

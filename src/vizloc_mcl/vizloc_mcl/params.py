@@ -57,8 +57,8 @@ class McParams:
     )
     injection_candidates: int = param(
         0,
-        "Sensor resetting: injected samples are drawn from this many uniform candidates each (at most N in all), "
-        "in proportion to their likelihood for the last image; 0 injects uniform samples (plain augmented MCL).",
+        "Sensor resetting: injected samples are drawn from this many uniform candidates each (at most "
+        "injection_budget in all), in proportion to their likelihood for the last image; 0 injects uniform samples.",
         0,
         1000,
     )
@@ -68,12 +68,36 @@ class McParams:
         0,
         10_000_000,
     )
+    kidnap_prior: float = param(
+        0.0,
+        "Kidnap test: prior probability that the robot was carried away before an image; 0 disables the test.",
+        0.0,
+        1.0,
+    )
+    kidnap_candidates: int = param(
+        0,
+        "Kidnap test: uniform candidates scored at each image; their mean likelihood is the image's anywhere.",
+        0,
+        10_000_000,
+    )
+    kidnap_threshold: float = param(
+        0.1,
+        "Kidnap test: from this posterior probability of a kidnap on, that fraction of the set is drawn by "
+        "sensor resetting.",
+        0.0,
+        1.0,
+    )
     start_candidates: int = param(
         0,
         "Start by sensor resetting: the first image after a reset draws the N samples from this many uniform "
         "candidates in proportion to their likelihood; 0 weighs the N uniform samples (the paper).",
         0,
         10_000_000,
+    )
+    candidate_pool: bool = param(
+        False,
+        "Draw the uniform candidates (start, kidnap test, sensor resetting) once, keeping their ideal pixels; "
+        "each use scores the first ones it needs (False: fresh candidates each time).",
     )
     lateral_ratio: float = param(
         1.0,
@@ -130,6 +154,11 @@ class McParams:
         """Whether augmented-MCL injection is on."""
         return self.alpha_slow > 0.0
 
+    @property
+    def kidnap_test(self) -> bool:
+        """Whether the kidnap test runs at each image."""
+        return self.kidnap_prior > 0.0 and self.kidnap_candidates > 0
+
 
 #: The paper-faithful configuration (section 2.2).
 PAPER = McParams()
@@ -162,25 +191,41 @@ ROBUST = replace(
 
 #: The best configuration we have (issue 13; ``config/mcl.yaml``): ``ROBUST`` with
 #:
-#: - the start by sensor resetting: the first image after a reset draws the set from 50,000
-#:   uniform candidates by their fit (what the grid does by scoring every cell): first within in
-#:   3 images instead of 5-9 at 30 % motion noise, 2 instead of 6 at 10 %;
-#: - the simulator's rotation-noise floor (0.5 degrees) in the prediction, the lateral noise a
-#:   fifth of the forward one (the simulator's is 0; 0.2 keeps the set wide enough on the 6-beacon
-#:   and large maps);
+#: - a candidate pool: 100,000 uniform poses drawn once with their ideal pixels, so that the
+#:   candidates below cost a scoring only (about a tenth of a sample's prediction and camera model);
+#: - the start by sensor resetting: the first image after a reset draws the set from the 100,000
+#:   candidates by their fit (what the grid does by scoring every cell): first within in 3-4
+#:   images instead of 5 at 30 % motion noise (50,000: 4-5), 3 instead of 6 at 10 %;
+#: - the kidnap test instead of augmented MCL (:func:`vizloc_mcl.recovery.kidnap_probability`): the
+#:   image's mean likelihood under the set against its mean over 2,000 of the candidates, with a
+#:   prior of 0.01 per image; from a posterior of 0.1 that fraction of the set is drawn from up to
+#:   100,000 candidates. Recovery after a kidnap in a median of 3 images instead of 7; augmented
+#:   MCL's injections (about a third of the images on the 6-beacon and large maps, where the
+#:   images often fit worse than they used to without a kidnap) cost 0.03-0.05 in images inside;
 #: - 10,000 samples: at 30 % motion noise, 5,000 leave ~12.7 % of the images 10-50 outside the
 #:   tolerance, 10,000 ~10.5 %, 20,000 ~10 %, the near-optimal filter (50,000) ~10 %;
-#: - an injecting step scores up to 50,000 sensor-resetting candidates (instead of N): recovery
-#:   after a kidnap in a median of 6 images instead of 7.5.
+#: - the prediction noise 27 % of the motion (30 % is better at 30 % motion noise alone, 25 % on the
+#:   6-beacon and large maps at 10 %), the lateral part a fifth of the forward one (the simulator's
+#:   is 0; 0.2 keeps the set wide enough on the 6-beacon and large maps), the simulator's
+#:   rotation-noise floor (0.5 degrees), and a beacon's pixel deviation of 0.8 pixels (1 before;
+#:   0.7 and 0.9 did worse).
 #:
-#: Chosen on seeds 1000-1029 of the ``tune*`` groups of :mod:`vizloc_sim.experiments.studies.mcl`
-#: (``CANDIDATES``: the steps from ``ROBUST`` here, and what failed); the reporting seeds are 0-19.
+#: Chosen on seeds 1000-1119 of :mod:`vizloc_sim.experiments.studies.mcl` (the ``tune*`` groups and
+#: ``CANDIDATES``: the steps from ``ROBUST`` here, and what failed); the reporting seeds are 0-19.
 BEST = replace(
     ROBUST,
     n_samples=10_000,
+    random_movement=0.27,
     min_sigma_theta=math.radians(0.5),
-    start_candidates=50_000,
-    injection_budget=50_000,
+    sensor=replace(ROBUST.sensor, sigma=0.8),
+    alpha_slow=0.0,
+    alpha_fast=0.0,
+    kidnap_prior=0.01,
+    kidnap_candidates=2000,
+    kidnap_threshold=0.1,
+    candidate_pool=True,
+    start_candidates=100_000,
+    injection_budget=100_000,
 )
 
 #: Presets by name.

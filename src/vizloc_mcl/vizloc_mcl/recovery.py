@@ -40,6 +40,7 @@ __all__ = [
     "candidate_count",
     "injection_count",
     "injection_probability",
+    "kidnap_probability",
     "mean_likelihood",
     "sensor_resetting",
     "uniform_poses",
@@ -82,6 +83,18 @@ def injection_probability(averages: Averages | None, injection_max: float) -> fl
     if averages is None or averages.w_slow <= 0.0:
         return 0.0
     return min(max(0.0, 1.0 - averages.w_fast / averages.w_slow), injection_max)
+
+
+def kidnap_probability(w_avg: float, w_uniform: float, prior: float) -> float:
+    """Posterior probability that the robot was carried away before the image:
+    ``prior * w_uniform / (prior * w_uniform + (1 - prior) * w_avg)``.
+
+    ``w_avg`` is the image's mean likelihood under the predicted set, ``w_uniform`` its mean
+    likelihood over uniform poses (the evidence of "anywhere on the field"); 0 when both vanish.
+    """
+    kidnapped = prior * w_uniform
+    total = kidnapped + (1.0 - prior) * w_avg
+    return kidnapped / total if total > 0.0 else 0.0
 
 
 def injection_count(n: int, probability: float, rng: np.random.Generator) -> int:

@@ -50,6 +50,9 @@ _CHUNK = 8192  # poses per chunk: the (B, chunk) float32 buffers stay in cache
 _TINY_R2 = 1e-20
 # Rounding guard: a bearing exactly on a pixel boundary lands in the pixel it starts.
 _EPS = 1e-9
+# Poses from which the beacons none of them sees are left out (:func:`_maybe_seen`; fewer: it costs
+# about what it saves).
+_BOUND_MIN_POSES = 1024
 
 
 @dataclass(frozen=True)
@@ -122,14 +125,71 @@ def ideal_pixels_by_beacon(
     Each row (one beacon over all poses) is contiguous, which is what a per-beacon lookup
     (eq. 4 tables) reads; ``dtype=numpy.intp`` saves the lookups converting their index
     arrays. Poses are processed in chunks that keep the float32 work buffers in cache;
-    memory stays bounded for a million poses.
+    memory stays bounded for a million poses. From ``_BOUND_MIN_POSES`` poses on, the beacons
+    that none of them can see (:func:`_maybe_seen`, a bound from their spread) are left out of
+    the work: their rows are -1, as eq. 5 gives them.
     """
     beacon_xy = np.asarray(beacon_xy, dtype=np.float64).reshape(-1, 2)
     poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
-    out: np.ndarray = np.empty((beacon_xy.shape[0], poses.shape[0]), dtype=dtype)
-    for start in range(0, poses.shape[0], _CHUNK):
-        chunk = poses[start : start + _CHUNK]
-        out[:, start : start + chunk.shape[0]] = _ideal_pixels_chunk(beacon_xy, chunk, camera)
+    if poses.shape[0] < _BOUND_MIN_POSES:
+        rows = np.arange(beacon_xy.shape[0])
+    else:
+        rows = np.flatnonzero(_maybe_seen(beacon_xy, poses, camera))
+    if rows.shape[0] == beacon_xy.shape[0]:
+        out: np.ndarray = np.empty((beacon_xy.shape[0], poses.shape[0]), dtype=dtype)
+        for start in range(0, poses.shape[0], _CHUNK):
+            chunk = poses[start : start + _CHUNK]
+            out[:, start : start + chunk.shape[0]] = _ideal_pixels_chunk(beacon_xy, chunk, camera)
+        return out
+    # The beacons no pose can see stay unseen; the others are computed as above (a beacon that is
+    # unseen everywhere hides nothing, so the occlusion among the others is the same).
+    out = np.full((beacon_xy.shape[0], poses.shape[0]), UNSEEN, dtype=dtype)
+    if rows.shape[0]:
+        some = beacon_xy[rows]
+        for start in range(0, poses.shape[0], _CHUNK):
+            chunk = poses[start : start + _CHUNK]
+            out[rows, start : start + chunk.shape[0]] = _ideal_pixels_chunk(some, chunk, camera)
+    return out
+
+
+def _maybe_seen(beacon_xy: np.ndarray, poses: np.ndarray, camera: Camera) -> np.ndarray:
+    """``(B,) bool``: False only for a beacon that none of ``poses : (P, 3)`` sees (a bound).
+
+    The positions lie within ``rho`` (half the diagonal of their bounding box) of its centre ``c``,
+    the headings within ``h`` of a middle heading ``theta_m`` (half their range; for headings on both
+    sides of +-pi, of the range of the headings taken in ``[0, 2 pi)``). A beacon at ``d > rho`` from
+    ``c`` is at a range of at least ``d - rho`` from every pose and at a bearing within
+    ``asin(rho / d)`` of its bearing from ``c``: it is out of view of every pose when ``d - rho >= L``
+    or when its bearing from ``c`` less ``theta_m`` is more than ``alpha / 2 + asin(rho / d) + h``
+    from 0 (with margins of 1e-9 L and 1e-6 radians, far above the rounding of eq. 5). A set
+    concentrated around one pose (a tracking filter's samples) sees a few beacons; the others need
+    no eq. 5. A NaN keeps every beacon.
+    """
+    n_beacons = beacon_xy.shape[0]
+    if poses.shape[0] == 0:
+        return np.zeros(n_beacons, dtype=bool)
+    some = poses[:: max(1, poses.shape[0] // 16)]  # spread over the field: keep every beacon
+    if float(np.ptp(some[:, 0])) + float(np.ptp(some[:, 1])) > camera.L:
+        return np.ones(n_beacons, dtype=bool)
+    x, y, theta = poses[:, 0], poses[:, 1], poses[:, 2]
+    x0, x1, y0, y1 = float(x.min()), float(x.max()), float(y.min()), float(y.max())
+    t0, t1 = float(theta.min()), float(theta.max())
+    if t1 - t0 > math.pi and t0 > -math.pi and t1 <= math.pi:  # around +-pi: look at [0, 2 pi)
+        shifted = np.where(theta < 0.0, theta + 2.0 * math.pi, theta)
+        s0, s1 = float(shifted.min()), float(shifted.max())
+        if s1 - s0 < t1 - t0:
+            t0, t1 = s0, s1
+    cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+    rho = 0.5 * math.hypot(x1 - x0, y1 - y0)
+    theta_m, h = 0.5 * (t0 + t1), 0.5 * (t1 - t0)
+    bx, by = beacon_xy[:, 0] - cx, beacon_xy[:, 1] - cy
+    d = np.hypot(bx, by)
+    far = d - rho >= camera.L * (1.0 + 1e-9) + 1e-12
+    with np.errstate(invalid="ignore", divide="ignore"):
+        spread = np.where(d > rho, np.arcsin(np.minimum(rho / d, 1.0)), math.pi)
+    off = np.abs(np.mod(np.arctan2(by, bx) - theta_m + math.pi, 2.0 * math.pi) - math.pi)
+    aside = off - spread - h > camera.alpha / 2.0 + 1e-6
+    out: np.ndarray = ~(far | aside)
     return out
 
 
@@ -237,8 +297,10 @@ def _ideal_pixels_chunk(beacon_xy: np.ndarray, poses: np.ndarray, camera: Camera
     band = 4.0 * (eps_angle * width / alpha + width * 2.0**-21)
     band_r2 = L * L * 2.0**-18
 
-    dx = (beacon_xy[:, 0:1] - poses[:, 0]).astype(np.float32)  # (B, n)
-    dy = (beacon_xy[:, 1:2] - poses[:, 1]).astype(np.float32)
+    dx = np.empty((n_beacons, n_poses), dtype=np.float32)  # (B, n): float64 differences, rounded
+    np.subtract(beacon_xy[:, 0:1], np.ascontiguousarray(poses[:, 0]), out=dx, casting="same_kind")
+    dy = np.empty((n_beacons, n_poses), dtype=np.float32)
+    np.subtract(beacon_xy[:, 1:2], np.ascontiguousarray(poses[:, 1]), out=dy, casting="same_kind")
     off = np.arctan2(dy, dx)
     at_robot = off == 0.0  # includes atan2(0, 0) of a beacon at the pose: never skip those
     off -= theta  # beta - theta

@@ -77,6 +77,7 @@ class GridCache:
         )
         self._positions = np.arange(self.width + 1, dtype=np.float32)
         self._baselines: dict[int, np.ndarray] = {}
+        self._beacon_baselines: dict[tuple[BeaconLikelihood, int], np.ndarray] = {}
         self._code_pixels: dict[int, np.ndarray] = {}
         self.by_colour: dict[int, ColourCells] = {}
         base = self.width + 1
@@ -115,6 +116,18 @@ class GridCache:
             self._baselines[n_r] = baseline
         return baseline
 
+    def _beacon_baseline(self, model: BeaconLikelihood, n_real: int) -> np.ndarray:
+        """:meth:`BeaconLikelihood.baseline` of every cell, cached per model and ``n_real`` like
+        :meth:`_baseline` (the same values; it costs two passes over the cells otherwise)."""
+        key = (model, n_real)
+        cached = self._beacon_baselines.get(key)
+        if cached is not None:
+            return cached
+        baseline = model.baseline(self.n_ideal, n_real)
+        if len(self._beacon_baselines) < 8:
+            self._beacon_baselines[key] = baseline
+        return baseline
+
     def distance(self, real: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """``d`` (eq. 4, pixels) of every cell against ``real : (W,) uint8``; ``(N,) float32``."""
         real = np.asarray(real)
@@ -150,7 +163,7 @@ class GridCache:
             raise ImageError(f"image must have shape ({self.width},), got {real.shape}")
         out = np.empty(self.size, dtype=np.float32) if out is None else out
         real_px, real_col = image_beacons(real)
-        np.copyto(out, model.baseline(self.n_ideal, len(real_px)))
+        np.copyto(out, self._beacon_baseline(model, len(real_px)))
         for colour in np.unique(real_col):
             group = self.by_colour.get(int(colour))
             if group is None:

@@ -15,7 +15,9 @@ once; the choice between the forms is made here, as in :mod:`vizloc_msgs_py.sens
   beacons, and for each received beacon ``j`` the best term over the map beacons of its colour,
   ``(W + 1,)`` less ``log p_false`` (0 unseen), plus ``log p_false``. Equal to
   :func:`~vizloc_msgs_py.sensor.beacons.log_likelihoods_to_image` up to float32 rounding (that one
-  sums in float32, this in float64).
+  sums in float32, this in float64). The terms are gathered one map beacon at a time, and only for
+  the beacons some pose sees (an unseen beacon's terms are 0, the smallest received-beacon term): a
+  tracking filter's samples see a few of the map's beacons, and no ``(B, P)`` temporaries are made.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
+from vizloc_msgs_py.camera import UNSEEN
 from vizloc_msgs_py.sensor.eq4 import image_beacons
 from vizloc_msgs_py.sensor.model import SensorModel
 
@@ -65,28 +68,31 @@ def _beacon_scorer(
     nearest = np.where(same[:, :, None], distance[None, :, :], np.inf).min(axis=1, initial=np.inf)
     ideal = np.zeros((n_beacons, width + 1))
     ideal[:, 1:] = np.log((1.0 - p_miss) * np.exp(-np.square(nearest) / four_s2) + p_miss)
-    ideal_flat = ideal.reshape(-1)
-    offsets = (np.arange(n_beacons, dtype=np.intp) * (width + 1) + 1)[:, None]
     # Received beacons: the term of each one if a map beacon of its colour were at each pixel.
     real = np.zeros((real_px.shape[0], width + 1))
     real[:, 1:] = np.log((1.0 - p_false) * np.exp(-np.square(distance) / four_s2) + p_false) - math.log(
         p_false
     )
-    members = [np.flatnonzero(colours == c) for c in real_col]
+    members = [np.flatnonzero(colours == c).tolist() for c in real_col]
     constant = real_px.shape[0] * math.log(p_false)
 
     def score(pixels: NDArray[np.intp]) -> NDArray[np.float64]:
-        index = pixels + offsets  # (B, P): the row of each beacon, entry 0 for unseen
-        out: NDArray[np.float64] = np.take(ideal_flat, index).sum(axis=0)
+        # One beacon at a time, and only those some pose sees: an unseen beacon's terms are 0 (its
+        # ideal term, and the smallest of the received beacons' terms, which are >= 0).
+        out = np.zeros(pixels.shape[1])
+        shifted: dict[int, NDArray[np.intp]] = {}  # entry 0 for unseen
+        for b in np.flatnonzero(pixels.max(axis=1, initial=UNSEEN) != UNSEEN).tolist():
+            shifted[b] = pixels[b] + 1
+            out += np.take(ideal[b], shifted[b])
         out += constant
-        shifted = pixels + 1  # entry 0 for unseen
         for row, m in zip(real, members, strict=True):
-            if m.shape[0] == 0:
-                continue
-            best = np.take(row, shifted[m[0]])
-            for b in m[1:]:
-                np.maximum(best, np.take(row, shifted[b]), out=best)
-            out += best
+            best: NDArray[np.float64] | None = None
+            for b in m:
+                if b in shifted:
+                    term = np.take(row, shifted[b])
+                    best = term if best is None else np.maximum(best, term, out=best)
+            if best is not None:
+                out += best
         return out
 
     return score

@@ -47,7 +47,13 @@ _MATCHED = replace(ROBUST, lateral_ratio=0.0, min_sigma_theta=math.radians(0.5))
 _STARTED = replace(_MATCHED, start_candidates=50_000)
 _LATERAL = replace(_STARTED, lateral_ratio=0.2)
 
-#: The steps from ROBUST to BEST, in the order they were tried (seeds 1000-1029).
+_FIRST_BEST = replace(_LATERAL, n_samples=10_000, injection_budget=50_000)
+_KIDNAP = replace(
+    _FIRST_BEST, alpha_slow=0.0, alpha_fast=0.0, kidnap_prior=0.01, kidnap_candidates=2000, kidnap_threshold=0.1
+)
+_POOLED = replace(_KIDNAP, candidate_pool=True, start_candidates=100_000, injection_budget=100_000)
+
+#: The steps from ROBUST to BEST, in the order they were tried (seeds 1000-1029, the last ones 1000-1119).
 CANDIDATES: dict[str, McParams] = {
     "robust": ROBUST,
     "robust + start 50k": replace(ROBUST, start_candidates=50_000),
@@ -57,7 +63,11 @@ CANDIDATES: dict[str, McParams] = {
     "+ lateral 0.2": _LATERAL,
     "+ lateral 0.2, N 10k": replace(_LATERAL, n_samples=10_000),
     "+ lateral 0.2, injection budget 50k": replace(_LATERAL, injection_budget=50_000),
-    "best (+ lateral 0.2, N 10k, injection budget 50k)": BEST,
+    "+ lateral 0.2, N 10k, injection budget 50k": _FIRST_BEST,
+    "+ the kidnap test instead of augmented MCL": _KIDNAP,
+    "+ a pool of 100k candidates (start, kidnap, injection)": _POOLED,
+    "+ random movement 0.27": replace(_POOLED, random_movement=0.27),
+    "best (+ random movement 0.27, beacon sigma 0.8)": BEST,
 }
 
 
