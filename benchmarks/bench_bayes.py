@@ -5,8 +5,11 @@
 (``distances_to_image`` on the pixel representation of every cell, then the same log-odds
 update and a per-slice ``np.roll`` shift) and the ratio, start-up seconds and peak memory.
 Inputs: a 30% motion-noise random walk from the simulator, with image noise. Run alone:
-``OMP_NUM_THREADS=1 python benchmarks/bench_bayes.py``. The robust preset (normalised mode,
-motion blur on every moving step) is timed on the same inputs for both cubes.
+``OMP_NUM_THREADS=1 python benchmarks/bench_bayes.py``. The step rows are the paper preset's; the
+robust preset (normalised mode, isotropic motion blur) and the best (the default: the heading motion
+model, :mod:`vizloc_bayes.drive`) are timed on the same inputs for both cubes, with the goals of
+issue 13 as ratios: best / paper on each cube (at most 1.5), and the best on a cube against the best
+on the first (at most 4.5 for the 4M-cell cube).
 ``run(steps=3, maps=("robocup",), reference=False)`` is the few-second form a test calls.
 """
 
@@ -25,7 +28,7 @@ from collections.abc import Sequence  # noqa: E402
 import numpy as np  # noqa: E402
 
 from vizloc_bayes.grid import BayesGrid  # noqa: E402
-from vizloc_bayes.params import ROBUST  # noqa: E402
+from vizloc_bayes.params import BEST, PAPER, ROBUST  # noqa: E402
 from vizloc_msgs_py.camera import Camera, ideal_pixels  # noqa: E402
 from vizloc_msgs_py.geometry import relative_motion  # noqa: E402
 from vizloc_msgs_py.localizer import Localizer  # noqa: E402
@@ -96,10 +99,11 @@ def run(
     rows: list[tuple[str, float]] = []
     camera = Camera()
     first_ms: float | None = None
+    first_best_ms = 1.0
     for position, name in enumerate(maps):
         field = load_map(name)
         started = time.perf_counter()
-        grid = BayesGrid(field, camera)
+        grid = BayesGrid(field, camera, PAPER)
         startup = time.perf_counter() - started
         inputs = _inputs(field, steps)
         step_ms = _time_steps(grid, inputs)
@@ -108,10 +112,16 @@ def run(
         robust = BayesGrid(field, camera, ROBUST, observation=grid.observation)
         rows.append((f"bayes: robust preset step ms (blur on), {name}", _time_steps(robust, inputs)))
         del robust
+        best = BayesGrid(field, camera, BEST)  # its own cache: the per-beacon sensor model
+        best_ms = _time_steps(best, inputs)
+        del best
+        rows.append((f"bayes: best preset step ms (heading model), {name}", best_ms))
+        rows.append((f"bayes: best / paper step time, {name}", best_ms / step_ms))
         if first_ms is None:
-            first_ms = step_ms
+            first_ms, first_best_ms = step_ms, best_ms
         else:
             rows.append((f"bayes: {name} / {maps[0]} step time", step_ms / first_ms))
+            rows.append((f"bayes: best {name} / best {maps[0]} step time", best_ms / first_best_ms))
         rows.append((f"bayes: start-up s, {name}", startup))
         whole = " (whole run)" if position == len(maps) - 1 and position > 0 else ""
         rows.append((f"bayes: peak RSS MB after {name}{whole}", _peak_rss_mb()))

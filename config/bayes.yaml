@@ -22,7 +22,7 @@ bayes_node:
     # Cell size in heading, degrees (360 must be a whole multiple of it).
     angle_resolution_deg: 1.0
     # Sensor model: eq4 (the paper: p = exp(-d^2 / scale), d the eq. 4 image distance) or beacons (the per-beacon likelihood, sensor.sigma, sensor.p_miss, sensor.p_false).
-    sensor.model: eq4
+    sensor.model: beacons
     # eq4: p = exp(-d^2 / scale), pixels^2 (the paper: 1 for the grid, 256 for the samples).
     sensor.scale: 2.25
     # eq4: distance of a beacon with no counterpart, pixels.
@@ -30,13 +30,13 @@ bayes_node:
     # eq4: pixels taken off d first, d -> max(d - d_tolerance, 0) (0 = the paper).
     sensor.d_tolerance: 0.0
     # beacons: deviation of a beacon's pixel (camera, pose error), pixels.
-    sensor.sigma: 1.5
+    sensor.sigma: 0.7
     # beacons: probability that a beacon in view is not in the image.
-    sensor.p_miss: 0.01
+    sensor.p_miss: 0.05
     # beacons: probability of a received beacon the ideal image lacks.
-    sensor.p_false: 0.002
+    sensor.p_false: 0.02
     # Lowest p(image | pose) of one image (the clamp's floor).
-    sensor.p_min: 0.001
+    sensor.p_min: 1.0e-06
     # Highest p(image | pose) of one image (the clamp's ceiling).
     sensor.p_max: 0.999999
     # Lowest probability of a cell of the cube (paper 0.000001).
@@ -46,15 +46,23 @@ bayes_node:
     # Probability of the cells the motion shift brings in from outside the map (0.5 = the prior).
     entering_probability: 0.5
     # Blur sigma of the motion update as a fraction of the motion (0 = the paper's pure shift).
-    motion_blur: 0.6
-    # Largest blur kernel radius in x and y, cells.
-    blur_max_cells: 4
-    # Blur sigma in x and y added (in quadrature) on every step with motion, cells.
-    blur_floor_cells: 0.3
+    motion_blur: 0.0
+    # Largest blur kernel radius in x and y (heading model: beyond the displacement), cells.
+    blur_max_cells: 10
+    # Blur sigma in x and y (heading model: along the direction of travel) added (in quadrature) on every step with motion, cells.
+    blur_floor_cells: 0.1
     # Blur sigma in heading added (in quadrature) on every step with motion, degrees.
     blur_floor_deg: 0.5
     # Largest blur kernel radius in heading, cells.
-    blur_max_heading_cells: 30
+    blur_max_heading_cells: 90
+    # Motion blur: isotropic (motion_blur x the motion in x, y and heading, whole-cell shifts) or heading (the robot drives along its heading: translation_blur along each slice's direction of travel, rotation_blur in heading, sub-cell exact; normalised mode only).
+    motion_model: heading
+    # Heading model: deviation along the direction of travel, as a fraction of the distance.
+    translation_blur: 0.3
+    # Heading model: slices whose best cell is below this times the cube's best move by whole cells, unspread (0 = every slice exactly).
+    motion_threshold: 1.0e-06
+    # Heading model: deviation of the heading, as a fraction of the rotation.
+    rotation_blur: 0.6
     # Normalised-posterior mode: keep log p(pose | data) with its maximum at 0, add log p(image | cell), no cube clamp (false = the paper's clamped log-odds).
     normalised: true
     # Normalised mode: lowest belief of a cell relative to the most probable one (entering cells take it).
@@ -62,8 +70,8 @@ bayes_node:
     # Normalised mode: the log-belief is multiplied by this before each observation (1 = keep all evidence).
     memory: 1.0
     # Half-width in x and y, cells, of the window around the mode that refines the estimate.
-    estimate_window_cells: 2
+    estimate_window_cells: 4
     # Half-width in heading, degrees, of the window around the mode that refines the estimate.
-    estimate_window_deg: 3.0
+    estimate_window_deg: 10.0
     # Most probable cells returned as particles.
     top_k: 500

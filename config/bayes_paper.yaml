@@ -48,14 +48,22 @@ bayes_node:
     entering_probability: 0.5
     # Blur sigma of the motion update as a fraction of the motion (0 = the paper's pure shift).
     motion_blur: 0.0
-    # Largest blur kernel radius in x and y, cells.
+    # Largest blur kernel radius in x and y (heading model: beyond the displacement), cells.
     blur_max_cells: 4
-    # Blur sigma in x and y added (in quadrature) on every step with motion, cells.
+    # Blur sigma in x and y (heading model: along the direction of travel) added (in quadrature) on every step with motion, cells.
     blur_floor_cells: 0.0
     # Blur sigma in heading added (in quadrature) on every step with motion, degrees.
     blur_floor_deg: 0.0
     # Largest blur kernel radius in heading, cells.
     blur_max_heading_cells: 8
+    # Motion blur: isotropic (motion_blur x the motion in x, y and heading, whole-cell shifts) or heading (the robot drives along its heading: translation_blur along each slice's direction of travel, rotation_blur in heading, sub-cell exact; normalised mode only).
+    motion_model: isotropic
+    # Heading model: deviation along the direction of travel, as a fraction of the distance.
+    translation_blur: 0.3
+    # Heading model: slices whose best cell is below this times the cube's best move by whole cells, unspread (0 = every slice exactly).
+    motion_threshold: 0.0
+    # Heading model: deviation of the heading, as a fraction of the rotation.
+    rotation_blur: 0.3
     # Normalised-posterior mode: keep log p(pose | data) with its maximum at 0, add log p(image | cell), no cube clamp (false = the paper's clamped log-odds).
     normalised: false
     # Normalised mode: lowest belief of a cell relative to the most probable one (entering cells take it).

@@ -54,15 +54,15 @@ mcl_node:
     alpha_fast: 0.0
     # Augmented MCL: largest fraction of uniform random samples injected per step.
     injection_max: 0.5
-    # Sensor resetting: injected samples are drawn from this many uniform candidates each (at most N in all), in proportion to their likelihood for the last image; 0 injects uniform samples (plain augmented MCL).
+    # Sensor resetting: injected samples are drawn from this many uniform candidates each (at most injection_budget in all), in proportion to their likelihood for the last image; 0 injects uniform samples.
     injection_candidates: 0
     # Sensor resetting: the most uniform candidates one injecting step scores; 0: N, the size of the set.
     injection_budget: 0
     # Kidnap test: prior probability that the robot was carried away before an image; 0 disables the test.
     kidnap_prior: 0.0
-    # Kidnap test: uniform candidates whose mean likelihood is the image's likelihood anywhere on the field.
+    # Kidnap test: uniform candidates scored at each image; their mean likelihood is the image's anywhere.
     kidnap_candidates: 0
-    # Kidnap test: the posterior of a kidnap from which that fraction of the set is drawn by sensor resetting.
+    # Kidnap test: from this posterior probability of a kidnap on, that fraction of the set is drawn by sensor resetting.
     kidnap_threshold: 0.1
     # Start by sensor resetting: the first image after a reset draws the N samples from this many uniform candidates in proportion to their likelihood; 0 weighs the N uniform samples (the paper).
     start_candidates: 0

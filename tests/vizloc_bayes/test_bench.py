@@ -17,6 +17,8 @@ def test_bench_bayes_tiny_run() -> None:
     assert list(rows) == [
         "bayes: step ms, robocup 58x48x360 (1,002,240 cells)",
         "bayes: robust preset step ms (blur on), robocup",
+        "bayes: best preset step ms (heading model), robocup",
+        "bayes: best / paper step time, robocup",
         "bayes: start-up s, robocup",
         "bayes: peak RSS MB after robocup",
     ]

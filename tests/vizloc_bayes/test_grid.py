@@ -16,7 +16,7 @@ import pytest
 
 from tests.vizloc_bayes.reference import ReferenceGrid
 from vizloc_bayes.grid import BayesGrid, log_odds_of, logit
-from vizloc_bayes.params import PAPER_SENSOR, ROBUST, BayesParams, preset
+from vizloc_bayes.params import BEST, PAPER, PAPER_SENSOR, ROBUST, BayesParams, preset
 from vizloc_msgs_py.camera import Camera, grid_pixels, ideal_image, ideal_pixels
 from vizloc_msgs_py.errors import ImageError, ParameterError
 from vizloc_msgs_py.geometry import compose, relative_motion
@@ -175,7 +175,7 @@ def test_rotation_rolls_headings_with_remainder_then_translation_uses_the_new_he
 
 
 def test_cells_entering_from_outside_take_the_prior() -> None:
-    grid = BayesGrid(load_map("robocup"))
+    grid = BayesGrid(load_map("robocup"), params=PAPER)
     grid.logodds.fill(-7.0)
     grid.predict((0.10, 0.0, 0.0))  # heading 0: +2 cells in x
     cube = grid.logical_logodds()
@@ -254,7 +254,7 @@ def test_fig2_run_noise_free_true_cell_most_probable_within_4_images(p_max: floa
 
 # -- estimate, particles, reset, views ----------------------------------------------------------
 def test_initialize_estimate_particles_reset() -> None:
-    grid = BayesGrid(load_map("robocup"))
+    grid = BayesGrid(load_map("robocup"), params=PAPER)
     pose = np.array([1.02, 0.73, math.radians(-100.0)])
     grid.initialize(pose, np.diag([0.05**2, 0.05**2, math.radians(5) ** 2]))
     estimate = grid.estimate()
@@ -414,3 +414,20 @@ def test_rolled_cube_reports_logical_headings() -> None:
     np.testing.assert_allclose(grid.particles(1)[0], estimate.pose, atol=1e-12)
     assert np.argmax(grid.belief_slice(math.radians(40.0))) == 20 * grid.ny + 24
     assert grid.belief_slice(math.radians(10.0)).max() < 0.01
+
+
+def test_the_default_grid_is_the_best_preset() -> None:
+    assert BayesGrid(load_map("robocup")).params == BEST
+
+
+def test_reconfigure_keeps_the_belief_unless_the_cells_change() -> None:
+    field = load_map("robocup")
+    grid = BayesGrid(field, params=BEST)
+    grid.initialize(np.array([1.5, 1.2, 0.4]), np.diag([0.05**2, 0.05**2, math.radians(5.0) ** 2]))
+    before = grid.estimate().pose
+    assert grid.reconfigure(replace(BEST, translation_blur=0.5, estimate_window_cells=3))
+    assert grid.params.translation_blur == 0.5
+    np.testing.assert_allclose(grid.estimate().pose, before, atol=0.03)
+    assert not grid.reconfigure(replace(BEST, angle_resolution_deg=2.0))
+    assert grid.shape == (180, grid.nx, grid.ny) and grid.logodds.shape == grid.shape
+    assert float(np.ptp(grid.logodds)) == 0.0  # position unknown

@@ -61,6 +61,7 @@ def test_paper_defaults_are_the_paper() -> None:
 def test_presets() -> None:
     assert preset("paper") == BayesParams() == PAPER and preset("robust") == ROBUST
     assert ROBUST.normalised and ROBUST.sensor.scale == 1.5**2 and ROBUST.sensor.p_min == 1e-3
-    assert BEST is ROBUST and set(PRESETS) == {"paper", "robust"}
+    assert BEST.normalised and BEST.motion_model == "heading" and BEST.sensor.model == "beacons"
+    assert set(PRESETS) == {"paper", "robust"}
     with pytest.raises(ParameterError, match="preset: must be one of paper, robust"):
         preset("fast")

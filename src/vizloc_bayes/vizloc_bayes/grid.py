@@ -55,8 +55,8 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from vizloc_bayes import estimation, motion
-from vizloc_bayes.params import BayesParams
+from vizloc_bayes import drive, estimation, motion
+from vizloc_bayes.params import BEST, BayesParams
 from vizloc_msgs_py.camera import Camera, grid_pixels
 from vizloc_msgs_py.errors import ImageError, ParameterError
 from vizloc_msgs_py.geometry import PoseEstimate, wrap_angle
@@ -106,11 +106,18 @@ class BayesGrid:
         observation: GridCache | None = None,
     ) -> None:
         """``observation``: the sensor cache of an equal cube (same map, camera, cells and
-        penalty) to share instead of building one; see :meth:`observation_key`."""
+        penalty) to share instead of building one; see :meth:`observation_key`. Without
+        ``params``, the best configuration (:data:`vizloc_bayes.params.BEST`)."""
         self.field = field
         self.camera = Camera() if camera is None else camera
-        self.params = BayesParams() if params is None else params
-        p = self.params
+        self._configure(BEST if params is None else params, observation)
+        self.logodds = np.zeros(self.shape, dtype=np.float32)
+        self.motion = motion.MotionState.zeros(self.nt)
+
+    def _configure(self, params: BayesParams, observation: GridCache | None) -> None:
+        """Everything that follows from ``params`` (and the map and camera), but the belief."""
+        field = self.field
+        self.params = p = params
         self.resolution = p.resolution
         self.dtheta = math.radians(p.angle_resolution_deg)
         self.nx = _cells(field.width, p.resolution)
@@ -142,11 +149,10 @@ class BayesGrid:
                 f"the cube has {self.size} and {p.sensor.penalty:g}"
             )
         self.observation = observation
-        self.logodds = np.zeros(self.shape, dtype=np.float32)
-        self.motion = motion.MotionState.zeros(self.nt)
         self._buffer = np.empty(self.size, dtype=np.float32)
         self._best_log_p = float("nan")
         self._blur_buffer: NDArray[np.float32] | None = None
+        self._drive: drive.Scratch | None = None
 
     @staticmethod
     def observation_key(field: FieldMap, camera: Camera, params: BayesParams) -> ObservationKey:
@@ -163,11 +169,32 @@ class BayesGrid:
             params.sensor.penalty,
         )
 
+    def reconfigure(self, params: BayesParams) -> bool:
+        """New parameters from the next step on; returns whether the belief is kept.
+
+        With the same cells (``resolution``, ``angle_resolution_deg``) and mode (``normalised``) the
+        cube and its motion state are kept (clamped to the new bounds; the sensor cache is rebuilt
+        only for a new ``sensor.penalty``): every other parameter simply acts on the next step.
+        Otherwise the cube is built anew, position unknown (False).
+        """
+        old = self.params
+        cells = ("resolution", "angle_resolution_deg", "normalised")
+        if any(getattr(old, name) != getattr(params, name) for name in cells):
+            self._configure(params, None)
+            self.logodds = np.zeros(self.shape, dtype=np.float32)
+            self.motion = motion.MotionState.zeros(self.nt)
+            return False
+        same_cache = old.sensor.penalty == params.sensor.penalty
+        self._configure(params, self.observation if same_cache else None)
+        np.clip(self.logodds, self.l_min, self.l_max, out=self.logodds)
+        return True
+
     # -- Localizer protocol ---------------------------------------------------------------
     def reset(self) -> None:
         """Position unknown: every cell back to probability 0.5."""
         self.logodds.fill(0.0)
         self.motion.reset()
+        self._best_log_p = float("nan")
 
     def initialize(self, pose: NDArray[np.float64], cov: NDArray[np.float64]) -> None:
         """Concentrate the cube around ``pose (3,)``: log-odds ``l_max - m^2 / 2`` (``m`` the
@@ -249,6 +276,9 @@ class BayesGrid:
         forward, lateral, rotation = (float(v) for v in np.asarray(increment, dtype=np.float64).reshape(3))
         if forward == 0.0 and lateral == 0.0 and rotation == 0.0:
             return
+        if self.params.motion_model == "heading":
+            self._predict_heading(forward, lateral, rotation)
+            return
         motion.shift(
             self.logodds,
             self.motion,
@@ -270,6 +300,37 @@ class BayesGrid:
                 floor_heading_cells=p.blur_floor_deg / p.angle_resolution_deg,
             )
             self.blur(sigma_xy, sigma_t)
+
+    def _predict_heading(self, forward: float, lateral: float, rotation: float) -> None:
+        """The heading motion model (:func:`vizloc_bayes.drive.predict`) on the normalised cube."""
+        p = self.params
+        if self._drive is None:
+            self._drive = drive.Scratch.for_shape(self.shape)
+        sigma_xy, sigma_t = drive.sigmas(
+            forward,
+            lateral,
+            rotation,
+            resolution=self.resolution,
+            dtheta=self.dtheta,
+            translation_blur=p.translation_blur,
+            rotation_blur=p.rotation_blur,
+            floor_cells=p.blur_floor_cells,
+            floor_heading_cells=p.blur_floor_deg / p.angle_resolution_deg,
+        )
+        drive.predict(
+            self.logodds,
+            self.motion,
+            (forward, lateral, rotation),
+            resolution=self.resolution,
+            dtheta=self.dtheta,
+            sigma_xy=sigma_xy,
+            sigma_t=sigma_t,
+            max_cells=p.blur_max_cells,
+            max_heading_cells=p.blur_max_heading_cells,
+            belief_floor=p.belief_floor,
+            threshold=p.motion_threshold,
+            scratch=self._drive,
+        )
 
     def update(self, image: NDArray[np.uint8]) -> None:
         """Observation update (eq. 1-3) with the received ``image (W,) uint8``."""

@@ -12,7 +12,7 @@ paper's), ``camera.*``, ``map``.
 from __future__ import annotations
 
 from vizloc_bayes.grid import BayesGrid
-from vizloc_bayes.params import BayesParams
+from vizloc_bayes.params import BEST
 from vizloc_msgs_py.camera import Camera
 from vizloc_msgs_py.driver import DriverParams
 from vizloc_msgs_py.ros.localizer_node import LocalizerNode
@@ -24,9 +24,9 @@ __all__ = ["main"]
 def main(args: list[str] | None = None) -> int:
     """Run ``bayes_node`` until Ctrl-C."""
     return run_node(
-        lambda: LocalizerNode("bayes", BayesParams, BayesGrid, belief=True),
+        lambda: LocalizerNode("bayes", BEST, BayesGrid, belief=True),
         "bayes_node: grid Bayes localization (probability cube) from /odom and /camera/image.",
-        [(BayesParams, ""), (Camera, "camera."), (DriverParams, "")],
+        [(BEST, ""), (Camera, "camera."), (DriverParams, "")],
         args,
     )
 

@@ -12,8 +12,11 @@ from vizloc_msgs_py.errors import ParameterError
 from vizloc_msgs_py.params import check_ranges, choose, param
 from vizloc_msgs_py.sensor.model import SensorModel
 
-__all__ = ["BEST", "PAPER", "PAPER_SENSOR", "PRESETS", "ROBUST", "BayesParams", "preset"]
+__all__ = ["BEST", "MOTION_MODELS", "PAPER", "PAPER_SENSOR", "PRESETS", "ROBUST", "BayesParams", "preset"]
 
+
+#: The forms of :attr:`BayesParams.motion_model`.
+MOTION_MODELS = ("isotropic", "heading")
 
 #: The paper's sensor model for the grid (section 2.1): ``p = e^{-d^2}`` clamped to [0.000001, 0.999999].
 PAPER_SENSOR = SensorModel(model="eq4", scale=1.0, sigma=1.5, p_min=1e-6, p_max=0.999999)
@@ -44,14 +47,42 @@ class BayesParams:
         0.0,
         5.0,
     )
-    blur_max_cells: int = param(4, "Largest blur kernel radius in x and y, cells.", 1, 50)
+    blur_max_cells: int = param(
+        4, "Largest blur kernel radius in x and y (heading model: beyond the displacement), cells.", 1, 50
+    )
     blur_floor_cells: float = param(
-        0.0, "Blur sigma in x and y added (in quadrature) on every step with motion, cells.", 0.0, 20.0
+        0.0,
+        "Blur sigma in x and y (heading model: along the direction of travel) added (in quadrature) on "
+        "every step with motion, cells.",
+        0.0,
+        20.0,
     )
     blur_floor_deg: float = param(
         0.0, "Blur sigma in heading added (in quadrature) on every step with motion, degrees.", 0.0, 90.0
     )
     blur_max_heading_cells: int = param(8, "Largest blur kernel radius in heading, cells.", 1, 90)
+    motion_model: str = param(
+        "isotropic",
+        "Motion blur: isotropic (motion_blur x the motion in x, y and heading, whole-cell shifts) or heading "
+        "(the robot drives along its heading: translation_blur along each slice's direction of travel, "
+        "rotation_blur in heading, sub-cell exact; normalised mode only).",
+    )
+    translation_blur: float = param(
+        0.3,
+        "Heading model: deviation along the direction of travel, as a fraction of the distance.",
+        0.0,
+        5.0,
+    )
+    motion_threshold: float = param(
+        0.0,
+        "Heading model: slices whose best cell is below this times the cube's best move by whole cells, "
+        "unspread (0 = every slice exactly).",
+        0.0,
+        1e-2,
+    )
+    rotation_blur: float = param(
+        0.3, "Heading model: deviation of the heading, as a fraction of the rotation.", 0.0, 5.0
+    )
     normalised: bool = param(
         False,
         "Normalised-posterior mode: keep log p(pose | data) with its maximum at 0, add "
@@ -90,6 +121,12 @@ class BayesParams:
             raise ParameterError(f"sensor.p_min: the grid needs it above 0, got {self.sensor.p_min:g}")
         if not self.sensor.p_max < 1.0:
             raise ParameterError(f"sensor.p_max: the grid needs it below 1 (odds), got {self.sensor.p_max:g}")
+        if self.motion_model not in MOTION_MODELS:
+            raise ParameterError(
+                f"motion_model: must be one of {', '.join(MOTION_MODELS)}, got {self.motion_model!r}"
+            )
+        if self.motion_model == "heading" and not self.normalised:
+            raise ParameterError("motion_model: heading needs normalised = true (it moves probabilities)")
         ratio = 360.0 / self.angle_resolution_deg
         if abs(ratio - round(ratio)) > 1e-6:
             raise ParameterError(
@@ -124,5 +161,33 @@ def preset(name: str) -> BayesParams:
     return chosen
 
 
-#: The best configuration we have: the node's default (``config/*.yaml``).
-BEST = ROBUST
+#: The best configuration we have (issue 13): the node's and the core's default (``config/bayes.yaml``).
+#: ``ROBUST`` with
+#:
+#: - the per-beacon sensor model (a beacon's pixel deviation 0.7, p_miss 0.05, p_false 0.02,
+#:   likelihood floor 1e-6) instead of eq. 4: the image noise is per beacon;
+#: - the heading motion model (:mod:`vizloc_bayes.drive`): each heading slice moves by the odometry
+#:   turned into its heading, sub-cell exact, and spreads along its direction of travel only (0.3 of
+#:   the distance, floor 0.1 cell) and in heading (0.6 of the rotation, floor 0.5 degree), as the
+#:   simulator's actuation noise does, instead of the isotropic blur of 0.6 x the motion; slices
+#:   whose best cell is below 1e-6 of the cube's only shift by whole cells (the cost follows the
+#:   slices that matter: the step is faster than the paper's);
+#: - the estimate's window 4 cells and 10 degrees around the mode.
+#:
+#: Chosen on seeds 1000-1029 (:mod:`vizloc_sim.experiments.studies.bayes`, the ``i13`` settings on
+#: ``h30``); the reporting seeds are 0-19.
+BEST = replace(
+    ROBUST,
+    sensor=replace(ROBUST.sensor, model="beacons", sigma=0.7, p_miss=0.05, p_false=0.02, p_min=1e-6),
+    estimate_window_cells=4,
+    estimate_window_deg=10.0,
+    motion_model="heading",
+    motion_blur=0.0,
+    translation_blur=0.3,
+    rotation_blur=0.6,
+    blur_floor_cells=0.1,
+    blur_floor_deg=0.5,
+    blur_max_cells=10,
+    blur_max_heading_cells=90,
+    motion_threshold=1e-6,
+)

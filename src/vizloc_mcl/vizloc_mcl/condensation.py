@@ -62,7 +62,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from vizloc_mcl import kld, motion, recovery
 from vizloc_mcl.estimation import main_cluster, weighted_pose_stats
-from vizloc_mcl.params import McParams
+from vizloc_mcl.params import BEST, McParams
 from vizloc_mcl.resampling import resample_indices, systematic
 from vizloc_msgs_py.camera import Camera, ideal_pixels_by_beacon
 from vizloc_msgs_py.errors import ParameterError
@@ -77,8 +77,10 @@ __all__ = ["Condensation", "make_condensation"]
 _CHUNK = 8192
 
 
-def make_condensation(field: FieldMap, camera: Camera, params: McParams) -> Condensation:
-    """A :class:`Condensation` whose rng is seeded from ``params.seed`` (for the node and tools)."""
+def make_condensation(field: FieldMap, camera: Camera, params: McParams | None = None) -> Condensation:
+    """A :class:`Condensation` whose rng is seeded from ``params.seed`` (for the node and tools);
+    without ``params``, the best configuration (:data:`vizloc_mcl.params.BEST`)."""
+    params = BEST if params is None else params
     return Condensation(field, camera, params, np.random.default_rng(params.seed))
 
 

@@ -10,7 +10,7 @@ Subscribes ``/odom`` and ``/camera/image``; publishes ``/mcl/pose``, ``/mcl/part
 from __future__ import annotations
 
 from vizloc_mcl.condensation import make_condensation
-from vizloc_mcl.params import McParams
+from vizloc_mcl.params import BEST
 from vizloc_msgs_py.camera import Camera
 from vizloc_msgs_py.driver import DriverParams
 from vizloc_msgs_py.ros.localizer_node import LocalizerNode
@@ -22,9 +22,9 @@ __all__ = ["main"]
 def main(args: list[str] | None = None) -> int:
     """Run ``mcl_node`` until Ctrl-C."""
     return run_node(
-        lambda: LocalizerNode("mcl", McParams, make_condensation),
+        lambda: LocalizerNode("mcl", BEST, make_condensation),
         "mcl_node: Monte Carlo (CONDENSATION) localization from /odom and /camera/image.",
-        [(McParams, ""), (Camera, "camera."), (DriverParams, "")],
+        [(BEST, ""), (Camera, "camera."), (DriverParams, "")],
         args,
     )
 

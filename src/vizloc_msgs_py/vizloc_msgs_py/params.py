@@ -232,10 +232,11 @@ def params_from_file(cls: type, path: str | Path, node: str, driver_cls: type | 
         raise ParameterError(f"{path}: {error}") from None
 
 
-def describe_params(cls: type, prefix: str = "") -> str:
-    """One line per parameter: name, default, description and range (for ``--help``)."""
+def describe_params(defaults: Any, prefix: str = "") -> str:
+    """One line per parameter of ``defaults`` (a parameter dataclass or an instance, whose values are
+    then the defaults): name, default, description and range (for ``--help``)."""
     lines = []
-    for name, info in flat_param_infos(cls, prefix):
+    for name, info in flat_param_infos(defaults, prefix):
         rng = ""
         if info.lo is not None or info.hi is not None:
             lo = "-inf" if info.lo is None else f"{info.lo:g}"

@@ -85,14 +85,16 @@ class LocalizerNode(Node):
     def __init__(
         self,
         method: str,
-        params_cls: type,
+        defaults: Any,
         make_core: Callable[[FieldMap, Camera, Any], Localizer],
         node_name: str | None = None,
         *,
         belief: bool = False,
         **node_options: Any,
     ) -> None:
-        """``node_options`` go to rclpy's ``Node`` (``context``, ``parameter_overrides``)."""
+        """``defaults``: the core's parameter dataclass, or an instance of it whose values are the
+        parameters' defaults (the best configuration); ``node_options`` go to rclpy's ``Node``
+        (``context``, ``parameter_overrides``)."""
         super().__init__(node_name or f"{method}_node", **node_options)
         self.method = method
         self.make_core = make_core
@@ -108,7 +110,7 @@ class LocalizerNode(Node):
             load_map(str(map_name)),
             declare_params(self, Camera, "camera."),
             declare_params(self, DriverParams),
-            declare_params(self, params_cls),
+            declare_params(self, defaults),
         )
         started = time.perf_counter()
         self.core = make_core(self.setup.field, self.setup.camera, self.setup.core)

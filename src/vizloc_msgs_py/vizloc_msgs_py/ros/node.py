@@ -98,15 +98,19 @@ def _descriptor(info: Any, read_only: str | None = None) -> ParameterDescriptor:
     return descriptor
 
 
-def declare_params(node: Node, cls: type, prefix: str = "", read_only: dict[str, str] | None = None) -> Any:
-    """Declare ``cls``'s documented fields as ROS parameters and build ``cls`` from their values.
+def declare_params(
+    node: Node, defaults: Any, prefix: str = "", read_only: dict[str, str] | None = None
+) -> Any:
+    """Declare the documented fields of ``defaults`` (a parameter dataclass, or an instance of one
+    whose values are the defaults) as ROS parameters and build the dataclass from their values.
 
     ``read_only`` maps the names of parameters that cannot change at runtime to why (the descriptor is
     read-only and its description says why: ``ros2 param set`` refuses them, ``describe`` tells why).
     """
     values: dict[str, Any] = {}
     reasons = read_only or {}
-    for name, info in flat_param_infos(cls, prefix):
+    cls = defaults if isinstance(defaults, type) else type(defaults)
+    for name, info in flat_param_infos(defaults, prefix):
         try:
             parameter = node.declare_parameter(name, info.default, _descriptor(info, reasons.get(name)))
             values[name[len(prefix) :]] = parameter.value
@@ -121,7 +125,7 @@ def declare_params(node: Node, cls: type, prefix: str = "", read_only: dict[str,
 def run_node(
     make_node: Callable[[], Node],
     description: str,
-    param_classes: Sequence[tuple[type, str]] = (),
+    param_classes: Sequence[tuple[Any, str]] = (),
     args: list[str] | None = None,
 ) -> int:
     """The shared ``main()`` of vizloc nodes; returns the exit status.

@@ -18,7 +18,7 @@ from typing import Any
 from vizloc_bayes.params import PRESETS, BayesParams
 from vizloc_sim.experiments.conditions import Condition, Method
 
-__all__ = ["SETTINGS", "SWEEP", "WORLDS", "conditions"]
+__all__ = ["BOUND_METHODS", "SETTINGS", "SWEEP", "WORLDS", "conditions"]
 
 _NOISY = {"p_offset": 0.2, "p_mutation": 0.001}
 
@@ -31,6 +31,15 @@ WORLDS: dict[str, dict[str, Any]] = {
     "large30": {"map_spec": "large", "motion_noise": 0.3, "steps": 40, **_NOISY},
     "kidnap30": {"scenario": "kidnap", "kidnap_step": 25, "motion_noise": 0.3, "steps": 50, **_NOISY},
     "paper30": {"scenario": "paper", "motion_noise": 0.3, "steps": 10, **_NOISY},
+    # the head-to-head worlds of make paper (50 images; vizloc_sim.experiments.paper), for issue 13
+    "h30": {"motion_noise": 0.3, "steps": 50, **_NOISY},
+    "h10": {"motion_noise": 0.1, "steps": 50, **_NOISY},
+    "kidnap10": {"scenario": "kidnap", "motion_noise": 0.1, "steps": 50, **_NOISY},
+    "few10": {"map_spec": "robocup_few", "motion_noise": 0.1, "steps": 50, **_NOISY},
+    "large10": {"map_spec": "large", "motion_noise": 0.1, "steps": 50, **_NOISY},
+    # the same bags with the yardsticks beside the settings: the near-optimal filter and the oracle
+    "bound30": {"motion_noise": 0.3, "steps": 50, "bound": True, **_NOISY},
+    "bound10": {"motion_noise": 0.1, "steps": 50, "bound": True, **_NOISY},
 }
 
 PAPER = PRESETS["paper"]
@@ -87,6 +96,62 @@ SETTINGS.update(
 )
 
 
+# Issue 13: the per-beacon sensor model, the heading motion model, the window estimate (seeds 1000-1029)
+_BEACONS = _with(
+    PRESETS["robust"],
+    {"model": "beacons", "sigma": 0.7, "p_miss": 0.05, "p_false": 0.02, "p_min": 1e-6},
+    estimate_window_cells=4,
+    estimate_window_deg=10.0,
+)
+_HEADING = _with(
+    _BEACONS,
+    motion_model="heading",
+    motion_blur=0.0,
+    translation_blur=0.3,
+    rotation_blur=0.6,
+    blur_floor_cells=0.1,
+    blur_floor_deg=0.5,
+    blur_max_cells=10,
+    blur_max_heading_cells=90,
+)
+SETTINGS.update(
+    {
+        "i13 heading t0.3 r0.6": _HEADING,
+        "i13 heading t0.3 r0.6 thr1e-6": _with(_HEADING, motion_threshold=1e-6),
+        **{
+            f"i13 heading thr1e-6 win{c}/{d}": _with(
+                _HEADING, motion_threshold=1e-6, estimate_window_cells=c, estimate_window_deg=float(d)
+            )
+            for c, d in ((4, 5), (4, 3), (3, 5), (6, 5), (6, 10))
+        },
+        **{
+            f"i13 heading thr1e-6 t{t:g} r{r:g} f{f:g}": _with(
+                _HEADING, motion_threshold=1e-6, translation_blur=t, rotation_blur=r, blur_floor_deg=f
+            )
+            for t, r, f in (
+                (0.3, 0.3, 0.5),
+                (0.3, 0.4, 0.5),
+                (0.3, 0.8, 0.5),
+                (0.3, 0.4, 1.5),
+                (0.3, 0.3, 2.5),
+                (0.25, 0.6, 0.5),
+                (0.4, 0.6, 0.5),
+            )
+        },
+        "i13 heading t0.3 r0.6 thr1e-4": _with(_HEADING, motion_threshold=1e-4),
+        "i13 iso 0.3": _with(
+            _BEACONS, motion_blur=0.3, blur_floor_cells=0.1, blur_max_cells=10, blur_max_heading_cells=90
+        ),
+        "i13 iso 0.45": _with(
+            _BEACONS, motion_blur=0.45, blur_floor_cells=0.1, blur_max_cells=10, blur_max_heading_cells=90
+        ),
+        "i13 iso 0.6": _with(
+            _BEACONS, motion_blur=0.6, blur_floor_cells=0.1, blur_max_cells=10, blur_max_heading_cells=90
+        ),
+    }
+)
+
+
 def _sweep() -> dict[str, BayesParams]:
     """The normalised-mode grid searched for the robust preset (``s`` the width of exp(-d^2 / s^2))."""
     grid = {}
@@ -109,7 +174,17 @@ def _sweep() -> dict[str, BayesParams]:
 SWEEP: dict[str, BayesParams] = _sweep()
 
 
+#: The yardsticks a world with ``bound`` runs beside the settings (:mod:`vizloc_sim.experiments.methods`).
+BOUND_METHODS = (Method("optimal", "optimal"), Method("oracle", "oracle"))
+
+
 def conditions(worlds: list[str], settings: dict[str, BayesParams]) -> list[Condition]:
-    """One condition per world, the settings its methods (all on the same images)."""
+    """One condition per world, the settings its methods (all on the same images); a world with
+    ``bound`` also runs the near-optimal filter and the oracle on those images."""
     methods = tuple(Method(name, "bayes", params) for name, params in settings.items())
-    return [Condition(world, f"Bayes study: {world}", methods, **WORLDS[world]) for world in worlds]
+    out = []
+    for world in worlds:
+        fields = dict(WORLDS[world])
+        extra = BOUND_METHODS if fields.pop("bound", False) else ()
+        out.append(Condition(world, f"Bayes study: {world}", methods + extra, **fields))
+    return out

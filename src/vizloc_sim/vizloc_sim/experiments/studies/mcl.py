@@ -49,7 +49,12 @@ _LATERAL = replace(_STARTED, lateral_ratio=0.2)
 
 _FIRST_BEST = replace(_LATERAL, n_samples=10_000, injection_budget=50_000)
 _KIDNAP = replace(
-    _FIRST_BEST, alpha_slow=0.0, alpha_fast=0.0, kidnap_prior=0.01, kidnap_candidates=2000, kidnap_threshold=0.1
+    _FIRST_BEST,
+    alpha_slow=0.0,
+    alpha_fast=0.0,
+    kidnap_prior=0.01,
+    kidnap_candidates=2000,
+    kidnap_threshold=0.1,
 )
 _POOLED = replace(_KIDNAP, candidate_pool=True, start_candidates=100_000, injection_budget=100_000)
 
