@@ -156,3 +156,34 @@ def test_runtime_parameters_apply_at_the_next_image(graph):
     assert node.set_parameters([Parameter("camera.L", value=3.0)])[0].successful
     step(5_000_000_000, 0.72)
     assert not isinstance(node.core, Reconfigurable) and node.camera.L == 3.0
+
+
+def test_an_instance_as_defaults_gives_the_parameters_its_values():
+    """The localizer nodes pass their best preset as ``defaults``: an instance's values are the defaults."""
+    rclpy.init()
+    try:
+        node = LocalizerNode("dr", DeadReckoningParams(start_x=2.5), DeadReckoning)
+        try:
+            assert node.get_parameter("start_x").value == 2.5
+            assert node.params == DeadReckoningParams(start_x=2.5)
+        finally:
+            node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+
+
+@pytest.mark.parametrize(
+    ("module", "lines"),
+    [
+        ("vizloc_mcl.node", ["n_samples (default 10000)", "kidnap_prior (default 0.01)"]),
+        ("vizloc_bayes.node", ["motion_model (default 'heading')", "normalised (default True)"]),
+    ],
+)
+def test_the_nodes_default_to_the_best_configuration(module, lines, capsys):
+    """``--help`` lists the defaults the node declares: the best presets', not the paper's."""
+    import importlib
+
+    assert importlib.import_module(module).main(["--help"]) == 0
+    out = capsys.readouterr().out
+    for line in lines:
+        assert line in out
