@@ -114,6 +114,19 @@ _HEADING = _with(
     blur_max_cells=10,
     blur_max_heading_cells=90,
 )
+#: The fields of the heading motion model (and the window estimate), to put on another sensor model.
+_HEADING_FIELDS = (
+    "motion_model",
+    "motion_blur",
+    "translation_blur",
+    "rotation_blur",
+    "blur_floor_cells",
+    "blur_floor_deg",
+    "blur_max_cells",
+    "blur_max_heading_cells",
+    "estimate_window_cells",
+    "estimate_window_deg",
+)
 SETTINGS.update(
     {
         "i13 heading t0.3 r0.6": _HEADING,
@@ -139,6 +152,11 @@ SETTINGS.update(
             )
         },
         "i13 heading t0.3 r0.6 thr1e-4": _with(_HEADING, motion_threshold=1e-4),
+        "i13 heading t0.3 r0.6 thr1e-6 eq4": _with(
+            PRESETS["robust"],
+            **{k: getattr(_HEADING, k) for k in _HEADING_FIELDS},
+            motion_threshold=1e-6,
+        ),
         "i13 iso 0.3": _with(
             _BEACONS, motion_blur=0.3, blur_floor_cells=0.1, blur_max_cells=10, blur_max_heading_cells=90
         ),

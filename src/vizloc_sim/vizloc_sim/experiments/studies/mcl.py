@@ -94,8 +94,37 @@ def _sensor_variants() -> Condition:
     return _world("tune_sensor30", "30% motion + image noise", methods, **_M30)
 
 
-def _tuning() -> dict[str, list[Condition]]:
+def _best_variants() -> dict[str, McParams]:
+    """Single changes of ``BEST`` tried against its losses on the 6-beacon and large maps."""
+    s = BEST.sensor
     return {
+        "robust": ROBUST,
+        "best": BEST,
+        "best, sigma 1": replace(BEST, sensor=replace(s, sigma=1.0)),
+        "best, random movement 0.3": replace(BEST, random_movement=0.3),
+        "best + augmented MCL": replace(BEST, alpha_slow=ROBUST.alpha_slow, alpha_fast=ROBUST.alpha_fast),
+        "best, N 20k": replace(BEST, n_samples=20_000),
+        "best, start 200k": replace(BEST, start_candidates=200_000, injection_budget=200_000),
+        "best, lateral 0.4": replace(BEST, lateral_ratio=0.4),
+    }
+
+
+def _tuning() -> dict[str, list[Condition]]:
+    variants = _best_variants()
+    return {
+        "tune_best": [
+            _world("tune_best30", "30% motion + image noise", variants, **_M30),
+            _world(
+                "tune_best_few",
+                "6 beacons, 10% motion + image noise",
+                variants,
+                map_spec="robocup_few",
+                **_M10,
+            ),
+            _world(
+                "tune_best_large", "large map, 10% motion + image noise", variants, map_spec="large", **_M10
+            ),
+        ],
         "tune30": [_world("tune30", "30% motion + image noise", CANDIDATES, **_M30)],
         "tune10": [_world("tune10", "10% motion + image noise", CANDIDATES, **_M10)],
         "tune_kidnap": [
