@@ -7,7 +7,15 @@ import math
 import numpy as np
 import pytest
 
-from vizloc_bayes.estimation import MAX_TIED, cell_variance, mode, top_indices, window_estimate
+from vizloc_bayes.estimation import (
+    MAX_TIED,
+    cell_variance,
+    cells_at_least,
+    mode,
+    slice_peaks,
+    top_indices,
+    window_estimate,
+)
 
 RES, DTHETA = 0.1, math.radians(90.0)
 XS = (np.arange(6) + 0.5) * RES
@@ -138,3 +146,28 @@ def test_top_indices_are_the_largest(seed: int) -> None:
     top = top_indices(values, count)
     assert len(np.unique(top)) == count
     np.testing.assert_array_equal(values[top], np.sort(values)[::-1][:count])
+
+
+@pytest.mark.parametrize("hot", [[3], [0, 1, 2], [5, 40, 41, 300], list(range(0, 360, 7)), list(range(200))])
+def test_cells_at_least_reads_the_slices_that_reach_the_threshold(hot: list[int]) -> None:
+    rng = np.random.default_rng(len(hot))
+    cube = np.full((360, 6, 5), -20.0, dtype=np.float32)
+    cube[hot] = rng.uniform(-3.0, 1.0, (len(hot), 6, 5)).astype(np.float32)
+    peaks = slice_peaks(cube)
+    np.testing.assert_array_equal(peaks, cube.reshape(360, -1).max(axis=1))
+    for threshold in (np.float32(0.5), np.float32(-2.0), np.float32(-20.0), np.float32(5.0)):
+        expect = np.flatnonzero(cube.reshape(-1) >= threshold)
+        np.testing.assert_array_equal(cells_at_least(cube, peaks, threshold), expect)
+
+
+def test_top_indices_on_a_floor_cube_spreads_the_ties_as_the_list_of_them_would() -> None:
+    """A cube mostly at its floor: the tied cells taken are those of the full list of ties."""
+    rng = np.random.default_rng(4)
+    values = np.full(200_000, -13.8, dtype=np.float32)
+    hot = rng.choice(values.size, 37, replace=False)
+    values[hot] = rng.uniform(0.0, 5.0, 37).astype(np.float32)
+    got = top_indices(values, 500)
+    ties = np.flatnonzero(values == np.float32(-13.8))
+    expect_ties = ties[np.linspace(0, len(ties) - 1, 500 - 37).round().astype(np.int64)]
+    assert set(got[:37]) == set(hot.tolist())
+    np.testing.assert_array_equal(np.sort(got[37:]), expect_ties)

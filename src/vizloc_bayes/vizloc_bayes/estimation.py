@@ -19,10 +19,12 @@ physical indices and leave the offset to the caller.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["cell_variance", "mode", "top_indices", "window_estimate"]
+__all__ = ["cell_variance", "cells_at_least", "mode", "slice_peaks", "top_indices", "window_estimate"]
 
 #: Cells within this much log-odds of the maximum count as tied with it.
 TIE_TOLERANCE = 1e-3
@@ -35,35 +37,70 @@ def cell_variance(resolution: float, dtheta: float) -> NDArray[np.float64]:
     return np.array([resolution**2 / 12, resolution**2 / 12, dtheta**2 / 12])
 
 
-def mode(cube: NDArray[np.float32]) -> tuple[int, int, int]:
+#: The 27 offsets ``(dk, di, dj)`` of a cell's 3 x 3 x 3 neighbourhood, in the order they are summed.
+_NEIGHBOURS = np.array([(dk, di, dj) for dk in (-1, 0, 1) for di in (-1, 0, 1) for dj in (-1, 0, 1)])
+
+
+#: :func:`cells_at_least` reads the slices in at most this many runs (else the whole cube, in one pass).
+_MAX_RUNS = 16
+
+
+def slice_peaks(cube: NDArray[np.float32]) -> NDArray[np.float32]:
+    """``(NT,) float32``: the largest value of each heading slice of ``cube : (NT, NX, NY)``."""
+    peaks: NDArray[np.float32] = cube.reshape(cube.shape[0], -1).max(axis=1)
+    return peaks
+
+
+def cells_at_least(
+    cube: NDArray[np.float32], peaks: NDArray[np.float32], threshold: np.floating
+) -> NDArray[np.intp]:
+    """Flat indices (ascending) of the cells of ``cube`` ``>= threshold``, as
+    ``np.flatnonzero(cube.reshape(-1) >= threshold)``, reading only the slices whose peak
+    (:func:`slice_peaks`) reaches it (a concentrated belief: a few slices, not the cube)."""
+    flat = cube.reshape(-1)
+    wanted = peaks >= threshold
+    change = np.flatnonzero(wanted[1:] != wanted[:-1]) + 1
+    if np.count_nonzero(wanted) * 2 > len(peaks) or len(change) > _MAX_RUNS:
+        found: NDArray[np.intp] = np.flatnonzero(flat >= threshold)
+        return found
+    per = flat.shape[0] // cube.shape[0]
+    bounds = [0, *change.tolist(), len(wanted)]
+    parts = [
+        np.flatnonzero(flat[a * per : b * per] >= threshold) + a * per
+        for a, b in itertools.pairwise(bounds)
+        if wanted[a]
+    ]
+    return np.concatenate(parts) if parts else np.zeros(0, dtype=np.intp)
+
+
+def mode(cube: NDArray[np.float32], peaks: NDArray[np.float32] | None = None) -> tuple[int, int, int]:
     """The most probable cell ``(k, i, j)`` of ``cube : (NT, NX, NY) float32`` (heading axis circular).
 
     Cells within :data:`TIE_TOLERANCE` of the maximum are tied; among them (at most
     :data:`MAX_TIED`, evenly sampled in flat order) the one whose 3 x 3 x 3 neighbourhood
     (wrapping in heading, cut at the x and y edges) has the largest sum of
-    ``exp(value - max)`` wins; among equal sums the first in flat order.
+    ``exp(value - max)`` wins; among equal sums the first in flat order. ``peaks``: the cube's
+    :func:`slice_peaks`, if the caller has them.
     """
     nt, nx, ny = cube.shape
-    flat = cube.reshape(-1)
-    top = flat.max()
-    tied = np.flatnonzero(flat >= top - TIE_TOLERANCE)
+    peaks = slice_peaks(cube) if peaks is None else peaks
+    top = peaks.max()
+    tied = cells_at_least(cube, peaks, top - TIE_TOLERANCE)
     if len(tied) > MAX_TIED:
         tied = tied[np.linspace(0, len(tied) - 1, MAX_TIED).round().astype(np.int64)]
     if len(tied) == 1:
         k0, i0, j0 = np.unravel_index(int(tied[0]), cube.shape)
         return int(k0), int(i0), int(j0)
     k, i, j = np.unravel_index(tied, cube.shape)
+    kk = (k[None, :] + _NEIGHBOURS[:, 0:1]) % nt  # (27, T): all the neighbourhoods in one gather
+    ii = i[None, :] + _NEIGHBOURS[:, 1:2]
+    jj = j[None, :] + _NEIGHBOURS[:, 2:3]
+    inside = (ii >= 0) & (ii < nx) & (jj >= 0) & (jj < ny)
+    values = cube[kk, np.clip(ii, 0, nx - 1), np.clip(jj, 0, ny - 1)]
+    terms = np.where(inside, np.exp(values.astype(np.float64) - top), 0.0)
     score = np.zeros(len(tied))
-    for dk in (-1, 0, 1):
-        kk = (k + dk) % nt
-        for di in (-1, 0, 1):
-            ii = i + di
-            inside_i = (ii >= 0) & (ii < nx)
-            for dj in (-1, 0, 1):
-                jj = j + dj
-                inside = inside_i & (jj >= 0) & (jj < ny)
-                values = cube[kk, np.clip(ii, 0, nx - 1), np.clip(jj, 0, ny - 1)]
-                score += np.where(inside, np.exp(values.astype(np.float64) - top), 0.0)
+    for row in terms:  # summed in the neighbours' order, as one would by hand
+        score += row
     best = int(np.argmax(score))
     return int(k[best]), int(i[best]), int(j[best])
 
@@ -130,11 +167,23 @@ def top_indices(values: NDArray[np.float32], count: int) -> NDArray[np.intp]:
         if len(above) < count:
             break
     if len(above) < count:
-        ties = np.flatnonzero(values == threshold)
         need = count - len(above)
-        picked = (
-            ties[np.linspace(0, len(ties) - 1, need).round().astype(np.int64)] if need < len(ties) else ties
-        )
+        if threshold == values.min():  # every other cell ties (a cube mostly at its floor): no list of them
+            n_ties = n - len(above)
+            ranks = (
+                np.linspace(0, n_ties - 1, need).round().astype(np.int64)
+                if need < n_ties
+                else np.arange(n_ties)
+            )
+            # the tie of rank r is r plus the cells above before it; a_j - j ties precede above[j]
+            picked = ranks + np.searchsorted(above - np.arange(len(above)), ranks, side="right")
+        else:
+            ties = np.flatnonzero(values == threshold)
+            picked = (
+                ties[np.linspace(0, len(ties) - 1, need).round().astype(np.int64)]
+                if need < len(ties)
+                else ties
+            )
         above = np.concatenate([above, picked])
         if len(above) < count:  # values below the threshold are needed too
             rest = np.flatnonzero(values < threshold)

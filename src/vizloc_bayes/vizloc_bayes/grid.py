@@ -256,7 +256,9 @@ class BayesGrid:
         most probable cell, the cube summing to 1), ``mode_cells`` (cells within 1e-3 of the
         maximum), ``floor_fraction`` (cells at the floor: p_min, or the belief floor) and
         ``best_log_p`` (the largest unclamped log-likelihood of the last image over all cells)."""
-        top = float(self.logodds.max())
+        peaks = estimation.slice_peaks(self.logodds)
+        top32 = peaks.max()
+        top = float(top32)
         if self.params.normalised:
             total = float(np.exp(self.logodds - np.float32(top), dtype=np.float32).sum(dtype=np.float64))
             max_probability = 1.0 / total
@@ -264,7 +266,7 @@ class BayesGrid:
             max_probability = 1.0 / (1.0 + math.exp(-top))
         return {
             "max_probability": max_probability,
-            "mode_cells": float(np.count_nonzero(self.logodds >= top - 1e-3)),
+            "mode_cells": float(len(estimation.cells_at_least(self.logodds, peaks, np.float32(top - 1e-3)))),
             "floor_fraction": float(np.count_nonzero(self.logodds <= self.l_min + 1e-3)) / self.size,
             "best_log_p": self._best_log_p,
         }

@@ -14,6 +14,8 @@ from vizloc_msgs_py.ros.messages import (
     clock_msg,
     decode_pose_array,
     deserialize,
+    encode_belief_grid,
+    encode_pose,
     encode_pose_array,
     grid_to_belief,
     image_to_color_msg,
@@ -157,6 +159,22 @@ def test_pose_array_bytes_straight_from_the_array_are_the_type_stores(count, fra
     assert stamp == 1_500_000_007
     np.testing.assert_allclose(back[:, :2], poses[:, :2])
     np.testing.assert_allclose(np.cos(back[:, 2] - poses[:, 2]), 1.0)
+
+
+@pytest.mark.parametrize("frame", ["map", "ab", "abc", ""])
+@pytest.mark.parametrize("stamp", [0, 1_500_000_007, 2**40 + 3])
+def test_pose_and_belief_bytes_straight_from_the_arrays_are_the_type_stores(frame, stamp):
+    rng = np.random.default_rng(stamp % 1000)
+    pose = rng.uniform(-3.0, 3.0, 3)
+    a = rng.normal(size=(3, 3))
+    cov = a @ a.T
+    assert encode_pose(pose, cov, stamp, frame) == serialize(pose_to_msg(pose, cov, stamp, frame))
+    for shape in ((58, 48), (3, 5), (1, 1)):
+        prob = rng.uniform(0.0, 1.0, shape)
+        expect = serialize(belief_to_grid(prob, 0.05, stamp, frame, (0.25, -1.0)))
+        assert encode_belief_grid(prob, 0.05, stamp, frame, (0.25, -1.0)) == expect
+    zeros = np.zeros((4, 6))
+    assert encode_belief_grid(zeros, 0.1, stamp, frame) == serialize(belief_to_grid(zeros, 0.1, stamp, frame))
 
 
 def test_pose_array_decoding_refuses_cut_and_impossible_bytes():

@@ -39,6 +39,8 @@ __all__ = [
     "clock_msg",
     "decode_pose_array",
     "deserialize",
+    "encode_belief_grid",
+    "encode_pose",
     "encode_pose_array",
     "image_to_color_msg",
     "image_to_msg",
@@ -303,6 +305,18 @@ def encode_pose_array(poses: np.ndarray, stamp_ns: int, frame_id: str = FRAME_MA
     return bytes(out)
 
 
+def encode_pose(pose: np.ndarray, cov: np.ndarray, stamp_ns: int, frame_id: str = FRAME_MAP) -> bytes:
+    """The CDR bytes of the ``PoseWithCovarianceStamped`` of pose ``(3,)`` and covariance ``(3, 3)``,
+    straight from the arrays. Equal, byte for byte, to ``serialize(pose_to_msg(pose, cov, stamp_ns, frame_id))``.
+    """
+    x, y, theta = (float(v) for v in np.asarray(pose, dtype=np.float64).reshape(3))
+    out = _cdr_header(stamp_ns, frame_id)
+    _pad(out, 8)
+    out.extend(struct.pack("<7d", x, y, 0.0, 0.0, 0.0, math.sin(theta / 2.0), math.cos(theta / 2.0)))
+    out.extend(_covariance36(cov).astype("<f8").tobytes())
+    return bytes(out)
+
+
 def decode_pose_array(data: bytes | memoryview) -> tuple[int, np.ndarray]:
     """``(stamp_ns, poses (N, 3))`` of the CDR bytes of a ``PoseArray``, straight into an array.
 
@@ -434,6 +448,30 @@ def belief_to_grid(
     )
     data = np.round(100.0 * scaled.T).astype(np.int8).reshape(-1)
     return OccupancyGrid(header=Header(stamp=stamp, frame_id=frame_id), info=info, data=data)
+
+
+def encode_belief_grid(
+    prob: np.ndarray,
+    resolution: float,
+    stamp_ns: int,
+    frame_id: str = FRAME_MAP,
+    origin: tuple[float, float] = (0.0, 0.0),
+) -> bytes:
+    """The CDR bytes of :func:`belief_to_grid`'s ``OccupancyGrid``, straight from the array; equal,
+    byte for byte, to ``serialize(belief_to_grid(prob, resolution, stamp_ns, frame_id, origin))``."""
+    prob = np.asarray(prob, dtype=np.float64)
+    peak = float(prob.max()) if prob.size else 0.0
+    scaled = np.zeros_like(prob) if peak <= 0.0 else prob / peak
+    sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
+    out = _cdr_header(stamp_ns, frame_id)
+    _pad(out, 4)
+    out.extend(struct.pack("<iifII", sec, nanosec, float(resolution), prob.shape[0], prob.shape[1]))
+    _pad(out, 8)
+    out.extend(struct.pack("<7d", float(origin[0]), float(origin[1]), 0.0, 0.0, 0.0, 0.0, 1.0))
+    data = np.round(100.0 * scaled.T).astype(np.int8).reshape(-1)
+    out.extend(struct.pack("<I", data.shape[0]))
+    out.extend(data.tobytes())
+    return bytes(out)
 
 
 def grid_to_belief(msg: Any) -> tuple[np.ndarray, float]:

@@ -63,7 +63,7 @@ class Outputs:
     def messages(self, core: Any, record: StepRecord) -> list[tuple[OutputTopic, bytes]]:
         """The serialized messages of one step of ``core`` (``record``: what the driver made of it)."""
         stamp, estimate = record.stamp, record.estimate
-        out = [(self.pose, messages.serialize(messages.pose_to_msg(estimate.pose, estimate.cov, stamp)))]
+        out = [(self.pose, messages.encode_pose(estimate.pose, estimate.cov, stamp))]
         if self.max_particles > 0:
             poses = core.particles(self.max_particles)
             out.append((self.particles, messages.encode_pose_array(poses, stamp)))
@@ -71,7 +71,5 @@ class Outputs:
         out.append((self.metrics, messages.serialize(status)))
         if self.belief:
             grid = core.belief_slice(float(estimate.pose[2]))
-            out.append(
-                (self.belief_topic, messages.serialize(messages.belief_to_grid(grid, core.resolution, stamp)))
-            )
+            out.append((self.belief_topic, messages.encode_belief_grid(grid, core.resolution, stamp)))
         return out
