@@ -436,8 +436,6 @@ def belief_to_grid(
     colour scheme). The grid is row-major with x fastest: index = y * width + x.
     """
     prob = np.asarray(prob, dtype=np.float64)
-    peak = float(prob.max()) if prob.size else 0.0
-    scaled = np.zeros_like(prob) if peak <= 0.0 else prob / peak
     stamp = ns_to_stamp(stamp_ns)
     info = MapMetaData(
         map_load_time=stamp,
@@ -446,8 +444,16 @@ def belief_to_grid(
         height=prob.shape[1],
         origin=_pose(origin[0], origin[1], 0.0),
     )
-    data = np.round(100.0 * scaled.T).astype(np.int8).reshape(-1)
-    return OccupancyGrid(header=Header(stamp=stamp, frame_id=frame_id), info=info, data=data)
+    return OccupancyGrid(header=Header(stamp=stamp, frame_id=frame_id), info=info, data=_grid_cells(prob))
+
+
+def _grid_cells(prob: np.ndarray) -> np.ndarray:
+    """The ``OccupancyGrid`` data of a belief slice ``(NX, NY)``: scaled so its maximum is 100, ``int8``,
+    row-major with x fastest."""
+    peak = float(prob.max()) if prob.size else 0.0
+    scaled = np.zeros_like(prob) if peak <= 0.0 else prob / peak
+    cells: np.ndarray = np.round(100.0 * scaled.T).astype(np.int8).reshape(-1)
+    return cells
 
 
 def encode_belief_grid(
@@ -460,15 +466,13 @@ def encode_belief_grid(
     """The CDR bytes of :func:`belief_to_grid`'s ``OccupancyGrid``, straight from the array; equal,
     byte for byte, to ``serialize(belief_to_grid(prob, resolution, stamp_ns, frame_id, origin))``."""
     prob = np.asarray(prob, dtype=np.float64)
-    peak = float(prob.max()) if prob.size else 0.0
-    scaled = np.zeros_like(prob) if peak <= 0.0 else prob / peak
     sec, nanosec = divmod(int(stamp_ns), 1_000_000_000)
     out = _cdr_header(stamp_ns, frame_id)
     _pad(out, 4)
     out.extend(struct.pack("<iifII", sec, nanosec, float(resolution), prob.shape[0], prob.shape[1]))
     _pad(out, 8)
     out.extend(struct.pack("<7d", float(origin[0]), float(origin[1]), 0.0, 0.0, 0.0, 0.0, 1.0))
-    data = np.round(100.0 * scaled.T).astype(np.int8).reshape(-1)
+    data = _grid_cells(prob)
     out.extend(struct.pack("<I", data.shape[0]))
     out.extend(data.tobytes())
     return bytes(out)

@@ -15,7 +15,7 @@ import itertools
 from dataclasses import replace
 from typing import Any
 
-from vizloc_bayes.params import PRESETS, BayesParams
+from vizloc_bayes.params import BEST, PRESETS, BayesParams
 from vizloc_sim.experiments.conditions import Condition, Method
 
 __all__ = ["BOUND_METHODS", "SETTINGS", "SWEEP", "WORLDS", "conditions"]
@@ -103,17 +103,8 @@ _BEACONS = _with(
     estimate_window_cells=4,
     estimate_window_deg=10.0,
 )
-_HEADING = _with(
-    _BEACONS,
-    motion_model="heading",
-    motion_blur=0.0,
-    translation_blur=0.3,
-    rotation_blur=0.6,
-    blur_floor_cells=0.1,
-    blur_floor_deg=0.5,
-    blur_max_cells=10,
-    blur_max_heading_cells=90,
-)
+# the heading motion model on the per-beacon sensor: BEST (vizloc_bayes.params) with every slice moved exactly
+_HEADING = _with(BEST, motion_threshold=0.0)
 #: The fields of the heading motion model (and the window estimate), to put on another sensor model.
 _HEADING_FIELDS = (
     "motion_model",
