@@ -269,8 +269,7 @@ def predict(
     lag0, taps = shifted_kernels(np.array([turn - whole]), np.array([sigma_t]), max_heading_cells)
     width = taps.shape[1]
     reach = np.zeros(nt, dtype=bool)  # the slices the exact ones spread into
-    for m in range(width):
-        reach |= np.roll(exact, lag0 + m)
+    reach[(np.flatnonzero(exact)[:, None] + (lag0 + np.arange(width))[None, :]) % nt] = True
     spread = spare
     if reach.all():
         circular_convolve(

@@ -96,3 +96,57 @@ def test_sim_node_takes_its_rate_and_refuses_what_fixes_the_run():
         )
         assert offset.read_only and not rate.read_only
         assert process.poll() is None
+
+
+def test_bayes_node_keeps_its_cube_through_a_new_parameter_and_refuses_an_inconsistent_one():
+    """The default (best) grid: a new top_k applies at the next image with the belief kept; a motion
+    model the normalised mode needs is refused with the reason; an out-of-range blur too."""
+    from geometry_msgs.msg import PoseWithCovarianceStamped
+
+    with (
+        executable("bayes_node", package="vizloc_bayes") as process,
+        probe_node("bayes_param_probe") as probe,
+    ):
+        clouds: list[PoseArray] = []
+        poses: list[PoseWithCovarianceStamped] = []
+        probe.create_subscription(PoseArray, "/bayes/particles", clouds.append, SENSOR_QOS)
+        probe.create_subscription(PoseWithCovarianceStamped, "/bayes/pose", poses.append, SENSOR_QOS)
+        odom = probe.create_publisher(Odometry, "/odom", SENSOR_QOS)
+        image = probe.create_publisher(Image, "/camera/image", SENSOR_QOS)
+        client = AsyncParameterClient(probe, "bayes_node")
+        assert client.wait_for_services(timeout_sec=30.0), f"no parameter services (exit {process.poll()})"
+        assert wait_for(lambda: image.get_subscription_count() > 0, 30.0)
+        assert _get(client, "motion_model").string_value == "heading"  # the best configuration by default
+        picture = ideal_image(load_map("robocup"), (1.2, 1.0, 0.3), Camera())
+
+        def step(stamp: int) -> tuple[PoseArray, PoseWithCovarianceStamped]:
+            count = len(clouds)
+            odom.publish(ros_msg(pose_to_odometry(np.zeros(3), stamp)))
+            image.publish(ros_msg(image_to_msg(picture, stamp)))
+            assert wait_for(lambda: len(clouds) > count and len(poses) > count, 30.0), (
+                f"exit {process.poll()}"
+            )
+            return clouds[-1], poses[-1]
+
+        def spread(pose: PoseWithCovarianceStamped) -> float:  # x-y covariance trace
+            cov = np.asarray(pose.pose.covariance).reshape(6, 6)
+            return float(cov[0, 0] + cov[1, 1])
+
+        traces = []
+        for k in range(1, 5):
+            cloud, pose = step(k * 1_000_000_000)
+            traces.append(spread(pose))
+        assert len(cloud.poses) == 500
+        assert traces[3] < 0.95 * traces[0], traces  # the same image again and again: the belief sharpens
+        (result,) = _set(client, top_k=50)
+        assert result.successful, result.reason
+        cloud, pose = step(5_000_000_000)
+        assert len(cloud.poses) == 50, "the new top_k applies at the next image"
+        # the belief was kept: still sharper than after one image (a reset would give the first trace again)
+        assert spread(pose) < 0.95 * traces[0], (traces, spread(pose))
+        (result,) = _set(client, normalised=False)
+        assert not result.successful and "motion_model" in result.reason
+        (result,) = _set(client, translation_blur=-1.0)
+        assert not result.successful
+        assert _get(client, "translation_blur").double_value == 0.3
+        assert process.poll() is None
