@@ -201,21 +201,8 @@ def test_converges_from_uniform_on_noise_free_images(params: McParams, tolerance
 
 
 def kidnap_errors(params: McParams, seed: int) -> list[float]:
-    """Localized at (1.2, 1.0), then carried to (2.2, 1.8) at step 25 without odometry."""
-    core = make(params, seed)
-    core.initialize(np.array([1.2, 1.0, 0.3]), np.diag([0.02**2, 0.02**2, math.radians(2.0) ** 2]))
-    truth = np.array([1.2, 1.0, 0.3])
-    errors = []
-    for k, increment in enumerate(sweep_commands(70)):
-        if k == 25:
-            truth = np.array([2.2, 1.8, -2.0])
-            increment = np.zeros(3)
-        else:
-            truth = compose(truth, increment)
-            truth[:2] = np.clip(truth[:2], 0.3, [FIELD.width - 0.3, FIELD.height - 0.3])
-        core.step(increment, ideal_image(FIELD, tuple(truth), CAMERA))
-        errors.append(float(np.hypot(*(core.estimate().pose[:2] - truth[:2]))))
-    return errors
+    """Localized at (1.2, 1.0), then carried to (2.2, 1.8) at step 25 without odometry; 70 steps."""
+    return kidnap_run(params, seed, 70)[0]
 
 
 def test_kidnap_recovery_needs_injection() -> None:
@@ -375,13 +362,14 @@ def test_a_step_is_the_pieces_in_order() -> None:
 SMALL_BEST = replace(BEST, n_samples=2000, start_candidates=20_000, injection_budget=20_000)
 
 
-def kidnap_run(params: McParams, seed: int) -> tuple[list[float], list[dict[str, float]]]:
-    """:func:`kidnap_errors` with the core's metrics after each step."""
+def kidnap_run(params: McParams, seed: int, steps: int = 40) -> tuple[list[float], list[dict[str, float]]]:
+    """The position error and the core's metrics after each of ``steps`` steps: localized at (1.2, 1.0),
+    then carried to (2.2, 1.8) at step 25 without odometry."""
     core = make(params, seed)
     core.initialize(np.array([1.2, 1.0, 0.3]), np.diag([0.02**2, 0.02**2, math.radians(2.0) ** 2]))
     truth = np.array([1.2, 1.0, 0.3])
     errors, metrics = [], []
-    for k, increment in enumerate(sweep_commands(40)):
+    for k, increment in enumerate(sweep_commands(steps)):
         if k == 25:
             truth = np.array([2.2, 1.8, -2.0])
             increment = np.zeros(3)
