@@ -210,6 +210,12 @@ def test_blur_sigmas_by_hand() -> None:
         motion_blur=0.3, floor_cells=4.0, floor_heading_cells=0.0,
     )  # fmt: skip
     assert sigma_xy == pytest.approx(5.0) and sigma_t == pytest.approx(6.0)  # |-20| x 0.3 degree cells
+    # the heading motion model's own fraction of the rotation: 20 x 0.6 = 12 cells, hypot(12, 5) = 13
+    sigma_xy, sigma_t = blur_sigmas(
+        0.3, 0.4, -math.radians(20.0), resolution=0.05, dtheta=math.radians(1.0),
+        motion_blur=0.3, rotation_blur=0.6, floor_cells=4.0, floor_heading_cells=5.0,
+    )  # fmt: skip
+    assert sigma_xy == pytest.approx(5.0) and sigma_t == pytest.approx(13.0)
 
 
 def blur_cube(

@@ -20,7 +20,7 @@ on the probabilities ``values : (NT, NX, NY) float32`` (zero outside the map: wh
   offset (:class:`vizloc_bayes.motion.MotionState`), the fraction and the rotation noise as one
   circular kernel along the heading axis (:func:`vizloc_bayes.kernels.circular_convolve`).
 
-:func:`sigmas` gives the two deviations of one motion.
+:func:`vizloc_bayes.motion.blur_sigmas` gives the two deviations of one motion.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 from vizloc_bayes.kernels import band_matrices, circular_convolve, circular_spread, shifted_kernels
 from vizloc_bayes.motion import MotionState, shift_slices
 
-__all__ = ["Scratch", "direction_classes", "predict", "runs", "sigmas", "translate"]
+__all__ = ["Scratch", "direction_classes", "predict", "runs", "translate"]
 
 #: The four grid directions (radians modulo pi): x, diagonal (1, 1), y, diagonal (1, -1).
 DIRECTIONS = (0.0, math.pi / 4, math.pi / 2, 3 * math.pi / 4)
@@ -66,25 +66,6 @@ class Scratch:
             np.zeros(shape, dtype=np.float32),
             np.zeros(shape, dtype=np.float32),
         )
-
-
-def sigmas(
-    forward: float,
-    lateral: float,
-    rotation: float,
-    *,
-    resolution: float,
-    dtheta: float,
-    translation_blur: float,
-    rotation_blur: float,
-    floor_cells: float,
-    floor_heading_cells: float,
-) -> tuple[float, float]:
-    """Deviations ``(along the direction of travel, in heading)`` in cells of one motion: the
-    fractions of the distance and of the rotation, each added in quadrature to its floor."""
-    sigma_xy = math.hypot(translation_blur * math.hypot(forward, lateral) / resolution, floor_cells)
-    sigma_t = math.hypot(rotation_blur * abs(rotation) / dtheta, floor_heading_cells)
-    return sigma_xy, sigma_t
 
 
 def direction_classes(angles: NDArray[np.float64]) -> tuple[NDArray[np.int64], NDArray[np.float64]]:

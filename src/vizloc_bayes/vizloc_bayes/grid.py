@@ -278,8 +278,36 @@ class BayesGrid:
         forward, lateral, rotation = (float(v) for v in np.asarray(increment, dtype=np.float64).reshape(3))
         if forward == 0.0 and lateral == 0.0 and rotation == 0.0:
             return
-        if self.params.motion_model == "heading":
-            self._predict_heading(forward, lateral, rotation)
+        p = self.params
+        heading = p.motion_model == "heading"
+        sigma_xy, sigma_t = motion.blur_sigmas(
+            forward,
+            lateral,
+            rotation,
+            resolution=self.resolution,
+            dtheta=self.dtheta,
+            motion_blur=p.translation_blur if heading else p.motion_blur,
+            rotation_blur=p.rotation_blur if heading else None,
+            floor_cells=p.blur_floor_cells,
+            floor_heading_cells=p.blur_floor_deg / p.angle_resolution_deg,
+        )
+        if heading:  # the heading motion model (vizloc_bayes.drive): moves and spreads in one
+            if self._drive is None:
+                self._drive = drive.Scratch.for_shape(self.shape)
+            drive.predict(
+                self.logodds,
+                self.motion,
+                (forward, lateral, rotation),
+                resolution=self.resolution,
+                dtheta=self.dtheta,
+                sigma_xy=sigma_xy,
+                sigma_t=sigma_t,
+                max_cells=p.blur_max_cells,
+                max_heading_cells=p.blur_max_heading_cells,
+                belief_floor=p.belief_floor,
+                threshold=p.motion_threshold,
+                scratch=self._drive,
+            )
             return
         motion.shift(
             self.logodds,
@@ -289,50 +317,8 @@ class BayesGrid:
             dtheta=self.dtheta,
             entering=self.l_enter,
         )
-        p = self.params
         if p.motion_blur > 0.0 or p.blur_floor_cells > 0.0 or p.blur_floor_deg > 0.0:
-            sigma_xy, sigma_t = motion.blur_sigmas(
-                forward,
-                lateral,
-                rotation,
-                resolution=self.resolution,
-                dtheta=self.dtheta,
-                motion_blur=p.motion_blur,
-                floor_cells=p.blur_floor_cells,
-                floor_heading_cells=p.blur_floor_deg / p.angle_resolution_deg,
-            )
             self.blur(sigma_xy, sigma_t)
-
-    def _predict_heading(self, forward: float, lateral: float, rotation: float) -> None:
-        """The heading motion model (:func:`vizloc_bayes.drive.predict`) on the normalised cube."""
-        p = self.params
-        if self._drive is None:
-            self._drive = drive.Scratch.for_shape(self.shape)
-        sigma_xy, sigma_t = drive.sigmas(
-            forward,
-            lateral,
-            rotation,
-            resolution=self.resolution,
-            dtheta=self.dtheta,
-            translation_blur=p.translation_blur,
-            rotation_blur=p.rotation_blur,
-            floor_cells=p.blur_floor_cells,
-            floor_heading_cells=p.blur_floor_deg / p.angle_resolution_deg,
-        )
-        drive.predict(
-            self.logodds,
-            self.motion,
-            (forward, lateral, rotation),
-            resolution=self.resolution,
-            dtheta=self.dtheta,
-            sigma_xy=sigma_xy,
-            sigma_t=sigma_t,
-            max_cells=p.blur_max_cells,
-            max_heading_cells=p.blur_max_heading_cells,
-            belief_floor=p.belief_floor,
-            threshold=p.motion_threshold,
-            scratch=self._drive,
-        )
 
     def update(self, image: NDArray[np.uint8]) -> None:
         """Observation update (eq. 1-3) with the received ``image (W,) uint8``."""

@@ -174,11 +174,14 @@ def blur_sigmas(
     motion_blur: float,
     floor_cells: float,
     floor_heading_cells: float,
+    rotation_blur: float | None = None,
 ) -> tuple[float, float]:
-    """Blur sigmas ``(sigma_xy, sigma_t)`` in cells of one motion: ``motion_blur`` times the motion
-    in cells, each added in quadrature to its floor (``floor_cells``, ``floor_heading_cells``)."""
+    """Blur sigmas ``(sigma_xy, sigma_t)`` in cells of one motion: ``motion_blur`` times the distance
+    and ``rotation_blur`` (default: ``motion_blur``) times the rotation, in cells, each added in
+    quadrature to its floor (``floor_cells``, ``floor_heading_cells``)."""
+    rotation_blur = motion_blur if rotation_blur is None else rotation_blur
     sigma_xy = math.hypot(motion_blur * math.hypot(forward, lateral) / resolution, floor_cells)
-    sigma_t = math.hypot(motion_blur * abs(rotation) / dtheta, floor_heading_cells)
+    sigma_t = math.hypot(rotation_blur * abs(rotation) / dtheta, floor_heading_cells)
     return sigma_xy, sigma_t
 
 
