@@ -105,7 +105,16 @@ def test_graph_stops_everything_on_an_exception(tmp_path):
 @pytest.mark.ros
 def test_demo_exits_nonzero_and_leaves_no_process_when_a_node_fails(tmp_path, capsys, monkeypatch):
     sleeper = _script(tmp_path, "sleeper", f"import sys\nexec({SLEEPER!r})")
-    failing = _script(tmp_path, "failing", "import sys\nprint('bayes_node: cannot start')\nsys.exit(2)")
+    # the failing node waits (at most 10 s) for a sleeper to have started, so the test sees what the demo stops
+    failing = _script(
+        tmp_path,
+        "failing",
+        "import os, sys, time\n"
+        "deadline = time.monotonic() + 10\n"
+        "while not os.path.exists('--ros-args') and time.monotonic() < deadline:\n"
+        "    time.sleep(0.05)\n"
+        "print('bayes_node: cannot start')\nsys.exit(2)",
+    )
     names = {"record": sleeper, "mcl_node": sleeper, "bayes_node": failing, "sim_node": sleeper}
     argv = ["--out", str(tmp_path / "out"), "--startup-timeout", "20"]
     for name, path in names.items():
