@@ -93,10 +93,24 @@ def test_window_covariance_by_hand() -> None:
     np.testing.assert_allclose(mean, [XS[3], YS[2], 0.0], atol=1e-12)
     uniform = cell_variance(RES, DTHETA)
     np.testing.assert_allclose(uniform, [RES**2 / 12, RES**2 / 12, DTHETA**2 / 12])
-    # x: 1/3 each at -res, 0, +res: variance 2/3 res^2, plus the uniform cell
-    np.testing.assert_allclose(
-        np.diag(cov), [2 / 3 * RES**2 + uniform[0], uniform[1], uniform[2]], rtol=1e-12
-    )
+    # x: 1/3 each at -res, 0, +res: variance 2/3 res^2 (above the cell's: kept); y and heading: one
+    # cell, no spread: the variance of the uniform cell
+    np.testing.assert_allclose(np.diag(cov), [2 / 3 * RES**2, uniform[1], uniform[2]], rtol=1e-12)
+
+
+def test_window_variances_are_floored_at_the_cells_not_raised_by_it() -> None:
+    cube = cube_of(-200.0)
+    cube[1, 3, 2] = 0.0
+    cube[1, 4, 2] = -3.0  # a little mass one cell along x: spread below a cell's variance
+    _, cov = estimate(cube, (1, 3, 2))
+    w = math.exp(-3.0) / (1.0 + math.exp(-3.0))
+    spread = w * (1.0 - w) * RES**2
+    assert spread < RES**2 / 12
+    assert cov[0, 0] == pytest.approx(RES**2 / 12, rel=1e-12)  # floored
+    cube[1, 4, 2] = 0.0  # half the mass there: variance res^2 / 4, above the floor
+    _, cov = estimate(cube, (1, 3, 2))
+    assert cov[0, 0] == pytest.approx(RES**2 / 4, rel=1e-12)
+    assert np.all(np.linalg.eigvalsh(cov) > 0.0)
 
 
 def test_window_heading_is_relative_to_the_mode_slice_and_wraps() -> None:
@@ -113,7 +127,7 @@ def test_window_is_cut_at_the_edges_and_the_heading_half_width_capped() -> None:
     mean, cov = estimate(cube, (0, 0, 0), half_xy=2, half_t=5)
     np.testing.assert_allclose(mean[:2], [XS[1], YS[1]])  # cells 0, 1, 2 only
     # half_t capped at (NT - 1) // 2 = 1: three headings, variance 2/3 dtheta^2 (not 11 with repeats)
-    assert cov[2, 2] == pytest.approx(2 / 3 * DTHETA**2 + DTHETA**2 / 12)
+    assert cov[2, 2] == pytest.approx(2 / 3 * DTHETA**2)
 
 
 # -- top_indices --------------------------------------------------------------------------------------

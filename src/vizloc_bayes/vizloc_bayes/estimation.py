@@ -8,8 +8,12 @@ holds ``log bel`` and ``exp(log bel)`` is the posterior up to a constant). Here:
 - :func:`mode`: the most probable cell. The cube's clamps make many cells tie at the ceiling;
   among the tied ones the cell whose 3 x 3 x 3 neighbourhood holds the most odds wins.
 - :func:`window_estimate`: the mode refined by the odds-weighted mean of the cells in a
-  window around it, with their weighted covariance plus the variance of a uniform cell
-  (:func:`cell_variance`: ``res^2 / 12``, ``dtheta^2 / 12``).
+  window around it, with their weighted covariance, each variance at least that of a pose
+  uniform over one cell (:func:`cell_variance`: ``res^2 / 12``, ``dtheta^2 / 12``). A floor,
+  not a sum: the spread of the cell centres already holds the spread of a belief over several
+  cells (adding the cell's variance to it counts it twice, and made the published covariance
+  cautious: median 2-D NEES 0.66 against 0.82 with the floor, best preset, 30% motion noise,
+  seeds 1000-1019); a belief on one cell still gets the cell's own variance.
 - :func:`top_indices`: the most probable cells, most probable first (the grid's particles).
 
 The heading axis is circular; the cube may be stored rolled (physical slice ``k`` holding
@@ -123,7 +127,8 @@ def window_estimate(
         (circular; at most ``(NT - 1) // 2``)
     xs : (NX,) and ys : (NY,) float64, the cell centres, metres; ``dtheta`` the heading cell, radians
     returns : mean ``(3,)`` = (x, y, heading *relative to slice k*, radians) and cov ``(3, 3)``,
-        the weighted covariance plus :func:`cell_variance`
+        the weighted covariance with each variance raised to at least :func:`cell_variance`
+        (the diagonal only: the matrix stays positive semi-definite)
     """
     nt, nx, ny = cube.shape
     k, i, j = cell
@@ -144,7 +149,8 @@ def window_estimate(
     for a in range(3):
         for b in range(a, 3):
             cov[a, b] = cov[b, a] = float((weights * devs[a] * devs[b]).sum())
-    cov += np.diag(cell_variance(resolution, dtheta))
+    diagonal = np.diag(cov)
+    cov += np.diag(np.maximum(cell_variance(resolution, dtheta) - diagonal, 0.0))
     return mean, cov
 
 
