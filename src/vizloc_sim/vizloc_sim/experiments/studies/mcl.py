@@ -109,9 +109,26 @@ def _best_variants() -> dict[str, McParams]:
     }
 
 
+def _estimate_variants() -> dict[str, McParams | None]:
+    """The main-cluster estimate of ``BEST`` made tighter (first within depends on it early on),
+    beside the near-optimal filter."""
+    return {
+        "best": BEST,
+        "best, cluster radius 0.25": replace(BEST, cluster_radius=0.25),
+        "best, cluster radius 0.2": replace(BEST, cluster_radius=0.2),
+        "best, heading window 30": replace(BEST, cluster_heading_window=math.radians(30.0)),
+        "best, heading window 20": replace(BEST, cluster_heading_window=math.radians(20.0)),
+        "best, radius 0.25, window 30": replace(
+            BEST, cluster_radius=0.25, cluster_heading_window=math.radians(30.0)
+        ),
+        "optimal": None,
+    }
+
+
 def _tuning() -> dict[str, list[Condition]]:
     variants = _best_variants()
     return {
+        "tune_estimate": [_world("tune_estimate30", "30% motion + image noise", _estimate_variants(), **_M30)],
         "tune_best": [
             _world("tune_best30", "30% motion + image noise", variants, **_M30),
             _world(
