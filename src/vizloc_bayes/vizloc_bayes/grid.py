@@ -149,7 +149,7 @@ class BayesGrid:
                 f"the cube has {self.size} and {p.sensor.penalty:g}"
             )
         self.observation = observation
-        self._buffer = np.empty(self.size, dtype=np.float32)
+        self._buffer = np.empty(self.size, dtype=np.float32)  # log p of the update, then metrics() scratch
         self._best_log_p = float("nan")
         self._blur_buffer: NDArray[np.float32] | None = None
         self._drive: drive.Scratch | None = None
@@ -259,9 +259,10 @@ class BayesGrid:
         peaks = estimation.slice_peaks(self.logodds)
         top32 = peaks.max()
         top = float(top32)
-        if self.params.normalised:
-            total = float(np.exp(self.logodds - np.float32(top), dtype=np.float32).sum(dtype=np.float64))
-            max_probability = 1.0 / total
+        if self.params.normalised:  # exp(cube - max) summed, in the update's scratch (free between images)
+            scaled = self._buffer.reshape(self.shape)
+            np.subtract(self.logodds, top32, out=scaled)
+            max_probability = 1.0 / float(np.exp(scaled, out=scaled).sum())
         else:
             max_probability = 1.0 / (1.0 + math.exp(-top))
         return {
