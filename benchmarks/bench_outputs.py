@@ -12,7 +12,8 @@ N = 5,000) over a simulated 30% motion-noise walk with image noise:
   publish).
 
 Rows per configuration: the median core step (``core.step`` alone), the median whole path, and
-``around`` = whole - step, as ms and as a fraction of the step. Targets (issue 14): around <= 30% of
+``around`` = whole - step, as ms and as a fraction of the step; and the whole path's 99th percentile
+(what the soak's image-to-pose p99 starts from). Targets (issue 14): around <= 30% of
 the step for the grid's paper preset on the million-cell cube, and <= 0.5 ms for MCL at N = 5,000.
 ``run(images=3, sizes=(300,))`` is the tiny form a test runs.
 """
@@ -70,6 +71,7 @@ def _rows(label: str, where: str, step: list[float], whole: list[float]) -> list
         (f"outputs {where} {label}: whole path per image [ms]", w),
         (f"outputs {where} {label}: around the step [ms]", w - s),
         (f"outputs {where} {label}: around / step", (w - s) / s),
+        (f"outputs {where} {label}: whole path p99 [ms]", float(np.percentile(whole, 99))),
     ]
 
 

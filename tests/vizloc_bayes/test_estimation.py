@@ -185,3 +185,15 @@ def test_top_indices_on_a_floor_cube_spreads_the_ties_as_the_list_of_them_would(
     expect_ties = ties[np.linspace(0, len(ties) - 1, 500 - 37).round().astype(np.int64)]
     assert set(got[:37]) == set(hot.tolist())
     np.testing.assert_array_equal(np.sort(got[37:]), expect_ties)
+
+
+def test_top_indices_of_a_clustered_belief_that_the_sample_misses() -> None:
+    """A few hundred probable cells side by side (a stride-64 sample sees a handful of them) above
+    a continuum: the threshold is lowered until enough cells are above it, and the result is exact."""
+    rng = np.random.default_rng(7)
+    values = rng.uniform(-27.0, -9.0, 1_000_000).astype(np.float32)
+    values[500_000:500_380] = rng.uniform(-5.0, 0.0, 380).astype(np.float32)
+    top = top_indices(values, 500)
+    assert len(np.unique(top)) == 500
+    np.testing.assert_array_equal(values[top], np.sort(values)[::-1][:500])
+    assert set(range(500_000, 500_380)) <= set(top.tolist())

@@ -163,10 +163,16 @@ def top_indices(values: NDArray[np.float32], count: int) -> NDArray[np.intp]:
     """
     n = values.shape[0]
     stride = 64 if n > 4096 else 1
-    sample = values[::stride]
+    sample = np.sort(values[::stride])[::-1]  # largest first
     rank = min(len(sample) - 1, 2 * (count // stride) + 4)
-    threshold = np.partition(sample, len(sample) - 1 - rank)[len(sample) - 1 - rank]
+    threshold = sample[rank]
     above = np.flatnonzero(values > threshold)
+    # a clustered belief puts fewer cells above the sample's threshold than the stride promises:
+    # lower it (a few passes) rather than sort the cells below it
+    while len(above) < count and threshold > sample[-1]:
+        rank = min(len(sample) - 1, 4 * rank + 4)
+        threshold = sample[rank]
+        above = np.flatnonzero(values > threshold)
     while len(above) >= 4 * count + 4096:  # the sample misjudged: raise the threshold
         threshold = np.partition(values[above], len(above) - count)[len(above) - count]
         above = np.flatnonzero(values > threshold)
