@@ -18,6 +18,8 @@ bayes_node:
     odom_wait: 0.5
     # Odometry translation between two images beyond which the filter resets (a kidnap), m; 0 = never.
     max_odom_jump: 2.0
+    # Threads numpy's BLAS may use in this process (1: localizers sharing a machine do not contend for its cores; 0: BLAS's own default, one per core).
+    blas_threads: 1
     # Cell size in x and y, metres.
     resolution: 0.05
     # Cell size in heading, degrees (360 must be a whole multiple of it).

@@ -18,6 +18,8 @@ mcl_node:
     odom_wait: 0.5
     # Odometry translation between two images beyond which the filter resets (a kidnap), m; 0 = never.
     max_odom_jump: 2.0
+    # Threads numpy's BLAS may use in this process (1: localizers sharing a machine do not contend for its cores; 0: BLAS's own default, one per core).
+    blas_threads: 1
     # Number of samples N (the paper: 1000, at least 500).
     n_samples: 1000
     # Prediction noise deviation as a fraction of the motion (the paper's random movement).

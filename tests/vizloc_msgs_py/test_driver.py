@@ -4,11 +4,20 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import threadpoolctl
 
 from tests.vizloc_msgs_py.dead_reckoning import DeadReckoning, DeadReckoningParams
 from vizloc_msgs_py import load_map
 from vizloc_msgs_py.camera import Camera
-from vizloc_msgs_py.driver import Defects, Driver, OdometryBuffer, guard_image, is_odom_jump, localize
+from vizloc_msgs_py.driver import (
+    Defects,
+    Driver,
+    OdometryBuffer,
+    guard_image,
+    is_odom_jump,
+    limit_blas_threads,
+    localize,
+)
 from vizloc_msgs_py.geometry import compose
 
 S = 1_000_000_000
@@ -123,3 +132,21 @@ def test_odometry_buffer_frames_restarts_and_capacity():
     assert buffer.at(3)[0] == 3.0 and buffer.at(100)[0] == 4.0 and buffer.at(1) is None
     assert not buffer.add(5, np.zeros(3), "other_odom")
     assert buffer.add(1, np.zeros(3), "odom") and buffer.stamps == [1]  # a restart clears it
+
+
+def test_limit_blas_threads_sets_and_restores_the_process_limit() -> None:
+    def blas() -> set[int]:
+        return {i["num_threads"] for i in threadpoolctl.threadpool_info() if i["user_api"] == "blas"}
+
+    limit_blas_threads(0)
+    default = blas()
+    assert default, "numpy's BLAS is loaded"
+    try:
+        limit_blas_threads(1)
+        assert blas() == {1}
+        limit_blas_threads(3)  # a new limit replaces the last, not on top of it
+        assert blas() == {3}
+        limit_blas_threads(0)
+        assert blas() == default
+    finally:
+        limit_blas_threads(0)

@@ -29,7 +29,7 @@ def test_bench_outputs_tiny_run():
     labels = [label for label, _ in rows]
     assert "outputs offline bayes paper: around / step" in labels
     assert "outputs live mcl best N=300: whole path per image [ms]" in labels
-    assert len(rows) == 4 * 2 * 4  # 4 configurations x offline/live x 4 rows
+    assert len(rows) == 4 * 2 * 5  # 4 configurations x offline/live x 5 rows
     values = dict(rows)
     for label, value in rows:
         assert math.isfinite(value), label
@@ -37,3 +37,5 @@ def test_bench_outputs_tiny_run():
             assert value > 0.0, label
     step = values["outputs offline bayes paper: core step [ms]"]
     assert values["outputs offline bayes paper: whole path per image [ms]"] >= step
+    whole = values["outputs offline bayes paper: whole path per image [ms]"]
+    assert values["outputs offline bayes paper: whole path p99 [ms]"] >= whole

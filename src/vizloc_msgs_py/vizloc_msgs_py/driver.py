@@ -31,6 +31,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+import threadpoolctl
 
 from vizloc_msgs_py.geometry import PoseEstimate, relative_motion
 from vizloc_msgs_py.localizer import Localizer
@@ -45,6 +46,7 @@ __all__ = [
     "StepRecord",
     "guard_image",
     "is_odom_jump",
+    "limit_blas_threads",
     "localize",
 ]
 
@@ -63,9 +65,36 @@ class DriverParams:
         0.0,
         1000.0,
     )
+    blas_threads: int = param(
+        1,
+        "Threads numpy's BLAS may use in this process (1: localizers sharing a machine do not contend "
+        "for its cores; 0: BLAS's own default, one per core).",
+        0,
+        1024,
+    )
 
     def __post_init__(self) -> None:
         check_ranges(self)
+
+
+#: The limit :func:`limit_blas_threads` holds (None: BLAS's own default).
+_blas_limit: threadpoolctl.threadpool_limits | None = None
+
+
+def limit_blas_threads(count: int) -> None:
+    """Let numpy's BLAS use at most ``count`` threads in this process (0: its own default again).
+
+    OpenBLAS starts one thread per core and lets them spin between products: two localizers on
+    a 2-core machine then take each other's cores (live, with both best presets at 10 Hz here:
+    image-to-pose p50 28.5 ms for the grid and 12.1 ms for MCL with BLAS's default, 21.2 and
+    6.4 ms with one thread each). The limit is the process's, as BLAS's thread pool is.
+    """
+    global _blas_limit
+    if _blas_limit is not None:
+        _blas_limit.restore_original_limits()
+        _blas_limit = None
+    if count > 0:
+        _blas_limit = threadpoolctl.threadpool_limits(limits=count, user_api="blas")
 
 
 def guard_image(image: np.ndarray, colour_ids: np.ndarray) -> tuple[np.ndarray, list[int]]:

@@ -8,6 +8,7 @@ import time
 import numpy as np
 import pytest
 import rclpy
+import threadpoolctl
 from geometry_msgs.msg import PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from rclpy.executors import SingleThreadedExecutor
@@ -156,6 +157,21 @@ def test_runtime_parameters_apply_at_the_next_image(graph):
     assert node.set_parameters([Parameter("camera.L", value=3.0)])[0].successful
     step(5_000_000_000, 0.72)
     assert not isinstance(node.core, Reconfigurable) and node.camera.L == 3.0
+
+
+def _blas_threads() -> list[int]:
+    return [info["num_threads"] for info in threadpoolctl.threadpool_info() if info["user_api"] == "blas"]
+
+
+def test_blas_threads_limit_the_process_at_start_and_at_runtime(graph):
+    node, _probe = graph
+    assert _blas_threads() and set(_blas_threads()) == {1}, "one BLAS thread by default"
+    assert node.set_parameters([Parameter("blas_threads", value=2)])[0].successful
+    assert set(_blas_threads()) == {2}, "applies at once"
+    refused = node.set_parameters([Parameter("blas_threads", value=-1)])[0]
+    assert not refused.successful and set(_blas_threads()) == {2}
+    assert node.set_parameters([Parameter("blas_threads", value=1)])[0].successful
+    assert set(_blas_threads()) == {1}
 
 
 def test_an_instance_as_defaults_gives_the_parameters_its_values():

@@ -31,7 +31,7 @@ import numpy as np
 
 from vizloc_msgs_py import topics
 from vizloc_msgs_py.camera import Camera
-from vizloc_msgs_py.driver import Defects, DriverParams, StepRecord, localize
+from vizloc_msgs_py.driver import Defects, DriverParams, StepRecord, limit_blas_threads, localize
 from vizloc_msgs_py.errors import BagError, VizlocError
 from vizloc_msgs_py.localizer import Localizer
 from vizloc_msgs_py.map_model import FieldMap, load_map
@@ -152,6 +152,7 @@ def localize_bag_main(
         values.update(parse_assignments(args.param))
         driver_values, core_values = node_values(values, DriverParams)
         driver = params_from_dict(DriverParams, driver_values)
+        limit_blas_threads(driver.blas_threads)
         params = params_from_dict(params_cls, core_values)
         defects = Defects()
         inputs = load_inputs(args.input, contract.camera.width, defects)

@@ -19,7 +19,7 @@ naming the parameter. An accepted change applies at the next image: a new map or
 the core ("position unknown", logged); new core parameters go to the core's ``reconfigure``, which
 keeps the belief where the change allows it (a new ``n_samples`` resamples the current set) and says
 whether it did (logged); a core without one is rebuilt. The node's own parameters (``max_particles``,
-``odom_wait``, ``max_odom_jump``) apply at once.
+``odom_wait``, ``max_odom_jump``, ``blas_threads``) apply at once.
 """
 
 from __future__ import annotations
@@ -37,7 +37,14 @@ from std_srvs.srv import Empty
 
 from vizloc_msgs_py import topics
 from vizloc_msgs_py.camera import Camera
-from vizloc_msgs_py.driver import Defects, Driver, DriverParams, OdometryBuffer, StepRecord
+from vizloc_msgs_py.driver import (
+    Defects,
+    Driver,
+    DriverParams,
+    OdometryBuffer,
+    StepRecord,
+    limit_blas_threads,
+)
 from vizloc_msgs_py.errors import VizlocError
 from vizloc_msgs_py.localizer import Localizer
 from vizloc_msgs_py.map_model import FieldMap, load_map
@@ -112,6 +119,7 @@ class LocalizerNode(Node):
             declare_params(self, DriverParams),
             declare_params(self, defaults),
         )
+        limit_blas_threads(self.setup.driver.blas_threads)
         started = time.perf_counter()
         self.core = make_core(self.setup.field, self.setup.camera, self.setup.core)
         self.get_logger().info(
@@ -173,6 +181,8 @@ class LocalizerNode(Node):
             self._next_setup = upcoming
             self.driver.max_odom_jump = upcoming.driver.max_odom_jump  # the loop's apply at once
             self.outputs.max_particles = upcoming.driver.max_particles
+            if upcoming.driver.blas_threads != base.driver.blas_threads:
+                limit_blas_threads(upcoming.driver.blas_threads)
         return SetParametersResult(successful=True)
 
     def _apply_setup(self) -> None:

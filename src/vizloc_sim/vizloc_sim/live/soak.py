@@ -195,7 +195,7 @@ def config_file(method: str) -> Path:
 
 def soak(args: argparse.Namespace) -> SoakResult:
     """Run the graph for ``args.minutes``; GraphError/DemoError on a failed process."""
-    methods = list(METHODS)
+    methods = list(args.methods)
     exes = {name: executable(name, {}) for name in ["sim_node", *(f"{m}_node" for m in methods)]}
     env = dict(os.environ)
     domain = (
@@ -311,8 +311,17 @@ def main(argv: list[str] | None = None) -> int:
         default=3.0,
         help="seconds sim_node waits before its first step (default 3)",
     )
+    parser.add_argument(
+        "--methods",
+        type=lambda text: [m.strip() for m in text.split(",") if m.strip()],
+        default=list(METHODS),
+        help="localizers to run, comma-separated (default bayes,mcl; one alone shows its latency uncontended)",
+    )
     parser.add_argument("--strict", action="store_true", help="exit 2 when a goal is not met")
     args = parser.parse_args(argv)
+    unknown = [m for m in args.methods if m not in METHODS]
+    if unknown or not args.methods:
+        parser.error(f"--methods: of {', '.join(METHODS)}, got {','.join(args.methods) or 'none'}")
     if args.minutes <= 0 or args.rate <= 0 or args.sample_every <= 0 or args.lap < 2:
         parser.error("--minutes, --rate and --sample-every must be positive, --lap at least 2")
     try:
