@@ -56,7 +56,7 @@ bayes_node:
     # Blur sigma in heading added (in quadrature) on every step with motion, degrees.
     blur_floor_deg: 0.5
     # Largest blur kernel radius in heading, cells.
-    blur_max_heading_cells: 90
+    blur_max_heading_cells: 45
     # Motion blur: isotropic (motion_blur x the motion in x, y and heading, whole-cell shifts) or heading (the robot drives along its heading: translation_blur along each slice's direction of travel, rotation_blur in heading, sub-cell exact; normalised mode only).
     motion_model: heading
     # Heading model: deviation along the direction of travel, as a fraction of the distance.

@@ -172,10 +172,13 @@ def preset(name: str) -> BayesParams:
 #:   simulator's actuation noise does, instead of the isotropic blur of 0.6 x the motion; slices
 #:   whose best cell is below 1e-6 of the cube's only shift by whole cells (the cost follows the
 #:   slices that matter: the step is faster than the paper's);
-#: - the estimate's window 4 cells and 10 degrees around the mode.
+#: - the estimate's window 4 cells and 10 degrees around the mode;
+#: - the heading spread's kernel at most 45 cells from its centre (a deviation of 18 degrees): on
+#:   seeds 1000-1039 no worse than 90 on any world and better on the large map (inside after 0.665
+#:   against 0.606 at 10% motion), and the wide kernels of a large turn on a spread belief cost less.
 #:
-#: Chosen on seeds 1000-1029 (:mod:`vizloc_sim.experiments.studies.bayes`, the ``i13`` settings on
-#: ``h30``); the reporting seeds are 0-19.
+#: Chosen on seeds 1000-1039 (:mod:`vizloc_sim.experiments.studies.bayes`, the ``i13`` settings on
+#: ``h30``, ``h10``, ``kidnap10``, ``few10``, ``large10``); the reporting seeds are 0-19.
 BEST = replace(
     ROBUST,
     sensor=replace(ROBUST.sensor, model="beacons", sigma=0.7, p_miss=0.05, p_false=0.02, p_min=1e-6),
@@ -188,6 +191,6 @@ BEST = replace(
     blur_floor_cells=0.1,
     blur_floor_deg=0.5,
     blur_max_cells=10,
-    blur_max_heading_cells=90,
+    blur_max_heading_cells=45,
     motion_threshold=1e-6,
 )

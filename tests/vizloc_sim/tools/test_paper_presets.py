@@ -3,22 +3,37 @@
 ``tests/fixtures/paper_presets.npz`` holds the estimates of ``BayesParams()`` and ``McParams()`` over
 ``bags/walk_noise10`` from the commit where the defaults were the paper presets
 (``tests/fixtures/make_paper_presets.py``). ``localize_bag --params-file config/*_paper.yaml`` over
-the same bag must give them again.
+the same bag must give them again. One deliberate change since: the grid's covariance floors each
+variance at a cell's (:func:`vizloc_bayes.estimation.cell_variance`) instead of adding it, so the
+fixture's grid covariances are mapped to that definition (:func:`_floored`) before they are compared.
 """
 
 from __future__ import annotations
 
 import importlib
+import math
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from tests.robustness.helpers import REFERENCE_BAG, REPO
+from vizloc_bayes.estimation import cell_variance
+from vizloc_bayes.params import BayesParams
 from vizloc_msgs_py.ros import messages
 from vizloc_msgs_py.ros.bagio import read_messages
 
 EXPECTED = np.load(Path(__file__).resolve().parents[2] / "fixtures" / "paper_presets.npz")
+
+
+def _floored(covs: np.ndarray) -> np.ndarray:
+    """The fixture's grid covariances ``(K, 3, 3)`` (window covariance + the cell's variance) with the
+    cell's variance as a floor of each variance instead (the paper preset's cells)."""
+    paper = BayesParams()
+    cell = cell_variance(paper.resolution, math.radians(paper.angle_resolution_deg))
+    out = covs - np.diag(cell)  # the window's own covariance
+    diagonal = np.diagonal(out, axis1=1, axis2=2)
+    return out + np.maximum(cell - diagonal, 0.0)[:, :, None] * np.eye(3)
 
 
 @pytest.mark.parametrize("method", ["bayes", "mcl"])
@@ -31,4 +46,7 @@ def test_the_paper_preset_file_gives_the_old_defaults_estimates(tmp_path, method
         *(messages.msg_to_pose(m.msg) for m in read_messages(out, [f"/{method}/pose"])), strict=True
     )
     np.testing.assert_allclose(np.array(poses), EXPECTED[f"{method}_poses"], rtol=0, atol=1e-9)
-    np.testing.assert_allclose(np.array(covs), EXPECTED[f"{method}_covs"], rtol=0, atol=1e-12)
+    expected = EXPECTED[f"{method}_covs"]
+    np.testing.assert_allclose(
+        np.array(covs), _floored(expected) if method == "bayes" else expected, rtol=0, atol=1e-12
+    )

@@ -148,6 +148,10 @@ SETTINGS.update(
             **{k: getattr(_HEADING, k) for k in _HEADING_FIELDS},
             motion_threshold=1e-6,
         ),
+        # the heading spread capped (its cost on a spread belief follows the kernel's width): 45 taken
+        # into BEST (seeds 1000-1039); "i13 best heading cap 90" is BEST before
+        **{f"i13 best heading cap {c}": _with(BEST, blur_max_heading_cells=c) for c in (20, 30, 45, 90)},
+        "i13 best": BEST,
         "i13 iso 0.3": _with(
             _BEACONS, motion_blur=0.3, blur_floor_cells=0.1, blur_max_cells=10, blur_max_heading_cells=90
         ),
