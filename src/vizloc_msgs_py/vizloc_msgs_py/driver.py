@@ -77,8 +77,8 @@ class DriverParams:
         check_ranges(self)
 
 
-#: The limit :func:`limit_blas_threads` holds (None: BLAS's own default).
-_blas_limit: threadpoolctl.threadpool_limits | None = None
+#: The limit :func:`limit_blas_threads` holds (empty: BLAS's own default).
+_BLAS_LIMIT: list[threadpoolctl.threadpool_limits] = []
 
 
 def limit_blas_threads(count: int) -> None:
@@ -89,12 +89,10 @@ def limit_blas_threads(count: int) -> None:
     image-to-pose p50 28.5 ms for the grid and 12.1 ms for MCL with BLAS's default, 21.2 and
     6.4 ms with one thread each). The limit is the process's, as BLAS's thread pool is.
     """
-    global _blas_limit
-    if _blas_limit is not None:
-        _blas_limit.restore_original_limits()
-        _blas_limit = None
+    while _BLAS_LIMIT:
+        _BLAS_LIMIT.pop().restore_original_limits()
     if count > 0:
-        _blas_limit = threadpoolctl.threadpool_limits(limits=count, user_api="blas")
+        _BLAS_LIMIT.append(threadpoolctl.threadpool_limits(limits=count, user_api="blas"))
 
 
 def guard_image(image: np.ndarray, colour_ids: np.ndarray) -> tuple[np.ndarray, list[int]]:

@@ -128,7 +128,9 @@ def _estimate_variants() -> dict[str, McParams | None]:
 def _tuning() -> dict[str, list[Condition]]:
     variants = _best_variants()
     return {
-        "tune_estimate": [_world("tune_estimate30", "30% motion + image noise", _estimate_variants(), **_M30)],
+        "tune_estimate": [
+            _world("tune_estimate30", "30% motion + image noise", _estimate_variants(), **_M30)
+        ],
         "tune_best": [
             _world("tune_best30", "30% motion + image noise", variants, **_M30),
             _world(
