@@ -11,6 +11,7 @@ from vizloc_bayes.estimation import (
     MAX_TIED,
     cell_variance,
     cells_at_least,
+    floored_covariance,
     mode,
     slice_peaks,
     top_indices,
@@ -111,6 +112,32 @@ def test_window_variances_are_floored_at_the_cells_not_raised_by_it() -> None:
     _, cov = estimate(cube, (1, 3, 2))
     assert cov[0, 0] == pytest.approx(RES**2 / 4, rel=1e-12)
     assert np.all(np.linalg.eigvalsh(cov) > 0.0)
+
+
+def test_window_covariance_of_a_diagonal_line_keeps_a_cells_spread_across_it() -> None:
+    cube = cube_of(-200.0)
+    cube[1, 2, 1] = cube[1, 3, 2] = 0.0  # two cells side by side along the diagonal (1, 1)
+    _, cov = estimate(cube, (1, 2, 1))
+    along, across = np.array([1.0, 1.0, 0.0]) / math.sqrt(2), np.array([1.0, -1.0, 0.0]) / math.sqrt(2)
+    # along: the two centres, res / sqrt(2) either side of the mean; across: no spread of the centres,
+    # the cell's own (the weighted covariance alone is singular there)
+    assert along @ cov @ along == pytest.approx(RES**2 / 2, rel=1e-9)
+    assert across @ cov @ across == pytest.approx(RES**2 / 12, rel=1e-9)
+    assert np.linalg.eigvalsh(cov).min() > 0.0
+
+
+def test_floored_covariance_is_the_identity_above_the_floor_and_symmetric() -> None:
+    floor = np.array([0.01, 0.04, 0.0025])
+    big = np.diag(floor * 3.0) + 0.001 * np.array([[0, 1, 0], [1, 0, 0], [0, 0, 0]])
+    np.testing.assert_allclose(floored_covariance(big, floor), big, rtol=1e-12, atol=1e-15)
+    tiny = floored_covariance(np.zeros((3, 3)), floor)
+    np.testing.assert_allclose(tiny, np.diag(floor), rtol=1e-12, atol=1e-15)
+    rng = np.random.default_rng(3)
+    a = rng.normal(size=(3, 3)) * 0.05
+    out = floored_covariance(a @ a.T, floor)
+    np.testing.assert_allclose(out, out.T, atol=1e-15)
+    scaled = out / np.outer(np.sqrt(floor), np.sqrt(floor))
+    assert np.linalg.eigvalsh(scaled).min() >= 1.0 - 1e-9
 
 
 def test_window_heading_is_relative_to_the_mode_slice_and_wraps() -> None:

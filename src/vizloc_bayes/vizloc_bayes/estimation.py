@@ -8,12 +8,13 @@ holds ``log bel`` and ``exp(log bel)`` is the posterior up to a constant). Here:
 - :func:`mode`: the most probable cell. The cube's clamps make many cells tie at the ceiling;
   among the tied ones the cell whose 3 x 3 x 3 neighbourhood holds the most odds wins.
 - :func:`window_estimate`: the mode refined by the odds-weighted mean of the cells in a
-  window around it, with their weighted covariance, each variance at least that of a pose
-  uniform over one cell (:func:`cell_variance`: ``res^2 / 12``, ``dtheta^2 / 12``). A floor,
-  not a sum: the spread of the cell centres already holds the spread of a belief over several
-  cells (adding the cell's variance to it counts it twice, and made the published covariance
-  cautious: median 2-D NEES 0.66 against 0.82 with the floor, best preset, 30% motion noise,
-  seeds 1000-1019); a belief on one cell still gets the cell's own variance.
+  window around it, with their weighted covariance, floored in every direction at the spread of
+  a pose uniform over one cell (:func:`cell_variance`: ``res^2 / 12``, ``dtheta^2 / 12``;
+  :func:`floored_covariance`). A floor, not a sum: the spread of the cell centres already holds
+  the spread of a belief over several cells (adding the cell's variance to it counts it twice,
+  and made the published covariance cautious: median 2-D NEES 0.66 against 0.82 with the floor,
+  best preset, 30% motion noise, seeds 1000-1019); a belief on one cell, or on a line of cells
+  in any direction, still gets the cell's own spread across it.
 - :func:`top_indices`: the most probable cells, most probable first (the grid's particles).
 
 The heading axis is circular; the cube may be stored rolled (physical slice ``k`` holding
@@ -28,7 +29,15 @@ import itertools
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["cell_variance", "cells_at_least", "mode", "slice_peaks", "top_indices", "window_estimate"]
+__all__ = [
+    "cell_variance",
+    "cells_at_least",
+    "floored_covariance",
+    "mode",
+    "slice_peaks",
+    "top_indices",
+    "window_estimate",
+]
 
 #: Cells within this much log-odds of the maximum count as tied with it.
 TIE_TOLERANCE = 1e-3
@@ -127,8 +136,7 @@ def window_estimate(
         (circular; at most ``(NT - 1) // 2``)
     xs : (NX,) and ys : (NY,) float64, the cell centres, metres; ``dtheta`` the heading cell, radians
     returns : mean ``(3,)`` = (x, y, heading *relative to slice k*, radians) and cov ``(3, 3)``,
-        the weighted covariance with each variance raised to at least :func:`cell_variance`
-        (the diagonal only: the matrix stays positive semi-definite)
+        the weighted covariance floored at :func:`cell_variance` (:func:`floored_covariance`)
     """
     nt, nx, ny = cube.shape
     k, i, j = cell
@@ -149,9 +157,23 @@ def window_estimate(
     for a in range(3):
         for b in range(a, 3):
             cov[a, b] = cov[b, a] = float((weights * devs[a] * devs[b]).sum())
-    diagonal = np.diag(cov)
-    cov += np.diag(np.maximum(cell_variance(resolution, dtheta) - diagonal, 0.0))
-    return mean, cov
+    return mean, floored_covariance(cov, cell_variance(resolution, dtheta))
+
+
+def floored_covariance(cov: NDArray[np.float64], floor: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``cov (3, 3)`` with its spread in every direction at least that of ``diag(floor) (3,)``.
+
+    In units where the floor is the identity (each axis divided by its floor's deviation: a cell
+    becomes a unit cube, whose spread is the same in every direction), the eigenvalues below 1
+    are raised to 1 and the rest kept; an axis-aligned ``cov`` thus has each variance raised to at
+    least its floor. The result is symmetric positive definite.
+    """
+    scale = np.sqrt(floor)
+    unit = cov / np.outer(scale, scale)
+    values, vectors = np.linalg.eigh(0.5 * (unit + unit.T))
+    raised = (vectors * np.maximum(values, 1.0)) @ vectors.T
+    floored: NDArray[np.float64] = raised * np.outer(scale, scale)
+    return floored
 
 
 def top_indices(values: NDArray[np.float32], count: int) -> NDArray[np.intp]:

@@ -3,8 +3,8 @@
 ``tests/fixtures/paper_presets.npz`` holds the estimates of ``BayesParams()`` and ``McParams()`` over
 ``bags/walk_noise10`` from the commit where the defaults were the paper presets
 (``tests/fixtures/make_paper_presets.py``). ``localize_bag --params-file config/*_paper.yaml`` over
-the same bag must give them again. One deliberate change since: the grid's covariance floors each
-variance at a cell's (:func:`vizloc_bayes.estimation.cell_variance`) instead of adding it, so the
+the same bag must give them again. One deliberate change since: the grid's covariance is floored at
+a cell's spread (:func:`vizloc_bayes.estimation.cell_variance`) instead of having it added, so the
 fixture's grid covariances are mapped to that definition (:func:`_floored`) before they are compared.
 """
 
@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from tests.robustness.helpers import REFERENCE_BAG, REPO
-from vizloc_bayes.estimation import cell_variance
+from vizloc_bayes.estimation import cell_variance, floored_covariance
 from vizloc_bayes.params import BayesParams
 from vizloc_msgs_py.ros import messages
 from vizloc_msgs_py.ros.bagio import read_messages
@@ -28,12 +28,11 @@ EXPECTED = np.load(Path(__file__).resolve().parents[2] / "fixtures" / "paper_pre
 
 def _floored(covs: np.ndarray) -> np.ndarray:
     """The fixture's grid covariances ``(K, 3, 3)`` (window covariance + the cell's variance) with the
-    cell's variance as a floor of each variance instead (the paper preset's cells)."""
+    cell's spread as a floor instead (:func:`vizloc_bayes.estimation.floored_covariance`; the paper
+    preset's cells)."""
     paper = BayesParams()
     cell = cell_variance(paper.resolution, math.radians(paper.angle_resolution_deg))
-    out = covs - np.diag(cell)  # the window's own covariance
-    diagonal = np.diagonal(out, axis1=1, axis2=2)
-    return out + np.maximum(cell - diagonal, 0.0)[:, :, None] * np.eye(3)
+    return np.array([floored_covariance(c - np.diag(cell), cell) for c in covs])
 
 
 @pytest.mark.parametrize("method", ["bayes", "mcl"])
