@@ -18,6 +18,12 @@ kidnap half-way (the first image after the reset and the kidnap's images include
 resetting scores its candidates): the median, p99 and max of the step with its estimate, per preset
 at its own N (issue 13: every step of the best preset under about 15 ms at N = 10,000, for the
 live soak's p99 image-to-pose <= 25 ms at 10 Hz).
+The ``C++ reference`` rows time ``cpp/pf_reference.cpp`` (compiled here with g++ -O2; left out, with a
+note, where there is no C++ compiler): the same step in C++ with a per-beacon bearing sensor model
+and no occlusion, on the same map, image and motion as the tracking rows; "best / C++ reference" is
+the best preset's tracking step+estimate over it, from the same run (the issue's goal: <= 1). The
+"N=1" row is the best preset's step with one sample: the cost per step that does not shrink with N
+(numpy's per-call overhead, the kidnap test's 2,000 candidates), the bound at small N.
 Run as ``python benchmarks/bench_mcl.py`` or through ``make bench`` (``run()``).
 """
 
@@ -29,9 +35,14 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import math  # noqa: E402
+import shutil  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
 import time  # noqa: E402
 from collections.abc import Callable  # noqa: E402
 from dataclasses import replace  # noqa: E402
+from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
@@ -40,7 +51,7 @@ from vizloc_mcl.condensation import Condensation  # noqa: E402
 from vizloc_mcl.params import BEST, PAPER, ROBUST, McParams  # noqa: E402
 from vizloc_msgs_py.camera import Camera, ideal_image, ideal_pixels  # noqa: E402
 from vizloc_msgs_py.geometry import compose, relative_motion  # noqa: E402
-from vizloc_msgs_py.map_model import load_map  # noqa: E402
+from vizloc_msgs_py.map_model import FieldMap, load_map  # noqa: E402
 from vizloc_msgs_py.sensor.beacons import log_likelihoods_to_image  # noqa: E402
 from vizloc_msgs_py.sensor.eq4 import distances_to_image  # noqa: E402
 from vizloc_sim.experiments.conditions import Condition, Method, method_rng  # noqa: E402
@@ -100,6 +111,46 @@ def walk_times(params: McParams, walks: int, steps: int = 50) -> NDArray[np.floa
     return 1000.0 * np.array(times)
 
 
+def reference_times(
+    field: FieldMap,
+    truth: tuple[float, float, float],
+    increment: NDArray[np.float64],
+    camera: Camera,
+    *,
+    sizes: tuple[int, ...],
+    repeats: int,
+) -> dict[int, float] | None:
+    """Median ms of the C++ reference filter's step (``cpp/pf_reference.cpp``: predict, weight,
+    resample, estimate; tracking, set around ``truth`` before each step) per N of ``sizes``,
+    compiled here with ``g++ -O2``; None, with a note on stderr, where no C++ compiler is found."""
+    compiler = shutil.which("g++") or shutil.which("c++")
+    if compiler is None:
+        print("bench_mcl: no C++ compiler (g++): the C++ reference rows are left out", file=sys.stderr)
+        return None
+    source = Path(__file__).resolve().parent / "cpp" / "pf_reference.cpp"
+    moved = compose(np.array(truth), increment)
+    seen = ideal_pixels(field.beacon_xy, moved[None, :], camera)[0]
+    sensor = BEST.sensor
+    lines = [
+        f"{float(field.width)!r} {float(field.height)!r} {float(camera.alpha)!r} {float(camera.L)!r} {camera.width} "
+        f"{sensor.sigma!r} {sensor.p_miss!r} {sensor.p_false!r} {len(field.beacon_xy)}",
+        *(f"{float(x)!r} {float(y)!r}" for x, y in field.beacon_xy),
+        " ".join(str(int(v)) for v in seen),
+        " ".join(repr(float(v)) for v in increment),
+        f"{BEST.random_movement!r} {BEST.random_movement!r}",
+        " ".join(repr(float(v)) for v in truth),
+        *(f"{n} {repeats}" for n in sizes),
+    ]
+    with tempfile.TemporaryDirectory() as tmp:
+        binary = Path(tmp) / "pf_reference"
+        subprocess.run([compiler, "-O2", "-std=c++17", "-o", str(binary), str(source)], check=True)
+        done = subprocess.run(
+            [str(binary)], input="\n".join(lines) + "\n", capture_output=True, text=True, check=True
+        )
+    times = dict(line.split() for line in done.stdout.splitlines())
+    return {n: float(times[str(n)]) for n in sizes}
+
+
 def run(
     sizes: tuple[int, ...] = SIZES, repeats: int = REPEATS, walks: int = WALKS
 ) -> list[tuple[str, float]]:
@@ -116,6 +167,7 @@ def run(
     increment = np.array([0.1, 0.0, math.radians(10.0)])
     moved = ideal_image(field, tuple(compose(np.array(truth), increment)), camera)  # after the motion
     rows = []
+    best_tracking: dict[int, float] = {}
     for name, base in (("paper", PAPER), ("robust", ROBUST), ("best", BEST)):
         for n in sizes:
             for phase in ("spread", "tracking"):
@@ -143,6 +195,8 @@ def run(
                 rows.append((f"{label} step [ms]", 1000.0 * float(np.median(step))))
                 rows.append((f"{label} step+estimate [ms]", 1000.0 * float(np.median(with_estimate))))
                 rows.append((f"{label} estimate+particles+metrics [ms]", 1000.0 * float(np.median(around))))
+                if name == "best" and phase == "tracking":
+                    best_tracking[n] = 1000.0 * float(np.median(with_estimate))
             if name == "paper":
                 core = Condensation(field, camera, replace(base, n_samples=n), np.random.default_rng(0))
                 core.step(np.zeros(3), image)
@@ -179,6 +233,21 @@ def run(
             rows.append((f"{label} median [ms]", float(np.median(ms))))
             rows.append((f"{label} p99 [ms]", float(np.percentile(ms, 99))))
             rows.append((f"{label} max [ms]", float(ms.max())))
+    fixed = []  # the best preset's cost per step that does not grow with N: one sample
+    core = Condensation(field, camera, replace(BEST, n_samples=1), np.random.default_rng(0))
+    for _ in range(max(repeats, 25)):
+        _converged(core, truth)
+        started = time.perf_counter()
+        core.step(increment, moved)
+        core.estimate()
+        fixed.append(time.perf_counter() - started)
+    rows.append(
+        ("mcl best N=1 tracking step+estimate (the fixed cost) [ms]", 1000.0 * float(np.median(fixed)))
+    )
+    reference = reference_times(field, truth, increment, camera, sizes=sizes, repeats=repeats)
+    for n, ms in (reference or {}).items():
+        rows.append((f"mcl C++ reference N={n} tracking step+estimate [ms]", ms))
+        rows.append((f"mcl best / C++ reference N={n} tracking step+estimate", best_tracking[n] / ms))
     return rows
 
 

@@ -68,6 +68,8 @@ mcl_node:
     kidnap_threshold: 0.1
     # Start by sensor resetting: the first image after a reset draws the N samples from this many uniform candidates in proportion to their likelihood; 0 weighs the N uniform samples (the paper).
     start_candidates: 0
+    # Start by sensor resetting: each drawn sample is moved by a Gaussian of this fraction of the candidates' spacing (the field's width, height and the circle over the cube root of their count); 0 keeps copies of the candidates.
+    start_jitter: 0.0
     # Draw the uniform candidates (start, kidnap test, sensor resetting) once, keeping their ideal pixels; each use scores the first ones it needs (False: fresh candidates each time).
     candidate_pool: false
     # Prediction: lateral noise deviation as a fraction of the forward one (1: isotropic, the paper).

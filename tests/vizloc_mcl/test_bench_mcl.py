@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.util
 import math
+import shutil
 from pathlib import Path
 
 BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_mcl.py"
@@ -17,8 +18,19 @@ def test_bench_mcl_tiny_run() -> None:
     rows = module.run(sizes=(200,), repeats=2, walks=1)
     labels = [label for label, _ in rows]
     # per preset (paper, robust, best): 2 phases x (step, step+estimate, the work around it) and the
-    # walk's median, p99 and max; the paper rows add 5 parts
-    assert len(rows) == 3 * (6 + 3) + 5
+    # walk's median, p99 and max; the paper rows add 5 parts; then the best preset with one sample
+    # and, where a C++ compiler is found, the C++ reference and the best preset's ratio to it
+    with_reference = shutil.which("g++") or shutil.which("c++")
+    assert len(rows) == 3 * (6 + 3) + 5 + 1 + (2 if with_reference else 0)
+    assert "mcl best N=1 tracking step+estimate (the fixed cost) [ms]" in labels
+    if with_reference:
+        assert "mcl C++ reference N=200 tracking step+estimate [ms]" in labels
+        ratio = dict(rows)["mcl best / C++ reference N=200 tracking step+estimate"]
+        assert (
+            ratio
+            == dict(rows)["mcl best N=200 tracking step+estimate [ms]"]
+            / dict(rows)["mcl C++ reference N=200 tracking step+estimate [ms]"]
+        )
     assert "mcl robust N=200 tracking step [ms]" in labels
     assert "mcl best N=200 tracking step+estimate [ms]" in labels
     assert "mcl best N=200 tracking estimate+particles+metrics [ms]" in labels

@@ -484,6 +484,34 @@ def test_start_by_sensor_resetting_locates_sooner_on_noise_free_images() -> None
     assert sum(first_within(ROBUST, *case) is not None for case in cases) <= 4
 
 
+def test_start_jitter_spreads_the_drawn_copies_by_the_candidates_spacing() -> None:
+    """With ``start_jitter`` the drawn set is no longer copies of a few candidates: each sample is
+    moved by about ``start_jitter`` times the spacing (field / k^(1/3) per axis), stays on the field,
+    headings wrapped; with 0 every sample is one of the candidates."""
+    truth = (1.2, 1.0, 0.3)
+    image = ideal_image(FIELD, truth, CAMERA)
+    params = replace(ROBUST, n_samples=2000, start_candidates=8000, candidate_pool=True)
+    plain, jittered = make(params, seed=3), make(replace(params, start_jitter=1.0), seed=3)
+    plain.step(np.zeros(3), image)
+    jittered.step(np.zeros(3), image)
+    pool = plain._pool_of(8000)[0]
+    assert np.isin(plain.samples[:, 0], pool[:, 0]).all()  # copies of candidates
+    assert len(np.unique(plain.samples[:, 0])) < 1000
+    on_border = np.isin(jittered.samples[:, 0], [0.0, FIELD.width])  # moved off the field, put back
+    assert not np.isin(jittered.samples[~on_border, 0], pool[:, 0]).any()
+    assert len(np.unique(jittered.samples[~on_border, 0])) == np.count_nonzero(~on_border) > 1900
+    assert (jittered.samples[:, 0] >= 0).all() and (jittered.samples[:, 0] <= FIELD.width).all()
+    assert (jittered.samples[:, 1] >= 0).all() and (jittered.samples[:, 1] <= FIELD.height).all()
+    assert (np.abs(jittered.samples[:, 2]) <= math.pi).all()
+    # the same parents (the jitter is drawn after them): the moves have the spacing's deviation
+    moves = jittered.samples - plain.samples
+    moves[:, 2] = wrap_angle(moves[:, 2])
+    inside = (np.abs(plain.samples[:, :2] - [1.45, 1.2]) < 1.0).all(axis=1)  # far from the clipped borders
+    spacing = np.array([FIELD.width, FIELD.height, 2.0 * math.pi]) / 8000 ** (1.0 / 3.0)
+    np.testing.assert_allclose(moves[inside].std(axis=0), spacing, rtol=0.15)
+    assert (np.abs(moves[inside].mean(axis=0)) < 0.15 * spacing).all()
+
+
 def test_start_candidates_zero_is_the_ordinary_first_update() -> None:
     image = ideal_image(FIELD, (1.2, 1.0, 0.3), CAMERA)
     a, b = make(ROBUST, seed=5), make(ROBUST, seed=5)

@@ -355,6 +355,8 @@ class Condensation:
             self._averages = recovery.update_averages(None, total / k, p.alpha_slow, p.alpha_fast)
         parents = systematic(omega, n, self.rng)
         self.samples = np.take(candidates, parents, axis=0)
+        if p.start_jitter > 0.0:
+            self._jitter(k)
         self.weights = np.full(n, 1.0 / n)
         self._likely = int(np.count_nonzero(likely[parents]))
         self._ess = total * total / float(omega @ omega) * (n / k)
@@ -405,6 +407,15 @@ class Condensation:
         return recovery.sensor_resetting(candidates, fit, n, self.rng)
 
     # -- helpers ---------------------------------------------------------------------------
+
+    def _jitter(self, k: int) -> None:
+        """Move each sample by a Gaussian of ``start_jitter`` times the spacing of ``k`` uniform
+        candidates per axis (width, height, the circle over ``k ** (1/3)``); kept on the field."""
+        per_axis = k ** (1.0 / 3.0)
+        spacing = np.array([self.field.width, self.field.height, 2.0 * math.pi]) / per_axis
+        self.samples += self.rng.standard_normal(self.samples.shape) * (self.params.start_jitter * spacing)
+        self.samples[:, 2] = wrap_angle(self.samples[:, 2])
+        motion.clip_to_field(self.samples, self.field.width, self.field.height)
 
     def _candidates(
         self, image: NDArray[np.uint8], first: int, count: int

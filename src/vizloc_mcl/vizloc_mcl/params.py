@@ -94,6 +94,14 @@ class McParams:
         0,
         10_000_000,
     )
+    start_jitter: float = param(
+        0.0,
+        "Start by sensor resetting: each drawn sample is moved by a Gaussian of this fraction of the "
+        "candidates' spacing (the field's width, height and the circle over the cube root of their count); "
+        "0 keeps copies of the candidates.",
+        0.0,
+        10.0,
+    )
     candidate_pool: bool = param(
         False,
         "Draw the uniform candidates (start, kidnap test, sensor resetting) once, keeping their ideal pixels; "
@@ -196,6 +204,11 @@ ROBUST = replace(
 #: - the start by sensor resetting: the first image after a reset draws the set from the 100,000
 #:   candidates by their fit (what the grid does by scoring every cell): first within in 3-4
 #:   images instead of 5 at 30 % motion noise (50,000: 4-5), 3 instead of 6 at 10 %;
+#: - the drawn start set jittered by the candidates' spacing (``start_jitter`` 1: about 6 cm, 5 cm
+#:   and 8 degrees for 100,000 candidates), so that it covers the space between them instead of
+#:   holding copies of a few: first within 0.3-0.5 images sooner on average at 30 % and 10 % motion
+#:   noise (seeds 1040-1439), 2 on the large map, no change on the 6-beacon map (seeds 1040-1139);
+#:   0.5 and 1.5 helped less, 300,000 candidates about as much (at three times the first step);
 #: - the kidnap test instead of augmented MCL (:func:`vizloc_mcl.recovery.kidnap_probability`): the
 #:   image's mean likelihood under the set against its mean over 2,000 of the candidates, with a
 #:   prior of 0.01 per image; from a posterior of 0.1 that fraction of the set is drawn from up to
@@ -225,6 +238,7 @@ BEST = replace(
     kidnap_threshold=0.1,
     candidate_pool=True,
     start_candidates=100_000,
+    start_jitter=1.0,
     injection_budget=100_000,
 )
 

@@ -6,6 +6,9 @@
 the same bag must give them again. One deliberate change since: the grid's covariance is floored at
 a cell's spread (:func:`vizloc_bayes.estimation.cell_variance`) instead of having it added, so the
 fixture's grid covariances are mapped to that definition (:func:`_floored`) before they are compared.
+Equal to a micrometre (and a microradian): the grid's float32 sums round differently on different CPUs
+(seen: 2.2e-9 m on one estimate between two machines of this workplace); a changed estimate moves by
+a cell's fraction, millimetres at least.
 """
 
 from __future__ import annotations
@@ -44,8 +47,8 @@ def test_the_paper_preset_file_gives_the_old_defaults_estimates(tmp_path, method
     poses, covs = zip(
         *(messages.msg_to_pose(m.msg) for m in read_messages(out, [f"/{method}/pose"])), strict=True
     )
-    np.testing.assert_allclose(np.array(poses), EXPECTED[f"{method}_poses"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(np.array(poses), EXPECTED[f"{method}_poses"], rtol=0, atol=1e-6)
     expected = EXPECTED[f"{method}_covs"]
     np.testing.assert_allclose(
-        np.array(covs), _floored(expected) if method == "bayes" else expected, rtol=0, atol=1e-12
+        np.array(covs), _floored(expected) if method == "bayes" else expected, rtol=1e-6, atol=1e-12
     )

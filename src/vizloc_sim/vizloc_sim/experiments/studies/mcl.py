@@ -6,7 +6,8 @@ motion and image noise) and the MCL settings compared on it, so they see the sam
 simulator's own noise models) and the exact-noise oracle (:mod:`vizloc_sim.experiments.methods`).
 ``python -m vizloc_sim.experiments.studies mcl presets --seeds 20 --first-seed 100``.
 
-The tuning of ``BEST`` (issue 13) is the ``tune*`` groups, on seeds 1000-1029 only
+The tuning of ``BEST`` (issue 13) is the ``tune*`` groups, on seeds 1000-1029 only (the start's
+jitter, ``tune_start``, on seeds 1040-1439)
 (``--first-seed 1000 --seeds 30``; the reporting seeds 0-19 of ``make paper`` were not looked at
 while choosing): :data:`CANDIDATES`, the steps from ``ROBUST`` to ``BEST``, on the 50-image walks
 at 30 % and 10 % motion noise (``tune30``, ``tune10``), the kidnap at 10 % (``tune_kidnap``) and the
@@ -72,8 +73,19 @@ CANDIDATES: dict[str, McParams] = {
     "+ the kidnap test instead of augmented MCL": _KIDNAP,
     "+ a pool of 100k candidates (start, kidnap, injection)": _POOLED,
     "+ random movement 0.27": replace(_POOLED, random_movement=0.27),
-    "best (+ random movement 0.27, beacon sigma 0.8)": BEST,
+    "+ random movement 0.27, beacon sigma 0.8": replace(BEST, start_jitter=0.0),
+    "best (+ start jitter 1)": BEST,
 }
+
+
+def _start_variants() -> dict[str, McParams | None]:
+    """The start by sensor resetting of ``BEST``: its jitter and the number of candidates."""
+    return {
+        "best": BEST,
+        **{f"best, start jitter {j:g}": replace(BEST, start_jitter=j) for j in (0.0, 0.25, 0.5, 1.5, 2.0)},
+        "best, start 300k": replace(BEST, start_candidates=300_000),
+        "best, start 300k, jitter 0": replace(BEST, start_candidates=300_000, start_jitter=0.0),
+    }
 
 
 def _sensor_variants() -> Condition:
@@ -128,6 +140,10 @@ def _estimate_variants() -> dict[str, McParams | None]:
 def _tuning() -> dict[str, list[Condition]]:
     variants = _best_variants()
     return {
+        "tune_start": [
+            _world("tune_start30", "30% motion + image noise", _start_variants(), **_M30),
+            _world("tune_start10", "10% motion + image noise", _start_variants(), **_M10),
+        ],
         "tune_estimate": [
             _world("tune_estimate30", "30% motion + image noise", _estimate_variants(), **_M30)
         ],
