@@ -206,9 +206,10 @@ ROBUST = replace(
 #:   images instead of 5 at 30 % motion noise (50,000: 4-5), 3 instead of 6 at 10 %;
 #: - the drawn start set jittered by the candidates' spacing (``start_jitter`` 1: about 6 cm, 5 cm
 #:   and 8 degrees for 100,000 candidates), so that it covers the space between them instead of
-#:   holding copies of a few: first within 0.3-0.5 images sooner on average at 30 % and 10 % motion
-#:   noise (seeds 1040-1439), 2 on the large map, no change on the 6-beacon map (seeds 1040-1139);
-#:   0.5 and 1.5 helped less, 300,000 candidates about as much (at three times the first step);
+#:   holding copies of a few: first within 0.3-0.4 images sooner on average at 30 % and 10 % motion
+#:   noise (seeds 1040-1439), 2 on the large map, no clear change on the 6-beacon map (+0.2 +- 0.6
+#:   images, inside after 0.01 lower; seeds 1040-1139); jitters of 0.25-0.5 and 1.5-2 helped less or
+#:   not at all, 300,000 candidates about as much (scoring three times the candidates at the start);
 #: - the kidnap test instead of augmented MCL (:func:`vizloc_mcl.recovery.kidnap_probability`): the
 #:   image's mean likelihood under the set against its mean over 2,000 of the candidates, with a
 #:   prior of 0.01 per image; from a posterior of 0.1 that fraction of the set is drawn from up to
