@@ -19,10 +19,11 @@ resetting scores its candidates): the median, p99 and max of the step with its e
 at its own N (issue 13: every step of the best preset under about 15 ms at N = 10,000, for the
 live soak's p99 image-to-pose <= 25 ms at 10 Hz).
 The ``C++ reference`` rows time ``cpp/pf_reference.cpp`` (compiled here with g++ -O2; left out, with a
-note, where there is no C++ compiler): a plain particle filter's step in C++ (predict, a per-beacon
-bearing sensor model without occlusion, systematic resampling, the weighted mean and covariance; no
-kidnap test, no main-cluster search) on the same map, image and motion as the tracking rows; "best / C++ reference" is
-the best preset's tracking step+estimate over it, from the same run (the issue's goal: <= 1). The
+note, where there is no C++ compiler): a plain particle filter's step in C++ (predict with the best
+preset's noise, a per-beacon bearing sensor model without occlusion, systematic resampling, the
+weighted mean and covariance; no kidnap test, no main-cluster search) on the same map, image and
+motion as the tracking rows; "best / C++ reference" is the best preset's tracking step+estimate over
+it, from the same run (the issue's goal: <= 1). The
 "N=1" row is the best preset's step with one sample: the cost per step that does not shrink with N
 (numpy's per-call overhead, the kidnap test's 2,000 candidates), the bound at small N.
 Run as ``python benchmarks/bench_mcl.py`` or through ``make bench`` (``run()``).
@@ -138,7 +139,8 @@ def reference_times(
         *(f"{float(x)!r} {float(y)!r}" for x, y in field.beacon_xy),
         " ".join(str(int(v)) for v in seen),
         " ".join(repr(float(v)) for v in increment),
-        f"{BEST.random_movement!r} {BEST.random_movement!r}",
+        f"{BEST.random_movement!r} {BEST.random_movement!r} {BEST.min_sigma_xy!r} {BEST.min_sigma_theta!r} "
+        f"{BEST.lateral_ratio!r}",
         " ".join(repr(float(v)) for v in truth),
         *(f"{n} {repeats}" for n in sizes),
     ]

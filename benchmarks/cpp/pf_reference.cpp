@@ -13,7 +13,8 @@
 //   width height alpha L pixels sigma p_miss p_false
 //   B, then B lines "x y"            (beacon positions, one colour each)
 //   the image after the motion: B pixels, one per beacon, -1 when not seen
-//   the motion: forward lateral rotation, and the noise fractions sigma_xy sigma_theta
+//   the motion: forward lateral rotation; the noise: fractions sigma_xy sigma_theta of the motion,
+//   floors floor_xy floor_theta, lateral_ratio (the lateral deviation over the forward one)
 //   true pose: x y theta               (each timed step starts from a set around it)
 //   then pairs "N repeats"
 // Output: one line per pair, "N median_ms".
@@ -43,6 +44,7 @@ struct World {
     std::vector<double> bx, by;
     std::vector<int> seen;
     double forward = 0, lateral = 0, rotation = 0, sigma_xy = 0, sigma_theta = 0;
+    double floor_xy = 0, floor_theta = 0, lateral_ratio = 0;
     Pose truth{0, 0, 0};
 };
 
@@ -69,11 +71,11 @@ public:
 private:
     void predict() {
         std::normal_distribution<double> unit(0.0, 1.0);
-        const double s_xy = std::max(w_.sigma_xy * std::hypot(w_.forward, w_.lateral), 0.005);
-        const double s_t = std::max(w_.sigma_theta * std::fabs(w_.rotation), 0.0087);
+        const double s_xy = std::max(w_.sigma_xy * std::hypot(w_.forward, w_.lateral), w_.floor_xy);
+        const double s_t = std::max(w_.sigma_theta * std::fabs(w_.rotation), w_.floor_theta);
         for (auto& s : samples_) {
             const double f = w_.forward + s_xy * unit(rng_);
-            const double l = w_.lateral + 0.2 * s_xy * unit(rng_);
+            const double l = w_.lateral + w_.lateral_ratio * s_xy * unit(rng_);
             const double c = std::cos(s.theta), si = std::sin(s.theta);
             s.x = std::clamp(s.x + c * f - si * l, 0.0, w_.width);
             s.y = std::clamp(s.y + si * f + c * l, 0.0, w_.height);
@@ -178,7 +180,8 @@ int main() {
     w.seen.resize(beacons);
     for (std::size_t b = 0; b < beacons; ++b) std::cin >> w.bx[b] >> w.by[b];
     for (std::size_t b = 0; b < beacons; ++b) std::cin >> w.seen[b];
-    std::cin >> w.forward >> w.lateral >> w.rotation >> w.sigma_xy >> w.sigma_theta >> w.truth.x >> w.truth.y >> w.truth.theta;
+    std::cin >> w.forward >> w.lateral >> w.rotation >> w.sigma_xy >> w.sigma_theta >> w.floor_xy >> w.floor_theta >>
+        w.lateral_ratio >> w.truth.x >> w.truth.y >> w.truth.theta;
     if (!std::cin) {
         std::fprintf(stderr, "pf_reference: malformed world on stdin\n");
         return 2;

@@ -208,7 +208,7 @@ ROBUST = replace(
 #:   and 8 degrees for 100,000 candidates), so that it covers the space between them instead of
 #:   holding copies of a few: first within 0.3-0.4 images sooner on average at 30 % and 10 % motion
 #:   noise (seeds 1040-1439), 2 on the large map, no clear change on the 6-beacon map (+0.2 +- 0.6
-#:   images, inside after 0.01 lower; seeds 1040-1139); jitters of 0.25-0.5 and 1.5-2 helped less or
+#:   images, inside after 0.012 lower; seeds 1040-1139); jitters of 0.25-0.5 and 1.5-2 helped less or
 #:   not at all, 300,000 candidates about as much (scoring three times the candidates at the start);
 #: - the kidnap test instead of augmented MCL (:func:`vizloc_mcl.recovery.kidnap_probability`): the
 #:   image's mean likelihood under the set against its mean over 2,000 of the candidates, with a

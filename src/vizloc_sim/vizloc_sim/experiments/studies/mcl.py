@@ -8,10 +8,11 @@ simulator's own noise models) and the exact-noise oracle (:mod:`vizloc_sim.exper
 
 The tuning of ``BEST`` (issue 13) is the ``tune*`` groups, on seeds 1000-1029 only
 (``--first-seed 1000 --seeds 30``; the start's jitter, ``tune_start``, on seeds 1040-1439; the
-reporting seeds 0-19 of ``make paper`` were not looked at while choosing): :data:`CANDIDATES`, the steps from ``ROBUST`` to ``BEST``, on the 50-image walks
-at 30 % and 10 % motion noise (``tune30``, ``tune10``), the kidnap at 10 % (``tune_kidnap``) and the
-6-beacon and large maps at 10 % (``tune_maps``); ``tune_sensor`` the variations around the
-matched motion model with the start by sensor resetting at 30 %.
+reporting seeds 0-19 of ``make paper`` were not looked at while choosing): :data:`CANDIDATES`, the
+steps from ``ROBUST`` to ``BEST``, on the 50-image walks at 30 % and 10 % motion noise (``tune30``,
+``tune10``), the kidnap at 10 % (``tune_kidnap``) and the 6-beacon and large maps at 10 %
+(``tune_maps``); ``tune_sensor`` the variations around the matched motion model with the start by
+sensor resetting at 30 %.
 """
 
 from __future__ import annotations
