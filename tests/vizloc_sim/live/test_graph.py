@@ -48,12 +48,13 @@ def _all_dead(pids: list[int], timeout: float = 5.0) -> bool:
     return True
 
 
-def _pids(tmp_path: Path) -> list[int]:
+def _pids(tmp_path: Path, count: int = 1) -> list[int]:
+    """The pids written to ``tmp_path/*.pid``, once at least ``count`` files hold one (at most 10 s)."""
     deadline = time.monotonic() + 10
     files: list[Path] = []
     while time.monotonic() < deadline:
         files = sorted(tmp_path.glob("*.pid"))
-        if files and all(f.read_text() for f in files):
+        if len(files) >= count and all(f.read_text() for f in files):
             break
         time.sleep(0.05)
     return [int(f.read_text()) for f in files]
@@ -66,7 +67,7 @@ def test_graph_stops_everything_when_one_process_fails(tmp_path):
             for name in ("a", "b"):
                 graph.start(name, [sys.executable, "-c", SLEEPER, str(tmp_path / f"{name}.pid")])
             graph.start("failing", [sys.executable, "-c", "import sys; print('boom'); sys.exit(3)"])
-            pids = _pids(tmp_path)
+            pids = _pids(tmp_path, count=2)  # both sleepers started (they may lag under load)
             assert len(pids) == 2 and all(_alive(p) for p in pids)
             graph.sleep(10.0)  # raises as soon as 'failing' ends
     assert _all_dead(pids)
@@ -83,9 +84,7 @@ def test_graph_kills_a_process_that_ignores_sigint_and_its_children(tmp_path):
     )
     with Graph(tmp_path / "logs") as graph:
         process = graph.start("stubborn", [sys.executable, "-c", stubborn, str(tmp_path / "s.pid")])
-        pids = _pids(tmp_path)
-        while len(pids) < 2:
-            pids = _pids(tmp_path)
+        pids = _pids(tmp_path, count=2)
         started = time.monotonic()
         graph.stop(process, timeout=0.5)
         assert time.monotonic() - started < 10
