@@ -103,6 +103,7 @@ class Condensation:
         self._weights: NDArray[np.float64] = np.empty(0)
         self._version = 0
         self._cluster: tuple[int, NDArray[np.bool_]] | None = None
+        self._strided: tuple[tuple[int, int], NDArray[np.int64]] | None = None  # particles()' rows
         self._image: NDArray[np.uint8] | None = None  # the last image observed (sensor resetting)
         self._averages: recovery.Averages | None = None
         self._likely = 0
@@ -229,17 +230,17 @@ class Condensation:
             return np.empty((0, 3))
         if n <= max_count:
             return self.samples.copy()
-        return self.samples[np.linspace(0, n - 1, max_count).astype(np.int64)]
+        if self._strided is None or self._strided[0] != (n, max_count):
+            self._strided = ((n, max_count), np.linspace(0, n - 1, max_count).astype(np.int64))
+        return self.samples[self._strided[1]]
 
     def metrics(self) -> dict[str, float]:
         """Per-step metrics (paper Fig. 4 and 5); see the module docstring."""
         w = self.weights
-        values = self.samples.copy()
-        values[:, 2] = np.cos(values[:, 2].astype(np.float32))  # a metric: float32 is plenty
-        first = w @ values  # (3,) weighted means of x, y, cos theta
-        values *= values
-        second = w @ values
-        std_x, std_y, std_cos = np.sqrt(np.maximum(second - first * first, 0.0))
+        columns = (self.samples[:, 0], self.samples[:, 1], np.cos(self.samples[:, 2].astype(np.float32)))
+        std_x, std_y, std_cos = (  # column by column: (N, 3) broadcasts cost more; float32 cos is plenty
+            math.sqrt(max(float(w @ (c * c)) - float(w @ c) ** 2, 0.0)) for c in columns
+        )
         mask = self._main_cluster()
         return {
             "std_x": float(std_x),

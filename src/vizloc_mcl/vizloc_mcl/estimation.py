@@ -49,9 +49,26 @@ _NEXT_BIN = np.roll(np.arange(_HEADING_BINS), -1)
 
 
 def circular_mean(theta: NDArray[np.float64], weights: NDArray[np.float64] | None = None) -> float:
-    """Weighted circular mean of angles ``theta : (N,)`` (weights ``(N,)``, default equal), in ``(-pi, pi]``."""
-    w = np.ones_like(theta) if weights is None else weights
-    return float(wrap_angle(math.atan2(float(np.dot(w, np.sin(theta))), float(np.dot(w, np.cos(theta))))))
+    """Weighted circular mean of angles ``theta : (N,)`` (weights ``(N,)``, default equal), in ``(-pi, pi]``.
+
+    The sines and cosines are taken in float32 (numpy's float64 ones cost five times as much) and
+    summed in float64: about 1e-7 rad.
+    """
+    theta32 = theta.astype(np.float32)
+    sin, cos = np.sin(theta32), np.cos(theta32)
+    if weights is None:
+        return float(
+            wrap_angle(math.atan2(float(sin.sum(dtype=np.float64)), float(cos.sum(dtype=np.float64))))
+        )
+    return float(wrap_angle(math.atan2(float(weights @ sin), float(weights @ cos))))
+
+
+def _angular_distance(theta: NDArray[np.float64], centre: float) -> NDArray[np.float64]:
+    """``|wrap_angle(theta - centre)|`` for ``theta : (N,)`` and ``centre`` in ``[-pi, pi]``, without
+    wrapping each angle: ``|d|`` folded at pi (``d`` lies in ``(-2 pi, 2 pi]``)."""
+    d = theta - centre
+    np.abs(d, out=d)
+    return np.minimum(d, _TWO_PI - d, out=d)
 
 
 def weighted_pose_stats(
@@ -61,19 +78,19 @@ def weighted_pose_stats(
 
     samples : (N, 3); weights : (N,), any positive scale. Heading deviations from the
     circular mean are wrapped into ``(-pi, pi]`` before they enter the covariance. The
-    mean heading's sines and cosines are taken in float32 (summed in float64): ~1e-7 rad.
+    mean heading's sines and cosines are taken in float32 (:func:`circular_mean`): ~1e-7 rad.
+    Column by column: numpy's ``(N, 3)`` broadcasts cost several times a contiguous ``(N,)`` pass.
     """
-    samples = np.ascontiguousarray(samples, dtype=np.float64)
-    w = weights / weights.sum()
-    theta32 = samples[:, 2].astype(np.float32)
-    heading = math.atan2(float(w @ np.sin(theta32)), float(w @ np.cos(theta32)))
-    mean = w @ samples  # one BLAS pass (strided column dots are slow)
-    mean[2] = wrap_angle(heading)
-    dev = samples - mean
-    dev[:, 2] = wrap_near(dev[:, 2])
-    weighted = dev * w[:, None]
-    cov = weighted.T @ dev
-    return mean, 0.5 * (cov + cov.T)
+    w = weights * (1.0 / float(weights.sum()))
+    x, y, theta = samples[:, 0], samples[:, 1], samples[:, 2]
+    mean = np.array([float(w @ x), float(w @ y), circular_mean(theta, w)])
+    dev = (x - mean[0], y - mean[1], wrap_near(theta - mean[2]))
+    weighted = [w * d for d in dev]
+    cov = np.empty((3, 3))
+    for i in range(3):
+        for j in range(i, 3):
+            cov[i, j] = cov[j, i] = float(weighted[i] @ dev[j])
+    return mean, cov
 
 
 def _squared_distance(
@@ -95,6 +112,14 @@ def _within(
     return _squared_distance(x, y, cx, cy) <= radius2
 
 
+def _cell_index(values: NDArray[np.float64], cell: float, count: int) -> NDArray[np.int64]:
+    """The histogram cell ``(N,) int64`` of ``values : (N,)``, cells of ``cell`` from 0, clamped into
+    ``[0, count)`` (two ufuncs: ``numpy.clip``'s wrapper costs as much again)."""
+    index = (values * (1.0 / cell)).astype(np.int64)
+    np.maximum(index, 0, out=index)
+    return np.minimum(index, count - 1, out=index)
+
+
 def main_cluster(
     samples: NDArray[np.float64],
     weights: NDArray[np.float64],
@@ -106,7 +131,8 @@ def main_cluster(
     heading_window: float,
 ) -> NDArray[np.bool_]:
     """The mask ``(N,) bool`` of the main cluster; equal to :func:`main_cluster_reference`, with
-    the fast path of the module docstring for a set that is one cluster already."""
+    the fast path of the module docstring for a set that is one cluster already. The headings
+    lie in ``(-pi, pi]``, as every phase of the filter leaves them."""
     n = samples.shape[0]
     total = float(weights.sum())
     if n and total > 0.0 and math.isfinite(total):
@@ -117,7 +143,7 @@ def main_cluster(
             if half > 0.0:
                 theta = samples[:, 2]
                 mean = circular_mean(theta, weights)
-                if float(np.max(np.abs(wrap_near(theta - mean)))) <= half:
+                if float(np.max(_angular_distance(theta, mean))) <= half:
                     return np.ones(n, dtype=bool)
     return main_cluster_reference(
         samples,
@@ -140,8 +166,9 @@ def main_cluster_reference(
     radius: float,
     heading_window: float,
 ) -> NDArray[np.bool_]:
-    """The mask ``(N,) bool`` of the main cluster of ``samples : (N, 3)`` with ``weights : (N,)``, by
-    the full search (the straightforward form :func:`main_cluster` is tested against).
+    """The mask ``(N,) bool`` of the main cluster of ``samples : (N, 3)`` (headings in ``(-pi, pi]``)
+    with ``weights : (N,)``, by the full search (the straightforward form :func:`main_cluster` is
+    tested against).
 
     ``width x height`` is the field's extent (the histogram's), ``cell`` the histogram cell and
     ``radius`` the cluster's radius (metres), ``heading_window`` the half-width of the heading
@@ -149,16 +176,13 @@ def main_cluster_reference(
     weight, the mask is the spatial cluster alone; if no weight at all is within ``radius`` of
     the histogram's mode, the spatial cluster is every sample.
     """
-    s_all, w_all = samples, weights
-    stride = max(1, -(-s_all.shape[0] // _SEARCH_SAMPLES))
-    s, w = s_all[::stride], w_all[::stride]
-    x, y = s[:, 0], s[:, 1]
+    stride = max(1, -(-samples.shape[0] // _SEARCH_SAMPLES))
+    x, y, theta = samples[::stride].T.copy()  # contiguous columns: strided ones cost twice as much
+    w = weights[::stride]
     nx = max(1, math.ceil(width / cell))
     ny = max(1, math.ceil(height / cell))
-    ix = (x * (1.0 / cell)).astype(np.int64)
-    np.clip(ix, 0, nx - 1, out=ix)
-    iy = (y * (1.0 / cell)).astype(np.int64)
-    np.clip(iy, 0, ny - 1, out=iy)
+    ix = _cell_index(x, cell, nx)
+    iy = _cell_index(y, cell, ny)
     ix *= ny
     ix += iy
     mass = np.bincount(ix, weights=w, minlength=nx * ny).reshape(nx, ny)
@@ -171,36 +195,35 @@ def main_cluster_reference(
     mx, my = np.unravel_index(int(np.argmax(smooth)), smooth.shape)
     cx, cy = (float(mx) + 0.5) * cell, (float(my) + 0.5) * cell
     radius2 = radius**2
-    near = np.ones(s.shape[0], dtype=bool)
+    near = np.ones(x.shape[0], dtype=bool)
+    w_near = w  # the weights, zero outside ``near``
     tested: tuple[float, float] | None = None  # the centre that selected ``near``
     for _ in range(2):  # mean shift towards the cluster's centre of mass
         candidate = _within(x, y, cx, cy, radius2)
-        wn = w[candidate]
+        wn = w * candidate
         total = float(wn.sum())
         if total <= 0.0:
             break
-        near, tested = candidate, (cx, cy)
-        cx = float(wn @ x[candidate]) / total
-        cy = float(wn @ y[candidate]) / total
-    # Heading mode among the near samples (circular histogram, smoothed over 3 bins).
-    theta = s[near, 2]
-    w_near = w[near]
-    bins = ((theta + math.pi) * (_HEADING_BINS / _TWO_PI)).astype(np.int64)
-    np.clip(bins, 0, _HEADING_BINS - 1, out=bins)
+        near, w_near, tested = candidate, wn, (cx, cy)
+        cx = float(wn @ x) / total
+        cy = float(wn @ y) / total
+    # Heading mode among the near samples (circular histogram, smoothed over 3 bins); the
+    # samples outside ``near`` carry no weight in it, nor in the mean of the window.
+    bins = _cell_index(theta + math.pi, _TWO_PI / _HEADING_BINS, _HEADING_BINS)
     hist = np.bincount(bins, weights=w_near, minlength=_HEADING_BINS)
     smooth_h = hist + hist[_PREVIOUS_BIN] + hist[_NEXT_BIN]  # numpy.roll by 1 and -1
     mode = -math.pi + (int(np.argmax(smooth_h)) + 0.5) * _TWO_PI / _HEADING_BINS
-    window = np.abs(wrap_near(theta - mode)) <= heading_window
-    centre = circular_mean(theta[window], w_near[window])
+    window = _angular_distance(theta, mode) <= heading_window
+    centre = circular_mean(theta, w_near * window)
     # The mask over all samples: within the radius of the centre that selected ``near``,
     # and within the heading window.
     if stride > 1:
         near = (
-            _within(s_all[:, 0], s_all[:, 1], *tested, radius2)
+            _within(samples[:, 0], samples[:, 1], *tested, radius2)
             if tested is not None
-            else np.ones(s_all.shape[0], dtype=bool)
+            else np.ones(samples.shape[0], dtype=bool)
         )
-    mask: NDArray[np.bool_] = near & (np.abs(wrap_near(s_all[:, 2] - centre)) <= heading_window)
-    if float(w_all @ mask) <= 0.0:
+    mask: NDArray[np.bool_] = near & (_angular_distance(samples[:, 2], centre) <= heading_window)
+    if float(weights @ mask) <= 0.0:
         return near
     return mask

@@ -17,6 +17,7 @@ from vizloc_msgs_py.ros.messages import (
     encode_belief_grid,
     encode_pose,
     encode_pose_array,
+    encode_status,
     grid_to_belief,
     image_to_color_msg,
     image_to_msg,
@@ -147,6 +148,22 @@ def test_status_round_trip_skips_text():
     assert status_to_metrics(status) == {"compute_ms": 1.25, "ess": 12.5, "likely": 3.0}
     status.values[1].value = "n/a"
     assert "ess" not in status_to_metrics(status)
+
+
+@pytest.mark.parametrize(
+    "method, metrics",
+    [
+        ("mcl", {}),
+        ("bayes", {"ess": 12.5}),
+        ("ab", {"likely": 3.0, "n": 1e-300, "nan": float("nan")}),
+        ("", {"x": -0.1}),
+    ],
+)
+def test_status_bytes_straight_from_the_figures_are_the_type_stores(method, metrics):
+    data = encode_status(method, 1.23456, metrics)
+    assert data == serialize(metrics_to_status(method, 1.23456, metrics))
+    back = status_to_metrics(deserialize(data, "diagnostic_msgs/msg/DiagnosticStatus"))
+    assert back["compute_ms"] == 1.2346 and back.keys() == {"compute_ms", *metrics}
 
 
 @pytest.mark.parametrize("count", [0, 1, 7, 500])

@@ -42,6 +42,7 @@ __all__ = [
     "encode_belief_grid",
     "encode_pose",
     "encode_pose_array",
+    "encode_status",
     "image_to_color_msg",
     "image_to_msg",
     "map_to_markers",
@@ -496,6 +497,34 @@ def metrics_to_status(method: str, compute_ms: float, metrics: dict[str, float])
     values = [KeyValue(key="compute_ms", value=f"{compute_ms:.4f}")]
     values += [KeyValue(key=k, value=repr(float(v))) for k, v in metrics.items()]
     return DiagnosticStatus(level=_OK, name=method, message="", hardware_id="", values=values)
+
+
+def _cdr_string(buffer: bytearray, text: str) -> None:
+    """Append a CDR string (aligned length with the NUL, the bytes, the NUL) to ``buffer``."""
+    _pad(buffer, 4)
+    data = text.encode("utf-8")
+    buffer.extend(struct.pack("<I", len(data) + 1))
+    buffer.extend(data)
+    buffer.append(0)
+
+
+def encode_status(method: str, compute_ms: float, metrics: dict[str, float]) -> bytes:
+    """The CDR bytes of :func:`metrics_to_status`'s message, without building it.
+
+    Equal, byte for byte, to ``serialize(metrics_to_status(method, compute_ms, metrics))``.
+    """
+    out = bytearray(_CDR_LE)
+    out.append(_OK)
+    for text in (method, "", ""):  # name, message, hardware_id
+        _cdr_string(out, text)
+    _pad(out, 4)
+    out.extend(struct.pack("<I", 1 + len(metrics)))
+    _cdr_string(out, "compute_ms")
+    _cdr_string(out, f"{compute_ms:.4f}")
+    for key, value in metrics.items():
+        _cdr_string(out, key)
+        _cdr_string(out, repr(float(value)))
+    return bytes(out)
 
 
 def status_to_metrics(msg: Any) -> dict[str, float]:

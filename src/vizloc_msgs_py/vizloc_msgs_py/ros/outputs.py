@@ -67,8 +67,7 @@ class Outputs:
         if self.max_particles > 0:
             poses = core.particles(self.max_particles)
             out.append((self.particles, messages.encode_pose_array(poses, stamp)))
-        status = messages.metrics_to_status(self.method, record.compute_ms, record.metrics)
-        out.append((self.metrics, messages.serialize(status)))
+        out.append((self.metrics, messages.encode_status(self.method, record.compute_ms, record.metrics)))
         if self.belief:
             grid = core.belief_slice(float(estimate.pose[2]))
             out.append((self.belief_topic, messages.encode_belief_grid(grid, core.resolution, stamp)))
