@@ -35,7 +35,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from vizloc_msgs_py.geometry import wrap_angle, wrap_near
+from vizloc_msgs_py.geometry import wrap_near
 
 __all__ = ["circular_mean", "main_cluster", "main_cluster_reference", "weighted_pose_stats"]
 
@@ -57,10 +57,10 @@ def circular_mean(theta: NDArray[np.float64], weights: NDArray[np.float64] | Non
     theta32 = theta.astype(np.float32)
     sin, cos = np.sin(theta32), np.cos(theta32)
     if weights is None:
-        return float(
-            wrap_angle(math.atan2(float(sin.sum(dtype=np.float64)), float(cos.sum(dtype=np.float64))))
-        )
-    return float(wrap_angle(math.atan2(float(weights @ sin), float(weights @ cos))))
+        angle = math.atan2(float(sin.sum(dtype=np.float64)), float(cos.sum(dtype=np.float64)))
+    else:
+        angle = math.atan2(float(weights @ sin), float(weights @ cos))
+    return angle if angle > -math.pi else math.pi  # atan2 gives [-pi, pi]
 
 
 def _angular_distance(theta: NDArray[np.float64], centre: float) -> NDArray[np.float64]:

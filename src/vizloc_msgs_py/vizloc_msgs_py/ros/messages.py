@@ -97,6 +97,8 @@ _CYLINDER: int = getattr(Marker, "CYLINDER")  # noqa: B009
 _OK: int = getattr(DiagnosticStatus, "OK")  # noqa: B009
 
 _POSE_AXES = (0, 1, 5)  # x, y, yaw in the 6x6 covariance
+#: The flat indices of the 3x3 (x, y, yaw) block in the row-major 6x6 covariance.
+_POSE_BLOCK = np.array([6 * i + j for i in _POSE_AXES for j in _POSE_AXES])
 _QUATERNION_TOLERANCE = 1e-3
 _CDR_LE = b"\x00\x01\x00\x00"  # CDR encapsulation header: plain CDR, little endian
 
@@ -163,10 +165,10 @@ def _planar(pose: Any, what: str) -> np.ndarray:
 
 
 def _covariance36(cov: np.ndarray | None) -> np.ndarray:
-    full = np.zeros((6, 6))
+    full = np.zeros(36)
     if cov is not None:
-        full[np.ix_(_POSE_AXES, _POSE_AXES)] = np.asarray(cov, dtype=np.float64).reshape(3, 3)
-    return full.reshape(-1)
+        full[_POSE_BLOCK] = np.asarray(cov, dtype=np.float64).reshape(9)
+    return full
 
 
 def clock_msg(stamp_ns: int) -> Any:
@@ -501,10 +503,10 @@ def metrics_to_status(method: str, compute_ms: float, metrics: dict[str, float])
 
 def _cdr_string(buffer: bytearray, text: str) -> None:
     """Append a CDR string (aligned length with the NUL, the bytes, the NUL) to ``buffer``."""
-    _pad(buffer, 4)
     data = text.encode("utf-8")
-    buffer.extend(struct.pack("<I", len(data) + 1))
-    buffer.extend(data)
+    buffer += b"\x00" * (-len(buffer) % 4)  # the 4 header bytes keep the alignment of the offsets
+    buffer += struct.pack("<I", len(data) + 1)
+    buffer += data
     buffer.append(0)
 
 
