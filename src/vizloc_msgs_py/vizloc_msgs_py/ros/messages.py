@@ -8,7 +8,8 @@ publish and take the same bytes (rclpy publishes ``bytes`` as they are and gives
 subscription made with ``raw=True``), so every message type is converted in one place,
 here, for bags and live topics alike. The particle array is encoded straight from its
 ``(N, 3)`` array (:func:`encode_pose_array`, :func:`decode_pose_array`), byte for byte what
-the type store's serializer gives, without building ``N`` pose objects.
+the type store's serializer gives, without building ``N`` pose objects; so are the pose with its
+covariance (:func:`encode_pose`) and a localizer's per-step figures (:func:`encode_status`).
 
 REP 103: metres, radians, x forward, z up. Poses are ``(x, y, theta)``; a 3x3 covariance over
 ``(x, y, theta)`` maps onto the 6x6 row-major covariance of ``PoseWithCovariance`` at
