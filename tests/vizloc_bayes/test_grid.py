@@ -275,6 +275,38 @@ def test_initialize_estimate_particles_reset() -> None:
     assert grid.metrics()["mode_cells"] == grid.size
 
 
+@pytest.mark.parametrize("preset_name", ["paper", "best"])
+def test_metrics_read_only_the_live_slices_and_equal_the_whole_cube_sums(preset_name: str) -> None:
+    """On a noisy walk (slices at the floor and above it, at varying shares), ``floor_fraction``
+    and ``max_probability`` equal their whole-cube formulas."""
+    field = load_map("robocup")
+    params = PAPER if preset_name == "paper" else BEST
+    grid = BayesGrid(field, Camera(), params)
+    rng = np.random.default_rng(7)
+    pose, dead_seen = np.array([1.0, 2.0, 0.3]), set()
+    for _ in range(12):
+        increment = np.array([0.1, 0.0, rng.uniform(-0.5, 0.5)])
+        pose = compose(pose, increment)
+        image = apply_noise(
+            ideal_image(field, tuple(pose), Camera()), ImageNoise(0.2, 4, 0.001), field.colour_ids, rng
+        )
+        grid.step(increment, image)
+        cube = grid.logodds
+        peaks = cube.reshape(grid.nt, -1).max(axis=1)
+        dead_seen.add(bool((peaks <= grid.l_min).any()))
+        metrics = grid.metrics()
+        band = grid.l_min + np.float32(1e-3)
+        assert metrics["floor_fraction"] == np.count_nonzero(cube <= band) / grid.size
+        top = cube.max()
+        whole = (
+            1.0 / float(np.exp((cube - top).astype(np.float64)).sum())
+            if params.normalised
+            else 1.0 / (1.0 + math.exp(-float(top)))
+        )
+        assert metrics["max_probability"] == pytest.approx(whole, rel=1e-5)
+    assert dead_seen == {True, False} or preset_name == "paper"  # the best preset's walk has both
+
+
 def test_core_imports_without_ros() -> None:
     code = (
         "import sys; import vizloc_bayes.grid, vizloc_bayes.motion, vizloc_bayes.estimation; "

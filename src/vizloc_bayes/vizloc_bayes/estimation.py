@@ -86,6 +86,13 @@ def cells_at_least(
     return np.concatenate(parts) if parts else np.zeros(0, dtype=np.intp)
 
 
+def slice_runs(wanted: NDArray[np.bool_]) -> list[tuple[int, int]]:
+    """``[(start, stop)]``: the runs of consecutive True slices of ``wanted : (NT,) bool``."""
+    change = np.flatnonzero(wanted[1:] != wanted[:-1]) + 1
+    bounds = [0, *change.tolist(), len(wanted)]
+    return [(a, b) for a, b in itertools.pairwise(bounds) if wanted[a]]
+
+
 def mode(cube: NDArray[np.float32], peaks: NDArray[np.float32] | None = None) -> tuple[int, int, int]:
     """The most probable cell ``(k, i, j)`` of ``cube : (NT, NX, NY) float32`` (heading axis circular).
 

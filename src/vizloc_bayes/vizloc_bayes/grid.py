@@ -255,20 +255,35 @@ class BayesGrid:
         """``max_probability`` of the cube (normalised mode: the posterior probability of the
         most probable cell, the cube summing to 1), ``mode_cells`` (cells within 1e-3 of the
         maximum), ``floor_fraction`` (cells at the floor: p_min, or the belief floor) and
-        ``best_log_p`` (the largest unclamped log-likelihood of the last image over all cells)."""
+        ``best_log_p`` (the largest unclamped log-likelihood of the last image over all cells).
+
+        Only the slices with a cell above the floor are read cell by cell: every cell of the others
+        is at the floor (``l_min``: the cube's clamp, or the belief floor), so they count whole,
+        each cell ``exp(l_min - max)`` in the normalised sum.
+        """
         peaks = estimation.slice_peaks(self.logodds)
         top32 = peaks.max()
         top = float(top32)
+        cube = self.logodds.reshape(self.nt, -1)
+        per = cube.shape[1]
+        band = self.l_min + np.float32(1e-3)  # "at the floor": within 1e-3 of it
+        floor_cells = per * int(np.count_nonzero(peaks <= band))
+        for a, b in estimation.slice_runs(peaks > band):
+            floor_cells += int(np.count_nonzero(cube[a:b] <= band))
         if self.params.normalised:  # exp(cube - max) summed, in the update's scratch (free between images)
-            scaled = self._buffer.reshape(self.shape)
-            np.subtract(self.logodds, top32, out=scaled)
-            max_probability = 1.0 / float(np.exp(scaled, out=scaled).sum())
+            above = peaks > self.l_min
+            total = per * int(np.count_nonzero(~above)) * math.exp(float(self.l_min) - top)
+            for a, b in estimation.slice_runs(above):
+                scaled = self._buffer[: (b - a) * per].reshape(b - a, per)
+                np.subtract(cube[a:b], top32, out=scaled)
+                total += float(np.exp(scaled, out=scaled).sum(dtype=np.float64))
+            max_probability = 1.0 / total
         else:
             max_probability = 1.0 / (1.0 + math.exp(-top))
         return {
             "max_probability": max_probability,
             "mode_cells": float(len(estimation.cells_at_least(self.logodds, peaks, np.float32(top - 1e-3)))),
-            "floor_fraction": float(np.count_nonzero(self.logodds <= self.l_min + 1e-3)) / self.size,
+            "floor_fraction": floor_cells / self.size,
             "best_log_p": self._best_log_p,
         }
 
