@@ -32,7 +32,7 @@ bayes_node:
     # eq4: pixels taken off d first, d -> max(d - d_tolerance, 0) (0 = the paper).
     sensor.d_tolerance: 0.0
     # beacons: deviation of a beacon's pixel (camera, pose error), pixels.
-    sensor.sigma: 0.85
+    sensor.sigma: 0.7
     # beacons: probability that a beacon in view is not in the image.
     sensor.p_miss: 0.05
     # beacons: probability of a received beacon the ideal image lacks.

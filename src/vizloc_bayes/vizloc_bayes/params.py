@@ -164,14 +164,12 @@ def preset(name: str) -> BayesParams:
 #: The best configuration we have (issue 13): the node's and the core's default (``config/bayes.yaml``).
 #: ``ROBUST`` with
 #:
-#: - the per-beacon sensor model (a beacon's pixel deviation 0.85, p_miss 0.05, p_false 0.02,
-#:   likelihood floor 1e-6) instead of eq. 4: the image noise is per beacon. The deviation was 0.7
-#:   until the sparse maps were looked at (seeds 1000-1039, 10 % motion): 0.85 holds a few more
-#:   images inside on the 6-beacon map (0.889 against 0.871) and the large map (0.678 against
-#:   0.657) and locates half an image sooner on the 6-beacon map (median 8 against 8.5), for 0.004
-#:   fewer inside and 0.2 cm more RMSE after at 30 % motion (0.909, 6.0 cm); 1.0 and 1.2 gain
-#:   more on the maps but fall under 0.90 inside after at 30 % (0.897, 0.883), and a likelihood
-#:   floor of 1e-3 or 1e-4 does not help (the ``i13 best sigma*`` and ``pmin*`` settings);
+#: - the per-beacon sensor model (a beacon's pixel deviation 0.7, p_miss 0.05, p_false 0.02,
+#:   likelihood floor 1e-6) instead of eq. 4: the image noise is per beacon. A deviation of 0.85
+#:   held more images inside on the 6-beacon and large maps at 10 % motion (seeds 1000-1039: 0.889
+#:   against 0.871, 0.678 against 0.657) but widened the published covariance: on the reporting
+#:   seeds its median NEES at 30 % motion fell to 0.55, under the goal's 0.6 (0.67 with 0.7), and
+#:   inside after to 0.907 (0.917); not taken (the ``i13 best sigma*`` settings of the study);
 #: - the heading motion model (:mod:`vizloc_bayes.drive`): each heading slice moves by the odometry
 #:   turned into its heading, sub-cell exact, and spreads along its direction of travel only (0.3 of
 #:   the distance, floor 0.1 cell) and in heading (0.6 of the rotation, floor 0.5 degree), as the
@@ -187,7 +185,7 @@ def preset(name: str) -> BayesParams:
 #: ``h30``, ``h10``, ``kidnap10``, ``few10``, ``large10``); the reporting seeds are 0-19.
 BEST = replace(
     ROBUST,
-    sensor=replace(ROBUST.sensor, model="beacons", sigma=0.85, p_miss=0.05, p_false=0.02, p_min=1e-6),
+    sensor=replace(ROBUST.sensor, model="beacons", sigma=0.7, p_miss=0.05, p_false=0.02, p_min=1e-6),
     estimate_window_cells=4,
     estimate_window_deg=10.0,
     motion_model="heading",

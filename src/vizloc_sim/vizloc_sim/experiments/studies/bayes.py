@@ -103,9 +103,8 @@ _BEACONS = _with(
     estimate_window_cells=4,
     estimate_window_deg=10.0,
 )
-# the heading motion model on the per-beacon sensor: BEST (vizloc_bayes.params) as it was chosen (a beacon
-# deviation of 0.7) with every slice moved exactly
-_HEADING = _with(BEST, {"sigma": 0.7}, motion_threshold=0.0)
+# the heading motion model on the per-beacon sensor: BEST (vizloc_bayes.params) with every slice moved exactly
+_HEADING = _with(BEST, motion_threshold=0.0)
 #: The fields of the heading motion model (and the window estimate), to put on another sensor model.
 _HEADING_FIELDS = (
     "motion_model",
@@ -153,15 +152,16 @@ SETTINGS.update(
         # into BEST (seeds 1000-1039); "i13 best heading cap 90" is BEST before
         **{f"i13 best heading cap {c}": _with(BEST, blur_max_heading_cells=c) for c in (20, 30, 45, 90)},
         "i13 best": BEST,
-        # for the sparse maps (few10, large10), where BEST with a beacon deviation of 0.7 located later
-        # than the robust preset: 0.85 taken into BEST (seeds 1000-1039; "i13 best sigma0.7" is BEST before)
-        **{f"i13 best sigma{v:g}": _with(BEST, {"sigma": v}) for v in (0.7, 1.0, 1.2)},
-        "i13 best sigma0.7 pmin1e-3": _with(BEST, {"sigma": 0.7, "p_min": 1e-3}),
-        "i13 best sigma0.7 pmin1e-4": _with(BEST, {"sigma": 0.7, "p_min": 1e-4}),
-        "i13 best sigma0.7 miss0.1": _with(BEST, {"sigma": 0.7, "p_miss": 0.1}),
-        "i13 best sigma0.7 t0.45": _with(BEST, {"sigma": 0.7}, translation_blur=0.45),
-        "i13 best sigma0.7 floor0.3": _with(BEST, {"sigma": 0.7}, blur_floor_cells=0.3),
+        # for the sparse maps (few10, large10), where BEST locates later than the robust preset; none
+        # taken: 0.85 did better on the maps (seeds 1000-1039) but left the NEES at 30 % under 0.6 on the
+        # reporting seeds, 1 and 1.2 fall under 0.90 inside after at 30 % on the tuning seeds
+        **{f"i13 best sigma{v:g}": _with(BEST, {"sigma": v}) for v in (0.85, 1.0, 1.2)},
+        "i13 best sigma0.85 pmin1e-3": _with(BEST, {"sigma": 0.85, "p_min": 1e-3}),
         "i13 best pmin1e-3": _with(BEST, {"p_min": 1e-3}),
+        "i13 best pmin1e-4": _with(BEST, {"p_min": 1e-4}),
+        "i13 best miss0.1": _with(BEST, {"p_miss": 0.1}),
+        "i13 best t0.45": _with(BEST, translation_blur=0.45),
+        "i13 best floor0.3": _with(BEST, blur_floor_cells=0.3),
         "i13 iso 0.3": _with(
             _BEACONS, motion_blur=0.3, blur_floor_cells=0.1, blur_max_cells=10, blur_max_heading_cells=90
         ),
