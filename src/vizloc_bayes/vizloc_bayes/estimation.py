@@ -72,17 +72,12 @@ def cells_at_least(
     (:func:`slice_peaks`) reaches it (a concentrated belief: a few slices, not the cube)."""
     flat = cube.reshape(-1)
     wanted = peaks >= threshold
-    change = np.flatnonzero(wanted[1:] != wanted[:-1]) + 1
-    if np.count_nonzero(wanted) * 2 > len(peaks) or len(change) > _MAX_RUNS:
+    runs = slice_runs(wanted)
+    if np.count_nonzero(wanted) * 2 > len(peaks) or len(runs) > _MAX_RUNS // 2:
         found: NDArray[np.intp] = np.flatnonzero(flat >= threshold)
         return found
     per = flat.shape[0] // cube.shape[0]
-    bounds = [0, *change.tolist(), len(wanted)]
-    parts = [
-        np.flatnonzero(flat[a * per : b * per] >= threshold) + a * per
-        for a, b in itertools.pairwise(bounds)
-        if wanted[a]
-    ]
+    parts = [np.flatnonzero(flat[a * per : b * per] >= threshold) + a * per for a, b in runs]
     return np.concatenate(parts) if parts else np.zeros(0, dtype=np.intp)
 
 
