@@ -497,15 +497,19 @@ def metrics_to_status(method: str, compute_ms: float, metrics: dict[str, float])
     ``values`` holds ``compute_ms`` (wall-clock milliseconds of the step) and then the core's
     own metrics, as key/value strings (``repr`` of the float).
     """
-    values = [KeyValue(key="compute_ms", value=f"{compute_ms:.4f}")]
-    values += [KeyValue(key=k, value=repr(float(v))) for k, v in metrics.items()]
+    values = [KeyValue(key=k, value=v) for k, v in _status_values(compute_ms, metrics)]
     return DiagnosticStatus(level=_OK, name=method, message="", hardware_id="", values=values)
+
+
+def _status_values(compute_ms: float, metrics: dict[str, float]) -> list[tuple[str, str]]:
+    """The key/value strings of a localizer's status: ``compute_ms``, then ``repr`` of each figure."""
+    return [("compute_ms", f"{compute_ms:.4f}"), *((k, repr(float(v))) for k, v in metrics.items())]
 
 
 def _cdr_string(buffer: bytearray, text: str) -> None:
     """Append a CDR string (aligned length with the NUL, the bytes, the NUL) to ``buffer``."""
     data = text.encode("utf-8")
-    buffer += b"\x00" * (-len(buffer) % 4)  # the 4 header bytes keep the alignment of the offsets
+    _pad(buffer, 4)
     buffer += struct.pack("<I", len(data) + 1)
     buffer += data
     buffer.append(0)
@@ -521,12 +525,11 @@ def encode_status(method: str, compute_ms: float, metrics: dict[str, float]) -> 
     for text in (method, "", ""):  # name, message, hardware_id
         _cdr_string(out, text)
     _pad(out, 4)
-    out.extend(struct.pack("<I", 1 + len(metrics)))
-    _cdr_string(out, "compute_ms")
-    _cdr_string(out, f"{compute_ms:.4f}")
-    for key, value in metrics.items():
+    values = _status_values(compute_ms, metrics)
+    out.extend(struct.pack("<I", len(values)))
+    for key, value in values:
         _cdr_string(out, key)
-        _cdr_string(out, repr(float(value)))
+        _cdr_string(out, value)
     return bytes(out)
 
 
