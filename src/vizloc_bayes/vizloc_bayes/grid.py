@@ -349,7 +349,9 @@ class BayesGrid:
                 self.logodds *= np.float32(self.params.memory)
             self._add_logical(log_p)
             self.logodds -= self.logodds.max()
-            np.maximum(self.logodds, self.log_floor, out=self.logodds)
+            # the floor by clip with the (harmless) ceiling 0: numpy's two-sided clip is vectorised, a
+            # maximum with a scalar here is 3x slower
+            np.clip(self.logodds, self.log_floor, np.float32(0.0), out=self.logodds)
             return
         increment = log_odds_of(log_p)
         if self.log_r_apriori != 0.0:

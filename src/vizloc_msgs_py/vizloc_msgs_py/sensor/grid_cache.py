@@ -30,7 +30,8 @@ _MAX_CODES = 1 << 20
 class ColourCells:
     """The cells whose ideal image holds a beacon of one colour.
 
-    cells : (M,) int32, flat indices into the logical cube ``(NT, NX, NY)``
+    cells : (M,) intp, flat indices into the logical cube ``(NT, NX, NY)`` (intp: numpy indexes
+        with intp, and an int32 index is converted on every use, twice the cost of the scatter-add)
     pixels : (K, M) uint8, pixel of each of the K map beacons of that colour, ``W`` = unseen
     count : (M,) float32, how many of them the cell sees
     inv_n : (M,) float32, ``1 / B_ideal`` of the cell (all colours)
@@ -83,7 +84,7 @@ class GridCache:
         base = self.width + 1
         for colour in np.unique(colours):
             members = np.flatnonzero(colours == colour)
-            cells = np.flatnonzero(seen[:, members].any(axis=1)).astype(np.int32)
+            cells = np.flatnonzero(seen[:, members].any(axis=1))
             sub = pixels[cells[:, None], members[None, :]]
             coded = np.ascontiguousarray(np.where(sub >= 0, sub, self.width).astype(np.uint8).T)
             k = len(members)
