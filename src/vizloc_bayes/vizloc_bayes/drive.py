@@ -184,6 +184,15 @@ def _mask_runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
     return [(a, b) for a, b, label in runs(mask.astype(np.int64)) if label]
 
 
+def _uniform_at(cube: NDArray[np.float32], peaks: NDArray[np.float32], value: np.float32) -> NDArray[np.bool_]:
+    """``(NT,) bool``: the slices of ``cube : (NT, NX, NY)`` whose every cell equals ``value`` (``peaks``:
+    their maxima; only the slices whose maximum is ``value`` are read)."""
+    uniform = peaks == value
+    for a, b in _mask_runs(uniform):
+        uniform[a:b] = cube[a:b].reshape(b - a, -1).min(axis=1) == value
+    return uniform
+
+
 def predict(
     logbel: NDArray[np.float32],
     state: MotionState,
@@ -239,7 +248,9 @@ def predict(
         )
         cells = np.where(exact[:, None], 0, np.rint(move)).astype(np.int64)
         state.residual_xy = np.where(exact[:, None], 0.0, move - cells)
-        shift_slices(logbel, cells, floor_before)  # whole cells for the others, in log space
+        # whole cells for the others, in log space; a slice all at the floor is what the shift makes of it
+        cells[_uniform_at(logbel, peaks, np.float32(floor_before))] = 0
+        shift_slices(logbel, cells, floor_before)
         values, spare = scratch.moved, values
     else:
         spare = scratch.moved
