@@ -203,3 +203,44 @@ def test_the_nodes_default_to_the_best_configuration(module, lines, capsys):
     out = capsys.readouterr().out
     for line in lines:
         assert line in out
+
+
+class SlowMetrics(DeadReckoning):
+    """Dead reckoning whose metrics take half a second (as a large cube's would, scaled up)."""
+
+    def metrics(self) -> dict[str, float]:
+        time.sleep(0.5)
+        return super().metrics()
+
+
+def test_the_pose_goes_out_before_the_metrics_are_computed():
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    rclpy.init()
+    node = LocalizerNode("dr", DeadReckoningParams, SlowMetrics)
+    probe = rclpy.create_node("probe")
+    executors = [SingleThreadedExecutor(), SingleThreadedExecutor()]  # the probe listens while the node works
+    executors[0].add_node(node)
+    executors[1].add_node(probe)
+    for executor in executors:
+        threading.Thread(target=executor.spin, daemon=True).start()
+    try:
+        arrivals: dict[str, float] = {}
+        probe.create_subscription(
+            PoseWithCovarianceStamped, "/dr/pose", lambda _m: arrivals.setdefault("pose", time.monotonic()), POSE_QOS
+        )
+        probe.create_subscription(
+            DiagnosticStatus, "/dr/metrics", lambda _m: arrivals.setdefault("metrics", time.monotonic()), SENSOR_QOS
+        )
+        image_pub = probe.create_publisher(Image, "/camera/image", SENSOR_QOS)
+        assert wait_for(lambda: image_pub.get_subscription_count() > 0)
+        image_pub.publish(ros_msg(image_to_msg(np.zeros(80, np.uint8), 7)))
+        assert wait_for(lambda: len(arrivals) == 2)
+        # published before the half-second metrics: the pose arrives while the node still computes them
+        assert arrivals["metrics"] - arrivals["pose"] > 0.3
+    finally:
+        for executor in executors:
+            executor.shutdown()
+        probe.destroy_node()
+        node.destroy_node()
+        rclpy.try_shutdown()

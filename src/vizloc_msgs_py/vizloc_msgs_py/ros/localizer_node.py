@@ -6,7 +6,7 @@ ROS-free :class:`vizloc_msgs_py.driver.Driver` (the same loop as ``localize_bag`
 of a time jump, a duplicate image, unknown colours and an odometry jump are decided). It publishes
 what :class:`vizloc_msgs_py.ros.outputs.Outputs` builds: ``<method>/pose`` (transient-local),
 ``<method>/particles``, ``<method>/metrics`` and, for the grid, ``<method>/belief``, all stamped
-as the image. ``/initialpose`` re-initialises around the given pose, ``<method>/global_localization``
+as the image; the pose goes out first, as soon as the estimate is known, before the rest is built. ``/initialpose`` re-initialises around the given pose, ``<method>/global_localization``
 resets to "position unknown". Messages travel as serialized bytes, converted once by
 :mod:`vizloc_msgs_py.ros.messages`. Bad messages are dropped and summarised, one warning per kind of
 defect and then a count at most every ``_THROTTLE_S`` seconds; the node keeps running. Odometry in
@@ -269,8 +269,11 @@ class LocalizerNode(Node):
         elapsed = self.driver.step(stamp, image, self.odometry.at(stamp))
         if elapsed is None:
             return
-        record = StepRecord(self.driver.steps - 1, stamp, self.core.estimate(), elapsed, self.core.metrics())
-        for topic, data in self.outputs.messages(self.core, record):
+        estimate = self.core.estimate()
+        # the pose first, before the metrics, particles and belief are computed: what a user waits for
+        self._output_pubs[self.outputs.pose.name].publish(self.outputs.pose_message(estimate, stamp))
+        record = StepRecord(self.driver.steps - 1, stamp, estimate, elapsed, self.core.metrics())
+        for topic, data in self.outputs.messages(self.core, record, pose=False):
             self._output_pubs[topic.name].publish(data)
         self.last_record = record
         if self.driver.steps % 20 == 1:

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from vizloc_msgs_py.driver import StepRecord
+from vizloc_msgs_py.geometry import PoseEstimate
 from vizloc_msgs_py.ros import messages
 
 __all__ = ["OutputTopic", "Outputs"]
@@ -60,10 +61,16 @@ class Outputs:
             out.append(self.belief_topic)
         return out
 
-    def messages(self, core: Any, record: StepRecord) -> list[tuple[OutputTopic, bytes]]:
-        """The serialized messages of one step of ``core`` (``record``: what the driver made of it)."""
+    def pose_message(self, estimate: PoseEstimate, stamp: int) -> bytes:
+        """The serialized ``<method>/pose`` of ``estimate`` at ``stamp`` (ns)."""
+        return messages.encode_pose(estimate.pose, estimate.cov, stamp)
+
+    def messages(self, core: Any, record: StepRecord, *, pose: bool = True) -> list[tuple[OutputTopic, bytes]]:
+        """The serialized messages of one step of ``core`` (``record``: what the driver made of it),
+        in publishing order; without the pose with ``pose=False`` (the node sends it first, alone,
+        as soon as the estimate is known: :meth:`pose_message`)."""
         stamp, estimate = record.stamp, record.estimate
-        out = [(self.pose, messages.encode_pose(estimate.pose, estimate.cov, stamp))]
+        out = [(self.pose, self.pose_message(estimate, stamp))] if pose else []
         if self.max_particles > 0:
             poses = core.particles(self.max_particles)
             out.append((self.particles, messages.encode_pose_array(poses, stamp)))
