@@ -30,6 +30,21 @@ def test_shifted_kernels_have_the_shift_as_mean_and_the_sigma_as_deviation() -> 
     np.testing.assert_allclose(var, np.maximum(sigma**2, frac * (1 - frac)), rtol=0.05, atol=1e-6)
 
 
+def test_shifted_kernels_without_deviation_are_the_two_interpolation_taps() -> None:
+    shift = np.array([0.0, 0.25, -1.5, 3.7, 2.0])
+    lag0, taps = shifted_kernels(shift, np.zeros(5), max_radius=1)
+    base = np.floor(shift).astype(int)
+    dense = np.zeros((5, 12))  # weight of lags -5 .. 6
+    dense[np.arange(5), base + 5] += 1.0 - (shift - base)
+    dense[np.arange(5), base + 6] += shift - base
+    got = np.zeros((5, 12))
+    got[:, lag0 + 5 : lag0 + 5 + taps.shape[1]] = taps
+    np.testing.assert_allclose(got, dense, atol=1e-7)
+    total, mean, var = moments(lag0, taps)
+    np.testing.assert_allclose(mean, shift, atol=1e-6)
+    np.testing.assert_allclose(var, (shift - base) * (1 - (shift - base)), atol=1e-6)
+
+
 def test_shifted_kernels_cap_the_deviation_at_the_radius() -> None:
     lag0, taps = shifted_kernels(np.array([0.0]), np.array([100.0]), max_radius=5)
     assert lag0 >= -6 and lag0 + taps.shape[1] <= 7

@@ -271,13 +271,13 @@ def predict(
         for a, b in _mask_runs(reach):
             spread[a:b] = 0.0
         circular_spread(values, exact, lag0, taps[0], spread)
-    for a, b in _mask_runs(reach):
-        block = spread[a:b]
-        others = ~exact[a:b]  # their own content stays, unspread
-        if others.any():
-            block[others] += np.exp(logbel[a:b][others] - np.float32(top))
-    new_top = max(float(spread[reach].max()) if reach.any() else 0.0, 1e-30)
-    for a, b in _mask_runs(reach):
+    for a, b in _mask_runs(reach & ~exact):  # the others' own content stays, unspread (values: free now)
+        own = values[a:b]
+        np.subtract(logbel[a:b], np.float32(top), out=own)
+        spread[a:b] += np.exp(own, out=own)
+    reached = _mask_runs(reach)
+    new_top = max(max((float(spread[a:b].max()) for a, b in reached), default=0.0), 1e-30)
+    for a, b in reached:
         block = spread[a:b]
         np.clip(block, np.float32(new_top * belief_floor), np.float32(np.inf), out=block)  # 3x a maximum's speed
         np.log(block, out=logbel[a:b])

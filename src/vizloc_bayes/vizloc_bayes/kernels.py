@@ -55,6 +55,13 @@ def shifted_kernels(
     sigma = np.minimum(np.asarray(sigma, dtype=np.float64).reshape(-1), max_radius / REACH)
     base = np.floor(shift)
     frac = shift - base
+    if not sigma.any():  # plain linear interpolation: the two taps (1 - f, f) at floor(shift) and the next
+        lo = int(base.min())
+        taps = np.zeros((len(shift), int(base.max()) - lo + 2), dtype=np.float32)
+        rows, first = np.arange(len(shift)), (base - lo).astype(np.int64)
+        taps[rows, first] = 1.0 - frac
+        taps[rows, first + 1] = frac
+        return lo, taps
     # the Gaussian's variance less the interpolation's, where it fits
     sigma_g = np.sqrt(np.maximum(sigma * sigma - frac * (1.0 - frac), 0.0))
     radius = min(max_radius, max(1, math.ceil(REACH * float(sigma_g.max(initial=0.0)))))
