@@ -224,3 +224,13 @@ def test_top_indices_of_a_clustered_belief_that_the_sample_misses() -> None:
     assert len(np.unique(top)) == 500
     np.testing.assert_array_equal(values[top], np.sort(values)[::-1][:500])
     assert set(range(500_000, 500_380)) <= set(top.tolist())
+
+
+@pytest.mark.parametrize("hot", [[3], [0, 1, 2], [5, 40, 41, 300], list(range(0, 360, 7)), list(range(360))])
+@pytest.mark.parametrize("count", [1, 37, 500])
+def test_top_indices_with_the_slice_peaks_are_those_without(hot: list[int], count: int) -> None:
+    rng = np.random.default_rng(len(hot) + count)
+    cube = np.full((360, 12, 10), -27.6, dtype=np.float32)  # the rest at the floor: ties
+    cube[hot] = np.round(rng.uniform(-25.0, 0.0, (len(hot), 12, 10)), 1).astype(np.float32)  # more ties
+    flat = cube.reshape(-1)
+    np.testing.assert_array_equal(top_indices(flat, count, slice_peaks(cube)), top_indices(flat, count))

@@ -178,28 +178,39 @@ def floored_covariance(cov: NDArray[np.float64], floor: NDArray[np.float64]) -> 
     return floored
 
 
-def top_indices(values: NDArray[np.float32], count: int) -> NDArray[np.intp]:
+def top_indices(
+    values: NDArray[np.float32], count: int, peaks: NDArray[np.float32] | None = None
+) -> NDArray[np.intp]:
     """Indices of the ``count`` largest of ``values : (N,)``, largest first (``count <= N``).
 
     A threshold from a strided sample keeps the exact selection to few candidates. Where
     many values tie at the threshold (a cube mostly at the floor), the tied ones are taken
-    evenly spread over the array (in index order after the larger ones).
+    evenly spread over the array (in index order after the larger ones). ``peaks``: when
+    ``values`` is a flattened cube, its :func:`slice_peaks`; the cells above a threshold are then
+    looked for in the slices that reach it only (:func:`cells_at_least`).
     """
     n = values.shape[0]
+
+    def above_of(threshold: np.floating) -> NDArray[np.intp]:
+        if peaks is None:
+            return np.flatnonzero(values > threshold)
+        cube = values.reshape(len(peaks), -1)
+        return cells_at_least(cube, peaks, np.nextafter(threshold, np.inf, dtype=values.dtype))
+
     stride = 64 if n > 4096 else 1
     sample = np.sort(values[::stride])[::-1]  # largest first
     rank = min(len(sample) - 1, 2 * (count // stride) + 4)
     threshold = sample[rank]
-    above = np.flatnonzero(values > threshold)
+    above = above_of(threshold)
     # a clustered belief puts fewer cells above the sample's threshold than the stride promises:
     # lower it (a few passes) rather than sort the cells below it
     while len(above) < count and threshold > sample[-1]:
         rank = min(len(sample) - 1, 4 * rank + 4)
         threshold = sample[rank]
-        above = np.flatnonzero(values > threshold)
+        above = above_of(threshold)
     while len(above) >= 4 * count + 4096:  # the sample misjudged: raise the threshold
         threshold = np.partition(values[above], len(above) - count)[len(above) - count]
-        above = np.flatnonzero(values > threshold)
+        above = above_of(threshold)
         if len(above) < count:
             break
     if len(above) < count:

@@ -246,7 +246,7 @@ class BayesGrid:
         count = min(int(max_count), self.params.top_k, self.size)
         if count <= 0:
             return np.zeros((0, 3))
-        top = estimation.top_indices(self.logodds.reshape(-1), count)
+        top = estimation.top_indices(self.logodds.reshape(-1), count, estimation.slice_peaks(self.logodds))
         k, i, j = np.unravel_index(top, self.shape)
         h = (k + self.motion.offset) % self.nt
         return np.stack([self.xs[i], self.ys[j], self.thetas[h]], axis=1)
