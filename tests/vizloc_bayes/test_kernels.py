@@ -41,6 +41,7 @@ def test_shifted_kernels_without_deviation_are_the_two_interpolation_taps() -> N
     got[:, lag0 + 5 : lag0 + 5 + taps.shape[1]] = taps
     np.testing.assert_allclose(got, dense, atol=1e-7)
     total, mean, var = moments(lag0, taps)
+    np.testing.assert_allclose(total, 1.0, atol=1e-6)
     np.testing.assert_allclose(mean, shift, atol=1e-6)
     np.testing.assert_allclose(var, (shift - base) * (1 - (shift - base)), atol=1e-6)
 

@@ -184,7 +184,9 @@ def _mask_runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
     return [(a, b) for a, b, label in runs(mask.astype(np.int64)) if label]
 
 
-def _uniform_at(cube: NDArray[np.float32], peaks: NDArray[np.float32], value: np.float32) -> NDArray[np.bool_]:
+def _uniform_at(
+    cube: NDArray[np.float32], peaks: NDArray[np.float32], value: np.float32
+) -> NDArray[np.bool_]:
     """``(NT,) bool``: the slices of ``cube : (NT, NX, NY)`` whose every cell equals ``value`` (``peaks``:
     their maxima; only the slices whose maximum is ``value`` are read)."""
     uniform = peaks == value
@@ -279,6 +281,8 @@ def predict(
     new_top = max(max((float(spread[a:b].max()) for a, b in reached), default=0.0), 1e-30)
     for a, b in reached:
         block = spread[a:b]
-        np.clip(block, np.float32(new_top * belief_floor), np.float32(np.inf), out=block)  # 3x a maximum's speed
+        np.clip(
+            block, np.float32(new_top * belief_floor), np.float32(np.inf), out=block
+        )  # 3x a maximum's speed
         np.log(block, out=logbel[a:b])
         logbel[a:b] += np.float32(top)

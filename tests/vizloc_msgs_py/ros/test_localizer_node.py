@@ -227,10 +227,16 @@ def test_the_pose_goes_out_before_the_metrics_are_computed():
     try:
         arrivals: dict[str, float] = {}
         probe.create_subscription(
-            PoseWithCovarianceStamped, "/dr/pose", lambda _m: arrivals.setdefault("pose", time.monotonic()), POSE_QOS
+            PoseWithCovarianceStamped,
+            "/dr/pose",
+            lambda _m: arrivals.setdefault("pose", time.monotonic()),
+            POSE_QOS,
         )
         probe.create_subscription(
-            DiagnosticStatus, "/dr/metrics", lambda _m: arrivals.setdefault("metrics", time.monotonic()), SENSOR_QOS
+            DiagnosticStatus,
+            "/dr/metrics",
+            lambda _m: arrivals.setdefault("metrics", time.monotonic()),
+            SENSOR_QOS,
         )
         image_pub = probe.create_publisher(Image, "/camera/image", SENSOR_QOS)
         assert wait_for(lambda: image_pub.get_subscription_count() > 0)

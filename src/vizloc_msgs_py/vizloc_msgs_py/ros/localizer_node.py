@@ -6,8 +6,9 @@ ROS-free :class:`vizloc_msgs_py.driver.Driver` (the same loop as ``localize_bag`
 of a time jump, a duplicate image, unknown colours and an odometry jump are decided). It publishes
 what :class:`vizloc_msgs_py.ros.outputs.Outputs` builds: ``<method>/pose`` (transient-local),
 ``<method>/particles``, ``<method>/metrics`` and, for the grid, ``<method>/belief``, all stamped
-as the image; the pose goes out first, as soon as the estimate is known, before the rest is built. ``/initialpose`` re-initialises around the given pose, ``<method>/global_localization``
-resets to "position unknown". Messages travel as serialized bytes, converted once by
+as the image; the pose goes out first, as soon as the estimate is known, before the rest is built.
+``/initialpose`` re-initialises around the given pose, ``<method>/global_localization`` resets to
+"position unknown". Messages travel as serialized bytes, converted once by
 :mod:`vizloc_msgs_py.ros.messages`. Bad messages are dropped and summarised, one warning per kind of
 defect and then a count at most every ``_THROTTLE_S`` seconds; the node keeps running. Odometry in
 another frame than its first message's is dropped, ``/initialpose`` in a frame other than ``map``.

@@ -65,7 +65,9 @@ class Outputs:
         """The serialized ``<method>/pose`` of ``estimate`` at ``stamp`` (ns)."""
         return messages.encode_pose(estimate.pose, estimate.cov, stamp)
 
-    def messages(self, core: Any, record: StepRecord, *, pose: bool = True) -> list[tuple[OutputTopic, bytes]]:
+    def messages(
+        self, core: Any, record: StepRecord, *, pose: bool = True
+    ) -> list[tuple[OutputTopic, bytes]]:
         """The serialized messages of one step of ``core`` (``record``: what the driver made of it),
         in publishing order; without the pose with ``pose=False`` (the node sends it first, alone,
         as soon as the estimate is known: :meth:`pose_message`)."""
