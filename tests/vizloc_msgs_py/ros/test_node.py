@@ -42,3 +42,27 @@ def test_out_of_range_ros_parameter_is_one_line_error(ros):
             declare_params(node, Example)
     finally:
         node.destroy_node()
+
+
+def test_run_node_freezes_the_start_up_objects_while_it_spins():
+    """``run_node``: what start-up built is out of the collector's full passes while the node spins
+    (``gc.freeze``), and back in after it ends."""
+    import gc
+
+    from vizloc_msgs_py.ros.node import run_node
+
+    seen: list[int] = []
+
+    def make_node():
+        node = rclpy.create_node("freeze_test")
+
+        def once():
+            seen.append(gc.get_freeze_count())
+            raise KeyboardInterrupt  # the way Ctrl-C ends the spin
+
+        node.create_timer(0.01, once)
+        return node
+
+    assert run_node(make_node, "a test node", args=[]) == 0
+    assert seen and seen[0] > 1000, seen
+    assert gc.get_freeze_count() == 0

@@ -9,11 +9,13 @@ field (nested dataclasses as ``camera.alpha``), each with its description and ra
 so ``ros2 param describe`` shows the sentence from the code; the values read back
 (from ``--params-file`` or ``-p``) build the dataclass, whose own check refuses bad
 values. :func:`run_node` is the Jazzy ``main()`` every vizloc node shares: ``--help``
-without starting ROS, a one-line error for bad parameters, clean shutdown on Ctrl-C.
+without starting ROS, a one-line error for bad parameters, clean shutdown on Ctrl-C; the
+objects built at start-up are frozen out of the garbage collector's full passes (``gc.freeze``).
 """
 
 from __future__ import annotations
 
+import gc
 import importlib
 import sys
 from collections.abc import Callable, Sequence
@@ -145,6 +147,11 @@ def run_node(
     node = None
     try:
         node = make_node()
+        # what start-up built (type stores, map, core: ~40k objects) leaves the cyclic collector's view:
+        # a full collection then scans only what came later, not all of them (9-30 ms here, a latency
+        # spike on the image it lands on)
+        gc.collect()
+        gc.freeze()
         rclpy.spin(node)
     except VizlocError as error:
         print(f"error: {error}", file=sys.stderr)
@@ -152,6 +159,7 @@ def run_node(
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        gc.unfreeze()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
