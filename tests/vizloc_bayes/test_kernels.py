@@ -5,7 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vizloc_bayes.kernels import band_matrices, circular_convolve, circular_spread, shifted_kernels
+from vizloc_bayes.kernels import (
+    band_matrices,
+    band_product,
+    circular_convolve,
+    circular_spread,
+    shifted_kernels,
+)
 
 
 def moments(lag0: int, taps: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -69,6 +75,24 @@ def test_band_matrices_apply_each_kernel_to_its_line(transpose: bool) -> None:
                     expect[i] += t * v[k, c]
         got = v[k] @ m[k] if transpose else m[k] @ v[k]
         np.testing.assert_allclose(got, expect, atol=1e-5)
+
+
+@pytest.mark.parametrize("left", [True, False])
+@pytest.mark.parametrize(
+    ("n", "shift", "sigma"),
+    [(58, 2.6, 1.2), (116, -3.4, 2.0), (96, 0.3, 0.0), (20, 1.0, 0.5), (30, 45.0, 0.0), (80, -70.2, 1.0)],
+)
+def test_band_product_is_the_dense_product(left: bool, n: int, shift: float, sigma: float) -> None:
+    """Over the band only (blocks of lines, lines nothing reaches set to 0): the dense product."""
+    rng = np.random.default_rng(n)
+    k = 5
+    lag0, taps = shifted_kernels(shift + rng.uniform(-0.5, 0.5, k), np.full(k, sigma), max_radius=10)
+    matrices = band_matrices(lag0, taps, n, transpose=not left)
+    values = rng.random((k, n, 7) if left else (k, 7, n)).astype(np.float32)
+    out = np.full_like(values, np.nan)
+    band_product(matrices, lag0, taps.shape[1], values, out, left=left)
+    expect = matrices @ values if left else values @ matrices
+    np.testing.assert_allclose(out, expect, rtol=1e-6, atol=1e-7)
 
 
 def reference_circular(

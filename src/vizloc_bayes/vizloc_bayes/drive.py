@@ -14,8 +14,9 @@ on the probabilities ``values : (NT, NX, NY) float32`` (zero outside the map: wh
   spread along the true direction is ``sigma``: off by at most 22.5 degrees, the sideways spread
   stays under ``tan(22.5 deg) sigma = 0.41 sigma``. The displacement's component along that grid
   direction is the centre of the same kernel; the rest is one interpolating shift along the other
-  axis. Two batched matrix products per slice (:mod:`vizloc_bayes.kernels`); along a diagonal the
-  slice is first skewed so that diagonals are lines of the array (a strided view, no gather).
+  axis. Two batched matrix products per slice, over the kernels' band only
+  (:func:`vizloc_bayes.kernels.band_product`); along a diagonal the slice is first skewed so that
+  diagonals are lines of the array (a strided view, no gather).
 - :func:`rotate`: the headings roll by the rotation, the whole cells by moving the cube's index
   offset (:class:`vizloc_bayes.motion.MotionState`), the fraction and the rotation noise as one
   circular kernel along the heading axis (:func:`vizloc_bayes.kernels.circular_convolve`).
@@ -32,7 +33,13 @@ import numpy as np
 from numpy.lib.stride_tricks import as_strided
 from numpy.typing import NDArray
 
-from vizloc_bayes.kernels import band_matrices, circular_convolve, circular_spread, shifted_kernels
+from vizloc_bayes.kernels import (
+    band_matrices,
+    band_product,
+    circular_convolve,
+    circular_spread,
+    shifted_kernels,
+)
 from vizloc_bayes.motion import MotionState, shift_slices
 
 __all__ = ["Scratch", "direction_classes", "predict", "runs", "translate"]
@@ -86,13 +93,31 @@ def runs(labels: NDArray[np.int64]) -> list[tuple[int, int, int]]:
     return [(bounds[i], bounds[i + 1], int(labels[bounds[i]])) for i in range(len(bounds) - 1)]
 
 
+@dataclass(frozen=True)
+class _Band:
+    """Per line a kernel as a matrix ``(K, n, n)`` (:func:`~vizloc_bayes.kernels.band_matrices`), its
+    taps' first lag and their count: what :func:`~vizloc_bayes.kernels.band_product` takes."""
+
+    matrices: NDArray[np.float32]
+    lag0: int
+    width: int
+
+    def rows(self, a: int, b: int) -> _Band:
+        """The kernels of lines ``a .. b - 1``."""
+        return _Band(self.matrices[a:b], self.lag0, self.width)
+
+    def apply(self, values: NDArray[np.float32], out: NDArray[np.float32], left: bool) -> NDArray[np.float32]:
+        """``out = matrices @ values`` (``left``) or ``values @ matrices``, over the band."""
+        return band_product(self.matrices, self.lag0, self.width, values, out, left=left)
+
+
 def _matrices(
     shift: NDArray[np.float64], sigma: NDArray[np.float64], n: int, max_radius: int, transpose: bool
-) -> NDArray[np.float32]:
-    """``(K, n, n)``: per line the kernel of :func:`~vizloc_bayes.kernels.shifted_kernels` as a matrix
+) -> _Band:
+    """Per line the kernel of :func:`~vizloc_bayes.kernels.shifted_kernels` as a matrix ``(K, n, n)``
     (its transpose with ``transpose``, to multiply from the right)."""
     lag0, taps = shifted_kernels(shift, sigma, max_radius)
-    return band_matrices(lag0, taps, n, transpose)
+    return _Band(band_matrices(lag0, taps, n, transpose), lag0, taps.shape[1])
 
 
 def _skewed(buffer: NDArray[np.float32], count: int, nx: int, ny: int) -> NDArray[np.float32]:
@@ -157,18 +182,18 @@ def translate(
         src, dst, tmp = values[a:b], out[a:b], scratch.plain[a:b]
         members, kernels, shifts = built[kind]
         at = int(np.searchsorted(members, a))
-        kernels, shifts = kernels[at : at + b - a], shifts[at : at + b - a]
+        kernels, shifts = kernels.rows(at, at + b - a), shifts.rows(at, at + b - a)
         if kind == 0:  # along x, then the shift across, in y
-            np.matmul(np.matmul(kernels, src, out=tmp), shifts, out=dst)
+            shifts.apply(kernels.apply(src, tmp, left=True), dst, left=False)
         elif kind == 2:  # along y, then the shift across, in x
-            np.matmul(shifts, np.matmul(src, kernels, out=tmp), out=dst)
+            shifts.apply(kernels.apply(src, tmp, left=False), dst, left=True)
         else:  # the shift across, in y; then skewed (diagonals are lines of fixed q), along them
-            np.matmul(src, shifts, out=tmp)
+            shifts.apply(src, tmp, left=False)
             for (p0, p1), flipped in _flip_runs(flip[a:b]):
                 count = p1 - p0
                 skew = _skewed(scratch.skew, count, nx, ny)
                 skew[...] = tmp[p0:p1, :, ::-1] if flipped else tmp[p0:p1]
-                np.matmul(scratch.skew[:count], kernels[p0:p1], out=scratch.product[:count])
+                kernels.rows(p0, p1).apply(scratch.skew[:count], scratch.product[:count], left=False)
                 moved = _skewed(scratch.product, count, nx, ny)
                 dst[p0:p1] = moved[:, :, ::-1] if flipped else moved
     return out

@@ -12,7 +12,8 @@ are one convolution with a kernel whose centre is the displacement:
   ``sigma = 0`` is plain linear interpolation.
 - :func:`band_matrices`: the kernels as ``(K, n, n)`` matrices, ``(M_k v)[i] = sum_c
   taps[k, i - c - lag0] v[c]``: one batched matrix product applies a different kernel to each
-  line; what the kernel moves beyond the ends is lost (nothing enters).
+  line; what the kernel moves beyond the ends is lost (nothing enters). :func:`band_product` applies
+  them over their band only, in blocks of lines.
 - :func:`circular_convolve`: one kernel along the (circular) heading axis 0 of the cube, as
   banded blocks: each block of output slices is one matrix product with the input slices its
   kernel reaches, not the dense ``NT x NT`` product (about 4x less work for the kernels of the
@@ -29,7 +30,7 @@ import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 from numpy.typing import NDArray
 
-__all__ = ["band_matrices", "circular_convolve", "circular_spread", "shifted_kernels"]
+__all__ = ["band_matrices", "band_product", "circular_convolve", "circular_spread", "shifted_kernels"]
 
 #: Kernels reach this many deviations on each side.
 REACH = 2.5
@@ -40,6 +41,8 @@ SMALL = 0.7
 BLOCK_MIN, BLOCK_MAX = 24, 48
 #: Input slices per block of :func:`circular_spread` (at least the kernel's width).
 BLOCK = 32
+#: Output lines per block of :func:`band_product` (at least the kernel's width).
+BAND_BLOCK = 24
 
 
 def shifted_kernels(
@@ -100,6 +103,44 @@ def band_matrices(
     source = padded if transpose else np.ascontiguousarray(padded[:, ::-1])  # forward strides: a fast copy
     windows = sliding_window_view(source, n, axis=1)[:, ::-1, :]
     return np.ascontiguousarray(windows)
+
+
+def band_product(
+    matrices: NDArray[np.float32],
+    lag0: int,
+    width: int,
+    values: NDArray[np.float32],
+    out: NDArray[np.float32],
+    *,
+    left: bool,
+) -> NDArray[np.float32]:
+    """The batched product with :func:`band_matrices` ``(K, n, n)`` of kernels of ``width`` taps from lag
+    ``lag0``, over their band only; returns ``out``.
+
+    ``left``: ``out = matrices @ values`` (``values : (K, n, m)``, the kernels act along axis 1; the
+    matrices as built without ``transpose``), else ``out = values @ matrices`` (``values : (K, m, n)``,
+    along axis 2; built with ``transpose``). Output lines ``a .. b - 1`` read only the input lines
+    ``a - lag0 - width + 1 .. b - 1 - lag0``: blocks of :data:`BAND_BLOCK` lines (at least the width),
+    each one matrix product, instead of the dense ``n x n`` one (a kernel of a few taps on a line of a
+    hundred cells: several times less work). ``out`` must not be ``values``.
+    """
+    n = matrices.shape[1]
+    block = max(BAND_BLOCK, width)
+    if block >= n:
+        return np.matmul(matrices, values, out=out) if left else np.matmul(values, matrices, out=out)
+    for a in range(0, n, block):
+        b = min(n, a + block)
+        c0, c1 = max(0, a - lag0 - width + 1), min(n, b - lag0)
+        if left:
+            if c0 < c1:
+                np.matmul(matrices[:, a:b, c0:c1], values[:, c0:c1, :], out=out[:, a:b, :])
+            else:  # nothing reaches these lines
+                out[:, a:b, :] = 0.0
+        elif c0 < c1:
+            np.matmul(values[:, :, c0:c1], matrices[:, c0:c1, a:b], out=out[:, :, a:b])
+        else:
+            out[:, :, a:b] = 0.0
+    return out
 
 
 def circular_convolve(
