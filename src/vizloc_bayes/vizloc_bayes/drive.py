@@ -254,8 +254,8 @@ def predict(
     top = float(peaks.max())
     exact = peaks >= np.float32(top + math.log(threshold)) if threshold > 0.0 else np.ones(nt, dtype=bool)
     values = scratch.values
-    for a, b in _mask_runs(exact):
-        np.exp(logbel[a:b] - np.float32(top), out=values[a:b])  # the maximum at 1
+    for a, b in _mask_runs(exact):  # the maximum at 1 (in place: no temporary of the cube's size)
+        np.exp(np.subtract(logbel[a:b], np.float32(top), out=values[a:b]), out=values[a:b])
     floor_before = top + math.log(belief_floor)
     if forward != 0.0 or lateral != 0.0:
         headings = (((np.arange(nt) + state.offset) % nt) + state.residual_theta) * dtheta
@@ -291,9 +291,9 @@ def predict(
     reach[(np.flatnonzero(exact)[:, None] + (lag0 + np.arange(width))[None, :]) % nt] = True
     spread = spare
     if reach.all():
-        circular_convolve(
-            np.where(exact[:, None, None], values, 0.0) if not exact.all() else values, lag0, taps[0], spread
-        )
+        for a, b in _mask_runs(~exact):  # the others spread nothing (their scratch slices: free)
+            values[a:b] = 0.0
+        circular_convolve(values, lag0, taps[0], spread)
     else:
         for a, b in _mask_runs(reach):
             spread[a:b] = 0.0
