@@ -26,6 +26,13 @@ __all__ = ["ColourCells", "GridCache"]
 _MAX_CODES = 1 << 20
 
 
+def _add_at(out: np.ndarray, cells: np.ndarray, values: np.ndarray) -> None:
+    """``out[cells] += values`` for distinct ``cells`` (``take`` reads them faster than indexing)."""
+    gathered = out.take(cells)
+    gathered += values
+    out[cells] = gathered
+
+
 @dataclass(frozen=True)
 class ColourCells:
     """The cells whose ideal image holds a beacon of one colour.
@@ -145,9 +152,9 @@ class GridCache:
             targets = real_px[real_col == colour].astype(np.float32)
             if group.codes is not None:
                 table = self._correction_table(group.pixels.shape[0], targets, n_r)
-                out[group.cells] += np.take(table, group.codes)
+                _add_at(out, group.cells, np.take(table, group.codes))
             else:
-                out[group.cells] += self._correction(group, targets, n_r)
+                _add_at(out, group.cells, self._correction(group, targets, n_r))
         return out
 
     def log_likelihood(
@@ -177,9 +184,9 @@ class GridCache:
             for table in to_ideal:
                 corr += table[rows].max(axis=0)
             if group.codes is not None:
-                out[group.cells] += np.take(np.repeat(corr, self.n_beacons + 1), group.codes)
+                _add_at(out, group.cells, np.take(np.repeat(corr, self.n_beacons + 1), group.codes))
             else:
-                out[group.cells] += corr
+                _add_at(out, group.cells, corr)
         return out
 
     def _member_tables(self, targets: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
