@@ -62,7 +62,7 @@ bayes_node:
     # Heading model: deviation along the direction of travel, as a fraction of the distance.
     translation_blur: 0.3
     # Heading model: slices whose best cell is below this times the cube's best move by whole cells, unspread (0 = every slice exactly).
-    motion_threshold: 1.0e-06
+    motion_threshold: 0.0001
     # Heading model: deviation of the heading, as a fraction of the rotation.
     rotation_blur: 0.6
     # Normalised-posterior mode: keep log p(pose | data) with its maximum at 0, add log p(image | cell), no cube clamp (false = the paper's clamped log-odds).

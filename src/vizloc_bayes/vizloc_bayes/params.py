@@ -174,8 +174,12 @@ def preset(name: str) -> BayesParams:
 #:   turned into its heading, sub-cell exact, and spreads along its direction of travel only (0.3 of
 #:   the distance, floor 0.1 cell) and in heading (0.6 of the rotation, floor 0.5 degree), as the
 #:   simulator's actuation noise does, instead of the isotropic blur of 0.6 x the motion; slices
-#:   whose best cell is below 1e-6 of the cube's only shift by whole cells (the cost follows the
-#:   slices that matter: the step is faster than the paper's);
+#:   whose best cell is below 1e-4 of the cube's only shift by whole cells (the cost follows the
+#:   slices that matter: the step is faster than the paper's). 1e-4 rather than 1e-6: on seeds
+#:   1000-1039 the same on every world (30 %: inside after 0.915 against 0.913, RMSE 5.9 cm against
+#:   5.8, NEES 0.74 against 0.73; the maps unchanged) but the kidnap's recovery, 5 images against
+#:   4.5, for a step 7-10 % shorter at the median and 10-16 % at the 99th percentile (the live
+#:   latency of issue 14); 1e-3 was worse at 30 % (0.910, 6.0 cm);
 #: - the estimate's window 4 cells and 10 degrees around the mode;
 #: - the heading spread's kernel at most 45 cells from its centre (a deviation of 18 degrees): on
 #:   seeds 1000-1039 no worse than 90 on any world and better on the large map (inside after 0.665
@@ -196,5 +200,5 @@ BEST = replace(
     blur_floor_deg=0.5,
     blur_max_cells=10,
     blur_max_heading_cells=45,
-    motion_threshold=1e-6,
+    motion_threshold=1e-4,
 )

@@ -162,8 +162,9 @@ SETTINGS.update(
         "i13 best miss0.1": _with(BEST, {"p_miss": 0.1}),
         "i13 best t0.45": _with(BEST, translation_blur=0.45),
         "i13 best floor0.3": _with(BEST, blur_floor_cells=0.3),
-        # fewer slices moved exactly (the step's cost follows them), for the live latency of issue 14
-        **{f"i13 best thr{v:g}": _with(BEST, motion_threshold=v) for v in (1e-4, 1e-3)},
+        # fewer slices moved exactly (the step's cost follows them), for the live latency of issue 14:
+        # 1e-4 taken into BEST (seeds 1000-1039); "i13 best thr1e-06" is BEST before
+        **{f"i13 best thr{v:g}": _with(BEST, motion_threshold=v) for v in (1e-6, 1e-4, 1e-3)},
         "i13 iso 0.3": _with(
             _BEACONS, motion_blur=0.3, blur_floor_cells=0.1, blur_max_cells=10, blur_max_heading_cells=90
         ),
