@@ -209,6 +209,12 @@ def _mask_runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
     return [(a, b) for a, b, label in runs(mask.astype(np.int64)) if label]
 
 
+def _less(values: NDArray[np.float32], top: float, out: NDArray[np.float32]) -> NDArray[np.float32]:
+    """``values - top`` into ``out``, or ``values`` itself when ``top`` is 0 (after an observation it
+    is: the subtraction would change nothing)."""
+    return np.subtract(values, np.float32(top), out=out) if top != 0.0 else values
+
+
 def _uniform_at(
     cube: NDArray[np.float32], peaks: NDArray[np.float32], value: np.float32
 ) -> NDArray[np.bool_]:
@@ -255,7 +261,7 @@ def predict(
     exact = peaks >= np.float32(top + math.log(threshold)) if threshold > 0.0 else np.ones(nt, dtype=bool)
     values = scratch.values
     for a, b in _mask_runs(exact):  # the maximum at 1 (in place: no temporary of the cube's size)
-        np.exp(np.subtract(logbel[a:b], np.float32(top), out=values[a:b]), out=values[a:b])
+        np.exp(_less(logbel[a:b], top, values[a:b]), out=values[a:b])
     floor_before = top + math.log(belief_floor)
     if forward != 0.0 or lateral != 0.0:
         headings = (((np.arange(nt) + state.offset) % nt) + state.residual_theta) * dtheta
@@ -300,8 +306,7 @@ def predict(
         circular_spread(values, exact, lag0, taps[0], spread)
     for a, b in _mask_runs(reach & ~exact):  # the others' own content stays, unspread (values: free now)
         own = values[a:b]
-        np.subtract(logbel[a:b], np.float32(top), out=own)
-        spread[a:b] += np.exp(own, out=own)
+        spread[a:b] += np.exp(_less(logbel[a:b], top, own), out=own)
     reached = _mask_runs(reach)
     new_top = max(max((float(spread[a:b].max()) for a, b in reached), default=0.0), 1e-30)
     for a, b in reached:
@@ -310,4 +315,5 @@ def predict(
             block, np.float32(new_top * belief_floor), np.float32(np.inf), out=block
         )  # 3x a maximum's speed
         np.log(block, out=logbel[a:b])
-        logbel[a:b] += np.float32(top)
+        if top != 0.0:  # after an observation the maximum is 0 already
+            logbel[a:b] += np.float32(top)
