@@ -310,10 +310,8 @@ def predict(
     reached = _mask_runs(reach)
     new_top = max(max((float(spread[a:b].max()) for a, b in reached), default=0.0), 1e-30)
     for a, b in reached:
-        block = spread[a:b]
-        np.clip(
-            block, np.float32(new_top * belief_floor), np.float32(np.inf), out=block
-        )  # 3x a maximum's speed
+        block = spread[a:b]  # floored by a two-sided clip: 3x a maximum's speed
+        np.clip(block, np.float32(new_top * belief_floor), np.float32(np.inf), out=block)
         np.log(block, out=logbel[a:b])
         if top != 0.0:  # after an observation the maximum is 0 already
             logbel[a:b] += np.float32(top)
