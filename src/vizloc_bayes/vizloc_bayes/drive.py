@@ -33,6 +33,7 @@ import numpy as np
 from numpy.lib.stride_tricks import as_strided
 from numpy.typing import NDArray
 
+from vizloc_bayes.estimation import slice_runs
 from vizloc_bayes.kernels import (
     band_matrices,
     band_product,
@@ -204,11 +205,6 @@ def _flip_runs(flip: NDArray[np.bool_]) -> list[tuple[tuple[int, int], bool]]:
     return [((a, b), bool(label)) for a, b, label in runs(flip.astype(np.int64))]
 
 
-def _mask_runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
-    """``[(start, stop)]``: the runs of True of ``mask (N,)``."""
-    return [(a, b) for a, b, label in runs(mask.astype(np.int64)) if label]
-
-
 def _less(values: NDArray[np.float32], top: float, out: NDArray[np.float32]) -> NDArray[np.float32]:
     """``values - top`` into ``out``, or ``values`` itself when ``top`` is 0 (after an observation it
     is: the subtraction would change nothing)."""
@@ -221,7 +217,7 @@ def _uniform_at(
     """``(NT,) bool``: the slices of ``cube : (NT, NX, NY)`` whose every cell equals ``value`` (``peaks``:
     their maxima; only the slices whose maximum is ``value`` are read)."""
     uniform = peaks == value
-    for a, b in _mask_runs(uniform):
+    for a, b in slice_runs(uniform):
         uniform[a:b] = cube[a:b].reshape(b - a, -1).min(axis=1) == value
     return uniform
 
@@ -260,7 +256,7 @@ def predict(
     top = float(peaks.max())
     exact = peaks >= np.float32(top + math.log(threshold)) if threshold > 0.0 else np.ones(nt, dtype=bool)
     values = scratch.values
-    for a, b in _mask_runs(exact):  # the maximum at 1 (in place: no temporary of the cube's size)
+    for a, b in slice_runs(exact):  # the maximum at 1 (in place: no temporary of the cube's size)
         np.exp(_less(logbel[a:b], top, values[a:b]), out=values[a:b])
     floor_before = top + math.log(belief_floor)
     if forward != 0.0 or lateral != 0.0:
@@ -297,17 +293,17 @@ def predict(
     reach[(np.flatnonzero(exact)[:, None] + (lag0 + np.arange(width))[None, :]) % nt] = True
     spread = spare
     if reach.all():
-        for a, b in _mask_runs(~exact):  # the others spread nothing (their scratch slices: free)
+        for a, b in slice_runs(~exact):  # the others spread nothing (their scratch slices: free)
             values[a:b] = 0.0
         circular_convolve(values, lag0, taps[0], spread)
     else:
-        for a, b in _mask_runs(reach):
+        for a, b in slice_runs(reach):
             spread[a:b] = 0.0
         circular_spread(values, exact, lag0, taps[0], spread)
-    for a, b in _mask_runs(reach & ~exact):  # the others' own content stays, unspread (values: free now)
+    for a, b in slice_runs(reach & ~exact):  # the others' own content stays, unspread (values: free now)
         own = values[a:b]
         spread[a:b] += np.exp(_less(logbel[a:b], top, own), out=own)
-    reached = _mask_runs(reach)
+    reached = slice_runs(reach)
     new_top = max(max((float(spread[a:b].max()) for a, b in reached), default=0.0), 1e-30)
     for a, b in reached:
         block = spread[a:b]  # floored by a two-sided clip: 3x a maximum's speed
