@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from vizloc_mcl.condensation import Condensation
-from vizloc_mcl.estimation import main_cluster, weighted_pose_stats
+from vizloc_mcl.estimation import cluster_estimate
 from vizloc_mcl.kld import kld_bound
 from vizloc_mcl.motion import as_increment, clip_to_field, predict, sigmas
 from vizloc_mcl.params import BEST, PAPER, ROBUST, McParams, preset
@@ -341,7 +341,7 @@ def test_a_step_is_the_pieces_in_order() -> None:
         np.testing.assert_array_equal(core.samples, samples)
         np.testing.assert_array_equal(core.weights, weights)
     assert injected and injected[-1] > 0 and core.metrics()["injected"] == injected[-1]
-    mask = main_cluster(
+    _, pose, cov = cluster_estimate(
         samples,
         weights,
         width=width,
@@ -350,7 +350,6 @@ def test_a_step_is_the_pieces_in_order() -> None:
         radius=p.cluster_radius,
         heading_window=p.cluster_heading_window,
     )
-    pose, cov = weighted_pose_stats(samples, weights * mask)
     estimate = core.estimate()
     np.testing.assert_array_equal(estimate.pose, pose)
     np.testing.assert_array_equal(estimate.cov, cov)

@@ -8,7 +8,13 @@ import math
 import numpy as np
 import pytest
 
-from vizloc_mcl.estimation import circular_mean, main_cluster, main_cluster_reference, weighted_pose_stats
+from vizloc_mcl.estimation import (
+    circular_mean,
+    cluster_estimate,
+    main_cluster,
+    main_cluster_reference,
+    weighted_pose_stats,
+)
 from vizloc_msgs_py.geometry import wrap_angle
 
 CLUSTER = {"width": 3.0, "height": 2.0, "cell": 0.25, "radius": 0.35, "heading_window": math.radians(45.0)}
@@ -102,9 +108,9 @@ def test_main_cluster_without_weight_is_everything() -> None:
     assert main_cluster(samples, np.zeros(100), **CLUSTER).all()
 
 
-@pytest.mark.parametrize("seed", range(12))
-def test_main_cluster_equals_the_full_search(seed: int) -> None:
-    """Tracking blobs (the fast path), wider ones, two modes, headings across the seam, zero weights."""
+def seeded_set(seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Samples ``(n, 3)`` and weights ``(n,)``: tracking blobs (the fast path), wider ones, two modes,
+    headings across the seam, some zero weights."""
     rng = np.random.default_rng(seed)
     n = int(rng.choice([50, 500, 5000, 9000]))
     sd = float(rng.choice([0.005, 0.02, 0.04, 0.1]))
@@ -115,8 +121,39 @@ def test_main_cluster_equals_the_full_search(seed: int) -> None:
     weights = rng.random(n)
     if seed % 4 == 1:
         weights[rng.random(n) < 0.3] = 0.0
+    return samples, weights
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_main_cluster_equals_the_full_search(seed: int) -> None:
+    samples, weights = seeded_set(seed)
     mask = main_cluster(samples, weights, **CLUSTER)
     np.testing.assert_array_equal(mask, main_cluster_reference(samples, weights, **CLUSTER))
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_cluster_estimate_is_the_full_search_and_the_statistics_of_its_samples(seed: int) -> None:
+    samples, weights = seeded_set(seed)
+    mask, mean, cov = cluster_estimate(samples, weights, **CLUSTER)
+    np.testing.assert_array_equal(mask, main_cluster_reference(samples, weights, **CLUSTER))
+    want_mean, want_cov = weighted_pose_stats(samples, weights * mask)
+    np.testing.assert_allclose(mean, want_mean, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(cov, want_cov, rtol=1e-9, atol=1e-18)
+
+
+def test_cluster_estimate_of_a_tracking_set_across_the_seam() -> None:
+    """The fast path (one cluster) with headings on both sides of +-pi: the mean heading near pi and
+    the heading variance of the blob, not of headings a turn apart."""
+    rng = np.random.default_rng(3)
+    samples = blob(rng, 5000, (1.5, 1.0, math.pi), 0.01)
+    assert (samples[:, 2] < 0).any() and (samples[:, 2] > 0).any()
+    mask, mean, cov = cluster_estimate(samples, np.ones(5000), **CLUSTER)
+    assert mask.all()
+    assert abs(float(wrap_angle(mean[2] - math.pi))) < 0.002
+    assert 0.5 * 0.025**2 < cov[2, 2] < 1.5 * 0.025**2
+    want_mean, want_cov = weighted_pose_stats(samples, np.ones(5000))
+    np.testing.assert_allclose(mean, want_mean, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(cov, want_cov, rtol=1e-9, atol=1e-18)
 
 
 def test_the_fast_path_is_taken_for_a_tracking_set() -> None:

@@ -43,7 +43,7 @@ Beyond the paper, each switched by a parameter (the ``PAPER`` preset has all off
   ``kld_max`` parents in random order at Fox's bound, within ``[kld_min, kld_max]``.
 
 **Estimate** (:meth:`Condensation.estimate`): the weighted mean and covariance of the *main
-cluster* (:func:`vizloc_mcl.estimation.main_cluster`, cached until the set changes), so a
+cluster* (:func:`vizloc_mcl.estimation.cluster_estimate`, cached until the set changes), so a
 multimodal set does not report a pose between its modes; the heading is a circular mean.
 
 **Metrics** (paper Fig. 4 and 5), over the whole set: ``std_x``, ``std_y``, ``std_cos``
@@ -61,7 +61,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from vizloc_mcl import kld, motion, recovery
-from vizloc_mcl.estimation import main_cluster, weighted_pose_stats
+from vizloc_mcl.estimation import cluster_estimate
 from vizloc_mcl.params import BEST, McParams
 from vizloc_mcl.resampling import resample_indices, systematic
 from vizloc_msgs_py.camera import Camera, ideal_pixels_by_beacon
@@ -72,6 +72,9 @@ from vizloc_msgs_py.sensor.model import SensorModel
 from vizloc_msgs_py.sensor.scorer import Scorer, image_scorer
 
 __all__ = ["Condensation", "make_condensation"]
+
+#: The main cluster's mask ``(N,)``, the weighted mean pose ``(3,)`` and its covariance ``(3, 3)``.
+_Cluster = tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]
 
 #: Poses scored at once: the scorer's gathers stay in cache, and sensor resetting's memory is bounded.
 _CHUNK = 8192
@@ -102,7 +105,7 @@ class Condensation:
         self._samples: NDArray[np.float64] = np.empty((0, 3))
         self._weights: NDArray[np.float64] = np.empty(0)
         self._version = 0
-        self._cluster: tuple[int, NDArray[np.bool_]] | None = None
+        self._cluster: tuple[int, _Cluster] | None = None  # the set's version and its cluster estimate
         self._strided: tuple[tuple[int, int], NDArray[np.int64]] | None = None  # particles()' rows
         self._image: NDArray[np.uint8] | None = None  # the last image observed (sensor resetting)
         self._averages: recovery.Averages | None = None
@@ -219,9 +222,8 @@ class Condensation:
 
     def estimate(self) -> PoseEstimate:
         """Weighted mean and covariance of the main cluster (see the module docstring)."""
-        mask = self._main_cluster()
-        pose, cov = weighted_pose_stats(self.samples, self.weights * mask)  # no (N, 3) copy
-        return PoseEstimate(pose=pose, cov=cov)
+        _, pose, cov = self._cluster_estimate()
+        return PoseEstimate(pose=pose.copy(), cov=cov.copy())  # copies: the cached ones stay intact
 
     def particles(self, max_count: int) -> NDArray[np.float64]:
         """At most ``max_count`` samples ``(K, 3)``, evenly strided (no randomness used)."""
@@ -241,7 +243,7 @@ class Condensation:
         std_x, std_y, std_cos = (  # column by column: (N, 3) broadcasts cost more; float32 cos is plenty
             math.sqrt(max(float(w @ (c * c)) - float(w @ c) ** 2, 0.0)) for c in columns
         )
-        mask = self._main_cluster()
+        mask, _, _ = self._cluster_estimate()
         return {
             "std_x": float(std_x),
             "std_y": float(std_y),
@@ -249,7 +251,7 @@ class Condensation:
             "likely": float(self._likely),
             "n_samples": float(self.samples.shape[0]),
             "ess": float(self._ess),
-            "cluster_mass": float(w[mask].sum()),
+            "cluster_mass": float(w @ mask),
             "injected": float(self._injected),
             "kidnap": float(self._kidnap),
         }
@@ -507,11 +509,12 @@ class Condensation:
         )
         return parents[:count]
 
-    def _main_cluster(self) -> NDArray[np.bool_]:
-        """Boolean mask ``(N,)`` of the samples in the main cluster (cached until the set changes)."""
+    def _cluster_estimate(self) -> _Cluster:
+        """The main cluster's mask ``(N,)``, weighted mean pose and covariance
+        (:func:`~vizloc_mcl.estimation.cluster_estimate`, cached until the set changes)."""
         if self._cluster is None or self._cluster[0] != self._version:
             p = self.params
-            mask = main_cluster(
+            found = cluster_estimate(
                 self.samples,
                 self.weights,
                 width=self.field.width,
@@ -520,5 +523,5 @@ class Condensation:
                 radius=p.cluster_radius,
                 heading_window=p.cluster_heading_window,
             )
-            self._cluster = (self._version, mask)
+            self._cluster = (self._version, found)
         return self._cluster[1]

@@ -15,8 +15,8 @@ AMCL's cluster-based estimation:
 The centre and the heading are searched on at most ``_SEARCH_SAMPLES`` evenly strided
 samples (the mode of a weighted histogram needs no more); the mask then tests every sample.
 
-A tracking set needs no search (:func:`main_cluster`'s fast path): when every sample lies within
-``0.49 radius`` of the weighted mean position, every centre the search can reach is a weighted
+A tracking set needs no search (the fast path of :func:`cluster_estimate`): when every sample
+lies within ``0.49 radius`` of the weighted mean position, every centre the search can reach is a weighted
 mean of samples, so within ``0.49 radius`` of it too, and the spatial cluster is every sample;
 when moreover every heading lies within ``(heading_window - 1.5 bin) / 2`` of the circular mean
 (``bin`` the 22.5 degree heading bin: the smoothed mode is at most 1.5 bins from a sample), the
@@ -24,7 +24,7 @@ heading window holds them all and the cluster is the whole set. The search itsel
 :func:`main_cluster_reference`, which the fast path equals mask for mask.
 
 :func:`weighted_pose_stats` gives the weighted mean pose (circular in the heading) and its
-covariance; :func:`circular_mean` the weighted circular mean of angles
+covariance, and :func:`cluster_estimate` the cluster and the statistics of its samples at once; :func:`circular_mean` the weighted circular mean of angles
 ``atan2(sum w sin theta, sum w cos theta)``, correct across +-pi.
 """
 
@@ -37,7 +37,13 @@ from numpy.typing import NDArray
 
 from vizloc_msgs_py.geometry import wrap_near
 
-__all__ = ["circular_mean", "main_cluster", "main_cluster_reference", "weighted_pose_stats"]
+__all__ = [
+    "circular_mean",
+    "cluster_estimate",
+    "main_cluster",
+    "main_cluster_reference",
+    "weighted_pose_stats",
+]
 
 _HEADING_BINS = 16
 _TWO_PI = 2.0 * math.pi
@@ -81,16 +87,28 @@ def weighted_pose_stats(
     mean heading's sines and cosines are taken in float32 (:func:`circular_mean`): ~1e-7 rad.
     Column by column: numpy's ``(N, 3)`` broadcasts cost several times a contiguous ``(N,)`` pass.
     """
+    return _column_stats(samples[:, 0], samples[:, 1], samples[:, 2], weights)
+
+
+def _column_stats(
+    x: NDArray[np.float64], y: NDArray[np.float64], theta: NDArray[np.float64], weights: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`weighted_pose_stats` of the samples whose columns are ``x, y, theta : (N,)``."""
     w = weights * (1.0 / float(weights.sum()))
-    x, y, theta = samples[:, 0], samples[:, 1], samples[:, 2]
     mean = np.array([float(w @ x), float(w @ y), circular_mean(theta, w)])
     dev = (x - mean[0], y - mean[1], wrap_near(theta - mean[2]))
+    return mean, _covariance(w, dev)
+
+
+def _covariance(w: NDArray[np.float64], dev: tuple[NDArray[np.float64], ...]) -> NDArray[np.float64]:
+    """``(3, 3)`` covariance ``sum w d_i d_j`` of the deviations ``dev`` (three ``(N,)``) with the
+    normalised weights ``w : (N,)``."""
     weighted = [w * d for d in dev]
     cov = np.empty((3, 3))
     for i in range(3):
         for j in range(i, 3):
             cov[i, j] = cov[j, i] = float(weighted[i] @ dev[j])
-    return mean, cov
+    return cov
 
 
 def _squared_distance(
@@ -120,6 +138,56 @@ def _cell_index(values: NDArray[np.float64], cell: float, count: int) -> NDArray
     return np.minimum(index, count - 1, out=index)
 
 
+def _one_cluster(
+    columns: NDArray[np.float64], weights: NDArray[np.float64], radius: float, heading_window: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+    """The fast path of the module docstring: :func:`weighted_pose_stats` ``(mean, cov)`` of a set
+    that is one cluster already, None for any other set. ``columns : (3, N)`` holds the samples'
+    ``x, y, theta``; the weighted mean and the deviations the test computes are the statistics' own."""
+    total = float(weights.sum())
+    half = 0.5 * (heading_window - 1.5 * _TWO_PI / _HEADING_BINS)
+    if not (columns.shape[1] and total > 0.0 and math.isfinite(total) and half > 0.0):
+        return None
+    x, y, theta = columns
+    w = weights * (1.0 / total)
+    mx, my = float(w @ x), float(w @ y)
+    dx, dy = x - mx, y - my
+    squared = dx * dx
+    squared += dy * dy
+    if float(np.max(squared)) > (0.49 * radius) ** 2:
+        return None
+    mean = np.array([mx, my, circular_mean(theta, w)])
+    dtheta = wrap_near(theta - mean[2])
+    if float(np.max(np.abs(dtheta))) > half:
+        return None
+    return mean, _covariance(w, (dx, dy, dtheta))
+
+
+def cluster_estimate(
+    samples: NDArray[np.float64],
+    weights: NDArray[np.float64],
+    *,
+    width: float,
+    height: float,
+    cell: float,
+    radius: float,
+    heading_window: float,
+) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
+    """The estimate of a sample set: the main cluster's mask ``(N,) bool`` (:func:`main_cluster`'s)
+    and :func:`weighted_pose_stats` ``(mean, cov)`` of the samples in it, weights ``(N,)`` positive
+    in all. A set that is one cluster already needs neither the search nor a second pass for the
+    statistics. Parameters as for :func:`main_cluster_reference`."""
+    columns = samples.T.copy()  # contiguous columns: strided ones cost twice as much
+    one = _one_cluster(columns, weights, radius, heading_window)
+    if one is not None:
+        return np.ones(samples.shape[0], dtype=bool), *one
+    mask = _search(
+        columns, weights, width=width, height=height, cell=cell, radius=radius, heading_window=heading_window
+    )
+    mean, cov = _column_stats(*columns, weights * mask)
+    return mask, mean, cov
+
+
 def main_cluster(
     samples: NDArray[np.float64],
     weights: NDArray[np.float64],
@@ -133,26 +201,11 @@ def main_cluster(
     """The mask ``(N,) bool`` of the main cluster; equal to :func:`main_cluster_reference`, with
     the fast path of the module docstring for a set that is one cluster already. The headings
     lie in ``(-pi, pi]``, as every phase of the filter leaves them."""
-    n = samples.shape[0]
-    total = float(weights.sum())
-    if n and total > 0.0 and math.isfinite(total):
-        x, y = samples[:, 0], samples[:, 1]
-        mx, my = float(weights @ x) / total, float(weights @ y) / total
-        if float(np.max(_squared_distance(x, y, mx, my))) <= (0.49 * radius) ** 2:
-            half = 0.5 * (heading_window - 1.5 * _TWO_PI / _HEADING_BINS)
-            if half > 0.0:
-                theta = samples[:, 2]
-                mean = circular_mean(theta, weights)
-                if float(np.max(_angular_distance(theta, mean))) <= half:
-                    return np.ones(n, dtype=bool)
-    return main_cluster_reference(
-        samples,
-        weights,
-        width=width,
-        height=height,
-        cell=cell,
-        radius=radius,
-        heading_window=heading_window,
+    columns = samples.T.copy()  # contiguous columns: strided ones cost twice as much
+    if _one_cluster(columns, weights, radius, heading_window) is not None:
+        return np.ones(samples.shape[0], dtype=bool)
+    return _search(
+        columns, weights, width=width, height=height, cell=cell, radius=radius, heading_window=heading_window
     )
 
 
@@ -176,8 +229,26 @@ def main_cluster_reference(
     weight, the mask is the spatial cluster alone; if no weight at all is within ``radius`` of
     the histogram's mode, the spatial cluster is every sample.
     """
-    stride = max(1, -(-samples.shape[0] // _SEARCH_SAMPLES))
-    x, y, theta = samples[::stride].T.copy()  # contiguous columns: strided ones cost twice as much
+    columns = samples.T.copy()
+    return _search(
+        columns, weights, width=width, height=height, cell=cell, radius=radius, heading_window=heading_window
+    )
+
+
+def _search(
+    columns: NDArray[np.float64],
+    weights: NDArray[np.float64],
+    *,
+    width: float,
+    height: float,
+    cell: float,
+    radius: float,
+    heading_window: float,
+) -> NDArray[np.bool_]:
+    """:func:`main_cluster_reference` of the samples whose ``x, y, theta`` are the rows of
+    ``columns : (3, N)``."""
+    stride = max(1, -(-columns.shape[1] // _SEARCH_SAMPLES))
+    x, y, theta = columns[:, ::stride].copy() if stride > 1 else columns  # contiguous: strided costs twice
     w = weights[::stride]
     nx = max(1, math.ceil(width / cell))
     ny = max(1, math.ceil(height / cell))
@@ -219,11 +290,11 @@ def main_cluster_reference(
     # and within the heading window.
     if stride > 1:
         near = (
-            _within(samples[:, 0], samples[:, 1], *tested, radius2)
+            _within(columns[0], columns[1], *tested, radius2)
             if tested is not None
-            else np.ones(samples.shape[0], dtype=bool)
+            else np.ones(columns.shape[1], dtype=bool)
         )
-    mask: NDArray[np.bool_] = near & (_angular_distance(samples[:, 2], centre) <= heading_window)
+    mask: NDArray[np.bool_] = near & (_angular_distance(columns[2], centre) <= heading_window)
     if float(weights @ mask) <= 0.0:
         return near
     return mask
