@@ -33,5 +33,9 @@ def test_short_soak_reports_memory_drops_and_latency(tmp_path):
         assert s["poses"] + s["dropped"] == s["images"]
         assert s["dropped"] <= s["images"] // 100, f"{method}: {s['dropped']} images without a pose"
         assert 0.0 < s["latency_p50_ms"] <= s["latency_p99_ms"] <= s["latency_max_ms"] < 5000.0
+        assert s["latency_count"] == s["poses"], "every pose has the middleware's times"
+        assert 0.0 < s["callback_latency_p50_ms"] <= s["callback_latency_p99_ms"]
+        # the same delay from two clocks: the middleware's (publication to reception) and the observer's
+        assert abs(s["latency_p50_ms"] - s["callback_latency_p50_ms"]) < 10.0
         assert s["rss_samples"] >= 5 and s["rss_start_kib"] > 10_000
         assert abs(s["rss_growth"]) < 0.5, "a sane growth figure (the 5 % goal is for the long run)"

@@ -2,9 +2,13 @@
 
 A :class:`Probe` subscribes (reliable, as a recorder would) to ``/camera/image``, ``/ground_truth``
 and ``/<localizer>/pose`` of each localizer it is given, and keeps, by header stamp, the monotonic
-arrival time (ns) of the first message of each stamp: counts, drops and image-to-pose latencies are
-read from those. It never publishes: it is not in the data path. It installs no rclpy signal
-handlers, so Ctrl-C raises KeyboardInterrupt in the tool and its graph is stopped.
+arrival time (ns) of the first message of each stamp, taken when its callback runs: counts and drops
+are read from those. It also keeps the middleware's own times (system clock, ns, from the message
+info of each sample): when each image was published (``image_sent``) and when each pose reached this
+node (``pose_received``), which do not include the time this process takes to run its callbacks;
+image-to-pose latencies are read from those. It never publishes: it is not in the data path. It
+installs no rclpy signal handlers, so Ctrl-C raises KeyboardInterrupt in the tool and its graph is
+stopped.
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ from typing import Any
 import rclpy
 from geometry_msgs.msg import PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import Image
 
@@ -30,17 +35,40 @@ class Probe:
     def __init__(self, name: str, localizers: list[str]) -> None:
         rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
         self.node = rclpy.create_node(name)
+        self._executor = SingleThreadedExecutor()  # one wait set for the probe's life
+        self._executor.add_node(self.node)
         self.image_arrival: dict[int, int] = {}
         self.truth_arrival: dict[int, int] = {}
         self.pose_arrival: dict[str, dict[int, int]] = {n: {} for n in localizers}
-        self._listen(Image, "/camera/image", self.image_arrival)
+        self.image_sent: dict[int, int] = {}
+        self.pose_received: dict[str, dict[int, int]] = {n: {} for n in localizers}
+        self._listen(Image, "/camera/image", self.image_arrival, self.image_sent, "source_timestamp")
         self._listen(Odometry, "/ground_truth", self.truth_arrival)
         for localizer, arrivals in self.pose_arrival.items():
-            self._listen(PoseWithCovarianceStamped, f"/{localizer}/pose", arrivals)
+            self._listen(
+                PoseWithCovarianceStamped,
+                f"/{localizer}/pose",
+                arrivals,
+                self.pose_received[localizer],
+                "received_timestamp",
+            )
 
-    def _listen(self, kind: Any, topic: str, arrivals: dict[int, int]) -> None:
-        def on_message(msg: Any) -> None:
-            arrivals.setdefault(stamp_to_ns(msg.header.stamp), time.monotonic_ns())
+    def _listen(
+        self,
+        kind: Any,
+        topic: str,
+        arrivals: dict[int, int],
+        middleware: dict[int, int] | None = None,
+        which: str = "",
+    ) -> None:
+        """Record each stamp's callback time in ``arrivals`` and the message info's ``which``
+        time in ``middleware``."""
+
+        def on_message(msg: Any, info: Any) -> None:
+            stamp = stamp_to_ns(msg.header.stamp)
+            arrivals.setdefault(stamp, time.monotonic_ns())
+            if middleware is not None:
+                middleware.setdefault(stamp, int(info[which]))
 
         self.node.create_subscription(kind, topic, on_message, SENSOR_QOS)
 
@@ -55,7 +83,8 @@ class Probe:
         return {name: len(arrivals) for name, arrivals in self.pose_arrival.items()}
 
     def spin(self, seconds: float) -> None:
-        rclpy.spin_once(self.node, timeout_sec=seconds)
+        """Run the callbacks that are ready, waiting at most ``seconds`` for the first."""
+        self._executor.spin_once(timeout_sec=seconds)
 
     def subscribers(self, topic: str) -> int:
         return int(self.node.count_subscribers(topic))
@@ -64,5 +93,6 @@ class Probe:
         return int(self.node.count_publishers(topic))
 
     def close(self) -> None:
+        self._executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown()

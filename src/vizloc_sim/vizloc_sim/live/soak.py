@@ -16,8 +16,11 @@ when each ``/camera/image`` and each ``/<method>/pose`` arrives; every
   warm-up) / RSS at the end of the warm-up`` (goal < 5 %), and the peak;
 - images the observer received vs poses received for them (goal: none dropped;
   images of the last second, whose poses may still be in flight, are not counted);
-- p50 / p99 / max image-to-pose latency: the pose's arrival minus the arrival of the
-  image with the same stamp, both at the observer (goal <= 25 ms).
+- p50 / p99 / max image-to-pose latency: when the pose reached the observer minus when
+  ``sim_node`` published the image with the same stamp, both as the middleware timed them
+  (the samples' message info; goal <= 25 ms), so the observer's own scheduling is not in the
+  figure; and, as before, the same from the times the observer's callbacks ran (``callback``
+  columns: the pose's callback minus the image's, both in this process).
 
 ``--json`` writes the figures as JSON. Exit status 0 when the run completed (goals
 met or not, see the report; ``--strict`` makes a missed goal exit 2), 1 when a
@@ -76,7 +79,8 @@ class MethodFigures:
     poses: int = 0
     dropped: int = 0
     dropped_at: list[int] = field(default_factory=list)  # indices (in arrival order) of dropped images
-    latency_ms: list[float] = field(default_factory=list)
+    latency_ms: list[float] = field(default_factory=list)  # image published -> pose received (middleware)
+    callback_latency_ms: list[float] = field(default_factory=list)  # image callback -> pose callback
     rss_samples: list[tuple[float, int]] = field(default_factory=list)  # (seconds since sim start, KiB)
 
 
@@ -98,6 +102,7 @@ class SoakResult:
             start = after[0] if after else None
             end = after[-1] if after else None
             lat = np.array(figures.latency_ms) if figures.latency_ms else None
+            cb = np.array(figures.callback_latency_ms) if figures.callback_latency_ms else None
             out[method] = {
                 "rss_start_kib": start,
                 "rss_end_kib": end,
@@ -111,6 +116,9 @@ class SoakResult:
                 "latency_p50_ms": None if lat is None else float(np.percentile(lat, 50)),
                 "latency_p99_ms": None if lat is None else float(np.percentile(lat, 99)),
                 "latency_max_ms": None if lat is None else float(lat.max()),
+                "latency_count": len(figures.latency_ms),
+                "callback_latency_p50_ms": None if cb is None else float(np.percentile(cb, 50)),
+                "callback_latency_p99_ms": None if cb is None else float(np.percentile(cb, 99)),
             }
         return out
 
@@ -130,7 +138,8 @@ class SoakResult:
         lines = [
             f"soak: {self.seconds / 60:.1f} min of sim_node at {self.rate:g} Hz, warm-up {self.warmup_s:.0f} s, "
             f"{self.images_received} images received by the observer",
-            "method  images  poses  dropped  p50 ms  p99 ms  max ms  RSS warm-up -> end (peak) MiB  growth",
+            "method  images  poses  dropped  p50 ms  p99 ms  max ms  callback p50/p99 ms  "
+            "RSS warm-up -> end (peak) MiB  growth",
         ]
 
         def fmt(value: float | int | None, spec: str) -> str:
@@ -146,6 +155,7 @@ class SoakResult:
                 f"{method:<6}  {s['images']:>6}  {s['poses']:>5}  {s['dropped']:>7}  "
                 f"{fmt(s['latency_p50_ms'], '6.1f'):>6}  {fmt(s['latency_p99_ms'], '6.1f'):>6}  "
                 f"{fmt(s['latency_max_ms'], '6.1f'):>6}  "
+                f"{fmt(s['callback_latency_p50_ms'], '.1f'):>8} / {fmt(s['callback_latency_p99_ms'], '.1f'):<8}  "
                 f"{fmt(mib['rss_start_kib'], '.1f')} -> {fmt(mib['rss_end_kib'], '.1f')} "
                 f"({fmt(mib['rss_peak_kib'], '.1f')})  {growth}"
             )
@@ -165,9 +175,11 @@ class SoakResult:
 
 
 def figures_of(observer: Probe, method: str, end_ns: int) -> MethodFigures:
-    """Images, poses matched by stamp, drops (images older than the tail without a pose), latencies."""
+    """Images, poses matched by stamp, drops (images older than the tail without a pose), latencies
+    (an image the observer has no publication time for, if any, counts in the callback ones only)."""
     figures = MethodFigures()
     poses = observer.pose_arrival[method]
+    received, sent = observer.pose_received[method], observer.image_sent
     cutoff = end_ns - int(_TAIL_S * 1e9)
     for index, (stamp, arrived) in enumerate(observer.image_arrival.items()):
         if arrived > cutoff:
@@ -179,7 +191,9 @@ def figures_of(observer: Probe, method: str, end_ns: int) -> MethodFigures:
             figures.dropped_at.append(index)
         else:
             figures.poses += 1
-            figures.latency_ms.append((pose_at - arrived) / 1e6)
+            figures.callback_latency_ms.append((pose_at - arrived) / 1e6)
+            if stamp in sent and stamp in received:
+                figures.latency_ms.append((received[stamp] - sent[stamp]) / 1e6)
     return figures
 
 
