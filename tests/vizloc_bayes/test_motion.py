@@ -57,6 +57,30 @@ def test_shift_block_beyond_the_map_leaves_only_entering_cells(sx: int, sy: int)
     np.testing.assert_array_equal(block, np.full((1, 5, 4), 0.5, dtype=np.float32))
 
 
+@pytest.mark.parametrize("contiguous", [True, False])
+def test_shift_block_is_the_copy_of_every_source_cell_with_the_rest_entering(contiguous: bool) -> None:
+    """Every shift within the block's extent, on random content: each cell holds its source cell's
+    old value, or ``entering`` when the source is outside (a contiguous block moves as one flat
+    array, a strided one in 3-D)."""
+    rng = np.random.default_rng(4)
+    nx, ny = 7, 5
+    for sx in range(-nx + 1, nx):
+        for sy in range(-ny + 1, ny):
+            base = rng.random((3, nx, ny + 2)).astype(np.float32)
+            block = base[:, :, 1:-1] if not contiguous else np.ascontiguousarray(base[:, :, 1:-1])
+            assert block.flags.c_contiguous == contiguous
+            old, edges = block.copy(), base[:, :, [0, -1]].copy()
+            shift_block(block, sx, sy, entering=-3.0)
+            expected = np.full_like(old, -3.0)
+            for x in range(nx):
+                for y in range(ny):
+                    if 0 <= x - sx < nx and 0 <= y - sy < ny:
+                        expected[:, x, y] = old[:, x - sx, y - sy]
+            np.testing.assert_array_equal(block, expected, err_msg=f"shift ({sx}, {sy})")
+            if not contiguous:  # the columns outside the view are left alone
+                np.testing.assert_array_equal(base[:, :, [0, -1]], edges)
+
+
 def test_shift_slices_moves_each_slice_by_its_own_shift() -> None:
     cube = one_hot((4, 6, 6), (0, 2, 2), (1, 2, 2), (2, 2, 2), (3, 2, 2))
     cells = np.array([[1, 0], [1, 0], [0, 0], [0, -2]], dtype=np.int64)  # slices 0-1 share one block copy

@@ -151,9 +151,20 @@ def shift_block(block: NDArray[np.float32], sx: int, sy: int, entering: float = 
     if abs(sx) >= nx or abs(sy) >= ny:
         block.fill(entering)
         return
-    dst_x, src_x = slice(max(0, sx), nx + min(0, sx)), slice(max(0, -sx), nx - max(0, sx))
-    dst_y, src_y = slice(max(0, sy), ny + min(0, sy)), slice(max(0, -sy), ny - max(0, sy))
-    block[:, dst_x, dst_y] = block[:, src_x, src_y]  # numpy copies when views overlap
+    # One move of the flat block by sx rows and sy columns: numpy moves overlapping 1-D data in place
+    # (a 3-D view would go through a copy of the source). The cells it fills wrongly, those whose
+    # source lies across a row or slice edge, are the entering ones, set below.
+    if block.flags.c_contiguous:
+        flat = block.reshape(-1)
+        offset = sx * ny + sy
+        if offset > 0:
+            flat[offset:] = flat[:-offset]
+        elif offset < 0:
+            flat[:offset] = flat[-offset:]
+    else:  # a strided block: the 3-D move
+        dst_x, src_x = slice(max(0, sx), nx + min(0, sx)), slice(max(0, -sx), nx - max(0, sx))
+        dst_y, src_y = slice(max(0, sy), ny + min(0, sy)), slice(max(0, -sy), ny - max(0, sy))
+        block[:, dst_x, dst_y] = block[:, src_x, src_y]
     if sx > 0:
         block[:, :sx, :] = entering
     elif sx < 0:
