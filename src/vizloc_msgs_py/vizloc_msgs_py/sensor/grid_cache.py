@@ -27,10 +27,9 @@ _MAX_CODES = 1 << 20
 
 
 def _add_at(out: np.ndarray, cells: np.ndarray, values: np.ndarray) -> None:
-    """``out[cells] += values`` for distinct ``cells`` (``take`` reads them faster than indexing)."""
-    gathered = out.take(cells)
-    gathered += values
-    out[cells] = gathered
+    """``out[cells] += values`` for distinct ``cells``: ``numpy.add.at``, one pass over the indices
+    (a gather, an add and a scatter take about twice as long here)."""
+    np.add.at(out, cells, values)
 
 
 @dataclass(frozen=True)
