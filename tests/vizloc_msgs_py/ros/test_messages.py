@@ -157,6 +157,7 @@ def test_status_round_trip_skips_text():
         ("bayes", {"ess": 12.5}),
         ("ab", {"likely": 3.0, "n": 1e-300, "nan": float("nan")}),
         ("", {"x": -0.1}),
+        ("abcd", {"a": 1.0, "ab": 2.5, "abc": -1e-5, "abcd": 12345.678, "é": 0.0}),  # every length mod 4
     ],
 )
 def test_status_bytes_straight_from_the_figures_are_the_type_stores(method, metrics):

@@ -21,6 +21,7 @@ shape or encoding :class:`~vizloc_msgs_py.errors.ImageError`) with a one-line me
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 import struct
@@ -305,7 +306,7 @@ def encode_pose_array(poses: np.ndarray, stamp_ns: int, frame_id: str = FRAME_MA
         half = 0.5 * poses[:, 2]
         body[:, 5] = np.sin(half)
         body[:, 6] = np.cos(half)
-        out.extend(body.astype("<f8").tobytes())
+        out.extend(body.astype("<f8", copy=False).tobytes())  # a copy on big-endian machines only
     return bytes(out)
 
 
@@ -506,31 +507,35 @@ def _status_values(compute_ms: float, metrics: dict[str, float]) -> list[tuple[s
     return [("compute_ms", f"{compute_ms:.4f}"), *((k, repr(float(v))) for k, v in metrics.items())]
 
 
-def _cdr_string(buffer: bytearray, text: str) -> None:
-    """Append a CDR string (aligned length with the NUL, the bytes, the NUL) to ``buffer``."""
+def _aligned_string(text: str) -> bytes:
+    """A CDR string (length with the NUL, the bytes, the NUL) and the zeros that align what follows
+    to 4: strings so padded can be joined without tracking the offset."""
     data = text.encode("utf-8")
-    _pad(buffer, 4)
-    buffer += struct.pack("<I", len(data) + 1)
-    buffer += data
-    buffer.append(0)
+    return struct.pack("<I", len(data) + 1) + data + b"\x00" * (4 - len(data) % 4)
+
+
+#: :func:`_aligned_string` of the status keys, which repeat on every image.
+_aligned_key = functools.lru_cache(maxsize=512)(_aligned_string)
 
 
 def encode_status(method: str, compute_ms: float, metrics: dict[str, float]) -> bytes:
     """The CDR bytes of :func:`metrics_to_status`'s message, without building it.
 
-    Equal, byte for byte, to ``serialize(metrics_to_status(method, compute_ms, metrics))``.
+    Equal, byte for byte, to ``serialize(metrics_to_status(method, compute_ms, metrics))``: the
+    level byte and its padding, the three strings (name, message, hardware_id), the count, then
+    each key and value. Every string is padded to 4, as the next field's alignment asks, but the
+    last, after which the message ends.
     """
-    out = bytearray(_CDR_LE)
-    out.append(_OK)
-    for text in (method, "", ""):  # name, message, hardware_id
-        _cdr_string(out, text)
-    _pad(out, 4)
     values = _status_values(compute_ms, metrics)
-    out.extend(struct.pack("<I", len(values)))
+    parts = [_CDR_LE, bytes((_OK, 0, 0, 0)), _aligned_key(method), _aligned_key(""), _aligned_key("")]
+    parts.append(struct.pack("<I", len(values)))
     for key, value in values:
-        _cdr_string(out, key)
-        _cdr_string(out, value)
-    return bytes(out)
+        parts.append(_aligned_key(key))
+        parts.append(_aligned_string(value))
+    last = parts[-1]
+    if values:  # no padding after the last string
+        parts[-1] = last[: 4 + struct.unpack_from("<I", last)[0]]
+    return b"".join(parts)
 
 
 def status_to_metrics(msg: Any) -> dict[str, float]:
