@@ -16,15 +16,17 @@ The centre and the heading are searched on at most ``_SEARCH_SAMPLES`` evenly st
 samples (the mode of a weighted histogram needs no more); the mask then tests every sample.
 
 A tracking set needs no search (the fast path of :func:`cluster_estimate`): when every sample
-lies within ``0.49 radius`` of the weighted mean position, every centre the search can reach is a weighted
-mean of samples, so within ``0.49 radius`` of it too, and the spatial cluster is every sample;
-when moreover every heading lies within ``(heading_window - 1.5 bin) / 2`` of the circular mean
-(``bin`` the 22.5 degree heading bin: the smoothed mode is at most 1.5 bins from a sample), the
-heading window holds them all and the cluster is the whole set. The search itself is
+lies within ``0.49 radius`` of the weighted mean position, every centre the search can reach is
+a weighted mean of samples, so within ``0.49 radius`` of it too, and the spatial cluster is every
+sample; when moreover every heading lies within ``(heading_window - 1.5 bin) / 2`` of the circular
+mean (``bin`` the 22.5 degree heading bin: the smoothed mode is at most 1.5 bins from a sample),
+the heading window holds them all and the cluster is the whole set. The search itself is
 :func:`main_cluster_reference`, which the fast path equals mask for mask.
 
 :func:`weighted_pose_stats` gives the weighted mean pose (circular in the heading) and its
-covariance, and :func:`cluster_estimate` the cluster and the statistics of its samples at once; :func:`circular_mean` the weighted circular mean of angles
+covariance, :func:`cluster_estimate` the cluster and the statistics of its samples in one call
+(on contiguous copies of the columns, shared by the search and the statistics), and
+:func:`circular_mean` the weighted circular mean of angles
 ``atan2(sum w sin theta, sum w cos theta)``, correct across +-pi.
 """
 
