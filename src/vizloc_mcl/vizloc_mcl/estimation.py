@@ -186,7 +186,8 @@ def cluster_estimate(
     mask = _search(
         columns, weights, width=width, height=height, cell=cell, radius=radius, heading_window=heading_window
     )
-    mean, cov = _column_stats(*columns, weights * mask)
+    x, y, theta = columns
+    mean, cov = _column_stats(x, y, theta, weights * mask)
     return mask, mean, cov
 
 
