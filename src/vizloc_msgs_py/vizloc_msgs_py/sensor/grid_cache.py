@@ -26,12 +26,6 @@ __all__ = ["ColourCells", "GridCache"]
 _MAX_CODES = 1 << 20
 
 
-def _add_at(out: np.ndarray, cells: np.ndarray, values: np.ndarray) -> None:
-    """``out[cells] += values`` for distinct ``cells``: ``numpy.add.at``, one pass over the indices
-    (a gather, an add and a scatter take about twice as long here)."""
-    np.add.at(out, cells, values)
-
-
 @dataclass(frozen=True)
 class ColourCells:
     """The cells whose ideal image holds a beacon of one colour.
@@ -151,9 +145,10 @@ class GridCache:
             targets = real_px[real_col == colour].astype(np.float32)
             if group.codes is not None:
                 table = self._correction_table(group.pixels.shape[0], targets, n_r)
-                _add_at(out, group.cells, np.take(table, group.codes))
+                # numpy.add.at: one pass over the indices (gather, add, scatter take twice as long)
+                np.add.at(out, group.cells, np.take(table, group.codes))
             else:
-                _add_at(out, group.cells, self._correction(group, targets, n_r))
+                np.add.at(out, group.cells, self._correction(group, targets, n_r))
         return out
 
     def log_likelihood(
@@ -183,9 +178,9 @@ class GridCache:
             for table in to_ideal:
                 corr += table[rows].max(axis=0)
             if group.codes is not None:
-                _add_at(out, group.cells, np.take(np.repeat(corr, self.n_beacons + 1), group.codes))
+                np.add.at(out, group.cells, np.take(np.repeat(corr, self.n_beacons + 1), group.codes))
             else:
-                _add_at(out, group.cells, corr)
+                np.add.at(out, group.cells, corr)
         return out
 
     def _member_tables(self, targets: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
