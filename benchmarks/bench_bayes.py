@@ -9,7 +9,10 @@ Inputs: a 30% motion-noise random walk from the simulator, with image noise. Run
 robust preset (normalised mode, isotropic motion blur) and the best (the default: the heading motion
 model, :mod:`vizloc_bayes.drive`) are timed on the same inputs for both cubes, with the goals of
 issue 13 as ratios: best / paper on each cube (at most 1.5), and the best on a cube against the best
-on the first (at most 4.5 for the 4M-cell cube).
+on the first (at most 4.5 for the 4M-cell cube). The best preset's cost follows the heading slices that
+hold belief (its ``motion_threshold``), so each cube also gets the median count of those slices, and the
+best step of a tracking filter (started at the walk's first true pose) with its count and ratio: what
+the cube's size costs, apart from how long a map leaves the belief spread.
 ``run(steps=3, maps=("robocup",), reference=False)`` is the few-second form a test calls.
 """
 
@@ -27,6 +30,7 @@ from collections.abc import Sequence  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from vizloc_bayes.estimation import slice_peaks  # noqa: E402
 from vizloc_bayes.grid import BayesGrid  # noqa: E402
 from vizloc_bayes.params import BEST, PAPER, ROBUST  # noqa: E402
 from vizloc_msgs_py.camera import Camera, ideal_pixels  # noqa: E402
@@ -39,24 +43,38 @@ from vizloc_sim.simulator import SimParams, simulate  # noqa: E402
 
 Inputs = list[tuple[np.ndarray, np.ndarray]]
 
+#: The tracking filter's start: the first true pose with these deviations (5 cm, 5 degrees).
+TRACKING_COV = np.diag([0.05**2, 0.05**2, math.radians(5.0) ** 2])
 
-def _inputs(field: FieldMap, steps: int, seed: int = 0) -> Inputs:
+
+def _inputs(field: FieldMap, steps: int, seed: int = 0) -> tuple[Inputs, np.ndarray]:
+    """The walk's ``(increment, image)`` per step, and its first true pose."""
     params = SimParams(motion_noise_trans=0.3, motion_noise_rot=0.3, image_noise=ImageNoise(0.2, 4, 0.001))
     run = simulate(field, "random_walk", params, seed, steps)
     out, previous = [], None
     for step in run:
         out.append((np.zeros(3) if previous is None else relative_motion(previous, step.odom), step.image))
         previous = step.odom
-    return out
+    return out, run[0].truth
 
 
 def _time_steps(core: Localizer | _NumpyStep, inputs: Inputs) -> float:
-    times = []
+    return _timed(core, inputs)[0]
+
+
+def _timed(core: Localizer | _NumpyStep, inputs: Inputs) -> tuple[float, float]:
+    """Median ms per step, and (a grid's) median count of heading slices whose peak is within the
+    best preset's ``motion_threshold`` of the cube's (0 for another core)."""
+    times, held = [], []
+    log_threshold = np.float32(math.log(BEST.motion_threshold))
     for increment, image in inputs:
         started = time.perf_counter()
         core.step(increment, image)
         times.append(time.perf_counter() - started)
-    return 1000.0 * float(np.median(times))
+        if isinstance(core, BayesGrid):
+            peaks = slice_peaks(core.logodds)
+            held.append(int(np.count_nonzero(peaks >= peaks.max() + log_threshold)))
+    return 1000.0 * float(np.median(times)), float(np.median(held)) if held else 0.0
 
 
 class _NumpyStep:
@@ -99,13 +117,13 @@ def run(
     rows: list[tuple[str, float]] = []
     camera = Camera()
     first_ms: float | None = None
-    first_best_ms = 1.0
+    first_best_ms = first_tracking_ms = 1.0
     for position, name in enumerate(maps):
         field = load_map(name)
         started = time.perf_counter()
         grid = BayesGrid(field, camera, PAPER)
         startup = time.perf_counter() - started
-        inputs = _inputs(field, steps)
+        inputs, start = _inputs(field, steps)
         step_ms = _time_steps(grid, inputs)
         label = f"{name} {grid.nx}x{grid.ny}x{grid.nt} ({grid.size:,} cells)"
         rows.append((f"bayes: step ms, {label}", step_ms))
@@ -113,15 +131,22 @@ def run(
         rows.append((f"bayes: robust preset step ms (blur on), {name}", _time_steps(robust, inputs)))
         del robust
         best = BayesGrid(field, camera, BEST)  # its own cache: the per-beacon sensor model
-        best_ms = _time_steps(best, inputs)
+        best_ms, held = _timed(best, inputs)
+        best.initialize(start, TRACKING_COV)
+        tracking_ms, tracking_held = _timed(best, inputs)
         del best
         rows.append((f"bayes: best preset step ms (heading model), {name}", best_ms))
         rows.append((f"bayes: best / paper step time, {name}", best_ms / step_ms))
+        rows.append((f"bayes: best preset slices holding belief (median of 360), {name}", held))
+        rows.append((f"bayes: best preset step ms, tracking from the true pose, {name}", tracking_ms))
+        rows.append((f"bayes: best preset slices holding belief, tracking, {name}", tracking_held))
         if first_ms is None:
-            first_ms, first_best_ms = step_ms, best_ms
+            first_ms, first_best_ms, first_tracking_ms = step_ms, best_ms, tracking_ms
         else:
             rows.append((f"bayes: {name} / {maps[0]} step time", step_ms / first_ms))
             rows.append((f"bayes: best {name} / best {maps[0]} step time", best_ms / first_best_ms))
+            tracking = f"bayes: best tracking {name} / best tracking {maps[0]} step time"
+            rows.append((tracking, tracking_ms / first_tracking_ms))
         rows.append((f"bayes: start-up s, {name}", startup))
         whole = " (whole run)" if position == len(maps) - 1 and position > 0 else ""
         rows.append((f"bayes: peak RSS MB after {name}{whole}", _peak_rss_mb()))

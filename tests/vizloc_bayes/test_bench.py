@@ -19,7 +19,13 @@ def test_bench_bayes_tiny_run() -> None:
         "bayes: robust preset step ms (blur on), robocup",
         "bayes: best preset step ms (heading model), robocup",
         "bayes: best / paper step time, robocup",
+        "bayes: best preset slices holding belief (median of 360), robocup",
+        "bayes: best preset step ms, tracking from the true pose, robocup",
+        "bayes: best preset slices holding belief, tracking, robocup",
         "bayes: start-up s, robocup",
         "bayes: peak RSS MB after robocup",
     ]
     assert all(value > 0.0 for value in rows.values()), rows
+    # at most every slice holds belief, and a filter started at the true pose holds it in fewer
+    held = rows["bayes: best preset slices holding belief (median of 360), robocup"]
+    assert 1 <= rows["bayes: best preset slices holding belief, tracking, robocup"] <= held <= 360
