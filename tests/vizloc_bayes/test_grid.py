@@ -278,12 +278,13 @@ def test_initialize_estimate_particles_reset() -> None:
 @pytest.mark.parametrize("preset_name", ["paper", "best"])
 def test_metrics_read_only_the_live_slices_and_equal_the_whole_cube_sums(preset_name: str) -> None:
     """On a noisy walk (slices at the floor and above it, at varying shares), ``floor_fraction``
-    and ``max_probability`` equal their whole-cube formulas."""
+    and ``max_probability`` equal their whole-cube formulas. The best preset's walk has cubes with
+    most cells above the floor and cubes with most at it: both ways of summing the belief."""
     field = load_map("robocup")
     params = PAPER if preset_name == "paper" else BEST
     grid = BayesGrid(field, Camera(), params)
     rng = np.random.default_rng(7)
-    pose, dead_seen = np.array([1.0, 2.0, 0.3]), set()
+    pose, dead_seen, live_shares = np.array([1.0, 2.0, 0.3]), set(), []
     for _ in range(12):
         increment = np.array([0.1, 0.0, rng.uniform(-0.5, 0.5)])
         pose = compose(pose, increment)
@@ -294,6 +295,7 @@ def test_metrics_read_only_the_live_slices_and_equal_the_whole_cube_sums(preset_
         cube = grid.logodds
         peaks = cube.reshape(grid.nt, -1).max(axis=1)
         dead_seen.add(bool((peaks <= grid.l_min).any()))
+        live_shares.append(np.count_nonzero(cube > grid.l_min) / grid.size)
         metrics = grid.metrics()
         band = grid.l_min + np.float32(1e-3)
         assert metrics["floor_fraction"] == np.count_nonzero(cube <= band) / grid.size
@@ -305,6 +307,7 @@ def test_metrics_read_only_the_live_slices_and_equal_the_whole_cube_sums(preset_
         )
         assert metrics["max_probability"] == pytest.approx(whole, rel=1e-5)
     assert dead_seen == {True, False} or preset_name == "paper"  # the best preset's walk has both
+    assert min(live_shares) < 0.5 < max(live_shares) or preset_name == "paper"
 
 
 def test_core_imports_without_ros() -> None:

@@ -270,14 +270,8 @@ class BayesGrid:
         floor_cells = per * int(np.count_nonzero(peaks <= band))
         for a, b in estimation.slice_runs(peaks > band):
             floor_cells += int(np.count_nonzero(cube[a:b] <= band))
-        if self.params.normalised:  # exp(cube - max) summed, in the update's scratch (free between images)
-            above = peaks > self.l_min
-            total = per * int(np.count_nonzero(~above)) * math.exp(float(self.l_min) - top)
-            for a, b in estimation.slice_runs(above):
-                scaled = self._buffer[: (b - a) * per].reshape(b - a, per)
-                np.subtract(cube[a:b], top32, out=scaled)
-                total += float(np.exp(scaled, out=scaled).sum(dtype=np.float64))
-            max_probability = 1.0 / total
+        if self.params.normalised:
+            max_probability = 1.0 / self._belief_total(peaks, top32)
         else:
             max_probability = 1.0 / (1.0 + math.exp(-top))
         return {
@@ -286,6 +280,33 @@ class BayesGrid:
             "floor_fraction": floor_cells / self.size,
             "best_log_p": self._best_log_p,
         }
+
+    def _belief_total(self, peaks: NDArray[np.float32], top: np.float32) -> float:
+        """Normalised mode: ``sum exp(cube - top)`` over the cells, ``peaks`` the slices' maxima.
+
+        A cell at the floor adds ``exp(l_min - top)``, so those are counted, not exponentiated: in a
+        slice above the floor, the cells above it are gathered for ``exp`` when they are at most half
+        of them (after the first images most cells are at the floor); else the slices go whole, in the
+        update's scratch (free between images).
+        """
+        cube = self.logodds.reshape(self.nt, -1)
+        per = cube.shape[1]
+        at_floor = math.exp(float(self.l_min) - float(top))
+        above = peaks > self.l_min
+        total = per * int(np.count_nonzero(~above)) * at_floor
+        for a, b in estimation.slice_runs(above):
+            block = cube[a:b].reshape(-1)
+            live = block > self.l_min
+            count = int(np.count_nonzero(live))
+            if 2 * count <= block.size:
+                values = block[live]
+                values -= top
+                total += (block.size - count) * at_floor + float(np.exp(values, out=values).sum(dtype=np.float64))
+            else:
+                scaled = self._buffer[: block.size]
+                np.subtract(block, top, out=scaled)
+                total += float(np.exp(scaled, out=scaled).sum(dtype=np.float64))
+        return total
 
     # -- the two updates ------------------------------------------------------------------
     def predict(self, increment: NDArray[np.float64]) -> None:
