@@ -301,7 +301,8 @@ class BayesGrid:
             if 2 * count <= block.size:
                 values = block[live]
                 values -= top
-                total += (block.size - count) * at_floor + float(np.exp(values, out=values).sum(dtype=np.float64))
+                total += (block.size - count) * at_floor
+                total += float(np.exp(values, out=values).sum(dtype=np.float64))
             else:
                 scaled = self._buffer[: block.size]
                 np.subtract(block, top, out=scaled)
