@@ -285,9 +285,10 @@ class BayesGrid:
         """Normalised mode: ``sum exp(cube - top)`` over the cells, ``peaks`` the slices' maxima.
 
         A cell at the floor adds ``exp(l_min - top)``, so those are counted, not exponentiated: in a
-        slice above the floor, the cells above it are gathered for ``exp`` when they are at most half
-        of them (after the first images most cells are at the floor); else the slices go whole, in the
-        update's scratch (free between images).
+        slice above the floor, the cells off the floor are gathered for ``exp`` when they are at most
+        half of them (after the first images most cells are at the floor); else the slices go whole, in
+        the update's scratch (free between images). A slice whose peak is at or below the floor counts
+        as all at it, as the metrics' docstring says.
         """
         cube = self.logodds.reshape(self.nt, -1)
         per = cube.shape[1]
@@ -296,7 +297,7 @@ class BayesGrid:
         total = per * int(np.count_nonzero(~above)) * at_floor
         for a, b in estimation.slice_runs(above):
             block = cube[a:b].reshape(-1)
-            live = block > self.l_min
+            live = block != self.l_min
             count = int(np.count_nonzero(live))
             if 2 * count <= block.size:
                 values = block[live]
