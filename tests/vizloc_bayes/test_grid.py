@@ -310,6 +310,28 @@ def test_metrics_read_only_the_live_slices_and_equal_the_whole_cube_sums(preset_
     assert min(live_shares) < 0.5 < max(live_shares) or preset_name == "paper"
 
 
+def test_max_probability_counts_the_cells_below_the_floor_after_a_motion_update_alone() -> None:
+    """A motion update floors the cells relative to its new maximum, below the cube's floor: each such
+    cell adds its own ``exp``, not the floor's (relative 1e-9; counting them at the floor is off by more)."""
+    field = load_map("robocup")
+    grid = BayesGrid(field, Camera(), BEST)
+    rng = np.random.default_rng(3)
+    pose, below = np.array([1.0, 2.0, 0.3]), 0
+    for _ in range(8):
+        image = apply_noise(
+            ideal_image(field, tuple(pose), Camera()), ImageNoise(0.2, 4, 0.001), field.colour_ids, rng
+        )
+        grid.update(image)
+        increment = np.array([0.1, 0.0, 0.2])
+        pose = compose(pose, increment)
+        grid.predict(increment)
+        cube = grid.logodds
+        below += int(np.count_nonzero(cube < grid.l_min))
+        whole = 1.0 / float(np.exp(cube - cube.max()).sum(dtype=np.float64))  # float32 exp, as the metric's
+        assert grid.metrics()["max_probability"] == pytest.approx(whole, rel=1e-9)
+    assert below > 0
+
+
 def test_core_imports_without_ros() -> None:
     code = (
         "import sys; import vizloc_bayes.grid, vizloc_bayes.motion, vizloc_bayes.estimation; "
