@@ -11,8 +11,9 @@ model, :mod:`vizloc_bayes.drive`) are timed on the same inputs for both cubes, w
 issue 13 as ratios: best / paper on each cube (at most 1.5), and the best on a cube against the best
 on the first (at most 4.5 for the 4M-cell cube). The best preset's cost follows the heading slices that
 hold belief (its ``motion_threshold``), so each cube also gets the median count of those slices, and the
-best step of a tracking filter (started at the walk's first true pose) with its count and ratio: what
-the cube's size costs, apart from how long a map leaves the belief spread.
+best step of a tracking filter (started at the walk's first true pose) with its count and ratio: the
+comparison without the images a lost filter spends spread over most headings (on a sparse map the
+belief still spreads over more slices than on robocup).
 ``run(steps=3, maps=("robocup",), reference=False)`` is the few-second form a test calls.
 """
 

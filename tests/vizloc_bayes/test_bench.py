@@ -26,6 +26,6 @@ def test_bench_bayes_tiny_run() -> None:
         "bayes: peak RSS MB after robocup",
     ]
     assert all(value > 0.0 for value in rows.values()), rows
-    # at most every slice holds belief, and a filter started at the true pose holds it in fewer
+    # at most every slice holds belief, and a filter started at the true pose in no more of them
     held = rows["bayes: best preset slices holding belief (median of 360), robocup"]
     assert 1 <= rows["bayes: best preset slices holding belief, tracking, robocup"] <= held <= 360
