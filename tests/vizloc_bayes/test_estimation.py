@@ -14,6 +14,7 @@ from vizloc_bayes.estimation import (
     floored_covariance,
     mode,
     slice_peaks,
+    slice_runs,
     top_indices,
     window_estimate,
 )
@@ -234,3 +235,21 @@ def test_top_indices_with_the_slice_peaks_are_those_without(hot: list[int], coun
     cube[hot] = np.round(rng.uniform(-25.0, 0.0, (len(hot), 12, 10)), 1).astype(np.float32)  # more ties
     flat = cube.reshape(-1)
     np.testing.assert_array_equal(top_indices(flat, count, slice_peaks(cube)), top_indices(flat, count))
+
+
+# -- slice_runs -------------------------------------------------------------------------------------
+@pytest.mark.parametrize("seed", range(6))
+def test_slice_runs_are_the_runs_of_true_slices(seed: int) -> None:
+    """Against the definition, slice by slice: empty, all true, all false, single slices and random ones."""
+    rng = np.random.default_rng(seed)
+    cases = [np.zeros(0, bool), np.ones(7, bool), np.zeros(7, bool), np.array([True]), np.array([False])]
+    cases += [rng.random(n) < share for n in (2, 5, 360) for share in (0.1, 0.5, 0.9)]
+    for wanted in cases:
+        expected, start = [], None
+        for k, value in enumerate([*wanted.tolist(), False]):
+            if value and start is None:
+                start = k
+            elif not value and start is not None:
+                expected.append((start, k))
+                start = None
+        assert slice_runs(wanted) == expected, wanted

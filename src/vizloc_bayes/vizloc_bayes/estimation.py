@@ -24,8 +24,6 @@ physical indices and leave the offset to the caller.
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 from numpy.typing import NDArray
 
@@ -82,10 +80,17 @@ def cells_at_least(
 
 
 def slice_runs(wanted: NDArray[np.bool_]) -> list[tuple[int, int]]:
-    """``[(start, stop)]``: the runs of consecutive True slices of ``wanted : (NT,) bool``."""
+    """``[(start, stop)]``: the runs of consecutive True slices of ``wanted : (NT,) bool``.
+
+    The runs of equal values alternate, so the True ones are every other run from the first True one
+    (no look-up per run: numpy's scalar indexing would be most of the cost here).
+    """
+    if len(wanted) == 0:
+        return []
     change = np.flatnonzero(wanted[1:] != wanted[:-1]) + 1
     bounds = [0, *change.tolist(), len(wanted)]
-    return [(a, b) for a, b in itertools.pairwise(bounds) if wanted[a]]
+    first = 0 if wanted[0] else 1
+    return list(zip(bounds[first:-1:2], bounds[first + 1 :: 2], strict=True))
 
 
 def mode(cube: NDArray[np.float32], peaks: NDArray[np.float32] | None = None) -> tuple[int, int, int]:
