@@ -183,8 +183,14 @@ def cluster_estimate(
     one = _one_cluster(columns, weights, radius, heading_window)
     if one is not None:
         return np.ones(samples.shape[0], dtype=bool), *one
-    mask = _search(
-        columns, weights, width=width, height=height, cell=cell, radius=radius, heading_window=heading_window
+    mask = main_cluster_reference(
+        columns.T,
+        weights,
+        width=width,
+        height=height,
+        cell=cell,
+        radius=radius,
+        heading_window=heading_window,
     )
     x, y, theta = columns
     mean, cov = _column_stats(x, y, theta, weights * mask)
@@ -207,8 +213,14 @@ def main_cluster(
     columns = samples.T.copy()  # contiguous columns: strided ones cost twice as much
     if _one_cluster(columns, weights, radius, heading_window) is not None:
         return np.ones(samples.shape[0], dtype=bool)
-    return _search(
-        columns, weights, width=width, height=height, cell=cell, radius=radius, heading_window=heading_window
+    return main_cluster_reference(
+        columns.T,
+        weights,
+        width=width,
+        height=height,
+        cell=cell,
+        radius=radius,
+        heading_window=heading_window,
     )
 
 
@@ -230,26 +242,11 @@ def main_cluster_reference(
     ``radius`` the cluster's radius (metres), ``heading_window`` the half-width of the heading
     window (radians); see the module docstring. If the samples in the heading window carry no
     weight, the mask is the spatial cluster alone; if no weight at all is within ``radius`` of
-    the histogram's mode, the spatial cluster is every sample.
+    the histogram's mode, the spatial cluster is every sample. ``samples`` may be the transpose of
+    contiguous ``(3, N)`` columns (as :func:`main_cluster` and :func:`cluster_estimate` pass them):
+    those are read as they are, other samples are copied into such columns first.
     """
-    columns = samples.T.copy()
-    return _search(
-        columns, weights, width=width, height=height, cell=cell, radius=radius, heading_window=heading_window
-    )
-
-
-def _search(
-    columns: NDArray[np.float64],
-    weights: NDArray[np.float64],
-    *,
-    width: float,
-    height: float,
-    cell: float,
-    radius: float,
-    heading_window: float,
-) -> NDArray[np.bool_]:
-    """:func:`main_cluster_reference` of the samples whose ``x, y, theta`` are the rows of
-    ``columns : (3, N)``."""
+    columns = np.ascontiguousarray(samples.T)  # contiguous columns: strided ones cost twice as much
     stride = max(1, -(-columns.shape[1] // _SEARCH_SAMPLES))
     x, y, theta = columns[:, ::stride].copy() if stride > 1 else columns  # contiguous: strided costs twice
     w = weights[::stride]
