@@ -69,8 +69,9 @@ def check_wiring(probe, process: subprocess.Popen, method: str, max_particles: i
     return cov
 
 
-def check_bad_parameter(package: str, executable: str, assignment: str) -> None:
-    """The executable refuses a bad parameter with one line naming it, and no traceback."""
+def check_bad_parameter(package: str, executable: str, assignment: str, names: str | None = None) -> None:
+    """The executable refuses a bad parameter with one line naming it (``names``: the parameter's name
+    unless given), and no traceback."""
     path = Path(sys.prefix) / "lib" / package / executable
     result = subprocess.run(
         [str(path), "--ros-args", "-p", assignment],
@@ -81,4 +82,6 @@ def check_bad_parameter(package: str, executable: str, assignment: str) -> None:
         timeout=60,
     )
     assert result.returncode != 0
-    assert assignment.split(":=", maxsplit=1)[0] in result.stderr and "Traceback" not in result.stderr
+    name = assignment.split(":=", maxsplit=1)[0] if names is None else names
+    assert name in result.stderr and "Traceback" not in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1, result.stderr

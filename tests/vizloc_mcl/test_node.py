@@ -10,7 +10,10 @@ from tests.rostools import executable, probe_node
 pytestmark = pytest.mark.ros
 
 
-def test_images_in_poses_and_particles_out_and_initial_pose():
+@pytest.mark.parametrize("executor", ["events", "single"])
+def test_images_in_poses_and_particles_out_and_initial_pose(executor, monkeypatch):
+    """On either executor of ``VIZLOC_EXECUTOR`` (the events one is the default)."""
+    monkeypatch.setenv("VIZLOC_EXECUTOR", executor)
     params = str(ROOT / "config" / "mcl.yaml")
     with (
         executable(
@@ -24,3 +27,8 @@ def test_images_in_poses_and_particles_out_and_initial_pose():
 
 def test_bad_parameter_is_refused_in_one_line():
     check_bad_parameter("vizloc_mcl", "mcl_node", "resampling:=bogus")
+
+
+def test_unknown_executor_is_refused_in_one_line(monkeypatch):
+    monkeypatch.setenv("VIZLOC_EXECUTOR", "bogus")
+    check_bad_parameter("vizloc_mcl", "mcl_node", "n_samples:=500", names="VIZLOC_EXECUTOR")

@@ -66,3 +66,58 @@ def test_run_node_freezes_the_start_up_objects_while_it_spins():
     assert run_node(make_node, "a test node", args=[]) == 0
     assert seen and seen[0] > 1000, seen
     assert gc.get_freeze_count() == 0
+
+
+@pytest.mark.parametrize(
+    ("name", "kind"), [("events", "EventsExecutor"), ("single", "SingleThreadedExecutor")]
+)
+def test_make_executor_by_name_and_from_the_environment(ros, monkeypatch, name, kind):
+    from vizloc_msgs_py.ros.node import EXECUTOR_ENV, make_executor
+
+    assert type(make_executor(name)).__name__ == kind
+    monkeypatch.setenv(EXECUTOR_ENV, f" {name.upper()} ")
+    assert type(make_executor()).__name__ == kind
+    monkeypatch.delenv(EXECUTOR_ENV)
+    assert type(make_executor()).__name__ == "EventsExecutor"  # the default
+    monkeypatch.setenv(EXECUTOR_ENV, "bogus")
+    with pytest.raises(ParameterError, match="VIZLOC_EXECUTOR: expected one of events, single, got 'bogus'"):
+        make_executor()
+
+
+@pytest.mark.parametrize("name", ["events", "single"])
+def test_spin_blocks_while_the_node_is_idle_and_returns_at_shutdown(ros, name):
+    """``spin`` waits without burning the CPU (the events executor's own ``spin()`` takes a whole
+    core here), runs the node's callbacks, and returns once the context shuts down."""
+    import threading
+    import time
+
+    from rclpy.executors import ExternalShutdownException
+
+    from vizloc_msgs_py.ros.node import make_executor, spin
+
+    node = rclpy.create_node(f"spin_test_{name}")
+    ticks: list[float] = []
+    node.create_timer(0.2, lambda: ticks.append(time.monotonic()))
+    ended: list[str] = []
+
+    def run() -> None:
+        try:
+            spin(node, make_executor(name))
+            ended.append("returned")
+        except ExternalShutdownException:  # as rclpy.spin ends at shutdown (run_node catches it)
+            ended.append("shutdown")
+
+    thread = threading.Thread(target=run, daemon=True)
+    thread.start()
+    time.sleep(0.5)
+    cpu, wall = time.process_time(), time.monotonic()
+    time.sleep(2.0)
+    used = (time.process_time() - cpu) / (time.monotonic() - wall)
+    try:
+        assert used < 0.3, f"{used:.2f} of a core while idle"
+        assert len(ticks) >= 5  # the timer's callbacks ran
+    finally:
+        rclpy.shutdown()
+        thread.join(timeout=10.0)
+        node.destroy_node()
+    assert not thread.is_alive() and ended, ended

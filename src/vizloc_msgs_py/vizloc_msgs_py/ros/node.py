@@ -11,12 +11,16 @@ so ``ros2 param describe`` shows the sentence from the code; the values read bac
 values. :func:`run_node` is the Jazzy ``main()`` every vizloc node shares: ``--help``
 without starting ROS, a one-line error for bad parameters, clean shutdown on Ctrl-C; the
 objects built at start-up are frozen out of the garbage collector's full passes (``gc.freeze``).
+It spins the node on :func:`make_executor`'s executor: rclpy's events executor where this rclpy has
+it (Jazzy 7.1.4 and later), whose wake-up costs a fraction of the single-threaded executor's, or the
+one named by the ``VIZLOC_EXECUTOR`` environment variable (``events`` or ``single``).
 """
 
 from __future__ import annotations
 
 import gc
 import importlib
+import os
 import sys
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -28,21 +32,31 @@ from rclpy.exceptions import (
     InvalidParameterValueException,
     ParameterUninitializedException,
 )
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.task import Future
 
 from vizloc_msgs_py.errors import BagError, ParameterError, VizlocError
 from vizloc_msgs_py.params import describe_params, flat_param_infos, params_from_dict
 
 __all__ = [
+    "EXECUTOR_ENV",
     "LATCHED_QOS",
     "POSE_QOS",
     "SENSOR_QOS",
     "declare_params",
+    "make_executor",
     "message_class",
     "run_node",
+    "spin",
 ]
+
+#: The environment variable that chooses the executor of a vizloc node process (:func:`make_executor`).
+EXECUTOR_ENV = "VIZLOC_EXECUTOR"
+_EXECUTORS = ("events", "single")
+#: Seconds one wait of :func:`spin` lasts at most (it returns at once on shutdown).
+_SPIN_SLICE_S = 60.0
 
 #: Odometry, images and ground truth: reliable, so a localizer sees every image.
 SENSOR_QOS = QoSProfile(
@@ -124,6 +138,44 @@ def declare_params(
     return params_from_dict(cls, values)
 
 
+def make_executor(choice: str | None = None) -> Executor:
+    """The executor a vizloc node spins on: ``choice`` (default: ``$VIZLOC_EXECUTOR``, else
+    ``events``) is ``events``, rclpy's experimental events executor (a single-threaded executor
+    driven by the middleware's events, in C++; the single-threaded one where this rclpy lacks it),
+    or ``single``, rclpy's ``SingleThreadedExecutor``. ParameterError for any other name.
+
+    Measured here, a node with four subscriptions and a 20 Hz timer echoing 1,000 messages back
+    in 14 s: 0.39-0.40 s of its process's CPU with the events executor, 1.2-1.5 s with the
+    single-threaded one; round trip median 0.86 against 1.22 ms.
+    """
+    name = (os.environ.get(EXECUTOR_ENV, "events") if choice is None else choice).strip().lower()
+    if name not in _EXECUTORS:
+        raise ParameterError(f"{EXECUTOR_ENV}: expected one of {', '.join(_EXECUTORS)}, got {name!r}")
+    if name == "events":
+        try:
+            from rclpy.experimental import EventsExecutor
+        except ImportError:  # rclpy before 7.1.4
+            return SingleThreadedExecutor()
+        return EventsExecutor()
+    return SingleThreadedExecutor()
+
+
+def spin(node: Node, executor: Executor) -> None:
+    """``rclpy.spin(node, executor)``: run ``node``'s callbacks until its context shuts down.
+
+    The events executor's own ``spin()`` (no timeout) busy-waits in this rclpy: a process spinning
+    an idle node used a whole core (measured here, 7.1.6). Waiting in slices with a timeout blocks
+    as it should (0.00-0.01 of a core while idle), so this waits a minute at a time.
+    """
+    executor.add_node(node)
+    never = Future()  # nothing completes it: each wait ends at its timeout or at shutdown
+    try:
+        while rclpy.ok(context=node.context):
+            executor.spin_until_future_complete(never, timeout_sec=_SPIN_SLICE_S)
+    finally:
+        executor.remove_node(node)
+
+
 def run_node(
     make_node: Callable[[], Node],
     description: str,
@@ -146,13 +198,14 @@ def run_node(
     rclpy.init(args=argv)
     node = None
     try:
+        executor = make_executor()
         node = make_node()
         # what start-up built (type stores, map, core: ~40k objects) leaves the cyclic collector's view:
         # a full collection then scans only what came later, not all of them (9-30 ms here, a latency
         # spike on the image it lands on)
         gc.collect()
         gc.freeze()
-        rclpy.spin(node)
+        spin(node, executor)
     except VizlocError as error:
         print(f"error: {error}", file=sys.stderr)
         return 1
