@@ -275,6 +275,61 @@ def test_initialize_estimate_particles_reset() -> None:
     assert grid.metrics()["mode_cells"] == grid.size
 
 
+@pytest.mark.parametrize("preset_name", ["paper", "best", "best with memory"])
+def test_the_kept_slice_maxima_are_the_cubes_after_every_change(preset_name: str) -> None:
+    """The slices' maxima the grid keeps from an update (for the estimate, particles, metrics and
+    the next motion update) are always the cube's own: after a step, a step without motion, a
+    motion update alone, a blur, a reset, an initialisation and new parameters; and the estimate,
+    particles and metrics read from them equal those of maxima taken afresh."""
+    from vizloc_bayes.estimation import slice_peaks
+
+    field = load_map("robocup")
+    params = {"paper": PAPER, "best": BEST, "best with memory": replace(BEST, memory=0.9)}[preset_name]
+    grid = BayesGrid(field, Camera(), params)
+    rng = np.random.default_rng(11)
+    pose = np.array([1.0, 2.0, 0.3])
+
+    def kept_are_the_cubes() -> None:
+        np.testing.assert_array_equal(grid._slice_peaks(), slice_peaks(grid.logodds))
+
+    def outputs() -> list[np.ndarray]:
+        estimate = grid.estimate()
+        metrics = np.array(list(grid.metrics().values()))
+        return [estimate.pose, estimate.cov, grid.particles(300), metrics]
+
+    for n in range(10):
+        increment = np.array([0.1, 0.0, rng.uniform(-0.5, 0.5)])
+        pose = compose(pose, increment)
+        image = apply_noise(
+            ideal_image(field, tuple(pose), Camera()), ImageNoise(0.2, 4, 0.001), field.colour_ids, rng
+        )
+        grid.step(increment, image)
+        if params.normalised:
+            assert grid._peaks is not None  # kept by the update
+        kept_are_the_cubes()
+        kept = outputs()
+        grid._peaks = None  # taken afresh
+        for got, fresh in zip(kept, outputs(), strict=True):
+            np.testing.assert_array_equal(got, fresh)
+        if n == 3:
+            grid.step(np.zeros(3), image)  # no motion
+            kept_are_the_cubes()
+        if n == 5:
+            grid.predict(increment)  # a motion update alone
+            kept_are_the_cubes()
+        if n == 6:
+            grid.blur(1.0, 1.0)
+            kept_are_the_cubes()
+    for change in (
+        grid.reset,
+        lambda: grid.initialize(pose, np.diag([0.01, 0.01, 0.01])),
+        lambda: grid.reconfigure(replace(params, cube_p_min=1e-3)),
+    ):
+        grid.step(np.array([0.1, 0.0, 0.2]), image)
+        change()
+        kept_are_the_cubes()
+
+
 @pytest.mark.parametrize("preset_name", ["paper", "best"])
 def test_metrics_read_only_the_live_slices_and_equal_the_whole_cube_sums(preset_name: str) -> None:
     """On a noisy walk (slices at the floor and above it, at varying shares), ``floor_fraction``

@@ -236,6 +236,7 @@ def predict(
     belief_floor: float,
     threshold: float,
     scratch: Scratch,
+    peaks: NDArray[np.float32] | None = None,
 ) -> None:
     """The heading motion model on the normalised cube ``logbel : (NT, NX, NY) float32`` (log of the
     belief up to a constant), in place; ``state`` gives and takes the heading offset and residuals.
@@ -248,11 +249,12 @@ def predict(
     ``threshold`` of the maximum: they weigh nothing in the estimate) only shift by whole cells (the
     rest kept in ``state.residual_xy``) and keep their heading, plus what the others spread into
     them; the cost follows the slices that matter. Each cell ends at least ``belief_floor`` times the
-    new maximum; the cube's maximum is left where the motion puts it.
+    new maximum; the cube's maximum is left where the motion puts it. ``peaks``: the cube's
+    :func:`~vizloc_bayes.estimation.slice_peaks`, if the caller has them (read only).
     """
     nt = logbel.shape[0]
     forward, lateral, rotation = increment
-    peaks = logbel.reshape(nt, -1).max(axis=1)
+    peaks = logbel.reshape(nt, -1).max(axis=1) if peaks is None else peaks
     top = float(peaks.max())
     exact = peaks >= np.float32(top + math.log(threshold)) if threshold > 0.0 else np.ones(nt, dtype=bool)
     values = scratch.values

@@ -95,7 +95,9 @@ class BayesGrid:
     Storage: ``logodds : (NT, NX, NY) float32`` in *physical* heading order; physical slice
     ``k`` holds logical heading ``(k + offset) mod NT`` (``motion.offset``, a
     :class:`~vizloc_bayes.motion.MotionState`), so a rotation moves the offset, not data.
-    :meth:`logical_logodds` gives the cube in logical order.
+    :meth:`logical_logodds` gives the cube in logical order. The cube is written by the methods,
+    which keep its slices' maxima from an update to the next change, so the estimate, particles,
+    metrics and the next motion update need no pass over the cube to find them.
     """
 
     def __init__(
@@ -151,6 +153,10 @@ class BayesGrid:
         self.observation = observation
         self._buffer = np.empty(self.size, dtype=np.float32)  # log p of the update, then metrics() scratch
         self._best_log_p = float("nan")
+        #: The slices' maxima (:func:`estimation.slice_peaks`) of the cube as it is, kept from the
+        #: update to the next change, for the estimate, particles, metrics and the next motion
+        #: update (each a pass over the cube otherwise); None when not known.
+        self._peaks: NDArray[np.float32] | None = None
         self._blur_buffer: NDArray[np.float32] | None = None
         self._drive: drive.Scratch | None = None
 
@@ -178,6 +184,7 @@ class BayesGrid:
         Otherwise the cube is built anew, position unknown (False).
         """
         old = self.params
+        self._peaks = None
         cells = ("resolution", "angle_resolution_deg", "normalised")
         if any(getattr(old, name) != getattr(params, name) for name in cells):
             self._configure(params, None)
@@ -195,6 +202,7 @@ class BayesGrid:
         self.logodds.fill(0.0)
         self.motion.reset()
         self._best_log_p = float("nan")
+        self._peaks = None
 
     def initialize(self, pose: NDArray[np.float64], cov: NDArray[np.float64]) -> None:
         """Concentrate the cube around ``pose (3,)``: log-odds ``l_max - m^2 / 2`` (``m`` the
@@ -216,6 +224,7 @@ class BayesGrid:
             + 2 * info[1, 2] * dy * dt
         )
         self.logodds[:] = np.clip(self.l_max - 0.5 * m2, self.l_min, self.l_max)
+        self._peaks = None
 
     def step(self, increment: NDArray[np.float64], image: NDArray[np.uint8]) -> None:
         """Motion ``increment (forward, lateral, rotation)`` then the observation ``image (W,) uint8``."""
@@ -225,7 +234,7 @@ class BayesGrid:
     def estimate(self) -> PoseEstimate:
         """The mode refined by the odds-weighted window around it (:mod:`vizloc_bayes.estimation`)."""
         p = self.params
-        k, i, j = estimation.mode(self.logodds)
+        k, i, j = estimation.mode(self.logodds, self._slice_peaks())
         half_t = round(p.estimate_window_deg / p.angle_resolution_deg)
         mean, cov = estimation.window_estimate(
             self.logodds,
@@ -246,7 +255,7 @@ class BayesGrid:
         count = min(int(max_count), self.params.top_k, self.size)
         if count <= 0:
             return np.zeros((0, 3))
-        top = estimation.top_indices(self.logodds.reshape(-1), count, estimation.slice_peaks(self.logodds))
+        top = estimation.top_indices(self.logodds.reshape(-1), count, self._slice_peaks())
         k, i, j = np.unravel_index(top, self.shape)
         h = (k + self.motion.offset) % self.nt
         return np.stack([self.xs[i], self.ys[j], self.thetas[h]], axis=1)
@@ -261,7 +270,7 @@ class BayesGrid:
         is at the floor (``l_min``: the cube's clamp, or the belief floor), so they count whole,
         each cell ``exp(l_min - max)`` in the normalised sum.
         """
-        peaks = estimation.slice_peaks(self.logodds)
+        peaks = self._slice_peaks()
         top32 = peaks.max()
         top = float(top32)
         cube = self.logodds.reshape(self.nt, -1)
@@ -280,6 +289,13 @@ class BayesGrid:
             "floor_fraction": floor_cells / self.size,
             "best_log_p": self._best_log_p,
         }
+
+    def _slice_peaks(self) -> NDArray[np.float32]:
+        """The cube's :func:`estimation.slice_peaks` (``(NT,) float32``, physical order), kept until
+        the cube changes (see ``_peaks``)."""
+        if self._peaks is None:
+            self._peaks = estimation.slice_peaks(self.logodds)
+        return self._peaks
 
     def _belief_total(self, peaks: NDArray[np.float32], top: np.float32) -> float:
         """Normalised mode: ``sum exp(cube - top)`` over the cells, ``peaks`` the slices' maxima.
@@ -317,6 +333,7 @@ class BayesGrid:
         forward, lateral, rotation = (float(v) for v in np.asarray(increment, dtype=np.float64).reshape(3))
         if forward == 0.0 and lateral == 0.0 and rotation == 0.0:
             return
+        peaks, self._peaks = self._peaks, None  # what the motion is given, and then no longer true
         p = self.params
         heading = p.motion_model == "heading"
         sigma_xy, sigma_t = motion.blur_sigmas(
@@ -346,6 +363,7 @@ class BayesGrid:
                 belief_floor=p.belief_floor,
                 threshold=p.motion_threshold,
                 scratch=self._drive,
+                peaks=peaks,
             )
             return
         motion.shift(
@@ -367,14 +385,20 @@ class BayesGrid:
         log_p = self.sensor.grid_log_likelihoods(self.observation, image, out=self._buffer)
         self._best_log_p = float(log_p.max())
         self.sensor.clamp(log_p)
+        self._peaks = None
         if self.params.normalised:  # log bel = memory log bel + log p, then the maximum to 0 and the floor
             if self.params.memory < 1.0:
                 self.logodds *= np.float32(self.params.memory)
             self._add_logical(log_p)
-            self.logodds -= self.logodds.max()
+            peaks = estimation.slice_peaks(self.logodds)  # the cube's maximum is theirs
+            top = peaks.max()
+            self.logodds -= top
             # the floor by clip with the (harmless) ceiling 0: numpy's two-sided clip is vectorised, a
             # maximum with a scalar here is 3x slower
             np.clip(self.logodds, self.log_floor, np.float32(0.0), out=self.logodds)
+            # the same subtraction and clip, both monotonic, take each slice's maximum to its new one
+            peaks -= top
+            self._peaks = np.clip(peaks, self.log_floor, np.float32(0.0), out=peaks)
             return
         increment = log_odds_of(log_p)
         if self.log_r_apriori != 0.0:
@@ -394,6 +418,7 @@ class BayesGrid:
     def blur(self, sigma_xy: float, sigma_t: float) -> None:
         """Convolve the belief with a Gaussian of sigma ``sigma_xy`` cells in x and y and
         ``sigma_t`` cells in heading (:func:`vizloc_bayes.motion.blur`)."""
+        self._peaks = None
         if self._blur_buffer is None:
             self._blur_buffer = np.empty_like(self.logodds)
         p = self.params
