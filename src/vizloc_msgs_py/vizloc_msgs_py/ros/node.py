@@ -144,9 +144,13 @@ def make_executor(choice: str | None = None) -> Executor:
     driven by the middleware's events, in C++; the single-threaded one where this rclpy lacks it),
     or ``single``, rclpy's ``SingleThreadedExecutor``. ParameterError for any other name.
 
-    Measured here, a node with four subscriptions and a 20 Hz timer echoing 1,000 messages back
-    in 14 s: 0.39-0.40 s of its process's CPU with the events executor, 1.2-1.5 s with the
-    single-threaded one; round trip median 0.86 against 1.22 ms.
+    Measured here (two runs each, alternating, on an otherwise idle machine), a node with four
+    subscriptions and a 20 Hz timer echoing 1,000 messages back in 14 s: 0.53-0.55 s of its
+    process's CPU with the events executor, 2.3-2.4 s with the single-threaded one; round trip
+    median 1.10-1.15 against 1.51-1.60 ms, p99 1.9-2.3 against 3.1-3.4 ms. Its limits in rclpy
+    7.1.6: a subscription callback that takes the message info fails (SystemError), and creating
+    entities while it spins is not safe, so the demo and soak observer (``vizloc_sim.live.probe``)
+    and ``record_node`` keep the single-threaded one.
     """
     name = (os.environ.get(EXECUTOR_ENV, "events") if choice is None else choice).strip().lower()
     if name not in _EXECUTORS:
