@@ -126,6 +126,7 @@ def test_assignments_parse_as_yaml():
     }
     with pytest.raises(ParameterError, match="-p n3: expected name=value"):
         parse_assignments(["n3"])
+    assert parse_assignments(["n:=3", "name:=eq4"]) == {"n": 3, "name": "eq4"}  # as --ros-args writes them
 
 
 def test_updated_applies_only_its_own_fields_and_validates_the_whole():

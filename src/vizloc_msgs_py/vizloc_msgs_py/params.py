@@ -194,13 +194,14 @@ def read_params_file(path: str | Path, node: str) -> dict[str, Any]:
 
 
 def parse_assignments(pairs: list[str]) -> dict[str, Any]:
-    """``name=value`` pairs (``-p`` options) as a dict, each value parsed as YAML (``0.3``, ``true``)."""
+    """``name=value`` pairs (``-p`` options; ``name:=value`` as ``--ros-args -p`` writes it, too) as a
+    dict, each value parsed as YAML (``0.3``, ``true``)."""
     values: dict[str, Any] = {}
     for pair in pairs:
         key, sep, text = pair.partition("=")
         if not sep:
             raise ParameterError(f"-p {pair}: expected name=value")
-        values[key.strip()] = yaml.safe_load(text)
+        values[key.removesuffix(":").strip()] = yaml.safe_load(text)
     return values
 
 

@@ -120,6 +120,30 @@ def test_localize_bag_refuses_bad_parameter(tmp_path, capsys):
     assert status == 1 and "start_x: must be in" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("option", [["-p", "map:=large"], ["-p", "map=large"], ["--map", "large"]])
+def test_the_map_is_chosen_by_map_or_by_a_map_parameter(tmp_path, option):
+    source = make_input(tmp_path / "in")  # recorded on robocup
+    argv = [str(source), "--out", str(tmp_path / "o"), "--quiet", *option]
+    assert localize_bag_main("dr", DeadReckoningParams, DeadReckoning, argv) == 0
+    assert bag_metadata(tmp_path / "o")["map"] == "large"
+
+
+@pytest.mark.parametrize(
+    ("option", "words"),
+    [
+        (["-p", "camera.L=3.0"], ("-p camera.L", "the camera is the input bag's")),
+        (["-p", "map=large", "--map", "robocup_few"], ("two maps given", "large", "robocup_few")),
+    ],
+)
+def test_a_camera_parameter_or_two_maps_are_refused_in_one_line(tmp_path, capsys, option, words):
+    source = make_input(tmp_path / "in")
+    argv = [str(source), "--out", str(tmp_path / "o"), *option]
+    one_line_refusal(
+        lambda a: localize_bag_main("dr", DeadReckoningParams, DeadReckoning, a), argv, capsys, *words
+    )
+    assert not (tmp_path / "o").exists()
+
+
 @pytest.mark.parametrize("method", ["bayes", "mcl"])
 def test_localize_bag_refuses_a_negative_max_odom_jump(tmp_path, capsys, method):
     main = importlib.import_module(f"vizloc_{method}.localize_bag").main

@@ -8,7 +8,9 @@ the node publishes (:class:`vizloc_msgs_py.ros.outputs.Outputs`), stamped as the
 ``/<method>/belief``.
 
 The map and camera default to those recorded in the input bag's metadata
-(:mod:`vizloc_msgs_py.ros.bag_contract`). The output bag's metadata records the method, its
+(:mod:`vizloc_msgs_py.ros.bag_contract`); ``--map`` or ``-p map=...`` chooses another map (a
+parameter file's ``map``, written for the node, does not), and the camera, the one the images were
+taken with, cannot be set (``-p camera.*`` is refused). The output bag's metadata records the method, its
 parameters and the median step time. Messages that cannot be used (a wrong-sized image, NaN
 odometry) are skipped and summarised, one line per kind of defect with its count and first
 stamp. Ctrl-C or SIGTERM stops early and still finalises the output bag with every estimate so
@@ -32,7 +34,7 @@ import numpy as np
 from vizloc_msgs_py import topics
 from vizloc_msgs_py.camera import Camera
 from vizloc_msgs_py.driver import Defects, DriverParams, StepRecord, limit_blas_threads, localize
-from vizloc_msgs_py.errors import BagError, VizlocError
+from vizloc_msgs_py.errors import BagError, ParameterError, VizlocError
 from vizloc_msgs_py.localizer import Localizer
 from vizloc_msgs_py.map_model import FieldMap, load_map
 from vizloc_msgs_py.params import node_values, params_from_dict, parse_assignments, read_params_file
@@ -96,6 +98,18 @@ def load_inputs(path: str | Path, width: int = 80, defects: Defects | None = Non
     )
 
 
+def _map_choice(option: str | None, assigned: dict[str, Any]) -> str | None:
+    """The map asked for by ``--map`` (``option``) or ``-p map=`` (in ``assigned``, taken out of it),
+    None for the bag's own. ParameterError for both at once, or a ``-p camera.*``."""
+    for key in assigned:
+        if key.split(".")[0] == "camera":
+            raise ParameterError(f"-p {key}: the camera is the input bag's (its images were taken with it)")
+    chosen = assigned.pop("map", None)
+    if chosen is not None and option is not None and str(chosen) != option:
+        raise ParameterError(f"two maps given: --map {option} and -p map={chosen}")
+    return option if chosen is None else str(chosen)
+
+
 def localize_bag_main(
     method: str,
     params_cls: type,
@@ -127,7 +141,12 @@ def localize_bag_main(
         f"config/{method}_paper.yaml: the paper's)",
     )
     parser.add_argument(
-        "-p", "--param", action="append", default=[], metavar="NAME=VALUE", help="set a core parameter"
+        "-p",
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="set a parameter (NAME:=VALUE too; map as --map)",
     )
     parser.add_argument(
         "--max-particles",
@@ -147,9 +166,10 @@ def localize_bag_main(
     warn = lambda text: print(f"warning: {args.input}: {text}", file=sys.stderr)  # noqa: E731
     try:
         contract = contract_of(args.input)
-        field = load_map(args.map or contract.map_ref)
+        assigned = parse_assignments(args.param)
+        field = load_map(_map_choice(args.map, assigned) or contract.map_ref)
         values = read_params_file(args.params_file, f"{method}_node") if args.params_file else {}
-        values.update(parse_assignments(args.param))
+        values.update(assigned)
         driver_values, core_values = node_values(values, DriverParams)
         driver = params_from_dict(DriverParams, driver_values)
         limit_blas_threads(driver.blas_threads)
