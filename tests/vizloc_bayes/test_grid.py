@@ -61,6 +61,22 @@ def image_with(pixels: dict[int, int], width: int = 80) -> np.ndarray:
     return image
 
 
+#: The image noise of the walks below: P_offset 0.2 (up to 4 pixels), P_mutation 0.001.
+WALK_NOISE = ImageNoise(0.2, 4, 0.001)
+
+
+def noisy_image(
+    field: FieldMap,
+    pose: np.ndarray,
+    rng: np.random.Generator,
+    noise: ImageNoise = WALK_NOISE,
+    camera: Camera | None = None,
+) -> np.ndarray:
+    """The image ``pose`` sees on ``field`` through ``camera`` (default: the default one), with ``noise``
+    drawn from ``rng``."""
+    return apply_noise(ideal_image(field, tuple(pose), camera or Camera()), noise, field.colour_ids, rng)
+
+
 # -- camera fast path ---------------------------------------------------------------------
 @pytest.mark.parametrize("seed", range(5))
 def test_grid_pixels_equals_ideal_pixels(seed: int) -> None:
@@ -209,9 +225,7 @@ def test_fast_path_equals_reference_on_random_runs(seed: int) -> None:
     for _ in range(6):
         increment = np.array([rng.uniform(-0.15, 0.25), rng.uniform(-0.05, 0.05), rng.uniform(-1.0, 1.0)])
         pose = compose(pose, increment)
-        image = apply_noise(
-            ideal_image(field, tuple(pose), camera), ImageNoise(0.3, 3, 0.005), field.colour_ids, rng
-        )
+        image = noisy_image(field, pose, rng, ImageNoise(0.3, 3, 0.005), camera)
         fast.step(increment, image)
         slow.predict(increment)
         slow.update(image)
@@ -300,9 +314,7 @@ def test_the_kept_slice_maxima_are_the_cubes_after_every_change(preset_name: str
     for n in range(10):
         increment = np.array([0.1, 0.0, rng.uniform(-0.5, 0.5)])
         pose = compose(pose, increment)
-        image = apply_noise(
-            ideal_image(field, tuple(pose), Camera()), ImageNoise(0.2, 4, 0.001), field.colour_ids, rng
-        )
+        image = noisy_image(field, pose, rng)
         grid.step(increment, image)
         if params.normalised:
             assert grid._peaks is not None  # kept by the update
@@ -343,9 +355,7 @@ def test_metrics_read_only_the_live_slices_and_equal_the_whole_cube_sums(preset_
     for _ in range(12):
         increment = np.array([0.1, 0.0, rng.uniform(-0.5, 0.5)])
         pose = compose(pose, increment)
-        image = apply_noise(
-            ideal_image(field, tuple(pose), Camera()), ImageNoise(0.2, 4, 0.001), field.colour_ids, rng
-        )
+        image = noisy_image(field, pose, rng)
         grid.step(increment, image)
         cube = grid.logodds
         peaks = cube.reshape(grid.nt, -1).max(axis=1)
@@ -373,9 +383,7 @@ def test_max_probability_counts_the_cells_below_the_floor_after_a_motion_update_
     rng = np.random.default_rng(3)
     pose, below = np.array([1.0, 2.0, 0.3]), 0
     for _ in range(8):
-        image = apply_noise(
-            ideal_image(field, tuple(pose), Camera()), ImageNoise(0.2, 4, 0.001), field.colour_ids, rng
-        )
+        image = noisy_image(field, pose, rng)
         grid.update(image)
         increment = np.array([0.1, 0.0, 0.2])
         pose = compose(pose, increment)
@@ -455,9 +463,7 @@ def test_fast_path_equals_reference_with_normalised_mode_and_blur(
     for _ in range(5):
         increment = np.array([rng.uniform(0.0, 0.3), rng.uniform(-0.05, 0.05), rng.uniform(-1.0, 1.0)])
         pose = compose(pose, increment)
-        image = apply_noise(
-            ideal_image(field, tuple(pose), camera), ImageNoise(0.3, 3, 0.005), field.colour_ids, rng
-        )
+        image = noisy_image(field, pose, rng, ImageNoise(0.3, 3, 0.005), camera)
         fast.step(increment, image)
         slow.predict(increment)
         slow.update(image)
