@@ -121,3 +121,52 @@ def test_spin_blocks_while_the_node_is_idle_and_returns_at_shutdown(ros, name):
         thread.join(timeout=10.0)
         node.destroy_node()
     assert not thread.is_alive() and ended, ended
+
+
+@pytest.mark.parametrize("name", ["events", "single"])
+def test_spin_keeps_no_memory_per_callback(ros, name):
+    """Thousands of callbacks under ``spin`` leave rclpy's Python memory where it was: the
+    single-threaded executor's ``spin_until_future_complete`` adds a done callback to its future
+    at every callback it runs, which a node waiting on one future for its whole life keeps."""
+    import threading
+    import time
+    import tracemalloc
+
+    from rclpy.executors import ExternalShutdownException
+
+    from vizloc_msgs_py.ros.node import make_executor, spin
+
+    node = rclpy.create_node(f"spin_memory_test_{name}")
+    ticks = [0]
+
+    def tick() -> None:
+        ticks[0] += 1
+
+    node.create_timer(0.001, tick)
+
+    def run() -> None:
+        try:
+            spin(node, make_executor(name))
+        except ExternalShutdownException:
+            pass
+
+    def rclpy_bytes() -> int:
+        snapshot = tracemalloc.take_snapshot().filter_traces([tracemalloc.Filter(True, "*rclpy*")])
+        return sum(stat.size for stat in snapshot.statistics("filename"))
+
+    tracemalloc.start()
+    thread = threading.Thread(target=run, daemon=True)
+    try:
+        thread.start()
+        time.sleep(0.5)
+        before, first = rclpy_bytes(), ticks[0]
+        time.sleep(2.0)
+        after, last = rclpy_bytes(), ticks[0]
+    finally:
+        rclpy.shutdown()
+        thread.join(timeout=10.0)
+        tracemalloc.stop()
+        node.destroy_node()
+    callbacks = last - first
+    assert callbacks >= 200, callbacks
+    assert (after - before) / callbacks < 20.0, f"{after - before} bytes over {callbacks} callbacks"

@@ -169,11 +169,17 @@ def spin(node: Node, executor: Executor) -> None:
 
     The events executor's own ``spin()`` (no timeout) busy-waits in this rclpy: a process spinning
     an idle node used a whole core (measured here, 7.1.6). Waiting in slices with a timeout blocks
-    as it should (0.00-0.01 of a core while idle), so this waits a minute at a time.
+    as it should (0.00-0.01 of a core while idle), so it waits a minute at a time. The
+    single-threaded executor spins as ``rclpy.spin`` does: its ``spin_until_future_complete`` adds a
+    done callback to the future at every callback it runs, so a node waiting on one future held
+    them all (+9 % and +18 % RSS for the grid and MCL in a 30-minute soak, measured here).
     """
     executor.add_node(node)
-    never = Future()  # nothing completes it: each wait ends at its timeout or at shutdown
     try:
+        if isinstance(executor, SingleThreadedExecutor):
+            executor.spin()
+            return
+        never = Future()  # nothing completes it: each wait ends at its timeout or at shutdown
         while rclpy.ok(context=node.context):
             executor.spin_until_future_complete(never, timeout_sec=_SPIN_SLICE_S)
     finally:
