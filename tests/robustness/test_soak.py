@@ -27,6 +27,7 @@ def test_short_soak_reports_memory_drops_and_latency(tmp_path):
     assert "goal bayes.p99<=25ms" in result.stdout
     data = json.loads(figures.read_text(encoding="utf-8"))
     assert data["images_received"] > 200, "10 Hz for 36 s"
+    assert data["failure"] is None, data["failure"]
     for method in ("bayes", "mcl"):
         s = data["methods"][method]
         assert s["images"] > 200

@@ -68,6 +68,39 @@ def test_run_node_freezes_the_start_up_objects_while_it_spins():
     assert gc.get_freeze_count() == 0
 
 
+@pytest.mark.parametrize("name", ["events", "single"])
+def test_run_node_ends_cleanly_when_a_callback_runs_into_the_shutdown(monkeypatch, name):
+    """Ctrl-C shuts the context down at once; a timer that then publishes on it fails ("publisher's
+    context is invalid"), and the events executor raises that out of its spin. ``run_node`` ends
+    with status 0 then, as at any shutdown; the same error while the context is up is raised."""
+    from std_msgs.msg import Empty
+
+    from vizloc_msgs_py.ros.node import EXECUTOR_ENV, run_node
+
+    monkeypatch.setenv(EXECUTOR_ENV, name)
+
+    def make_node(shut_down_first: bool):
+        def make():
+            node = rclpy.create_node(f"shutdown_race_{name}")
+            publisher = node.create_publisher(Empty, "race", 1)
+
+            def tick():
+                if shut_down_first:
+                    rclpy.shutdown()
+                    publisher.publish(Empty())  # on the context just shut down
+                else:
+                    raise RuntimeError("a real failure")
+
+            node.create_timer(0.01, tick)
+            return node
+
+        return make
+
+    assert run_node(make_node(True), "a test node", args=[]) == 0
+    with pytest.raises(RuntimeError, match="a real failure"):
+        run_node(make_node(False), "a test node", args=[])
+
+
 @pytest.mark.parametrize(
     ("name", "kind"), [("events", "EventsExecutor"), ("single", "SingleThreadedExecutor")]
 )

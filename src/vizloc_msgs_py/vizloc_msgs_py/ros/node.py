@@ -221,6 +221,12 @@ def run_node(
         return 1
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        # A callback that ran into the shutdown (Ctrl-C shuts the context down at once, and the
+        # events executor still runs a timer that publishes on it: "publisher's context is
+        # invalid") ends the node as the shutdown does; any other error is raised.
+        if rclpy.ok():
+            raise
     finally:
         gc.unfreeze()
         if node is not None:

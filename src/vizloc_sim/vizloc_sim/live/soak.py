@@ -24,7 +24,8 @@ when each ``/camera/image`` and each ``/<method>/pose`` arrives; every
 
 ``--json`` writes the figures as JSON. Exit status 0 when the run completed (goals
 met or not, see the report; ``--strict`` makes a missed goal exit 2), 1 when a
-process failed, 130 when interrupted.
+process failed (one that fails as it is stopped at the end still gets the report and the
+JSON), 130 when interrupted.
 """
 
 from __future__ import annotations
@@ -93,6 +94,8 @@ class SoakResult:
     rate: float
     images_received: int
     methods: dict[str, MethodFigures]
+    #: How a process failed after the run's figures were taken (None: none failed).
+    failure: str | None = None
 
     def summary(self) -> dict[str, dict[str, Any]]:
         """Per method: rss_start_kib, rss_end_kib, rss_peak_kib, rss_growth, images, poses, dropped, p50/p99/max ms."""
@@ -171,6 +174,7 @@ class SoakResult:
             "images_received": self.images_received,
             "methods": self.summary(),
             "goals": self.goals(),
+            "failure": self.failure,
         }
 
 
@@ -288,12 +292,16 @@ def soak(args: argparse.Namespace) -> SoakResult:
             settle = time.monotonic() + 1.5 * _TAIL_S
             while time.monotonic() < settle:
                 observer.spin(0.02)
-            graph.check()
             figures = {}
             for method in methods:
                 figures[method] = figures_of(observer, method, end_ns)
                 figures[method].rss_samples = samples[method]
-            return SoakResult(duration, warmup, args.rate, len(observer.image_arrival), figures)
+            result = SoakResult(duration, warmup, args.rate, len(observer.image_arrival), figures)
+            try:  # a process that failed as it stopped: the figures stand, the failure is reported
+                graph.check()
+            except GraphError as error:
+                result.failure = str(error)
+            return result
     finally:
         observer.close()
 
@@ -351,6 +359,9 @@ def main(argv: list[str] | None = None) -> int:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(result.to_json(), indent=2) + "\n", encoding="utf-8")
         print(f"figures: {args.json}")
+    if result.failure is not None:
+        print(f"soak: error after the run: {result.failure}", file=sys.stderr)
+        return 1
     if args.strict and not all(result.goals().values()):
         return 2
     return 0
