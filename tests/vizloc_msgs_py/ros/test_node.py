@@ -2,6 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
+import threading
+import time
+import tracemalloc
+from collections.abc import Iterator
+
 import pytest
 import rclpy
 from rclpy.parameter import Parameter
@@ -117,38 +123,28 @@ def test_make_executor_by_name_and_from_the_environment(ros, monkeypatch, name, 
         make_executor()
 
 
-@pytest.mark.parametrize("name", ["events", "single"])
-def test_spin_blocks_while_the_node_is_idle_and_returns_at_shutdown(ros, name):
-    """``spin`` waits without burning the CPU (the events executor's own ``spin()`` takes a whole
-    core here), runs the node's callbacks, and returns once the context shuts down."""
-    import threading
-    import time
-
+@contextlib.contextmanager
+def _spinning(node, name: str) -> Iterator[list[str]]:
+    """``spin(node, make_executor(name))`` in a thread while the block runs, then shutdown; yields
+    the list that gets how the spin ended ("returned", or "shutdown" as ``rclpy.spin`` ends, which
+    ``run_node`` catches), and asserts that it did end."""
     from rclpy.executors import ExternalShutdownException
 
     from vizloc_msgs_py.ros.node import make_executor, spin
 
-    node = rclpy.create_node(f"spin_test_{name}")
-    ticks: list[float] = []
-    node.create_timer(0.2, lambda: ticks.append(time.monotonic()))
     ended: list[str] = []
 
     def run() -> None:
         try:
             spin(node, make_executor(name))
             ended.append("returned")
-        except ExternalShutdownException:  # as rclpy.spin ends at shutdown (run_node catches it)
+        except ExternalShutdownException:
             ended.append("shutdown")
 
     thread = threading.Thread(target=run, daemon=True)
     thread.start()
-    time.sleep(0.5)
-    cpu, wall = time.process_time(), time.monotonic()
-    time.sleep(2.0)
-    used = (time.process_time() - cpu) / (time.monotonic() - wall)
     try:
-        assert used < 0.3, f"{used:.2f} of a core while idle"
-        assert len(ticks) >= 5  # the timer's callbacks ran
+        yield ended
     finally:
         rclpy.shutdown()
         thread.join(timeout=10.0)
@@ -157,18 +153,26 @@ def test_spin_blocks_while_the_node_is_idle_and_returns_at_shutdown(ros, name):
 
 
 @pytest.mark.parametrize("name", ["events", "single"])
+def test_spin_blocks_while_the_node_is_idle_and_returns_at_shutdown(ros, name):
+    """``spin`` waits without burning the CPU (the events executor's own ``spin()`` takes a whole
+    core here), runs the node's callbacks, and returns once the context shuts down."""
+    node = rclpy.create_node(f"spin_test_{name}")
+    ticks: list[float] = []
+    node.create_timer(0.2, lambda: ticks.append(time.monotonic()))
+    with _spinning(node, name):
+        time.sleep(0.5)
+        cpu, wall = time.process_time(), time.monotonic()
+        time.sleep(2.0)
+        used = (time.process_time() - cpu) / (time.monotonic() - wall)
+        assert used < 0.3, f"{used:.2f} of a core while idle"
+        assert len(ticks) >= 5  # the timer's callbacks ran
+
+
+@pytest.mark.parametrize("name", ["events", "single"])
 def test_spin_keeps_no_memory_per_callback(ros, name):
     """Thousands of callbacks under ``spin`` leave rclpy's Python memory where it was: the
     single-threaded executor's ``spin_until_future_complete`` adds a done callback to its future
     at every callback it runs, which a node waiting on one future for its whole life keeps."""
-    import threading
-    import time
-    import tracemalloc
-
-    from rclpy.executors import ExternalShutdownException
-
-    from vizloc_msgs_py.ros.node import make_executor, spin
-
     node = rclpy.create_node(f"spin_memory_test_{name}")
     ticks = [0]
 
@@ -177,29 +181,19 @@ def test_spin_keeps_no_memory_per_callback(ros, name):
 
     node.create_timer(0.001, tick)
 
-    def run() -> None:
-        try:
-            spin(node, make_executor(name))
-        except ExternalShutdownException:
-            pass
-
     def rclpy_bytes() -> int:
         snapshot = tracemalloc.take_snapshot().filter_traces([tracemalloc.Filter(True, "*rclpy*")])
         return sum(stat.size for stat in snapshot.statistics("filename"))
 
     tracemalloc.start()
-    thread = threading.Thread(target=run, daemon=True)
     try:
-        thread.start()
-        time.sleep(0.5)
-        before, first = rclpy_bytes(), ticks[0]
-        time.sleep(2.0)
-        after, last = rclpy_bytes(), ticks[0]
+        with _spinning(node, name):
+            time.sleep(0.5)
+            before, first = rclpy_bytes(), ticks[0]
+            time.sleep(2.0)
+            after, last = rclpy_bytes(), ticks[0]
     finally:
-        rclpy.shutdown()
-        thread.join(timeout=10.0)
         tracemalloc.stop()
-        node.destroy_node()
     callbacks = last - first
     assert callbacks >= 200, callbacks
     assert (after - before) / callbacks < 20.0, f"{after - before} bytes over {callbacks} callbacks"
