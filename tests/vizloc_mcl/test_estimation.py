@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from vizloc_mcl.estimation import (
+    OUTSIDE_SLACK,
     circular_mean,
     cluster_estimate,
     main_cluster,
@@ -124,21 +125,56 @@ def seeded_set(seed: int) -> tuple[np.ndarray, np.ndarray]:
     return samples, weights
 
 
+def window_around_the_mean(samples: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """The samples within the radius and heading window of the weighted mean, by hand."""
+    w = weights / weights.sum()
+    x, y = float(w @ samples[:, 0]), float(w @ samples[:, 1])
+    theta = math.atan2(float(w @ np.sin(samples[:, 2])), float(w @ np.cos(samples[:, 2])))
+    near = np.hypot(samples[:, 0] - x, samples[:, 1] - y) <= CLUSTER["radius"]
+    return near & (np.abs(wrap_angle(samples[:, 2] - theta)) <= CLUSTER["heading_window"])
+
+
 @pytest.mark.parametrize("seed", range(12))
-def test_main_cluster_equals_the_full_search(seed: int) -> None:
+def test_main_cluster_is_the_window_of_a_concentrated_set_else_the_full_search(seed: int) -> None:
     samples, weights = seeded_set(seed)
     mask = main_cluster(samples, weights, **CLUSTER)
-    np.testing.assert_array_equal(mask, main_cluster_reference(samples, weights, **CLUSTER))
+    window = window_around_the_mean(samples, weights)
+    if float(weights @ window) >= (1.0 - OUTSIDE_SLACK) * float(weights.sum()):
+        np.testing.assert_array_equal(mask, window)
+    else:
+        np.testing.assert_array_equal(mask, main_cluster_reference(samples, weights, **CLUSTER))
 
 
 @pytest.mark.parametrize("seed", range(12))
-def test_cluster_estimate_is_the_full_search_and_the_statistics_of_its_samples(seed: int) -> None:
+def test_cluster_estimate_is_its_cluster_and_the_statistics_of_its_samples(seed: int) -> None:
     samples, weights = seeded_set(seed)
     mask, mean, cov = cluster_estimate(samples, weights, **CLUSTER)
-    np.testing.assert_array_equal(mask, main_cluster_reference(samples, weights, **CLUSTER))
+    np.testing.assert_array_equal(mask, main_cluster(samples, weights, **CLUSTER))
     want_mean, want_cov = weighted_pose_stats(samples, weights * mask)
     np.testing.assert_allclose(mean, want_mean, rtol=0, atol=1e-12)
     np.testing.assert_allclose(cov, want_cov, rtol=1e-9, atol=1e-18)
+    # the search's cluster, where it differs (a concentrated set's edge), gives the same pose to 1 mm
+    searched, _ = weighted_pose_stats(samples, weights * main_cluster_reference(samples, weights, **CLUSTER))
+    assert math.hypot(*(mean[:2] - searched[:2])) < 1e-3
+    assert abs(wrap_angle(mean[2] - searched[2])) < math.radians(0.05)
+
+
+def test_a_concentrated_set_is_one_cluster_without_its_stray_samples() -> None:
+    """A tracking blob with 0.5 % of its weight on strays far away: the cluster is the blob (the
+    window around the mean), as the search finds it, and the estimate is the blob's."""
+    rng = np.random.default_rng(6)
+    samples = blob(rng, 5000, (1.5, 1.0, 0.4), 0.05)
+    samples[:25] = blob(rng, 25, (2.7, 0.2, -2.0), 0.01)
+    weights = np.ones(5000)
+    mask = main_cluster(samples, weights, **CLUSTER)
+    np.testing.assert_array_equal(mask, np.arange(5000) >= 25)
+    np.testing.assert_array_equal(mask, main_cluster_reference(samples, weights, **CLUSTER))
+    _, mean, _ = cluster_estimate(samples, weights, **CLUSTER)
+    np.testing.assert_allclose(mean[:2], samples[25:, :2].mean(axis=0), atol=1e-12)
+    # with 2 % on the strays the set is not concentrated: the search decides, and finds the blob too
+    weights[:25] = 4.1
+    assert float(weights[:25].sum()) / float(weights.sum()) > OUTSIDE_SLACK
+    np.testing.assert_array_equal(main_cluster(samples, weights, **CLUSTER), np.arange(5000) >= 25)
 
 
 def test_cluster_estimate_of_a_tracking_set_across_the_seam() -> None:

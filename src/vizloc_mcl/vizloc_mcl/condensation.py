@@ -61,7 +61,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from vizloc_mcl import kld, motion, recovery
-from vizloc_mcl.estimation import cluster_estimate
+from vizloc_mcl.estimation import SampleColumns, cluster_estimate, sample_columns
 from vizloc_mcl.params import BEST, McParams
 from vizloc_mcl.resampling import resample_indices, systematic
 from vizloc_msgs_py.camera import Camera, ideal_pixels_by_beacon
@@ -105,6 +105,7 @@ class Condensation:
         self._samples: NDArray[np.float64] = np.empty((0, 3))
         self._weights: NDArray[np.float64] = np.empty(0)
         self._version = 0
+        self._columns: tuple[int, SampleColumns] | None = None  # the set's version and its columns
         self._cluster: tuple[int, _Cluster] | None = None  # the set's version and its cluster estimate
         self._strided: tuple[tuple[int, int], NDArray[np.int64]] | None = None  # particles()' rows
         self._image: NDArray[np.uint8] | None = None  # the last image observed (sensor resetting)
@@ -239,9 +240,9 @@ class Condensation:
     def metrics(self) -> dict[str, float]:
         """Per-step metrics (paper Fig. 4 and 5); see the module docstring."""
         w = self.weights
-        columns = (self.samples[:, 0], self.samples[:, 1], np.cos(self.samples[:, 2].astype(np.float32)))
-        std_x, std_y, std_cos = (  # column by column: (N, 3) broadcasts cost more; float32 cos is plenty
-            math.sqrt(max(float(w @ (c * c)) - float(w @ c) ** 2, 0.0)) for c in columns
+        x, y, _ = (columns := self._sample_columns()).xyt  # the estimate's: contiguous, float32 cos
+        std_x, std_y, std_cos = (
+            math.sqrt(max(float(w @ (c * c)) - float(w @ c) ** 2, 0.0)) for c in (x, y, columns.cos)
         )
         mask, _, _ = self._cluster_estimate()
         return {
@@ -522,6 +523,13 @@ class Condensation:
                 cell=p.cluster_cell,
                 radius=p.cluster_radius,
                 heading_window=p.cluster_heading_window,
+                columns=self._sample_columns(),
             )
             self._cluster = (self._version, found)
         return self._cluster[1]
+
+    def _sample_columns(self) -> SampleColumns:
+        """The set's :func:`~vizloc_mcl.estimation.sample_columns` (cached until the set changes)."""
+        if self._columns is None or self._columns[0] != self._version:
+            self._columns = (self._version, sample_columns(self.samples))
+        return self._columns[1]

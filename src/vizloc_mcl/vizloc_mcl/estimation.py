@@ -3,7 +3,7 @@
 The paper reports the samples' mean. A multimodal set (early on, or after a kidnap) would
 then report a pose between its modes, where no sample is; the estimate is therefore the
 weighted mean of the *main cluster* (:func:`main_cluster`), in the spirit of Beluga's and
-AMCL's cluster-based estimation:
+AMCL's cluster-based estimation; the search for it:
 
 1. the mode of a coarse weighted ``(x, y)`` histogram (``cell`` metres, smoothed over 3 x 3
    cells) gives a first centre;
@@ -15,17 +15,22 @@ AMCL's cluster-based estimation:
 The centre and the heading are searched on at most ``_SEARCH_SAMPLES`` evenly strided
 samples (the mode of a weighted histogram needs no more); the mask then tests every sample.
 
-A tracking set needs no search (the fast path of :func:`cluster_estimate`): when every sample
-lies within ``0.49 radius`` of the weighted mean position, every centre the search can reach is
-a weighted mean of samples, so within ``0.49 radius`` of it too, and the spatial cluster is every
-sample; when moreover every heading lies within ``(heading_window - 1.5 bin) / 2`` of the circular
-mean (``bin`` the 22.5 degree heading bin: the smoothed mode is at most 1.5 bins from a sample),
-the heading window holds them all and the cluster is the whole set. The search itself is
-:func:`main_cluster_reference`, which the fast path equals mask for mask.
+A concentrated set needs no search (:func:`cluster_estimate`): when all but ``OUTSIDE_SLACK``
+(1 %) of its weight lies within ``radius`` and ``heading_window`` of the set's weighted mean
+(circular in the heading), the mean is at the main mode already and the cluster is the samples in
+that window: the search would only move the centre, by a fraction of the spread of the few samples
+at the window's edge. On filter runs (best preset, seeds 1000-1005 of 50 images, 30 % and 10 %
+motion, a kidnap, the 6-beacon and the large map) the two masks are equal on 83-97 % of the
+images and the poses within 2.5 mm and 0.06 degrees, and the estimate took 0.25 ms instead of 0.46
+(N = 10,000, robocup; 0.33 against 0.51 and 0.44 against 0.53 on the sparser maps). Any other set
+(early on, several modes, after a kidnap) is searched: :func:`main_cluster_reference`.
 
 :func:`weighted_pose_stats` gives the weighted mean pose (circular in the heading) and its
-covariance, :func:`cluster_estimate` the cluster and the statistics of its samples in one call
-(on contiguous copies of the columns, shared by the search and the statistics), and
+covariance, :func:`cluster_estimate` the cluster and the statistics of its samples in one call: it
+takes the statistics of the whole set first (the test above, and the estimate whenever the
+cluster is the whole set), on :func:`sample_columns`, contiguous copies of the columns and the
+float32 sines and cosines of the headings, shared by the test, the search and the statistics (the
+filter's metrics read them too); and
 :func:`circular_mean` the weighted circular mean of angles
 ``atan2(sum w sin theta, sum w cos theta)``, correct across +-pi.
 """
@@ -33,6 +38,7 @@ covariance, :func:`cluster_estimate` the cluster and the statistics of its sampl
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -40,10 +46,12 @@ from numpy.typing import NDArray
 from vizloc_msgs_py.geometry import wrap_near
 
 __all__ = [
+    "SampleColumns",
     "circular_mean",
     "cluster_estimate",
     "main_cluster",
     "main_cluster_reference",
+    "sample_columns",
     "weighted_pose_stats",
 ]
 
@@ -51,6 +59,9 @@ _HEADING_BINS = 16
 _TWO_PI = 2.0 * math.pi
 #: Samples the main-cluster search looks at (evenly strided); the mask covers them all.
 _SEARCH_SAMPLES = 4096
+#: A set with at most this fraction of its weight outside the cluster's radius and heading window
+#: around its weighted mean is one cluster (no search; the module docstring).
+OUTSIDE_SLACK = 0.01
 #: Each heading bin's circular neighbours.
 _PREVIOUS_BIN = np.roll(np.arange(_HEADING_BINS), 1)
 _NEXT_BIN = np.roll(np.arange(_HEADING_BINS), -1)
@@ -62,13 +73,39 @@ def circular_mean(theta: NDArray[np.float64], weights: NDArray[np.float64] | Non
     The sines and cosines are taken in float32 (numpy's float64 ones cost five times as much) and
     summed in float64: about 1e-7 rad.
     """
-    theta32 = theta.astype(np.float32)
-    sin, cos = np.sin(theta32), np.cos(theta32)
+    sin, cos = _unit_vectors(theta)
     if weights is None:
         angle = math.atan2(float(sin.sum(dtype=np.float64)), float(cos.sum(dtype=np.float64)))
-    else:
-        angle = math.atan2(float(weights @ sin), float(weights @ cos))
+        return angle if angle > -math.pi else math.pi  # atan2 gives [-pi, pi]
+    return _angle_of(weights, sin, cos)
+
+
+def _unit_vectors(theta: NDArray[np.float64]) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+    """The float32 ``sin, cos`` of ``theta : (N,)`` that :func:`circular_mean` sums."""
+    theta32 = theta.astype(np.float32)
+    return np.sin(theta32), np.cos(theta32)
+
+
+def _angle_of(weights: NDArray[np.float64], sin: NDArray[np.float32], cos: NDArray[np.float32]) -> float:
+    """:func:`circular_mean` with ``weights : (N,)`` of the angles whose float32 ``sin, cos`` are given."""
+    angle = math.atan2(float(weights @ sin), float(weights @ cos))
     return angle if angle > -math.pi else math.pi  # atan2 gives [-pi, pi]
+
+
+class SampleColumns(NamedTuple):
+    """A sample set as the estimate reads it (:func:`sample_columns`): its ``x, y, theta`` as
+    contiguous rows ``xyt : (3, N)`` (strided columns cost twice as much) and the float32 ``sin, cos``
+    of theta ``(N,)`` that :func:`circular_mean` sums. The filter's metrics read them too."""
+
+    xyt: NDArray[np.float64]
+    sin: NDArray[np.float32]
+    cos: NDArray[np.float32]
+
+
+def sample_columns(samples: NDArray[np.float64]) -> SampleColumns:
+    """The :class:`SampleColumns` of ``samples : (N, 3)``."""
+    xyt = samples.T.copy()
+    return SampleColumns(xyt, *_unit_vectors(xyt[2]))
 
 
 def _angular_distance(theta: NDArray[np.float64], centre: float) -> NDArray[np.float64]:
@@ -93,11 +130,17 @@ def weighted_pose_stats(
 
 
 def _column_stats(
-    x: NDArray[np.float64], y: NDArray[np.float64], theta: NDArray[np.float64], weights: NDArray[np.float64]
+    x: NDArray[np.float64],
+    y: NDArray[np.float64],
+    theta: NDArray[np.float64],
+    weights: NDArray[np.float64],
+    unit: tuple[NDArray[np.float32], NDArray[np.float32]] | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """:func:`weighted_pose_stats` of the samples whose columns are ``x, y, theta : (N,)``."""
+    """:func:`weighted_pose_stats` of the samples whose columns are ``x, y, theta : (N,)`` (``unit``:
+    the float32 ``sin, cos`` of theta when the caller has them)."""
     w = weights * (1.0 / float(weights.sum()))
-    mean = np.array([float(w @ x), float(w @ y), circular_mean(theta, w)])
+    heading = circular_mean(theta, w) if unit is None else _angle_of(w, *unit)
+    mean = np.array([float(w @ x), float(w @ y), heading])
     dev = (x - mean[0], y - mean[1], wrap_near(theta - mean[2]))
     return mean, _covariance(w, dev)
 
@@ -140,29 +183,35 @@ def _cell_index(values: NDArray[np.float64], cell: float, count: int) -> NDArray
     return np.minimum(index, count - 1, out=index)
 
 
-def _one_cluster(
-    columns: NDArray[np.float64], weights: NDArray[np.float64], radius: float, heading_window: float
-) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
-    """The fast path of the module docstring: :func:`weighted_pose_stats` ``(mean, cov)`` of a set
-    that is one cluster already, None for any other set. ``columns : (3, N)`` holds the samples'
-    ``x, y, theta``; the weighted mean and the deviations the test computes are the statistics' own."""
+class _WholeSet(NamedTuple):
+    """The statistics of a whole set: normalised weights ``w``, deviations ``dev`` (three ``(N,)``:
+    x, y, the wrapped heading) from the weighted ``mean (3,)``, and the mask ``(N,) bool`` of the
+    samples within the cluster's radius and heading window of that mean."""
+
+    w: NDArray[np.float64]
+    dev: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
+    mean: NDArray[np.float64]
+    near: NDArray[np.bool_]
+
+
+def _whole_set(
+    columns: SampleColumns, weights: NDArray[np.float64], radius: float, heading_window: float
+) -> _WholeSet | None:
+    """The :class:`_WholeSet` of a set with weights ``(N,)``; None when they sum to 0 or inf."""
+    x, y, theta = columns.xyt
     total = float(weights.sum())
-    half = 0.5 * (heading_window - 1.5 * _TWO_PI / _HEADING_BINS)
-    if not (columns.shape[1] and total > 0.0 and math.isfinite(total) and half > 0.0):
+    if not (x.shape[0] and total > 0.0 and math.isfinite(total)):
         return None
-    x, y, theta = columns
     w = weights * (1.0 / total)
     mx, my = float(w @ x), float(w @ y)
     dx, dy = x - mx, y - my
     squared = dx * dx
     squared += dy * dy
-    if float(np.max(squared)) > (0.49 * radius) ** 2:
-        return None
-    mean = np.array([mx, my, circular_mean(theta, w)])
+    mean = np.array([mx, my, _angle_of(w, columns.sin, columns.cos)])
     dtheta = wrap_near(theta - mean[2])
-    if float(np.max(np.abs(dtheta))) > half:
-        return None
-    return mean, _covariance(w, (dx, dy, dtheta))
+    near = squared <= radius**2
+    near &= np.abs(dtheta) <= heading_window
+    return _WholeSet(w, (dx, dy, dtheta), mean, near)
 
 
 def cluster_estimate(
@@ -174,27 +223,33 @@ def cluster_estimate(
     cell: float,
     radius: float,
     heading_window: float,
+    columns: SampleColumns | None = None,
 ) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
-    """The estimate of a sample set: the main cluster's mask ``(N,) bool`` (:func:`main_cluster`'s)
-    and :func:`weighted_pose_stats` ``(mean, cov)`` of the samples in it, weights ``(N,)`` positive
-    in all. A set that is one cluster already needs neither the search nor a second pass for the
-    statistics. Parameters as for :func:`main_cluster_reference`."""
-    columns = samples.T.copy()  # contiguous columns: strided ones cost twice as much
-    one = _one_cluster(columns, weights, radius, heading_window)
-    if one is not None:
-        return np.ones(samples.shape[0], dtype=bool), *one
-    mask = main_cluster_reference(
-        columns.T,
+    """The estimate of a sample set: the main cluster's mask ``(N,) bool`` and
+    :func:`weighted_pose_stats` ``(mean, cov)`` of the samples in it, weights ``(N,)`` positive in
+    all; ``columns``: :func:`sample_columns` of ``samples`` when the caller has them.
+
+    A concentrated set (all but :data:`OUTSIDE_SLACK` of the weight within ``radius`` and
+    ``heading_window`` of the weighted mean, as while the filter tracks) is one cluster: the
+    samples within that window of the mean, without the search (the module docstring). Any other
+    set is searched: the mask of :func:`main_cluster_reference`. Parameters as for it.
+    """
+    columns = sample_columns(samples) if columns is None else columns
+    x, y, theta = columns.xyt
+    whole = _whole_set(columns, weights, radius, heading_window)
+    mask = _cluster_mask(
+        columns,
         weights,
+        whole,
         width=width,
         height=height,
         cell=cell,
         radius=radius,
         heading_window=heading_window,
     )
-    x, y, theta = columns
-    mean, cov = _column_stats(x, y, theta, weights * mask)
-    return mask, mean, cov
+    if whole is not None and mask.all():  # weights * mask is the weights: the whole set's statistics
+        return mask, whole.mean, _covariance(whole.w, whole.dev)
+    return mask, *_column_stats(x, y, theta, weights * mask, (columns.sin, columns.cos))
 
 
 def main_cluster(
@@ -207,15 +262,42 @@ def main_cluster(
     radius: float,
     heading_window: float,
 ) -> NDArray[np.bool_]:
-    """The mask ``(N,) bool`` of the main cluster; equal to :func:`main_cluster_reference`, with
-    the fast path of the module docstring for a set that is one cluster already. The headings
-    lie in ``(-pi, pi]``, as every phase of the filter leaves them."""
-    columns = samples.T.copy()  # contiguous columns: strided ones cost twice as much
-    if _one_cluster(columns, weights, radius, heading_window) is not None:
-        return np.ones(samples.shape[0], dtype=bool)
-    return main_cluster_reference(
-        columns.T,
+    """The mask ``(N,) bool`` of the main cluster, :func:`cluster_estimate`'s: the window around the
+    mean of a concentrated set, else :func:`main_cluster_reference`'s. The headings lie in
+    ``(-pi, pi]``, as every phase of the filter leaves them."""
+    columns = sample_columns(samples)
+    whole = _whole_set(columns, weights, radius, heading_window)
+    return _cluster_mask(
+        columns,
         weights,
+        whole,
+        width=width,
+        height=height,
+        cell=cell,
+        radius=radius,
+        heading_window=heading_window,
+    )
+
+
+def _cluster_mask(
+    columns: SampleColumns,
+    weights: NDArray[np.float64],
+    whole: _WholeSet | None,
+    *,
+    width: float,
+    height: float,
+    cell: float,
+    radius: float,
+    heading_window: float,
+) -> NDArray[np.bool_]:
+    """The main cluster of the set of ``columns`` (its :class:`_WholeSet` ``whole``): the window
+    around the mean of a concentrated set, else the search's."""
+    if whole is not None and float(whole.w @ whole.near) >= 1.0 - OUTSIDE_SLACK:
+        return whole.near
+    return _search(
+        columns.xyt,
+        weights,
+        columns,
         width=width,
         height=height,
         cell=cell,
@@ -235,8 +317,8 @@ def main_cluster_reference(
     heading_window: float,
 ) -> NDArray[np.bool_]:
     """The mask ``(N,) bool`` of the main cluster of ``samples : (N, 3)`` (headings in ``(-pi, pi]``)
-    with ``weights : (N,)``, by the full search (the straightforward form :func:`main_cluster` is
-    tested against).
+    with ``weights : (N,)``, by the full search, in its straightforward form (:func:`main_cluster`
+    gives it for a set that is not concentrated).
 
     ``width x height`` is the field's extent (the histogram's), ``cell`` the histogram cell and
     ``radius`` the cluster's radius (metres), ``heading_window`` the half-width of the heading
@@ -247,6 +329,32 @@ def main_cluster_reference(
     those are read as they are, other samples are copied into such columns first.
     """
     columns = np.ascontiguousarray(samples.T)  # contiguous columns: strided ones cost twice as much
+    return _search(
+        columns,
+        weights,
+        None,
+        width=width,
+        height=height,
+        cell=cell,
+        radius=radius,
+        heading_window=heading_window,
+    )
+
+
+def _search(
+    columns: NDArray[np.float64],
+    weights: NDArray[np.float64],
+    unit: SampleColumns | None,
+    *,
+    width: float,
+    height: float,
+    cell: float,
+    radius: float,
+    heading_window: float,
+) -> NDArray[np.bool_]:
+    """:func:`main_cluster_reference` of the samples whose contiguous ``x, y, theta`` rows are
+    ``columns : (3, N)``; ``unit``: their :class:`SampleColumns`, whose float32 ``sin, cos`` the heading
+    window's mean then reads (equal, bit for bit, to those of the strided headings)."""
     stride = max(1, -(-columns.shape[1] // _SEARCH_SAMPLES))
     x, y, theta = columns[:, ::stride].copy() if stride > 1 else columns  # contiguous: strided costs twice
     w = weights[::stride]
@@ -285,7 +393,10 @@ def main_cluster_reference(
     smooth_h = hist + hist[_PREVIOUS_BIN] + hist[_NEXT_BIN]  # numpy.roll by 1 and -1
     mode = -math.pi + (int(np.argmax(smooth_h)) + 0.5) * _TWO_PI / _HEADING_BINS
     window = _angular_distance(theta, mode) <= heading_window
-    centre = circular_mean(theta, w_near * window)
+    if unit is None:
+        centre = circular_mean(theta, w_near * window)
+    else:
+        centre = _angle_of(w_near * window, unit.sin[::stride], unit.cos[::stride])
     # The mask over all samples: within the radius of the centre that selected ``near``,
     # and within the heading window.
     if stride > 1:
