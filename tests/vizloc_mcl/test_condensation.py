@@ -98,6 +98,38 @@ def test_estimate_takes_the_main_cluster() -> None:
     metrics = core.metrics()
     assert metrics["cluster_mass"] == pytest.approx(0.7, abs=1e-9)
     assert metrics["std_x"] > 0.5  # the spread is over the whole set (paper Fig. 4)
+    assert_spread_metrics(core)
+
+
+def assert_spread_metrics(core: Condensation) -> None:
+    """The metrics' spreads are the weighted standard deviations of the whole set, by hand (``cos theta``
+    taken in float32 by the filter: within 2e-5 of the float64 one)."""
+    metrics, w = core.metrics(), core.weights / core.weights.sum()
+    for key, values, tolerance in (
+        ("std_x", core.samples[:, 0], 1e-9),
+        ("std_y", core.samples[:, 1], 1e-9),
+        ("std_cos", np.cos(core.samples[:, 2]), 2e-5),
+    ):
+        mean = float(w @ values)
+        assert metrics[key] == pytest.approx(math.sqrt(float(w @ (values - mean) ** 2)), abs=tolerance)
+
+
+def test_spread_metrics_of_a_tracking_set_are_the_whole_sets() -> None:
+    """A tracking set is one cluster: the spreads come from the estimate's covariance, and are
+    still the whole set's."""
+    core = make()
+    rng = np.random.default_rng(3)
+    core.samples = np.column_stack(
+        [
+            1.2 + 0.03 * rng.standard_normal(1000),
+            0.8 + 0.05 * rng.standard_normal(1000),
+            0.02 * rng.standard_normal(1000),
+        ]
+    )
+    core.weights = rng.random(1000) / 500.0
+    core.weights = core.weights / core.weights.sum()
+    assert core.metrics()["cluster_mass"] == 1.0
+    assert_spread_metrics(core)
 
 
 # -- prediction -------------------------------------------------------------------------------

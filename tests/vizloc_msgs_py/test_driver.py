@@ -18,7 +18,7 @@ from vizloc_msgs_py.driver import (
     limit_blas_threads,
     localize,
 )
-from vizloc_msgs_py.geometry import compose
+from vizloc_msgs_py.geometry import compose, relative_motion
 
 S = 1_000_000_000
 INCREMENT = np.array([0.1, 0.0, 0.2])
@@ -150,3 +150,18 @@ def test_limit_blas_threads_sets_and_restores_the_process_limit() -> None:
         assert blas() == default
     finally:
         limit_blas_threads(0)
+
+
+def test_relative_motion_of_one_pair_is_that_of_the_pair_among_many() -> None:
+    """The drivers' one-pair form (numpy scalars) gives the array form's increments bit for bit,
+    across the +-pi seam and for turns of more than one revolution."""
+    rng = np.random.default_rng(7)
+    start = rng.uniform(-5.0, 5.0, (2000, 3))
+    end = start + rng.normal(0.0, 0.3, (2000, 3))
+    end[::3, 2] = rng.uniform(-20.0, 20.0, len(end[::3]))
+    start[1::3, 2] = np.pi
+    many = relative_motion(start, end)
+    one = np.array([relative_motion(a, b) for a, b in zip(start, end, strict=True)])
+    assert one.shape == (2000, 3)
+    np.testing.assert_array_equal(one, many)
+    assert np.all((-np.pi < many[:, 2]) & (many[:, 2] <= np.pi))

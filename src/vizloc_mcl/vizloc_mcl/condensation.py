@@ -80,6 +80,11 @@ _Cluster = tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]
 _CHUNK = 8192
 
 
+def _weighted_std(weights: NDArray[np.float64], values: NDArray[np.floating]) -> float:
+    """The standard deviation of ``values : (N,)`` under ``weights : (N,)`` summing to 1."""
+    return math.sqrt(max(float(weights @ (values * values)) - float(weights @ values) ** 2, 0.0))
+
+
 def make_condensation(field: FieldMap, camera: Camera, params: McParams | None = None) -> Condensation:
     """A :class:`Condensation` whose rng is seeded from ``params.seed`` (for the node and tools);
     without ``params``, the best configuration (:data:`vizloc_mcl.params.BEST`)."""
@@ -241,10 +246,12 @@ class Condensation:
         """Per-step metrics (paper Fig. 4 and 5); see the module docstring."""
         w = self.weights
         x, y, _ = (columns := self._sample_columns()).xyt  # the estimate's: contiguous, float32 cos
-        std_x, std_y, std_cos = (
-            math.sqrt(max(float(w @ (c * c)) - float(w @ c) ** 2, 0.0)) for c in (x, y, columns.cos)
-        )
-        mask, _, _ = self._cluster_estimate()
+        mask, _, cov = self._cluster_estimate()
+        if mask.all():  # the estimate's covariance is the whole set's
+            std_x, std_y, mass = math.sqrt(cov[0, 0]), math.sqrt(cov[1, 1]), 1.0
+        else:
+            std_x, std_y, mass = _weighted_std(w, x), _weighted_std(w, y), float(w @ mask)
+        std_cos = _weighted_std(w, columns.cos)
         return {
             "std_x": float(std_x),
             "std_y": float(std_y),
@@ -252,7 +259,7 @@ class Condensation:
             "likely": float(self._likely),
             "n_samples": float(self.samples.shape[0]),
             "ess": float(self._ess),
-            "cluster_mass": float(w @ mask),
+            "cluster_mass": mass,
             "injected": float(self._injected),
             "kidnap": float(self._kidnap),
         }

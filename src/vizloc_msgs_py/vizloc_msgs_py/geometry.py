@@ -41,6 +41,12 @@ def relative_motion(start: np.ndarray, end: np.ndarray) -> np.ndarray:
     """
     start = np.asarray(start, dtype=np.float64)
     end = np.asarray(end, dtype=np.float64)
+    if start.ndim == 1 and end.ndim == 1:  # one pair (a driver's odometry, per image): on numpy
+        # scalars, the same ufuncs and arithmetic, bit for bit, at a quarter of the arrays' cost
+        dx1, dy1 = end[0] - start[0], end[1] - start[1]
+        c1, s1 = np.cos(start[2]), np.sin(start[2])
+        rotation = np.pi - np.mod(np.pi - (end[2] - start[2]), 2.0 * np.pi)  # wrap_angle
+        return np.array([c1 * dx1 + s1 * dy1, -s1 * dx1 + c1 * dy1, rotation])
     dx = end[..., 0] - start[..., 0]
     dy = end[..., 1] - start[..., 1]
     c, s = np.cos(start[..., 2]), np.sin(start[..., 2])
