@@ -234,21 +234,12 @@ def cluster_estimate(
     samples within that window of the mean, without the search (the module docstring). Any other
     set is searched: the mask of :func:`main_cluster_reference`. Parameters as for it.
     """
-    columns = sample_columns(samples) if columns is None else columns
-    x, y, theta = columns.xyt
-    whole = _whole_set(columns, weights, radius, heading_window)
-    mask = _cluster_mask(
-        columns,
-        weights,
-        whole,
-        width=width,
-        height=height,
-        cell=cell,
-        radius=radius,
-        heading_window=heading_window,
+    columns, whole, mask = _clustered(
+        samples, weights, _Search(width, height, cell, radius, heading_window), columns
     )
     if whole is not None and mask.all():  # weights * mask is the weights: the whole set's statistics
         return mask, whole.mean, _covariance(whole.w, whole.dev)
+    x, y, theta = columns.xyt
     return mask, *_column_stats(x, y, theta, weights * mask, (columns.sin, columns.cos))
 
 
@@ -265,45 +256,33 @@ def main_cluster(
     """The mask ``(N,) bool`` of the main cluster, :func:`cluster_estimate`'s: the window around the
     mean of a concentrated set, else :func:`main_cluster_reference`'s. The headings lie in
     ``(-pi, pi]``, as every phase of the filter leaves them."""
-    columns = sample_columns(samples)
-    whole = _whole_set(columns, weights, radius, heading_window)
-    return _cluster_mask(
-        columns,
-        weights,
-        whole,
-        width=width,
-        height=height,
-        cell=cell,
-        radius=radius,
-        heading_window=heading_window,
-    )
+    return _clustered(samples, weights, _Search(width, height, cell, radius, heading_window))[2]
 
 
-def _cluster_mask(
-    columns: SampleColumns,
+class _Search(NamedTuple):
+    """The parameters of the cluster, as :func:`main_cluster_reference` takes them."""
+
+    width: float
+    height: float
+    cell: float
+    radius: float
+    heading_window: float
+
+
+def _clustered(
+    samples: NDArray[np.float64],
     weights: NDArray[np.float64],
-    whole: _WholeSet | None,
-    *,
-    width: float,
-    height: float,
-    cell: float,
-    radius: float,
-    heading_window: float,
-) -> NDArray[np.bool_]:
-    """The main cluster of the set of ``columns`` (its :class:`_WholeSet` ``whole``): the window
-    around the mean of a concentrated set, else the search's."""
+    search: _Search,
+    columns: SampleColumns | None = None,
+) -> tuple[SampleColumns, _WholeSet | None, NDArray[np.bool_]]:
+    """The set's :class:`SampleColumns` (``columns``, when the caller has them), its
+    :class:`_WholeSet` and the main cluster's mask: the window around the mean of a concentrated
+    set, else the search's."""
+    columns = sample_columns(samples) if columns is None else columns
+    whole = _whole_set(columns, weights, search.radius, search.heading_window)
     if whole is not None and float(whole.w @ whole.near) >= 1.0 - OUTSIDE_SLACK:
-        return whole.near
-    return _search(
-        columns.xyt,
-        weights,
-        columns,
-        width=width,
-        height=height,
-        cell=cell,
-        radius=radius,
-        heading_window=heading_window,
-    )
+        return columns, whole, whole.near
+    return columns, whole, _search(columns.xyt, weights, columns, search)
 
 
 def main_cluster_reference(
@@ -325,36 +304,23 @@ def main_cluster_reference(
     window (radians); see the module docstring. If the samples in the heading window carry no
     weight, the mask is the spatial cluster alone; if no weight at all is within ``radius`` of
     the histogram's mode, the spatial cluster is every sample. ``samples`` may be the transpose of
-    contiguous ``(3, N)`` columns (as :func:`main_cluster` and :func:`cluster_estimate` pass them):
-    those are read as they are, other samples are copied into such columns first.
+    contiguous ``(3, N)`` columns: those are read as they are, other samples are copied into such
+    columns first.
     """
     columns = np.ascontiguousarray(samples.T)  # contiguous columns: strided ones cost twice as much
-    return _search(
-        columns,
-        weights,
-        None,
-        width=width,
-        height=height,
-        cell=cell,
-        radius=radius,
-        heading_window=heading_window,
-    )
+    return _search(columns, weights, None, _Search(width, height, cell, radius, heading_window))
 
 
 def _search(
     columns: NDArray[np.float64],
     weights: NDArray[np.float64],
     unit: SampleColumns | None,
-    *,
-    width: float,
-    height: float,
-    cell: float,
-    radius: float,
-    heading_window: float,
+    search: _Search,
 ) -> NDArray[np.bool_]:
     """:func:`main_cluster_reference` of the samples whose contiguous ``x, y, theta`` rows are
     ``columns : (3, N)``; ``unit``: their :class:`SampleColumns`, whose float32 ``sin, cos`` the heading
     window's mean then reads (equal, bit for bit, to those of the strided headings)."""
+    width, height, cell, radius, heading_window = search
     stride = max(1, -(-columns.shape[1] // _SEARCH_SAMPLES))
     x, y, theta = columns[:, ::stride].copy() if stride > 1 else columns  # contiguous: strided costs twice
     w = weights[::stride]
