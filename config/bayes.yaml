@@ -36,7 +36,7 @@ bayes_node:
     # beacons: probability that a beacon in view is not in the image.
     sensor.p_miss: 0.05
     # beacons: probability of a received beacon the ideal image lacks.
-    sensor.p_false: 0.02
+    sensor.p_false: 0.005
     # Lowest p(image | pose) of one image (the clamp's floor).
     sensor.p_min: 1.0e-06
     # Highest p(image | pose) of one image (the clamp's ceiling).

@@ -164,8 +164,15 @@ def preset(name: str) -> BayesParams:
 #: The best configuration we have (issue 13): the node's and the core's default (``config/bayes.yaml``).
 #: ``ROBUST`` with
 #:
-#: - the per-beacon sensor model (a beacon's pixel deviation 0.7, p_miss 0.05, p_false 0.02,
-#:   likelihood floor 1e-6) instead of eq. 4: the image noise is per beacon. A deviation of 0.85
+#: - the per-beacon sensor model (a beacon's pixel deviation 0.7, p_miss 0.05, p_false 0.005,
+#:   likelihood floor 1e-6) instead of eq. 4: the image noise is per beacon. p_false 0.005 rather than
+#:   0.02 (the choice before): a received beacon the cell's ideal image lacks is rare (the simulator's
+#:   mutations, 0.001 per pixel), and on the sparse maps, where one beacon decides between modes, the
+#:   laxer term let wrong modes live: seeds 1000-1039 at 10 % motion, inside after 0.912 against 0.871
+#:   on the 6-beacon map, 0.729 against 0.657 on the large one (first within 8 against 8.5, 10 and
+#:   10); the same at 30 % (seeds 1040-1099: 0.927 against 0.928, NEES 0.69 against 0.65) and on
+#:   robocup at 10 %, symmetric, kidnap (recovery 4 images against 5); 0.002 no better than 0.005 on
+#:   the large map (0.729); a lower p_miss (0.02, 0.01) was worse on the 6-beacon map (0.861, 0.856). A deviation of 0.85
 #:   held more images inside on the 6-beacon and large maps at 10 % motion (seeds 1000-1039: 0.889
 #:   against 0.871, 0.678 against 0.657) but widened the published covariance: on the reporting
 #:   seeds its median NEES at 30 % motion fell to 0.55, under the goal's 0.6 (0.67 with 0.7), and
@@ -189,7 +196,7 @@ def preset(name: str) -> BayesParams:
 #: ``h30``, ``h10``, ``kidnap10``, ``few10``, ``large10``); the reporting seeds are 0-19.
 BEST = replace(
     ROBUST,
-    sensor=replace(ROBUST.sensor, model="beacons", sigma=0.7, p_miss=0.05, p_false=0.02, p_min=1e-6),
+    sensor=replace(ROBUST.sensor, model="beacons", sigma=0.7, p_miss=0.05, p_false=0.005, p_min=1e-6),
     estimate_window_cells=4,
     estimate_window_deg=10.0,
     motion_model="heading",

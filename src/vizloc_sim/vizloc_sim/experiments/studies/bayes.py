@@ -160,6 +160,10 @@ SETTINGS.update(
         "i13 best pmin1e-3": _with(BEST, {"p_min": 1e-3}),
         "i13 best pmin1e-4": _with(BEST, {"p_min": 1e-4}),
         "i13 best miss0.1": _with(BEST, {"p_miss": 0.1}),
+        # the false-beacon term for the sparse maps: 0.005 taken into BEST (seeds 1000-1039; 1040-1099 at
+        # 30 %); "i13 best false0.02" is BEST before
+        **{f"i13 best false{v:g}": _with(BEST, {"p_false": v}) for v in (0.02, 0.01, 0.002)},
+        **{f"i13 best miss{v:g}": _with(BEST, {"p_miss": v}) for v in (0.02, 0.01)},
         "i13 best t0.45": _with(BEST, translation_blur=0.45),
         "i13 best floor0.3": _with(BEST, blur_floor_cells=0.3),
         # fewer slices moved exactly (the step's cost follows them), for the live latency of issue 14:
