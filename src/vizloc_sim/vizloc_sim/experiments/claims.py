@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vizloc_sim.experiments.stats import Stats, median, quantile
+from vizloc_sim.experiments.stats import Paired, Stats, median, paired_signs, quantile
 from vizloc_sim.maps import build_map
 
 __all__ = [
@@ -531,6 +531,13 @@ def _recovery_goal(method: str, condition: str = "h2h_kidnap") -> Callable[[dict
     return rule
 
 
+def _paired_text(paired: Paired, above: str, below: str) -> str:
+    """``"paired: later on 9, sooner on 6 of 20 bags, sign test p 0.61"`` (``p < 0.01`` below that)."""
+    total = paired.greater + paired.less + paired.ties
+    p = "p < 0.01" if paired.p < 0.01 else f"p {paired.p:.2f}"
+    return f"paired: {above} on {paired.greater}, {below} on {paired.less} of {total} bags, sign test {p}"
+
+
 def _no_worse_goal(
     method: str, before: str, conditions: Sequence[str] = ("h2h_few", "h2h_large")
 ) -> Callable[[dict[str, Stats]], Verdict]:
@@ -541,22 +548,27 @@ def _no_worse_goal(
             first = (now.median_first_within, then.median_first_within)
             inside = (now.nanmedian("inside_after"), then.nanmedian("inside_after"))
             where = condition.removeprefix("h2h_")
+            later = paired_signs(now.first_within, then.first_within, now.seeds, then.seeds)
+            lower = paired_signs(then.inside_after, now.inside_after, then.seeds, now.seeds)
             checks.append(
                 (
-                    f"{where}: first within {images_text(first[0])} (before {images_text(first[1])})",
+                    f"{where}: first within {images_text(first[0])} (before {images_text(first[1])}; "
+                    f"{_paired_text(later, 'later', 'sooner')})",
                     first[0] <= first[1],
                 )
             )
             checks.append(
                 (
-                    f"{where}: inside after {inside[0]:.3f} (before {inside[1]:.3f})",
+                    f"{where}: inside after {inside[0]:.3f} (before {inside[1]:.3f}; "
+                    f"{_paired_text(lower, 'lower', 'higher')})",
                     inside[0] >= inside[1] - GOAL_INSIDE_SLACK,
                 )
             )
         return _goal_verdict(
             checks,
             f"on each map median first within no later and median inside after at most {GOAL_INSIDE_SLACK} lower "
-            f"than {before} on the same bags; partly if most",
+            f"than {before} on the same bags; partly if most (the run-by-run counts and their sign test are "
+            "for reading the medians, not part of the rule)",
         )
 
     return rule

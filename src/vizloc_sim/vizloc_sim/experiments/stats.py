@@ -18,7 +18,7 @@ import numpy as np
 from vizloc_sim.experiments.conditions import Condition, Method
 from vizloc_sim.experiments.runner import RunResult
 
-__all__ = ["Stats", "collect", "median", "quantile"]
+__all__ = ["Paired", "Stats", "collect", "median", "paired_signs", "quantile"]
 
 
 def median(values: np.ndarray | Sequence[float]) -> float:
@@ -31,6 +31,45 @@ def quantile(values: np.ndarray | Sequence[float], q: float) -> float:
     """Percentile ``q`` of values that may hold ``inf`` (never): the nearest rank, no interpolation."""
     values = np.asarray(values, float)
     return float(np.percentile(values, q, method="nearest")) if len(values) else float("nan")
+
+
+@dataclass(frozen=True)
+class Paired:
+    """Two methods compared run by run on the same seeds: how many runs the first is above the
+    second (``greater``), below it (``less``), the ties, and the exact two-sided sign test's ``p``
+    (the chance of a split at least this uneven were either side equally likely; 1 with no untied run)."""
+
+    greater: int
+    less: int
+    ties: int
+    p: float
+
+
+def paired_signs(
+    a: np.ndarray | Sequence[float],
+    b: np.ndarray | Sequence[float],
+    seeds_a: np.ndarray | Sequence[int] | None = None,
+    seeds_b: np.ndarray | Sequence[int] | None = None,
+) -> Paired:
+    """:class:`Paired` of per-run values ``a`` against ``b`` (``(R,)`` each; ``inf`` is a value, so
+    two runs that never got there tie; a NaN on either side drops the pair). With ``seeds_a`` and
+    ``seeds_b`` (one per run), the runs are paired by seed (the seeds both have); else position by
+    position."""
+    x, y = np.asarray(a, float), np.asarray(b, float)
+    by_seed = (
+        seeds_a is not None and seeds_b is not None and len(seeds_a) == len(x) and len(seeds_b) == len(y)
+    )
+    if by_seed:
+        _, ia, ib = np.intersect1d(np.asarray(seeds_a), np.asarray(seeds_b), return_indices=True)
+        x, y = x[ia], y[ib]
+    elif x.shape != y.shape:
+        raise ValueError(f"paired_signs: {x.shape[0]} runs against {y.shape[0]} and no seeds to pair them")
+    both = ~(np.isnan(x) | np.isnan(y))
+    x, y = x[both], y[both]
+    greater, less = int(np.count_nonzero(x > y)), int(np.count_nonzero(x < y))
+    n, k = greater + less, min(greater, less)
+    p = min(1.0, 2.0 * sum(math.comb(n, i) for i in range(k + 1)) / 2.0**n) if n else 1.0
+    return Paired(greater, less, int(x.shape[0]) - n, p)
 
 
 def _count(value: int | None) -> float:
