@@ -172,11 +172,11 @@ def preset(name: str) -> BayesParams:
 #:   on the 6-beacon map, 0.729 against 0.657 on the large one (first within 8 against 8.5, 10 and
 #:   10); the same at 30 % (seeds 1040-1099: 0.927 against 0.928, NEES 0.69 against 0.65) and on
 #:   robocup at 10 %, symmetric, kidnap (recovery 4 images against 5); 0.002 no better than 0.005 on
-#:   the large map (0.729); a lower p_miss (0.02, 0.01) was worse on the 6-beacon map (0.861, 0.856). A deviation of 0.85
-#:   held more images inside on the 6-beacon and large maps at 10 % motion (seeds 1000-1039: 0.889
-#:   against 0.871, 0.678 against 0.657) but widened the published covariance: on the reporting
-#:   seeds its median NEES at 30 % motion fell to 0.55, under the goal's 0.6 (0.67 with 0.7), and
-#:   inside after to 0.907 (0.917); not taken (the ``i13 best sigma*`` settings of the study);
+#:   the large map (0.729); a lower p_miss (0.02, 0.01) was worse on the 6-beacon map (0.861, 0.856).
+#:   A deviation of 0.85 (with p_false 0.02) held more images inside on the 6-beacon and large maps
+#:   at 10 % motion (seeds 1000-1039: 0.889 against 0.871, 0.678 against 0.657) but widened the
+#:   published covariance: on the reporting seeds its median NEES at 30 % motion fell to 0.55, under
+#:   the goal's 0.6 (0.67 with 0.7), and inside after to 0.907 (0.917); not taken (the ``i13 best sigma*`` settings of the study);
 #: - the heading motion model (:mod:`vizloc_bayes.drive`): each heading slice moves by the odometry
 #:   turned into its heading, sub-cell exact, and spreads along its direction of travel only (0.3 of
 #:   the distance, floor 0.1 cell) and in heading (0.6 of the rotation, floor 0.5 degree), as the

@@ -9,7 +9,7 @@ import pytest
 
 from vizloc_sim.experiments import claims
 from vizloc_sim.experiments.claims import FAILS, HOLDS, NOT_RUN, PARTLY
-from vizloc_sim.experiments.stats import Stats
+from vizloc_sim.experiments.stats import Stats, paired_signs
 
 
 def synthetic(iterations, final_pos=None, **kw) -> Stats:
@@ -199,13 +199,11 @@ def test_tracking_recovery_and_maps_goals():
 
 
 def test_paired_signs_counts_and_exact_p():
-    from vizloc_sim.experiments.stats import paired_signs
-
     # 10 runs above, none below: p = 2 / 2^10; a tie (inf against inf) and a NaN pair are not counted
     a = [5.0] * 10 + [np.inf, np.nan]
     b = [4.0] * 10 + [np.inf, 3.0]
     paired = paired_signs(a, b)
-    assert (paired.greater, paired.less, paired.ties) == (0 + 10, 0, 1)
+    assert (paired.greater, paired.less, paired.ties) == (10, 0, 1)
     assert paired.p == pytest.approx(2.0 / 1024)
     assert paired_signs(b, a).p == paired.p and paired_signs(b, a).less == 10
     # 9 against 6 with 5 ties: sum_{i<=6} C(15, i) / 2^15 doubled
@@ -214,11 +212,10 @@ def test_paired_signs_counts_and_exact_p():
     assert split.p == pytest.approx(2 * sum(math.comb(15, i) for i in range(7)) / 2**15)
     assert paired_signs([1.0], [1.0]).p == 1.0
     # by seed: the runs of seed 7 are compared with each other, whatever their order
-    by_seed = paired_signs([1.0, 9.0], [2.0, 5.0], seeds_a=[3, 7], seeds_b=[7, 3])
-    assert (by_seed.greater, by_seed.less) == (1, 1)
-    assert (
-        paired_signs([1.0, 9.0], [2.0, 5.0]).less == 1 and paired_signs([1.0, 9.0], [5.0, 2.0]).greater == 1
-    )
+    by_seed = paired_signs([1.0, 9.0], [0.0, 5.0], seeds_a=[3, 7], seeds_b=[7, 3])
+    assert (by_seed.greater, by_seed.less) == (1, 1)  # seed 3: 1 < 5, seed 7: 9 > 0
+    by_position = paired_signs([1.0, 9.0], [0.0, 5.0])
+    assert (by_position.greater, by_position.less) == (2, 0)
     with pytest.raises(ValueError, match="2 runs against 3"):
         paired_signs([1.0, 2.0], [1.0, 2.0, 3.0])
 
@@ -227,14 +224,14 @@ def test_maps_goal_reports_the_paired_comparison():
     maps = claims._no_worse_goal("b", "r")
     same = {f"h2h_{m}/{k}": tracked([5, 6, 7], 0.9, 0.05, 1) for m in ("few", "large") for k in ("b", "r")}
     later = tracked([6, 7, 7], 0.9, 0.05, 1)
-    verdict = maps({**same, "h2h_large/b": later})
+    text = maps({**same, "h2h_large/b": later}).measured
     assert (
         "large: first within 7 (before 6; paired: later on 2, sooner on 0 of 3 bags, sign test p 0.50)"
-        in (verdict.measured)
+        in text
     )
     assert (
         "few: inside after 0.900 (before 0.900; paired: lower on 0, higher on 0 of 3 bags, sign test p 1.00)"
-        in (verdict.measured)
+        in text
     )
     ten = [tracked([5] * 10, 0.9, 0.05, 1), tracked([6] * 10, 0.9, 0.05, 1)]
     runs = {**{k: ten[0] for k in same}, "h2h_few/b": ten[1]}
