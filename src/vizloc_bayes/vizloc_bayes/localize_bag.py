@@ -5,13 +5,14 @@ cells), ``/bayes/metrics`` (``diagnostic_msgs/DiagnosticStatus`` per image: ``co
 wall-clock milliseconds of the step, and the core's metrics) and ``/bayes/belief`` (the cube's
 slice at the estimated heading, paper Fig. 2), stamped as the input images; the output bag's
 metadata holds ``median_compute_ms`` and ``startup_s``. See :mod:`vizloc_msgs_py.ros.localize_bag`.
-Core parameters from ``--params-file config/bayes.yaml`` and ``-p name=value``.
+Core parameters: the best configuration (:data:`vizloc_bayes.params.BEST`, as ``bayes_node``), under
+``--params-file`` (``config/bayes_paper.yaml``: the paper's) and ``-p name=value``.
 """
 
 from __future__ import annotations
 
 from vizloc_bayes.grid import BayesGrid
-from vizloc_bayes.params import BayesParams
+from vizloc_bayes.params import BEST
 from vizloc_msgs_py.ros.localize_bag import localize_bag_main
 
 __all__ = ["main"]
@@ -19,7 +20,7 @@ __all__ = ["main"]
 
 def main(argv: list[str] | None = None) -> int:
     """The command line; returns the exit status."""
-    return localize_bag_main("bayes", BayesParams, BayesGrid, argv, belief=True)
+    return localize_bag_main("bayes", BEST, BayesGrid, argv, belief=True)
 
 
 if __name__ == "__main__":

@@ -2,15 +2,16 @@
 
 Writes what ``mcl_node`` publishes: ``/mcl/pose``, ``/mcl/particles`` and ``/mcl/metrics``
 (per-step ``compute_ms``, ``std_x``, ``std_y``, ``std_cos``, ``likely``, ``n_samples``, ``ess``,
-...); see :mod:`vizloc_msgs_py.ros.localize_bag`. Core parameters from ``--params-file
-config/mcl.yaml`` (the default; ``config/mcl_paper.yaml``: the paper's) and ``-p name=value``;
-the sampler's seed is the parameter ``seed``.
+...); see :mod:`vizloc_msgs_py.ros.localize_bag`. Core parameters: the best configuration
+(:data:`vizloc_mcl.params.BEST`, as ``mcl_node``; ``config/mcl.yaml`` holds the same), under
+``--params-file`` (``config/mcl_paper.yaml``: the paper's) and ``-p name=value``; the sampler's seed
+is the parameter ``seed``.
 """
 
 from __future__ import annotations
 
 from vizloc_mcl.condensation import make_condensation
-from vizloc_mcl.params import McParams
+from vizloc_mcl.params import BEST
 from vizloc_msgs_py.ros.localize_bag import localize_bag_main
 
 __all__ = ["main"]
@@ -18,7 +19,7 @@ __all__ = ["main"]
 
 def main(argv: list[str] | None = None) -> int:
     """The command line; returns the exit status."""
-    return localize_bag_main("mcl", McParams, make_condensation, argv)
+    return localize_bag_main("mcl", BEST, make_condensation, argv)
 
 
 if __name__ == "__main__":

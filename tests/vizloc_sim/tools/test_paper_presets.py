@@ -13,7 +13,9 @@ a cell's fraction, millimetres at least.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
+import json
 import math
 from pathlib import Path
 
@@ -24,7 +26,7 @@ from tests.robustness.helpers import REFERENCE_BAG, REPO
 from vizloc_bayes.estimation import cell_variance, floored_covariance
 from vizloc_bayes.params import BayesParams
 from vizloc_msgs_py.ros import messages
-from vizloc_msgs_py.ros.bagio import read_messages
+from vizloc_msgs_py.ros.bagio import bag_metadata, read_messages
 
 EXPECTED = np.load(Path(__file__).resolve().parents[2] / "fixtures" / "paper_presets.npz")
 
@@ -52,3 +54,18 @@ def test_the_paper_preset_file_gives_the_old_defaults_estimates(tmp_path, method
     np.testing.assert_allclose(
         np.array(covs), _floored(expected) if method == "bayes" else expected, rtol=1e-6, atol=1e-12
     )
+
+
+@pytest.mark.parametrize("method", ["bayes", "mcl"])
+def test_without_a_parameter_file_localize_bag_runs_the_best_configuration(tmp_path, method):
+    """As the node: the defaults are the best preset (``config/<method>.yaml``), not the paper's."""
+    main = importlib.import_module(f"vizloc_{method}.localize_bag").main
+    best = importlib.import_module(f"vizloc_{method}.params").BEST
+    runs = {}
+    for name, extra in (("none", []), ("file", ["--params-file", str(REPO / "config" / f"{method}.yaml")])):
+        out = tmp_path / name
+        assert main([str(REFERENCE_BAG), "--out", str(out), "--quiet", *extra]) == 0
+        recorded = json.loads(bag_metadata(out)["params"])
+        assert recorded == json.loads(json.dumps(dataclasses.asdict(best), default=str))
+        runs[name] = [messages.msg_to_pose(m.msg)[0] for m in read_messages(out, [f"/{method}/pose"])]
+    np.testing.assert_array_equal(np.array(runs["none"]), np.array(runs["file"]))

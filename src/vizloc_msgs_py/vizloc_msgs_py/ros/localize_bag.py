@@ -112,7 +112,7 @@ def _map_choice(option: str | None, assigned: dict[str, Any]) -> str | None:
 
 def localize_bag_main(
     method: str,
-    params_cls: type,
+    defaults: Any,
     make_core: Callable[[FieldMap, Camera, Any], Localizer],
     argv: list[str] | None = None,
     *,
@@ -120,8 +120,12 @@ def localize_bag_main(
 ) -> int:
     """The ``localize_bag`` command line of a method; returns the exit status.
 
-    ``belief``: the core has ``belief_slice`` (the grid) and ``/<method>/belief`` is written.
+    ``defaults``: as the node's (:class:`~vizloc_msgs_py.ros.localizer_node.LocalizerNode`), the core's
+    parameter dataclass or an instance of it whose values are the parameters' defaults (the best
+    configuration), under ``--params-file`` and ``-p``. ``belief``: the core has ``belief_slice`` (the
+    grid) and ``/<method>/belief`` is written.
     """
+    params_cls, base = (defaults, None) if isinstance(defaults, type) else (type(defaults), defaults)
     parser = argparse.ArgumentParser(
         prog="localize_bag",
         description=f"Run the {method} localizer over a bag offline and write what {method}_node would publish "
@@ -173,7 +177,7 @@ def localize_bag_main(
         driver_values, core_values = node_values(values, DriverParams)
         driver = params_from_dict(DriverParams, driver_values)
         limit_blas_threads(driver.blas_threads)
-        params = params_from_dict(params_cls, core_values)
+        params = params_from_dict(params_cls, core_values, base=base)
         defects = Defects()
         inputs = load_inputs(args.input, contract.camera.width, defects)
         started = time.perf_counter()
