@@ -26,6 +26,9 @@ motion as the tracking rows; "best / C++ reference" is the best preset's trackin
 it, from the same run (the issue's goal: <= 1). The
 "N=1" row is the best preset's step with one sample: the cost per step that does not shrink with N
 (numpy's per-call overhead, the kidnap test's 2,000 candidates), the bound at small N.
+Where numba is installed the step runs its compiled loops (:mod:`vizloc_msgs_py.jit`; every row above);
+the "numpy only" rows time the best preset's tracking step+estimate again with them switched off, in the
+same run, and "numpy only / compiled" is the gain. The timings start after :func:`warm_up`.
 Run as ``python benchmarks/bench_mcl.py`` or through ``make bench`` (``run()``).
 """
 
@@ -49,8 +52,9 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
-from vizloc_mcl.condensation import Condensation  # noqa: E402
+from vizloc_mcl.condensation import Condensation, warm_up  # noqa: E402
 from vizloc_mcl.params import BEST, PAPER, ROBUST, McParams  # noqa: E402
+from vizloc_msgs_py import jit  # noqa: E402
 from vizloc_msgs_py.camera import Camera, ideal_image, ideal_pixels  # noqa: E402
 from vizloc_msgs_py.geometry import compose, relative_motion  # noqa: E402
 from vizloc_msgs_py.map_model import FieldMap, load_map  # noqa: E402
@@ -163,6 +167,7 @@ def run(
     def timed(fn: Callable[[], object]) -> float:
         return _median_ms(fn, repeats)
 
+    warm_up()
     field = load_map("robocup")
     camera = Camera()
     truth = (1.2, 1.0, 0.3)
@@ -247,6 +252,25 @@ def run(
     rows.append(
         ("mcl best N=1 tracking step+estimate (the fixed cost) [ms]", 1000.0 * float(np.median(fixed)))
     )
+    if jit.AVAILABLE:  # the same tracking step+estimate with the compiled loops switched off
+        jit.AVAILABLE = False
+        try:
+            for n in sizes:
+                core = Condensation(field, camera, replace(BEST, n_samples=n), np.random.default_rng(0))
+                times = []
+                for _ in range(repeats):
+                    _converged(core, truth)
+                    started = time.perf_counter()
+                    core.step(increment, moved)
+                    core.estimate()
+                    times.append(time.perf_counter() - started)
+                ms = 1000.0 * float(np.median(times))
+                rows.append((f"mcl best N={n} tracking step+estimate, numpy only [ms]", ms))
+                rows.append(
+                    (f"mcl best numpy only / compiled N={n} tracking step+estimate", ms / best_tracking[n])
+                )
+        finally:
+            jit.AVAILABLE = True
     reference = reference_times(field, truth, increment, camera, sizes=sizes, repeats=repeats)
     for n, ms in (reference or {}).items():
         rows.append((f"mcl C++ reference N={n} tracking step+estimate [ms]", ms))

@@ -7,6 +7,8 @@ import math
 import shutil
 from pathlib import Path
 
+from vizloc_msgs_py import jit
+
 BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_mcl.py"
 
 
@@ -15,13 +17,22 @@ def test_bench_mcl_tiny_run() -> None:
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
+    compiled = jit.AVAILABLE
     rows = module.run(sizes=(200,), repeats=2, walks=1)
+    assert jit.AVAILABLE == compiled  # switched back on after the numpy-only rows
     labels = [label for label, _ in rows]
     # per preset (paper, robust, best): 2 phases x (step, step+estimate, the work around it) and the
     # walk's median, p99 and max; the paper rows add 5 parts; then the best preset with one sample
-    # and, where a C++ compiler is found, the C++ reference and the best preset's ratio to it
+    # and, where numba is there, the best preset without it and the gain; where a C++ compiler is
+    # found, the C++ reference and the best preset's ratio to it
     with_reference = shutil.which("g++") or shutil.which("c++")
-    assert len(rows) == 3 * (6 + 3) + 5 + 1 + (2 if with_reference else 0)
+    assert len(rows) == 3 * (6 + 3) + 5 + 1 + (2 if compiled else 0) + (2 if with_reference else 0)
+    if compiled:
+        gain = dict(rows)["mcl best numpy only / compiled N=200 tracking step+estimate"]
+        assert gain == (
+            dict(rows)["mcl best N=200 tracking step+estimate, numpy only [ms]"]
+            / dict(rows)["mcl best N=200 tracking step+estimate [ms]"]
+        )
     assert "mcl best N=1 tracking step+estimate (the fixed cost) [ms]" in labels
     if with_reference:
         assert "mcl C++ reference N=200 tracking step+estimate [ms]" in labels

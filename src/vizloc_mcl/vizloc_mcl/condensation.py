@@ -46,6 +46,13 @@ Beyond the paper, each switched by a parameter (the ``PAPER`` preset has all off
 cluster* (:func:`vizloc_mcl.estimation.cluster_estimate`, cached until the set changes), so a
 multimodal set does not report a pose between its modes; the heading is a circular mean.
 
+**Compiled loops.** Where numba is installed (:mod:`vizloc_msgs_py.jit`), the per-beacon sensor model
+of the samples and the candidates, the prediction's arithmetic, systematic resampling and the
+estimate of a concentrated set run as compiled loops, which give the numpy forms' samples and
+weights bit for bit (the estimate to rounding) without numpy's fixed cost per call, most of the step
+at a few hundred samples. :func:`warm_up` compiles them (or loads numba's cache) before a node's
+first image.
+
 **Metrics** (paper Fig. 4 and 5), over the whole set: ``std_x``, ``std_y``, ``std_cos``
 (standard deviation of ``cos theta``), ``likely`` (samples with ``p(phi | v_t) > 0.8`` for
 the last image, before resampling), ``n_samples``, ``ess`` (before resampling),
@@ -55,7 +62,9 @@ kidnap test's posterior for the last image, 0 without the test).
 
 from __future__ import annotations
 
+import functools
 import math
+from dataclasses import replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -64,14 +73,15 @@ from vizloc_mcl import kld, motion, recovery
 from vizloc_mcl.estimation import SampleColumns, cluster_estimate, sample_columns
 from vizloc_mcl.params import BEST, McParams
 from vizloc_mcl.resampling import resample_indices, systematic
+from vizloc_msgs_py import jit
 from vizloc_msgs_py.camera import Camera, ideal_pixels_by_beacon
 from vizloc_msgs_py.errors import ParameterError
 from vizloc_msgs_py.geometry import PoseEstimate, wrap_angle
-from vizloc_msgs_py.map_model import FieldMap
+from vizloc_msgs_py.map_model import FieldMap, load_map
 from vizloc_msgs_py.sensor.model import SensorModel
 from vizloc_msgs_py.sensor.scorer import Scorer, image_scorer
 
-__all__ = ["Condensation", "make_condensation"]
+__all__ = ["Condensation", "make_condensation", "warm_up"]
 
 #: The main cluster's mask ``(N,)``, the weighted mean pose ``(3,)`` and its covariance ``(3, 3)``.
 _Cluster = tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]
@@ -87,9 +97,35 @@ def _weighted_std(weights: NDArray[np.float64], values: NDArray[np.floating]) ->
 
 def make_condensation(field: FieldMap, camera: Camera, params: McParams | None = None) -> Condensation:
     """A :class:`Condensation` whose rng is seeded from ``params.seed`` (for the node and tools);
-    without ``params``, the best configuration (:data:`vizloc_mcl.params.BEST`)."""
+    without ``params``, the best configuration (:data:`vizloc_mcl.params.BEST`). Runs
+    :func:`warm_up` first, so a node's first image does not wait for numba."""
     params = BEST if params is None else params
+    warm_up()
     return Condensation(field, camera, params, np.random.default_rng(params.seed))
+
+
+@functools.cache
+def warm_up() -> None:
+    """Compile the step's compiled loops (:mod:`vizloc_msgs_py.jit`), or load them from numba's cache,
+    once per process: a few steps of a throwaway eight-sample filter on the robocup map through each
+    of them (the kidnap test on a part of its candidate pool, the start on all of it: two array
+    layouts), with an rng of its own; the loops' argument types are the same on every map. Compiling
+    takes some 8 s here the first time after an install or an edit, loading from the cache some
+    0.3 s; without numba this returns at once."""
+    if not jit.AVAILABLE:
+        return
+    field, camera = load_map("robocup"), Camera()
+    params = replace(
+        BEST, n_samples=8, kidnap_candidates=8, start_candidates=16, injection_budget=16, kidnap_threshold=0.0
+    )
+    image = np.zeros(camera.width, dtype=np.uint8)
+    core = Condensation(field, camera, params, np.random.default_rng(0))
+    core.step(np.zeros(3), image)  # the start by sensor resetting
+    for _ in range(2):
+        core.step(np.array([0.01, 0.0, 0.01]), image)
+        core.estimate()
+    core.initialize(core.samples[0], np.diag([1e-6, 1e-6, 1e-6]))  # a concentrated set
+    core.estimate()
 
 
 class Condensation:
@@ -280,18 +316,23 @@ class Condensation:
             sigma_theta=sigma_theta,
             lateral_ratio=p.lateral_ratio,
             rng=self.rng,
+            bounds=(self.field.width, self.field.height),
         )
-        motion.clip_to_field(self.samples, self.field.width, self.field.height)
 
     def likelihood(
         self, image: NDArray[np.uint8], poses: NDArray[np.float64] | None = None
     ) -> NDArray[np.float64]:
-        """Unclamped ``p(v | phi)`` of ``poses : (P, 3)`` (default: the samples) under the sensor model, ``(P,) float64``."""
-        # Beacon-major intp pixels, passed as the (P, B) transposed view: each beacon's column
-        # is contiguous and already an index array for the per-beacon lookups of eq. 4.
+        """Unclamped ``p(v | phi)`` of ``poses : (P, 3)`` (default: the samples) under the sensor model, ``(P,) float64``
+        (``_CHUNK`` poses at a time: bounded memory)."""
         poses = self.samples if poses is None else poses
-        pixels = ideal_pixels_by_beacon(self._beacon_xy, poses, self.camera, dtype=np.intp)
-        log_p = self._score(image, pixels)
+        scorer = self._scorer_of(image)
+        if poses.shape[0] <= _CHUNK:
+            log_p = scorer.poses(self._beacon_xy, poses, self.camera)
+        else:  # each pose's score is its own: the same numbers as one call, in bounded memory
+            log_p = np.empty(poses.shape[0])
+            for start in range(0, poses.shape[0], _CHUNK):
+                chunk = poses[start : start + _CHUNK]
+                log_p[start : start + chunk.shape[0]] = scorer.poses(self._beacon_xy, chunk, self.camera)
         return np.exp(log_p, out=log_p)
 
     def _score(self, image: NDArray[np.uint8], pixels: NDArray[np.intp]) -> NDArray[np.float64]:
@@ -332,7 +373,8 @@ class Condensation:
                 candidates, fit = self._candidates(image, 0, p.kidnap_candidates)
                 self._clamp(fit)
                 self._tested = (candidates, fit)
-                self._kidnap = recovery.kidnap_probability(w_avg, float(fit.mean()), p.kidnap_prior)
+                w_uniform = float(fit.sum()) / fit.shape[0]  # fit.mean(), without its wrapper's cost
+                self._kidnap = recovery.kidnap_probability(w_avg, w_uniform, p.kidnap_prior)
         weights = self.weights * omega
         total = weights.sum()
         if total > 0.0 and math.isfinite(total):
@@ -435,7 +477,7 @@ class Condensation:
         ``(count,)``: fresh draws, or with ``candidate_pool`` the pool's ``first .. first + count``."""
         if not self.params.candidate_pool:
             poses = self._uniform(count)
-            return poses, self._chunked_likelihood(image, poses)
+            return poses, self.likelihood(image, poses)
         pool_poses, pool_pixels = self._pool_of(first + count)
         log_p = self._score(image, pool_pixels[:, first : first + count])
         return pool_poses[first : first + count], np.exp(log_p, out=log_p)
@@ -459,20 +501,11 @@ class Condensation:
         p = self.params
         return max(p.start_candidates, p.kidnap_candidates, p.injection_budget or self._initial_count())
 
-    def _chunked_likelihood(
-        self, image: NDArray[np.uint8], poses: NDArray[np.float64]
-    ) -> NDArray[np.float64]:
-        """:meth:`likelihood` of ``poses : (P, 3)``, ``_CHUNK`` at a time (bounded memory)."""
-        if poses.shape[0] <= _CHUNK:
-            return self.likelihood(image, poses)
-        out = np.empty(poses.shape[0])
-        for start in range(0, poses.shape[0], _CHUNK):
-            out[start : start + _CHUNK] = self.likelihood(image, poses[start : start + _CHUNK])
-        return out
-
     def _clamp(self, likelihoods: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``likelihoods : (P,)`` clamped in place to ``[sensor.p_min, sensor.p_max]``."""
-        return np.clip(likelihoods, self.sensor.p_min, self.sensor.p_max, out=likelihoods)
+        """``likelihoods : (P,)`` clamped in place to ``[sensor.p_min, sensor.p_max]`` (``numpy.clip``'s
+        values, without its wrapper's cost)."""
+        np.maximum(likelihoods, self.sensor.p_min, out=likelihoods)
+        return np.minimum(likelihoods, self.sensor.p_max, out=likelihoods)
 
     def _initial_count(self) -> int:
         p = self.params

@@ -33,6 +33,12 @@ float32 sines and cosines of the headings, shared by the test, the search and th
 filter's metrics read them too); and
 :func:`circular_mean` the weighted circular mean of angles
 ``atan2(sum w sin theta, sum w cos theta)``, correct across +-pi.
+
+With numba (:mod:`vizloc_msgs_py.jit`) the concentrated set's statistics and mask are one compiled
+pass, :func:`_concentrated`, instead of some thirty numpy calls: the same formulas, with the sums
+taken in order where numpy's dot products take them in blocks, so the mean and covariance agree
+to rounding (1e-15 relative) and the mask is the same but where a sample sits on its edge to that
+rounding. A set that is not concentrated is searched by numpy either way.
 """
 
 from __future__ import annotations
@@ -43,6 +49,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from vizloc_msgs_py import jit
 from vizloc_msgs_py.geometry import wrap_near
 
 __all__ = [
@@ -214,6 +221,111 @@ def _whole_set(
     return _WholeSet(w, (dx, dy, dtheta), mean, near)
 
 
+@jit.jit
+def _weighted_mean(
+    x: NDArray[np.float64],
+    y: NDArray[np.float64],
+    sin: NDArray[np.float32],
+    cos: NDArray[np.float32],
+    w: NDArray[np.float64],
+    mean: NDArray[np.float64],
+) -> None:
+    """:func:`_column_stats`' mean pose under normalised weights ``w : (N,)`` into ``mean (3,)`` (sums in
+    order; the heading is :func:`_angle_of`'s)."""
+    mx = my = s = c = 0.0
+    for i in range(x.shape[0]):
+        mx += w[i] * x[i]
+        my += w[i] * y[i]
+        s += w[i] * np.float64(sin[i])
+        c += w[i] * np.float64(cos[i])
+    heading = math.atan2(s, c)
+    mean[0], mean[1], mean[2] = mx, my, heading if heading > -math.pi else math.pi
+
+
+@jit.jit
+def _weighted_covariance(
+    x: NDArray[np.float64],
+    y: NDArray[np.float64],
+    theta: NDArray[np.float64],
+    w: NDArray[np.float64],
+    mean: NDArray[np.float64],
+    cov: NDArray[np.float64],
+) -> None:
+    """:func:`_covariance` of the deviations from ``mean (3,)`` (the heading's wrapped) into ``cov (3, 3)``."""
+    sxx = sxy = sxt = syy = syt = stt = 0.0
+    for i in range(x.shape[0]):
+        dx, dy = x[i] - mean[0], y[i] - mean[1]
+        dt = theta[i] - mean[2]
+        if dt > math.pi:
+            dt -= 2.0 * math.pi
+        if dt <= -math.pi:
+            dt += 2.0 * math.pi
+        sxx += w[i] * dx * dx
+        sxy += w[i] * dx * dy
+        sxt += w[i] * dx * dt
+        syy += w[i] * dy * dy
+        syt += w[i] * dy * dt
+        stt += w[i] * dt * dt
+    cov[0, 0], cov[0, 1], cov[0, 2] = sxx, sxy, sxt
+    cov[1, 0], cov[1, 1], cov[1, 2] = sxy, syy, syt
+    cov[2, 0], cov[2, 1], cov[2, 2] = sxt, syt, stt
+
+
+@jit.jit
+def _concentrated(
+    x: NDArray[np.float64],
+    y: NDArray[np.float64],
+    theta: NDArray[np.float64],
+    sin: NDArray[np.float32],
+    cos: NDArray[np.float32],
+    weights: NDArray[np.float64],
+    radius2: float,
+    heading_window: float,
+    mask: NDArray[np.bool_],
+    mean: NDArray[np.float64],
+    cov: NDArray[np.float64],
+) -> bool:
+    """:func:`cluster_estimate` of a concentrated set (headings in ``(-pi, pi]``) into ``mask (N,)``,
+    ``mean (3,)`` and ``cov (3, 3)``; False, with them unset, for any other set (or weights that sum
+    to 0 or inf), which the caller searches."""
+    n = x.shape[0]
+    total = 0.0
+    for i in range(n):
+        total += weights[i]
+    if not (n > 0 and total > 0.0 and math.isfinite(total)):
+        return False
+    w = weights * (1.0 / total)
+    _weighted_mean(x, y, sin, cos, w, mean)
+    inside = outside = 0.0
+    every = True
+    for i in range(n):
+        dx, dy = x[i] - mean[0], y[i] - mean[1]
+        dt = theta[i] - mean[2]
+        if dt > math.pi:
+            dt -= 2.0 * math.pi
+        if dt <= -math.pi:
+            dt += 2.0 * math.pi
+        mask[i] = dx * dx + dy * dy <= radius2 and abs(dt) <= heading_window
+        if mask[i]:
+            inside += w[i]
+        else:
+            every = False
+            outside += w[i]
+            if outside > OUTSIDE_SLACK + 1e-9:  # the weights sum to 1 within 1e-15: not concentrated
+                return False
+    if inside < 1.0 - OUTSIDE_SLACK:
+        return False
+    if not every:  # the statistics of the samples in the window
+        kept = 0.0
+        for i in range(n):
+            w[i] = weights[i] if mask[i] else 0.0
+            kept += w[i]
+        w *= 1.0 / kept
+        _weighted_mean(x, y, sin, cos, w, mean)
+    _weighted_covariance(x, y, theta, w, mean, cov)
+    return True
+
+
 def cluster_estimate(
     samples: NDArray[np.float64],
     weights: NDArray[np.float64],
@@ -234,6 +346,15 @@ def cluster_estimate(
     samples within that window of the mean, without the search (the module docstring). Any other
     set is searched: the mask of :func:`main_cluster_reference`. Parameters as for it.
     """
+    columns = sample_columns(samples) if columns is None else columns
+    if jit.AVAILABLE:
+        mask = np.empty(samples.shape[0], dtype=np.bool_)
+        mean, cov = np.empty(3), np.empty((3, 3))
+        x, y, theta = columns.xyt
+        if _concentrated(
+            x, y, theta, columns.sin, columns.cos, weights, radius**2, heading_window, mask, mean, cov
+        ):
+            return mask, mean, cov
     columns, whole, mask = _clustered(
         samples, weights, _Search(width, height, cell, radius, heading_window), columns
     )

@@ -16,6 +16,11 @@ heading). Samples that leave the field are put back on its border (:func:`clip_t
 The noise is drawn as float32 (:func:`standard_normals`, Box-Muller on float32 uniforms):
 a relative error of about 1e-7 on a motion blurred by at least ``min_sigma_xy``, for about
 half the time of float64 normals. The poses themselves stay float64.
+
+With numba (:mod:`vizloc_msgs_py.jit`) the arithmetic after the draws and the transcendental
+functions (float32 ``log``, ``cos``, ``sin``, left to numpy, whose results the compiled code might
+not reproduce to the last bit) is one compiled loop, :func:`_move`: the same operations in the same
+precisions, so the same samples bit for bit, with some twenty numpy calls fewer per step.
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from vizloc_msgs_py import jit
 from vizloc_msgs_py.geometry import wrap_angle, wrap_near
 
 __all__ = ["Increment", "as_increment", "clip_to_field", "predict", "sigmas", "standard_normals"]
@@ -59,26 +65,95 @@ def sigmas(
     return sigma_xy, sigma_theta
 
 
+def _box_muller_parts(
+    rng: np.random.Generator, n: int
+) -> tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.float32]]:
+    """``log(1 - u)``, ``cos(2 pi v)``, ``sin(2 pi v)`` of ``ceil(n / 2)`` float32 uniforms ``u`` then ``v``
+    (the draws and the transcendental functions of :func:`standard_normals`)."""
+    h = (n + 1) // 2
+    log_u = rng.random(h, dtype=np.float32)
+    np.subtract(np.float32(1.0), log_u, out=log_u)  # (0, 1]: the log is finite
+    np.log(log_u, out=log_u)
+    angle = rng.random(h, dtype=np.float32)
+    angle *= np.float32(_TWO_PI)
+    return log_u, np.cos(angle), np.sin(angle)
+
+
 def standard_normals(rng: np.random.Generator, n: int) -> NDArray[np.float32]:
     """``n`` independent standard normals ``(n,) float32`` by Box-Muller on float32 uniforms.
 
     About twice as fast as ``rng.standard_normal`` for the prediction noise, where float32 is
     plenty (24-bit uniforms: the tails end near 5.8 sigma). Uses ``2 * ceil(n / 2)`` uniforms.
     """
-    h = (n + 1) // 2
-    radius = rng.random(h, dtype=np.float32)
-    np.subtract(np.float32(1.0), radius, out=radius)  # (0, 1]: the log is finite
-    np.log(radius, out=radius)
+    radius, cos, sin = _box_muller_parts(rng, n)
     radius *= np.float32(-2.0)
     np.sqrt(radius, out=radius)
-    angle = rng.random(h, dtype=np.float32)
-    angle *= np.float32(_TWO_PI)
+    h = radius.shape[0]
     out = np.empty(2 * h, dtype=np.float32)
-    np.cos(angle, out=out[:h])
-    out[:h] *= radius
-    np.sin(angle, out=out[h:])
-    out[h:] *= radius
+    np.multiply(cos, radius, out=out[:h])
+    np.multiply(sin, radius, out=out[h:])
     return out[:n]
+
+
+@jit.jit
+def _move(
+    samples: NDArray[np.float64],
+    c: NDArray[np.float32],
+    si: NDArray[np.float32],
+    log_u: NDArray[np.float32],
+    cos_v: NDArray[np.float32],
+    sin_v: NDArray[np.float32],
+    noise: NDArray[np.float32],
+    width: float,
+    height: float,
+) -> bool:
+    """:func:`predict`'s arithmetic after the draws, in place and in its precisions.
+
+    The noise block is :func:`standard_normals`' (``k < h``: ``cos_v[k] r[k]``, else
+    ``sin_v[k - h] r[k - h]``, ``r = sqrt(-2 log_u)``); component ``j`` (forward, lateral, rotation)
+    of sample ``i`` is its normal ``j N + i`` times ``noise[0, j]`` plus ``noise[1, j]``. Positions are
+    clipped to ``[0, width] x [0, height]`` when ``width >= 0``. Returns False, with the
+    headings left unwrapped, when one lies outside ``(-3 pi, 3 pi]`` (the caller wraps them then).
+    """
+    n = samples.shape[0]
+    h = log_u.shape[0]
+    radius = np.empty(h, dtype=np.float32)
+    for k in range(h):
+        radius[k] = math.sqrt(np.float32(-2.0) * log_u[k])
+    near = True
+    for i in range(n):
+        df, dl, dr = (
+            noise[1, 0],
+            noise[1, 1],
+            noise[1, 2],
+        )  # each replaced by its normal times scale plus offset
+        for j in range(3):
+            k = j * n + i
+            normal = cos_v[k] * radius[k] if k < h else sin_v[k - h] * radius[k - h]
+            value = normal * noise[0, j] + noise[1, j]
+            if j == 0:
+                df = value
+            elif j == 1:
+                dl = value
+            else:
+                dr = value
+        samples[i, 0] += np.float64(c[i] * df - si[i] * dl)
+        samples[i, 1] += np.float64(si[i] * df + c[i] * dl)
+        theta = samples[i, 2] + np.float64(dr)
+        samples[i, 2] = theta
+        if not (-3.0 * math.pi < theta <= 3.0 * math.pi):
+            near = False
+    if near:
+        for i in range(n):
+            if samples[i, 2] > math.pi:
+                samples[i, 2] -= 2.0 * math.pi
+            if samples[i, 2] <= -math.pi:
+                samples[i, 2] += 2.0 * math.pi
+    if width >= 0.0:
+        for i in range(n):
+            samples[i, 0] = min(max(samples[i, 0], 0.0), width)
+            samples[i, 1] = min(max(samples[i, 1], 0.0), height)
+    return near
 
 
 def predict(
@@ -89,6 +164,7 @@ def predict(
     sigma_theta: float,
     lateral_ratio: float,
     rng: np.random.Generator,
+    bounds: tuple[float, float] | None = None,
 ) -> None:
     """Move ``samples : (N, 3) float64`` in place by ``increment`` in each one's frame, plus noise.
 
@@ -97,7 +173,8 @@ def predict(
     then lateral, then rotation), and the heading's cos/sin are taken in float32 too. With both
     deviations 0 no randomness is used and the motion is exact (float64), equal to
     :func:`vizloc_msgs_py.geometry.compose`. Headings are wrapped into ``(-pi, pi]``; the
-    positions are not clipped (:func:`clip_to_field`).
+    positions are clipped to ``[0, width] x [0, height]`` for ``bounds = (width, height)``
+    (:func:`clip_to_field`), and left as they are without.
     """
     forward, lateral, rotation = float(increment[0]), float(increment[1]), float(increment[2])
     s = samples
@@ -106,6 +183,15 @@ def predict(
     if sigma_xy > 0.0 or sigma_theta > 0.0:
         theta32 = theta.astype(np.float32)
         c, si = np.cos(theta32), np.sin(theta32)
+        if jit.AVAILABLE and n:
+            noise = np.array(
+                [(sigma_xy, sigma_xy * lateral_ratio, sigma_theta), (forward, lateral, rotation)],
+                dtype=np.float32,
+            )
+            limits = (-1.0, -1.0) if bounds is None else bounds
+            if not _move(s, c, si, *_box_muller_parts(rng, 3 * n), noise, *limits):
+                s[:, 2] = wrap_angle(s[:, 2])
+            return
         noise = standard_normals(rng, 3 * n).reshape(3, n)
         df, dl, dr = noise
         df *= sigma_xy
@@ -126,6 +212,8 @@ def predict(
         s[:, 0] += c64 * forward - si64 * lateral
         s[:, 1] += si64 * forward + c64 * lateral
         s[:, 2] = wrap_angle(theta + rotation)
+    if bounds is not None:
+        clip_to_field(s, *bounds)
 
 
 def clip_to_field(samples: NDArray[np.float64], width: float, height: float) -> None:

@@ -12,6 +12,9 @@ variance (Douc & Cappé 2005):
 - ``residual``: ``floor(n w_i)`` copies deterministically, the rest multinomially from the
   residual weights.
 
+With numba (:mod:`vizloc_msgs_py.jit`) ``systematic`` is one compiled loop (:func:`_systematic`): the
+same cumulative sums (numpy's are taken in order too), offsets and search, so the same indices.
+
 ``multinomial``, ``stratified`` and ``systematic`` return sorted indices, ``residual`` a sorted
 deterministic part then random draws; callers that need an exchangeable ordering (KLD
 sampling, which stops part-way through) shuffle.
@@ -23,6 +26,8 @@ from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
+
+from vizloc_msgs_py import jit
 
 __all__ = ["SCHEMES", "multinomial", "resample_indices", "residual", "stratified", "systematic"]
 
@@ -63,8 +68,34 @@ def stratified(weights: NDArray[np.float64], n: int, rng: np.random.Generator) -
 
 def systematic(weights: NDArray[np.float64], n: int, rng: np.random.Generator) -> NDArray[np.intp]:
     """One shared offset for all strata; ``(n,) int64``, sorted."""
-    u = (np.arange(n, dtype=np.float64) + rng.random()) / n
+    offset = rng.random()
+    if jit.AVAILABLE and weights.dtype == np.float64 and weights.shape[0]:
+        return _systematic(weights, n, offset)
+    u = (np.arange(n, dtype=np.float64) + offset) / n
     return _pick(_cumulative(weights), u)
+
+
+@jit.jit
+def _systematic(weights: NDArray[np.float64], n: int, offset: float) -> NDArray[np.intp]:
+    """:func:`systematic`'s ``_pick(_cumulative(weights), (arange(n) + offset) / n)`` as one loop."""
+    m = weights.shape[0]
+    cumsum = np.empty(m)
+    total = 0.0
+    for i in range(m):
+        total += weights[i]
+        cumsum[i] = total
+    last = cumsum[m - 1]
+    for i in range(m):
+        cumsum[i] /= last
+    cumsum[m - 1] = 1.0
+    out = np.empty(n, dtype=np.intp)
+    i = 0
+    for k in range(n):
+        u = (np.float64(k) + offset) / n
+        while i < m and cumsum[i] <= u:  # the first cumulative weight above u (searchsorted, right)
+            i += 1
+        out[k] = min(i, m - 1)
+    return out
 
 
 def residual(weights: NDArray[np.float64], n: int, rng: np.random.Generator) -> NDArray[np.intp]:

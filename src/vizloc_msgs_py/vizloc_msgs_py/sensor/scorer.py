@@ -18,24 +18,98 @@ once; the choice between the forms is made here, as in :mod:`vizloc_msgs_py.sens
   sums in float32, this in float64). The terms are gathered one map beacon at a time, and only for
   the beacons some pose sees (an unseen beacon's terms are 0, the smallest received-beacon term): a
   tracking filter's samples see a few of the map's beacons, and no ``(B, P)`` temporaries are made.
+
+:meth:`Scorer.poses` scores poses themselves (the camera model, then the scorer). For the per-beacon
+form, both it and the scorer of pixels run the compiled loops of :mod:`vizloc_msgs_py.sensor.compiled`
+when numba is there (:mod:`vizloc_msgs_py.jit`): the same numbers bit for bit, without numpy's
+fixed cost per call. Measured here on the robocup map (``timeit`` minima): poses around one pose
+0.09 against 0.53 ms at 500, 5.1 against 6.7 ms at 50,000; poses spread over the field 0.47 against
+1.36 ms at 2,000, 12.7 against 25.9 ms at 50,000; the pixels of 2,000 spread poses 0.024 against
+0.115 ms.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from vizloc_msgs_py.camera import UNSEEN
+from vizloc_msgs_py import jit
+from vizloc_msgs_py.camera import UNSEEN, Camera, ideal_pixels_by_beacon
+from vizloc_msgs_py.sensor import compiled
 from vizloc_msgs_py.sensor.eq4 import image_beacons
 from vizloc_msgs_py.sensor.model import SensorModel
 
-__all__ = ["Scorer", "image_scorer"]
+__all__ = ["BeaconTables", "Scorer", "beacon_tables", "image_scorer"]
 
 #: ``pixels (B, P) int (-1 = unseen) -> log p (P,) float64``.
-Scorer = Callable[[NDArray[np.intp]], NDArray[np.float64]]
+PixelScorer = Callable[[NDArray[np.intp]], NDArray[np.float64]]
+
+
+@dataclass(frozen=True)
+class BeaconTables:
+    """The per-beacon model's tables for one received image (see the module docstring).
+
+    ideal : (B, W + 1), the ideal beacons' terms; real : (J, W + 1), the received beacons' terms less
+    ``log p_false``; the map beacons of received beacon ``j``'s colour are
+    ``members[starts[j]:starts[j + 1]]`` (ascending); constant : ``J log p_false``.
+    """
+
+    ideal: NDArray[np.float64]
+    real: NDArray[np.float64]
+    starts: NDArray[np.intp]
+    members: NDArray[np.intp]
+    constant: float
+
+
+@dataclass(frozen=True)
+class Scorer:
+    """The unclamped ``log p(image | pose)`` of one received image, for pixels or for poses.
+
+    score : the numpy scorer of beacon-major pixels; tables : the per-beacon form's tables (None for
+    ``eq4``), which the compiled loop of :meth:`poses` reads.
+    """
+
+    score: PixelScorer
+    tables: BeaconTables | None = None
+
+    def __call__(self, pixels: NDArray[np.intp]) -> NDArray[np.float64]:
+        """``log p`` ``(P,)`` of beacon-major ``pixels : (B, P)`` (-1 unseen)."""
+        tables = self.tables
+        if tables is None or not jit.AVAILABLE:
+            return self.score(pixels)
+        return compiled.score_pixels(
+            pixels, tables.ideal, tables.real, tables.starts, tables.members, tables.constant
+        )
+
+    def poses(
+        self, beacon_xy: NDArray[np.float64], poses: NDArray[np.float64], camera: Camera
+    ) -> NDArray[np.float64]:
+        """``log p`` ``(P,)`` of ``poses : (P, 3)`` for the beacons ``beacon_xy : (B, 2) float64``:
+        equal to scoring :func:`~vizloc_msgs_py.camera.ideal_pixels_by_beacon`'s pixels (compiled for the
+        per-beacon form where numba is there)."""
+        tables = self.tables
+        if tables is None or not jit.AVAILABLE:
+            return self.score(ideal_pixels_by_beacon(beacon_xy, poses, camera, dtype=np.intp))
+        log_p, fragile = compiled.score_poses(
+            beacon_xy,
+            poses,
+            camera.alpha,
+            camera.L,
+            camera.width,
+            tables.ideal,
+            tables.real,
+            tables.starts,
+            tables.members,
+            tables.constant,
+        )
+        if fragile.any():  # a range at L or a tie to 1e-12: the numpy camera model decides
+            rows = np.flatnonzero(fragile)
+            log_p[rows] = self.score(ideal_pixels_by_beacon(beacon_xy, poses[rows], camera, dtype=np.intp))
+        return log_p
 
 
 def image_scorer(
@@ -49,13 +123,16 @@ def image_scorer(
             log_p: NDArray[np.float64] = model.log_likelihoods(pixels.T, beacon_colour_ids, image, width)
             return log_p
 
-        return eq4
-    return _beacon_scorer(model, np.asarray(beacon_colour_ids, dtype=np.uint8), image, width)
+        return Scorer(eq4)
+    tables = beacon_tables(model, np.asarray(beacon_colour_ids, dtype=np.uint8), image, width)
+    return Scorer(_beacon_scorer(tables), tables)
 
 
-def _beacon_scorer(
+def beacon_tables(
     model: SensorModel, colours: NDArray[np.uint8], image: NDArray[np.uint8], width: int
-) -> Scorer:
+) -> BeaconTables:
+    """The tables of ``image : (W,) uint8`` under the per-beacon ``model`` for a map whose beacons have
+    the colour ids ``colours : (B,)``."""
     if image.shape != (width,):
         raise ValueError(f"real image must have shape ({width},), got {image.shape}")
     real_px, real_col = image_beacons(image)
@@ -73,8 +150,16 @@ def _beacon_scorer(
     real[:, 1:] = np.log((1.0 - p_false) * np.exp(-np.square(distance) / four_s2) + p_false) - math.log(
         p_false
     )
-    members = [np.flatnonzero(colours == c).tolist() for c in real_col]
-    constant = real_px.shape[0] * math.log(p_false)
+    rows, members = np.nonzero(same.T)  # row-major: each received beacon's map beacons, ascending
+    starts = np.searchsorted(rows, np.arange(real_px.shape[0] + 1)).astype(np.intp)
+    return BeaconTables(ideal, real, starts, members.astype(np.intp), real_px.shape[0] * math.log(p_false))
+
+
+def _beacon_scorer(tables: BeaconTables) -> PixelScorer:
+    ideal, real, constant = tables.ideal, tables.real, tables.constant
+    members = [
+        tables.members[a:b].tolist() for a, b in zip(tables.starts[:-1], tables.starts[1:], strict=True)
+    ]
 
     def score(pixels: NDArray[np.intp]) -> NDArray[np.float64]:
         # One beacon at a time, and only those some pose sees: an unseen beacon's terms are 0 (its

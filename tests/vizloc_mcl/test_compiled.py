@@ -1,0 +1,186 @@
+"""The particle filter's compiled loops (vizloc_msgs_py.jit) against the numpy forms: the prediction
+and systematic resampling bit for bit, the estimate of a set to rounding, whole filter runs (the best,
+robust and paper presets, a kidnap included) sample for sample, and the warm-up that compiles them."""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Callable
+from dataclasses import replace
+from typing import TypeVar
+
+import numpy as np
+import pytest
+
+from vizloc_mcl import estimation, motion, resampling
+from vizloc_mcl.condensation import Condensation, warm_up
+from vizloc_mcl.params import BEST, PAPER, ROBUST, McParams
+from vizloc_msgs_py import jit
+from vizloc_msgs_py.camera import Camera
+from vizloc_msgs_py.geometry import relative_motion
+from vizloc_msgs_py.map_model import load_map
+from vizloc_msgs_py.noise import ImageNoise
+from vizloc_msgs_py.sensor import compiled
+from vizloc_sim.simulator import SimParams, simulate
+
+pytest.importorskip("numba")
+
+T = TypeVar("T")
+
+FIELD = load_map("robocup")
+CAMERA = Camera()
+
+
+def both(monkeypatch: pytest.MonkeyPatch, run: Callable[[], T]) -> tuple[T, T]:
+    """``run()`` with the compiled loops, then with numpy only."""
+    with_numba = run()
+    monkeypatch.setattr(jit, "AVAILABLE", False)
+    with_numpy = run()
+    monkeypatch.setattr(jit, "AVAILABLE", True)
+    return with_numba, with_numpy
+
+
+def predicted(seed: int) -> tuple[np.ndarray, float]:
+    """Random samples, increment and deviations of ``seed`` through :func:`motion.predict`, and the
+    rng's next draw (the same draws used, too)."""
+    r = np.random.default_rng(1000 + seed)
+    n = int(r.integers(1, 2000))
+    increment = (float(r.normal(0, 0.2)), float(r.normal(0, 0.05)), float(r.normal(0, 0.5)))
+    sigma_xy, sigma_theta = float(abs(r.normal(0, 0.05))), float(abs(r.normal(0, 0.1)))
+    spread = math.pi if seed % 6 else 12.0  # headings beyond three turns: the general wrap
+    rng = np.random.default_rng(seed)
+    samples = np.column_stack(
+        [rng.uniform(-0.5, 6.5, n), rng.uniform(-0.5, 4.5, n), rng.uniform(-spread, spread, n)]
+    )
+    motion.predict(
+        samples,
+        increment,
+        sigma_xy=sigma_xy,
+        sigma_theta=sigma_theta,
+        lateral_ratio=float(r.uniform(0.0, 1.0)),
+        rng=rng,
+        bounds=None if seed % 4 == 0 else (6.0, 4.0),
+    )
+    return samples, float(rng.random())
+
+
+def test_prediction_is_the_numpy_one_bit_for_bit(monkeypatch: pytest.MonkeyPatch) -> None:
+    for seed in range(60):
+        (a, after_a), (b, after_b) = both(monkeypatch, functools.partial(predicted, seed))
+        assert np.array_equal(a, b)
+        assert after_a == after_b
+
+
+def resampled(weights: np.ndarray, n: int, seed: int) -> np.ndarray:
+    """:func:`resampling.systematic` with a fresh rng of ``seed``."""
+    return resampling.systematic(weights, n, np.random.default_rng(seed))
+
+
+def test_systematic_resampling_is_the_numpy_one(monkeypatch: pytest.MonkeyPatch) -> None:
+    for seed in range(100):
+        r = np.random.default_rng(seed)
+        m, n = int(r.integers(1, 3000)), int(r.integers(1, 3000))
+        weights = r.random(m) ** 8
+        if seed % 5 == 0:
+            weights[r.random(m) < 0.5] = 0.0
+            weights[0] = 1e-300
+        a, b = both(monkeypatch, functools.partial(resampled, weights, n, seed))
+        assert np.array_equal(a, b)
+
+
+def test_systematic_resampling_on_ties_is_the_numpy_one() -> None:
+    """Offsets that put a stratum exactly on a cumulative weight (dyadic weights): the index after it,
+    as numpy's ``searchsorted(side="right")`` gives."""
+    for weights in (np.ones(4), np.array([0.5, 0.0, 0.25, 0.25]), np.array([0.0, 0.0, 1.0]), np.ones(1)):
+        for n in (1, 2, 4, 8):
+            for offset in (0.0, 0.5, 0.25):
+                expected = resampling._pick(
+                    resampling._cumulative(weights), (np.arange(n, dtype=np.float64) + offset) / n
+                )
+                assert np.array_equal(resampling._systematic(weights, n, offset), expected)
+
+
+def test_the_estimate_is_the_numpy_one_to_rounding(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Concentrated sets (the compiled pass), partly concentrated ones (its second pass over the
+    window) and spread ones (the numpy search either way)."""
+    kinds = set()
+    for seed in range(90):
+        r = np.random.default_rng(seed)
+        n = int(r.integers(1, 4000))
+        centre = np.array([r.uniform(0, 6), r.uniform(0, 4), r.uniform(-math.pi, math.pi)])
+        samples = centre + r.normal(0.0, (0.02, 0.1, 0.6)[seed % 3], (n, 3)) * [1.0, 1.0, 3.0]
+        samples[:, 2] = np.pi - np.mod(np.pi - samples[:, 2], 2 * np.pi)
+        weights = r.random(n)
+        if seed % 6 == 3:  # a few far samples with a little weight: the window is not the whole set
+            weights[: max(1, n // 200)] *= 1e-3
+            samples[: max(1, n // 200), :2] += 2.0
+        estimate = functools.partial(
+            estimation.cluster_estimate,
+            samples,
+            weights,
+            width=6.0,
+            height=4.0,
+            cell=0.25,
+            radius=0.5,
+            heading_window=0.5,
+        )
+        (mask_a, mean_a, cov_a), (mask_b, mean_b, cov_b) = both(monkeypatch, estimate)
+        assert np.array_equal(mask_a, mask_b)
+        np.testing.assert_allclose(mean_a, mean_b, rtol=0.0, atol=1e-12)
+        np.testing.assert_allclose(cov_a, cov_b, rtol=1e-9, atol=1e-15)
+        kinds.add((bool(mask_a.all()), float(weights @ mask_a) / float(weights.sum()) >= 0.99))
+    assert kinds >= {(True, True), (False, True), (False, False)}
+
+
+def walk(params: McParams, seed: int, steps: int = 30) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """A simulated kidnap walk (30 % motion noise, image noise) through a filter: the samples, weights
+    and estimate after every image."""
+    sim = SimParams(
+        motion_noise_trans=0.3,
+        motion_noise_rot=0.3,
+        image_noise=ImageNoise(p_offset=0.2, p_mutation=0.001),
+    )
+    run = simulate(FIELD, "kidnap", sim, seed, steps)
+    core = Condensation(FIELD, CAMERA, params, np.random.default_rng(seed))
+    out, previous = [], None
+    for step in run:
+        odom = np.asarray(step.odom)
+        core.step(np.zeros(3) if previous is None else relative_motion(previous, odom), step.image)
+        previous = odom
+        out.append((core.samples.copy(), core.weights.copy(), core.estimate().pose))
+    return out
+
+
+@pytest.mark.parametrize(
+    "params",
+    [replace(BEST, n_samples=400), replace(ROBUST, n_samples=300), PAPER],
+    ids=["best", "robust", "paper"],
+)
+def test_a_filter_run_is_the_numpy_one_sample_for_sample(
+    monkeypatch: pytest.MonkeyPatch, params: McParams
+) -> None:
+    for seed in (0, 1):
+        with_numba, with_numpy = both(monkeypatch, functools.partial(walk, params, seed))
+        for (samples_a, weights_a, pose_a), (samples_b, weights_b, pose_b) in zip(
+            with_numba, with_numpy, strict=True
+        ):
+            assert np.array_equal(samples_a, samples_b)
+            assert np.array_equal(weights_a, weights_b)
+            np.testing.assert_allclose(pose_a, pose_b, rtol=0.0, atol=1e-12)
+
+
+def test_warm_up_compiles_what_a_step_runs() -> None:
+    kernels = {
+        "score_poses": compiled._score_poses,
+        "score_pixels": compiled._score_pixels,
+        "move": motion._move,
+        "systematic": resampling._systematic,
+        "concentrated": estimation._concentrated,
+    }
+    warm_up()
+    before = {name: len(k.signatures) for name, k in kernels.items()}
+    assert all(before.values())
+    for _ in walk(BEST, 3, steps=12):
+        pass
+    assert {name: len(k.signatures) for name, k in kernels.items()} == before  # nothing compiled in a run
