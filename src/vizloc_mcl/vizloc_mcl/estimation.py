@@ -222,6 +222,16 @@ def _whole_set(
 
 
 @jit.jit
+def _wrap_near(angle: float) -> float:
+    """:func:`~vizloc_msgs_py.geometry.wrap_near` of one angle in ``(-3 pi, 3 pi]``."""
+    if angle > math.pi:
+        angle -= 2.0 * math.pi
+    if angle <= -math.pi:
+        angle += 2.0 * math.pi
+    return angle
+
+
+@jit.jit
 def _weighted_mean(
     x: NDArray[np.float64],
     y: NDArray[np.float64],
@@ -255,11 +265,7 @@ def _weighted_covariance(
     sxx = sxy = sxt = syy = syt = stt = 0.0
     for i in range(x.shape[0]):
         dx, dy = x[i] - mean[0], y[i] - mean[1]
-        dt = theta[i] - mean[2]
-        if dt > math.pi:
-            dt -= 2.0 * math.pi
-        if dt <= -math.pi:
-            dt += 2.0 * math.pi
+        dt = _wrap_near(theta[i] - mean[2])
         sxx += w[i] * dx * dx
         sxy += w[i] * dx * dy
         sxt += w[i] * dx * dt
@@ -300,11 +306,7 @@ def _concentrated(
     every = True
     for i in range(n):
         dx, dy = x[i] - mean[0], y[i] - mean[1]
-        dt = theta[i] - mean[2]
-        if dt > math.pi:
-            dt -= 2.0 * math.pi
-        if dt <= -math.pi:
-            dt += 2.0 * math.pi
+        dt = _wrap_near(theta[i] - mean[2])
         mask[i] = dx * dx + dy * dy <= radius2 and abs(dt) <= heading_window
         if mask[i]:
             inside += w[i]

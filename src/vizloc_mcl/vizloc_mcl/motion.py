@@ -47,8 +47,8 @@ def as_increment(increment: ArrayLike) -> Increment:
     Python floats matter: they enter the float32 noise arithmetic of :func:`predict` without
     promoting it to float64.
     """
-    forward, lateral, rotation = (float(v) for v in np.asarray(increment, dtype=np.float64).reshape(3))
-    return forward, lateral, rotation
+    forward, lateral, rotation = np.asarray(increment, dtype=np.float64).reshape(3).tolist()
+    return float(forward), float(lateral), float(rotation)
 
 
 def sigmas(
