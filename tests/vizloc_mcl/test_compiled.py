@@ -24,7 +24,7 @@ from vizloc_msgs_py.noise import ImageNoise
 from vizloc_msgs_py.sensor import compiled
 from vizloc_sim.simulator import SimParams, simulate
 
-pytest.importorskip("numba")
+pytestmark = pytest.mark.skipif(not jit.AVAILABLE, reason="numba is not installed or VIZLOC_NUMBA=0")
 
 T = TypeVar("T")
 
@@ -70,6 +70,29 @@ def test_prediction_is_the_numpy_one_bit_for_bit(monkeypatch: pytest.MonkeyPatch
         (a, after_a), (b, after_b) = both(monkeypatch, functools.partial(predicted, seed))
         assert np.array_equal(a, b)
         assert after_a == after_b
+
+
+def test_a_nan_increment_gives_the_numpy_samples(monkeypatch: pytest.MonkeyPatch) -> None:
+    """NaN odometry (which the driver refuses before it reaches a core) moves the samples to NaN in
+    both forms alike: the clip keeps a NaN, as ``numpy.clip`` does."""
+
+    def moved() -> np.ndarray:
+        rng = np.random.default_rng(0)
+        samples = np.column_stack([rng.uniform(0, 6, 50), rng.uniform(0, 4, 50), rng.uniform(-3, 3, 50)])
+        motion.predict(
+            samples,
+            (math.nan, 0.0, 0.1),
+            sigma_xy=0.01,
+            sigma_theta=0.01,
+            lateral_ratio=0.2,
+            rng=rng,
+            bounds=(6.0, 4.0),
+        )
+        return samples
+
+    a, b = both(monkeypatch, moved)
+    assert np.isnan(a[:, :2]).all()
+    assert np.array_equal(a, b, equal_nan=True)
 
 
 def resampled(weights: np.ndarray, n: int, seed: int) -> np.ndarray:

@@ -149,10 +149,13 @@ def _move(
                 samples[i, 2] -= 2.0 * math.pi
             if samples[i, 2] <= -math.pi:
                 samples[i, 2] += 2.0 * math.pi
-    if width >= 0.0:
+    if width >= 0.0:  # numpy.clip's values, a NaN kept
         for i in range(n):
-            samples[i, 0] = min(max(samples[i, 0], 0.0), width)
-            samples[i, 1] = min(max(samples[i, 1], 0.0), height)
+            for column, top in ((0, width), (1, height)):
+                if samples[i, column] < 0.0:
+                    samples[i, column] = 0.0
+                elif samples[i, column] > top:
+                    samples[i, column] = top
     return near
 
 

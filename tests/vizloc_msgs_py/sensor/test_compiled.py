@@ -21,7 +21,7 @@ from vizloc_msgs_py.sensor import compiled
 from vizloc_msgs_py.sensor.model import SensorModel
 from vizloc_msgs_py.sensor.scorer import Scorer, image_scorer
 
-pytest.importorskip("numba")
+pytestmark = pytest.mark.skipif(not jit.AVAILABLE, reason="numba is not installed or VIZLOC_NUMBA=0")
 
 CAMERA = Camera()
 SENSOR = SensorModel(model="beacons", sigma=0.8, p_miss=0.01, p_false=0.002, p_min=1e-9, p_max=1.0)
@@ -107,6 +107,16 @@ def test_poses_on_pixel_boundaries_the_view_s_edge_and_the_scope() -> None:
         tables.constant,
     )
     assert fragile.all()
+
+
+def test_poses_with_nan_see_nothing_as_in_the_numpy_form() -> None:
+    field = load_map("robocup")
+    beacon_xy = np.ascontiguousarray(field.beacon_xy)
+    scorer = scorer_for(field, (1.0, 2.0, 0.0))
+    poses = np.array([(1.0, 2.0, 0.0), (math.nan, 2.0, 0.0), (1.0, 2.0, math.nan), (1.0, math.inf, 0.0)])
+    assert np.array_equal(scorer.poses(beacon_xy, poses, CAMERA), numpy_scores(scorer, beacon_xy, poses))
+    pixels = ideal_pixels_by_beacon(beacon_xy, poses, CAMERA, dtype=np.intp)
+    assert (pixels[:, 1:] == -1).all() and (pixels[:, 0] >= 0).any()
 
 
 def test_two_beacons_on_one_pixel() -> None:

@@ -10,11 +10,15 @@ one loop over the poses, compiled:
 - :func:`score_poses`: eq. 5 with occlusion and the same score, pose by pose, without the pixels.
 
 Both add the same terms in the same order as the numpy scorer, in float64, so the results are equal
-bit for bit; eq. 5 is computed as :func:`vizloc_msgs_py.camera.ideal_pixel` computes it (float64,
-the C library's ``atan2``), after a cull by range and by a cone test with a margin that only skips
-beacons far out of view. Where the C library's ``hypot`` could round a range to the other side of
-``L``, or two beacons on one pixel are at equal range to 1e-12, the pose is flagged and the caller
-scores it the numpy way. The tests hold both to the numpy forms bit for bit.
+bit for bit. Eq. 5 is decided as :func:`vizloc_msgs_py.camera.ideal_pixel` decides it, more cheaply:
+a bound on the whole set leaves out the beacons no pose can see (:func:`_maybe_seen`), a range test and
+a cone test with margins leave out those far out of a pose's view, and the pixel of a beacon in view
+comes from the tangent of its bearing, ``lateral / ahead`` in the pose's frame, placed among the
+tangents of the pixel boundaries (no ``atan2``). Where that tangent lies within 1e-11 of a boundary (its
+error is some 1e-16), the pixel is computed by ``ideal_pixel``'s own formula (float64, the C library's
+``atan2``). Where the C library's ``hypot`` could round a range to the other side of ``L``, or two beacons
+on one pixel are at equal range to 1e-12, the pose is flagged and the caller scores it the numpy way.
+The tests hold both to the numpy forms bit for bit, on poses built to sit on those boundaries.
 
 Without numba (:data:`vizloc_msgs_py.jit.AVAILABLE` False) these run as plain Python, slowly: the
 callers then use the numpy forms.
@@ -193,11 +197,11 @@ def _score_poses(
             px[b] = -1
             dx = beacon_xy[b, 0] - x
             dy = beacon_xy[b, 1] - y
-            if dx * dx + dy * dy > reach2:
+            if not dx * dx + dy * dy <= reach2:  # also a NaN position: unseen, as in ideal_pixel
                 continue
             if cull:
                 ahead = dx * c + dy * s
-                if ahead <= 0.0 or abs(dy * c - dx * s) > tan_cone * ahead:
+                if not (ahead > 0.0 and abs(dy * c - dx * s) <= tan_cone * ahead):  # a NaN heading too
                     continue
             r2 = dx * dx + dy * dy
             if abs(r2 - scope2) <= 4.0 * _FRAGILE * scope2 or r2 < _TINY_R2:
@@ -229,7 +233,7 @@ def _score_poses(
                 if not 0.0 <= w < two_pi:  # fmod of w in [0, 2 pi) is w itself
                     w %= two_pi
                 delta = math.pi - w  # geometry.wrap_angle(beta - theta), the same operations
-                if abs(delta) > half:
+                if not abs(delta) <= half:
                     continue
                 pixel = min(max(math.floor(width * (half - delta) / alpha + _EPS), 0), width - 1)
             px[b] = pixel

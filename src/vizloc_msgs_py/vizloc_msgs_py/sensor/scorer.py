@@ -22,10 +22,10 @@ once; the choice between the forms is made here, as in :mod:`vizloc_msgs_py.sens
 :meth:`Scorer.poses` scores poses themselves (the camera model, then the scorer). For the per-beacon
 form, both it and the scorer of pixels run the compiled loops of :mod:`vizloc_msgs_py.sensor.compiled`
 when numba is there (:mod:`vizloc_msgs_py.jit`): the same numbers bit for bit, without numpy's
-fixed cost per call. Measured here on the robocup map (``timeit`` minima): poses around one pose
-0.09 against 0.53 ms at 500, 5.1 against 6.7 ms at 50,000; poses spread over the field 0.47 against
-1.36 ms at 2,000, 12.7 against 25.9 ms at 50,000; the pixels of 2,000 spread poses 0.024 against
-0.115 ms.
+fixed cost per call. Measured here on the robocup map (``timeit`` minima, compiled against numpy):
+poses around one pose 0.08-0.09 against 0.31-0.53 ms at 500 (three runs), 5.1 against 6.7 ms at
+50,000; poses spread over the field 0.47 against 1.36 ms at 2,000, 12.7 against 25.9 ms at 50,000;
+the pixels of 2,000 spread poses 0.024 against 0.115 ms (one run each).
 """
 
 from __future__ import annotations
