@@ -95,6 +95,20 @@ def test_a_nan_increment_gives_the_numpy_samples(monkeypatch: pytest.MonkeyPatch
     assert np.array_equal(a, b, equal_nan=True)
 
 
+def test_one_draw_of_2h_uniforms_is_two_draws_of_h() -> None:
+    """The prediction draws its ``2 h`` float32 uniforms at once: the stream of two draws of ``h`` (the
+    numpy form's before), with the generator left in the same state, odd ``h`` included."""
+    for h in (1, 2, 7, 750, 751):
+        for skip in (0, 3):
+            one, two = np.random.default_rng(h), np.random.default_rng(h)
+            one.random(skip, dtype=np.float32)
+            two.random(skip, dtype=np.float32)
+            both_halves = one.random(2 * h, dtype=np.float32)
+            first, second = two.random(h, dtype=np.float32), two.random(h, dtype=np.float32)
+            assert np.array_equal(both_halves, np.concatenate([first, second]))
+            assert one.random() == two.random()
+
+
 def resampled(weights: np.ndarray, n: int, seed: int) -> np.ndarray:
     """:func:`resampling.systematic` with a fresh rng of ``seed``."""
     return resampling.systematic(weights, n, np.random.default_rng(seed))

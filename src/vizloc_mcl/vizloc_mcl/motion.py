@@ -71,10 +71,10 @@ def _box_muller_parts(
     """``log(1 - u)``, ``cos(2 pi v)``, ``sin(2 pi v)`` of ``ceil(n / 2)`` float32 uniforms ``u`` then ``v``
     (the draws and the transcendental functions of :func:`standard_normals`)."""
     h = (n + 1) // 2
-    log_u = rng.random(h, dtype=np.float32)
+    uniforms = rng.random(2 * h, dtype=np.float32)  # the same stream as two draws of h (tested)
+    log_u, angle = uniforms[:h], uniforms[h:]
     np.subtract(np.float32(1.0), log_u, out=log_u)  # (0, 1]: the log is finite
     np.log(log_u, out=log_u)
-    angle = rng.random(h, dtype=np.float32)
     angle *= np.float32(_TWO_PI)
     return log_u, np.cos(angle), np.sin(angle)
 

@@ -46,26 +46,18 @@ _TINY_R2 = 1e-20  # squared ranges below this (underflow) take ideal_pixel's tes
 
 
 @jit
-def _score_one(
+def _score_received(
     px: NDArray[np.intp],
-    ideal: NDArray[np.float64],
+    total: float,
     real: NDArray[np.float64],
     starts: NDArray[np.intp],
     members: NDArray[np.intp],
-    constant: float,
 ) -> float:
-    """The scorer's sum for one pose's pixels ``px : (B,)`` (-1 unseen), in the numpy scorer's order
-    (an unseen beacon's ideal term is 0 and is left out: adding 0.0 changes no sum)."""
-    total = 0.0
-    for b in range(px.shape[0]):
-        if px[b] >= 0:
-            total += ideal[b, px[b] + 1]
-    total += constant
+    """``total`` (the ideal terms and the constant) plus each received beacon's best term, in order."""
     for j in range(real.shape[0]):
         best = 0.0  # an unseen beacon's term, the smallest a received beacon's term can be
         for m in range(starts[j], starts[j + 1]):
-            term = real[j, px[members[m]] + 1]
-            best = max(best, term)
+            best = max(best, real[j, px[members[m]] + 1])
         total += best
     return total
 
@@ -80,7 +72,7 @@ def _score_pixels(
     constant: float,
     out: NDArray[np.float64],
 ) -> None:
-    # Beacon-major, as the rows lie; each pose's terms are added in _score_one's order.
+    # Beacon-major, as the rows lie; each pose's terms are added in the numpy scorer's order.
     n_beacons, n_poses = pixels.shape
     out[:] = 0.0
     # Without branches: an unseen beacon's ideal term is 0.0 (entry 0), and adding 0.0 to a sum that is
@@ -189,10 +181,12 @@ def _score_poses(
     kept = _maybe_seen(beacon_xy, poses, cos_t, sin_t, scope, half)
     px = np.full(n_beacons, -1, dtype=np.intp)
     r = np.empty(n_beacons)
+    seen = np.empty(n_beacons, dtype=np.intp)  # the pose's beacons in view, ascending
     for i in range(n_poses):
         x, y, theta = poses[i, 0], poses[i, 1], poses[i, 2]
         c, s = cos_t[i], sin_t[i]
         weak = False
+        count = 0
         for b in kept:
             px[b] = -1
             dx = beacon_xy[b, 0] - x
@@ -238,21 +232,31 @@ def _score_poses(
                 pixel = min(max(math.floor(width * (half - delta) / alpha + _EPS), 0), width - 1)
             px[b] = pixel
             r[b] = r2
-        for b in kept:  # occlusion: the nearer beacon of a shared pixel wins (ties: lower b)
-            if px[b] < 0:
-                continue
-            for k in kept:
+            seen[count] = b
+            count += 1
+        for a in range(
+            count if count > 1 else 0
+        ):  # occlusion: the nearer of a shared pixel wins (ties: lower b)
+            b = seen[a]
+            for q in range(count):
+                k = seen[q]
                 if k != b and px[k] == px[b]:
                     if abs(r[k] - r[b]) <= 4.0 * _FRAGILE * r[b]:  # squared ranges
                         weak = True
                     if r[k] < r[b] or (r[k] == r[b] and k < b):
                         px[b] = -2  # hidden; -1 once every clash of this pose is settled
                         break
-        for b in kept:
+        total = (
+            0.0  # the ideal terms, of the beacons in view only (the others' are 0.0), in the scorer's order
+        )
+        for a in range(count):
+            b = seen[a]
             if px[b] == -2:
                 px[b] = -1
+            else:
+                total += ideal[b, px[b] + 1]
         fragile[i] = weak
-        out[i] = _score_one(px, ideal, real, starts, members, constant)
+        out[i] = _score_received(px, total + constant, real, starts, members)
 
 
 @functools.lru_cache(maxsize=8)
