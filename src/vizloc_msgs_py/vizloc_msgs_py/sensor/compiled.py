@@ -291,8 +291,9 @@ def score_pixels(
     constant: float,
 ) -> NDArray[np.float64]:
     """``log p(image | pose)`` ``(P,)`` of beacon-major ``pixels : (B, P)`` (-1 unseen), from the tables
-    ``ideal : (B, W + 1)``, ``real : (J, W + 1)``, ``members : (J, B)`` (map beacon ``b`` has received
-    beacon ``j``'s colour) and ``constant`` (see :mod:`vizloc_msgs_py.sensor.scorer`)."""
+    ``ideal : (B, W + 1)``, ``real : (J, W + 1)``, ``starts (J + 1,)`` and ``members`` (the map beacons of
+    received beacon ``j``'s colour are ``members[starts[j]:starts[j + 1]]``) and ``constant``
+    (:class:`~vizloc_msgs_py.sensor.scorer.BeaconTables`)."""
     out = np.empty(pixels.shape[1])
     _score_pixels(pixels, ideal, real, starts, members, constant, out)
     return out
