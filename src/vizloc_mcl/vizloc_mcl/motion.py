@@ -117,26 +117,16 @@ def _move(
     """
     n = samples.shape[0]
     h = log_u.shape[0]
-    radius = np.empty(h, dtype=np.float32)
+    normals = np.empty(2 * h, dtype=np.float32)  # standard_normals' block
     for k in range(h):
-        radius[k] = math.sqrt(np.float32(-2.0) * log_u[k])
+        radius = np.float32(math.sqrt(np.float32(-2.0) * log_u[k]))
+        normals[k] = cos_v[k] * radius
+        normals[h + k] = sin_v[k] * radius
     near = True
     for i in range(n):
-        df, dl, dr = (
-            noise[1, 0],
-            noise[1, 1],
-            noise[1, 2],
-        )  # each replaced by its normal times scale plus offset
-        for j in range(3):
-            k = j * n + i
-            normal = cos_v[k] * radius[k] if k < h else sin_v[k - h] * radius[k - h]
-            value = normal * noise[0, j] + noise[1, j]
-            if j == 0:
-                df = value
-            elif j == 1:
-                dl = value
-            else:
-                dr = value
+        df = normals[i] * noise[0, 0] + noise[1, 0]
+        dl = normals[n + i] * noise[0, 1] + noise[1, 1]
+        dr = normals[2 * n + i] * noise[0, 2] + noise[1, 2]
         samples[i, 0] += np.float64(c[i] * df - si[i] * dl)
         samples[i, 1] += np.float64(si[i] * df + c[i] * dl)
         theta = samples[i, 2] + np.float64(dr)
