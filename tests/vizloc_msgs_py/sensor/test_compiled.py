@@ -164,3 +164,23 @@ def test_vizloc_numba_0_switches_numba_off_without_importing_it() -> None:
             check=True,
         )
         assert done.stdout.split()[-2:] == expected.split()
+
+
+def test_without_a_writable_cache_the_loops_compile_uncached_with_one_warning() -> None:
+    # numba's cache locations all refused (a read-only install run by a user without a writable home):
+    # the decorator raised at import before; now the loops compile per process and a filter runs
+    code = (
+        "import numba.core.caching as c; c.CacheImpl._locator_classes = []\n"
+        "import numpy as np\n"
+        "from vizloc_mcl.condensation import make_condensation\n"
+        "from vizloc_msgs_py.camera import Camera, ideal_image\n"
+        "from vizloc_msgs_py.map_model import load_map\n"
+        "field = load_map('robocup')\n"
+        "core = make_condensation(field, Camera())\n"
+        "core.step(np.zeros(3), ideal_image(field, np.array([1.0, 2.0, 0.5]), Camera()))\n"
+        "print(type(core.estimate().pose).__name__)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split()[-1] == "ndarray"
+    assert done.stderr.count("numba finds no writable cache directory") == 1, done.stderr
