@@ -233,6 +233,13 @@ def test_maps_goal_reports_the_paired_comparison():
         "few: inside after 0.900 (before 0.900; paired: lower on 0, higher on 0 of 3 bags, sign test p 1.00)"
         in text
     )
+    # the near-optimal filter's figures beside them where it ran on the same bags (not part of the rule)
+    bound = {**same, "h2h_large/b": later, "h2h_large/optimal": tracked([8, 9, 9], 0.8, 0.05, 1)}
+    text = maps(bound).measured
+    assert "large: first within 7 (before 6; near-optimal 9; paired: later on 2" in text
+    assert "large: inside after 0.900 (before 0.900; near-optimal 0.800; paired:" in text
+    assert "few: first within 6 (before 6; paired:" in text
+    assert maps(bound).verdict == maps({**same, "h2h_large/b": later}).verdict
     ten = [tracked([5] * 10, 0.9, 0.05, 1), tracked([6] * 10, 0.9, 0.05, 1)]
     runs = {**{k: ten[0] for k in same}, "h2h_few/b": ten[1]}
     assert "later on 10, sooner on 0 of 10 bags, sign test p < 0.01)" in maps(runs).measured

@@ -550,17 +550,20 @@ def _no_worse_goal(
             where = condition.removeprefix("h2h_")
             later = paired_signs(now.first_within, then.first_within, now.seeds, then.seeds)
             lower = paired_signs(then.inside_after, now.inside_after, then.seeds, now.seeds)
+            optimal = s.get(f"{condition}/optimal")  # the yardstick on the same bags, where it ran
+            first_bound = f"near-optimal {images_text(optimal.median_first_within)}; " if optimal else ""
+            inside_bound = f"near-optimal {optimal.nanmedian('inside_after'):.3f}; " if optimal else ""
             checks.append(
                 (
                     f"{where}: first within {images_text(first[0])} (before {images_text(first[1])}; "
-                    f"{_paired_text(later, 'later', 'sooner')})",
+                    f"{first_bound}{_paired_text(later, 'later', 'sooner')})",
                     first[0] <= first[1],
                 )
             )
             checks.append(
                 (
                     f"{where}: inside after {inside[0]:.3f} (before {inside[1]:.3f}; "
-                    f"{_paired_text(lower, 'lower', 'higher')})",
+                    f"{inside_bound}{_paired_text(lower, 'lower', 'higher')})",
                     inside[0] >= inside[1] - GOAL_INSIDE_SLACK,
                 )
             )
