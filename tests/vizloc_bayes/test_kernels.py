@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from vizloc_bayes import kernels
 from vizloc_bayes.kernels import (
     band_matrices,
     band_product,
@@ -128,3 +129,18 @@ def test_circular_spread_spreads_only_the_chosen_slices() -> None:
     out = np.zeros_like(values)
     circular_spread(values, inputs, lag0, taps[0], out)
     np.testing.assert_allclose(out, reference_circular(values, lag0, taps[0], inputs), rtol=1e-4, atol=1e-5)
+
+
+def test_circular_spread_of_a_kernel_wider_than_a_block() -> None:
+    # a 91-tap kernel (the best preset's cap) over a run of inputs longer than several blocks, across the
+    # seam: each output sums the blocks' products
+    rng = np.random.default_rng(5)
+    values = rng.random((360, 2, 3)).astype(np.float32)
+    inputs = np.zeros(360, dtype=bool)
+    inputs[300:] = inputs[:127] = True
+    lag0, taps = shifted_kernels(np.array([0.4]), np.array([14.0]), max_radius=45)
+    assert taps.shape[1] > 2 * kernels.BLOCK
+    out = np.zeros_like(values)
+    circular_spread(values, inputs, lag0, taps[0], out)
+    np.testing.assert_allclose(out, reference_circular(values, lag0, taps[0], inputs), rtol=1e-4, atol=1e-6)
+    np.testing.assert_allclose(out.sum(), values[inputs].sum(), rtol=1e-5)  # nothing lost round the circle
