@@ -131,15 +131,15 @@ def test_circular_spread_spreads_only_the_chosen_slices() -> None:
     np.testing.assert_allclose(out, reference_circular(values, lag0, taps[0], inputs), rtol=1e-4, atol=1e-5)
 
 
-def test_circular_spread_of_a_kernel_wider_than_a_block() -> None:
-    # a 91-tap kernel (the best preset's cap) over a run of inputs longer than several blocks, across the
-    # seam: each output sums the blocks' products
+def test_circular_spread_of_the_widest_kernel_over_a_long_run() -> None:
+    # a 91-tap kernel (the best preset's cap) over a run of 187 inputs (several blocks), across the seam:
+    # outputs sum the products of more than one block
     rng = np.random.default_rng(5)
     values = rng.random((360, 2, 3)).astype(np.float32)
     inputs = np.zeros(360, dtype=bool)
     inputs[300:] = inputs[:127] = True
     lag0, taps = shifted_kernels(np.array([0.4]), np.array([14.0]), max_radius=45)
-    assert taps.shape[1] > 2 * kernels.BLOCK
+    assert taps.shape[1] == 91 and taps.shape[1] > kernels.BLOCK
     out = np.zeros_like(values)
     circular_spread(values, inputs, lag0, taps[0], out)
     np.testing.assert_allclose(out, reference_circular(values, lag0, taps[0], inputs), rtol=1e-4, atol=1e-6)
