@@ -138,7 +138,7 @@ def test_circular_spread_of_the_widest_kernel_over_a_long_run() -> None:
     values = rng.random((360, 2, 3)).astype(np.float32)
     inputs = np.zeros(360, dtype=bool)
     inputs[300:] = inputs[:127] = True
-    lag0, taps = shifted_kernels(np.array([0.4]), np.array([14.0]), max_radius=45)
+    lag0, taps = shifted_kernels(np.array([0.4]), np.array([20.0]), max_radius=45)
     assert taps.shape[1] == 91 and taps.shape[1] > kernels.BLOCK
     out = np.zeros_like(values)
     circular_spread(values, inputs, lag0, taps[0], out)
