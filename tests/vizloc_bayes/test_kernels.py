@@ -132,14 +132,14 @@ def test_circular_spread_spreads_only_the_chosen_slices() -> None:
 
 
 def test_circular_spread_of_the_widest_kernel_over_a_long_run() -> None:
-    # a 91-tap kernel (the best preset's cap) over a run of 187 inputs (several blocks), across the seam:
+    # a 92-tap kernel (the best preset's cap of 45 cells, shifted) over a run of 187 inputs (several blocks), across the seam:
     # outputs sum the products of more than one block
     rng = np.random.default_rng(5)
     values = rng.random((360, 2, 3)).astype(np.float32)
     inputs = np.zeros(360, dtype=bool)
     inputs[300:] = inputs[:127] = True
     lag0, taps = shifted_kernels(np.array([0.4]), np.array([20.0]), max_radius=45)
-    assert taps.shape[1] == 91 and taps.shape[1] > kernels.BLOCK
+    assert taps.shape[1] == 92 and taps.shape[1] > kernels.BLOCK  # 2 x 45 + 1, and one for the shift
     out = np.zeros_like(values)
     circular_spread(values, inputs, lag0, taps[0], out)
     np.testing.assert_allclose(out, reference_circular(values, lag0, taps[0], inputs), rtol=1e-4, atol=1e-6)
