@@ -132,8 +132,8 @@ def test_circular_spread_spreads_only_the_chosen_slices() -> None:
 
 
 def test_circular_spread_of_the_widest_kernel_over_a_long_run() -> None:
-    # a 92-tap kernel (the best preset's cap of 45 cells, shifted) over a run of 187 inputs (several blocks), across the seam:
-    # outputs sum the products of more than one block
+    # a 92-tap kernel (the best preset's cap of 45 cells, shifted) over a run of 187 inputs (several
+    # blocks), across the seam: outputs sum the products of more than one block
     rng = np.random.default_rng(5)
     values = rng.random((360, 2, 3)).astype(np.float32)
     inputs = np.zeros(360, dtype=bool)
