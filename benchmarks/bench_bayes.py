@@ -13,7 +13,11 @@ on the first (at most 4.5 for the 4M-cell cube). The best preset's cost follows 
 hold belief (its ``motion_threshold``), so each cube also gets the median count of those slices, and the
 best step of a tracking filter (started at the walk's first true pose) with its count and ratio: the
 comparison without the images a lost filter spends spread over most headings (on a sparse map the
-belief still spreads over more slices than on robocup).
+belief still spreads over more slices than on robocup). The "every slice moved" rows time the best
+preset with ``motion_threshold`` 0, each slice moved exactly as a dense step does, on the same inputs:
+what the scaling of the step is without the saving that follows the held slices (a sparse map's
+belief holds many more slices, so that saving shrinks on the 4M cube and the ratio of the two cubes
+grows).
 ``run(steps=3, maps=("robocup",), reference=False)`` is the few-second form a test calls.
 """
 
@@ -28,6 +32,7 @@ import math  # noqa: E402
 import resource  # noqa: E402
 import time  # noqa: E402
 from collections.abc import Sequence  # noqa: E402
+from dataclasses import replace  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -117,8 +122,7 @@ def run(
     """
     rows: list[tuple[str, float]] = []
     camera = Camera()
-    first_ms: float | None = None
-    first_best_ms = first_tracking_ms = 1.0
+    first: dict[str, float] | None = None  # the first map's step times, by the kind of step
     for position, name in enumerate(maps):
         field = load_map(name)
         started = time.perf_counter()
@@ -135,19 +139,23 @@ def run(
         best_ms, held = _timed(best, inputs)
         best.initialize(start, TRACKING_COV)
         tracking_ms, tracking_held = _timed(best, inputs)
+        best_observation = best.observation
         del best
         rows.append((f"bayes: best preset step ms (heading model), {name}", best_ms))
         rows.append((f"bayes: best / paper step time, {name}", best_ms / step_ms))
         rows.append((f"bayes: best preset slices holding belief (median of 360), {name}", held))
         rows.append((f"bayes: best preset step ms, tracking from the true pose, {name}", tracking_ms))
         rows.append((f"bayes: best preset slices holding belief, tracking, {name}", tracking_held))
-        if first_ms is None:
-            first_ms, first_best_ms, first_tracking_ms = step_ms, best_ms, tracking_ms
+        dense = BayesGrid(field, camera, replace(BEST, motion_threshold=0.0), observation=best_observation)
+        dense_ms = _time_steps(dense, inputs)
+        del dense, best_observation
+        rows.append((f"bayes: best, every slice moved (motion_threshold 0), {name}", dense_ms))
+        times = {"": step_ms, "best ": best_ms, "best tracking ": tracking_ms, "best every slice ": dense_ms}
+        if first is None:
+            first = times
         else:
-            rows.append((f"bayes: {name} / {maps[0]} step time", step_ms / first_ms))
-            rows.append((f"bayes: best {name} / best {maps[0]} step time", best_ms / first_best_ms))
-            tracking = f"bayes: best tracking {name} / best tracking {maps[0]} step time"
-            rows.append((tracking, tracking_ms / first_tracking_ms))
+            for kind, ms in times.items():
+                rows.append((f"bayes: {kind}{name} / {kind}{maps[0]} step time", ms / first[kind]))
         rows.append((f"bayes: start-up s, {name}", startup))
         whole = " (whole run)" if position == len(maps) - 1 and position > 0 else ""
         rows.append((f"bayes: peak RSS MB after {name}{whole}", _peak_rss_mb()))

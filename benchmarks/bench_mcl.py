@@ -22,8 +22,10 @@ The ``C++ reference`` rows time ``cpp/pf_reference.cpp`` (compiled here with g++
 note, where there is no C++ compiler): a plain particle filter's step in C++ (predict with the best
 preset's noise, a per-beacon bearing sensor model without occlusion, systematic resampling, the
 weighted mean and covariance; no kidnap test, no main-cluster search) on the same map, image and
-motion as the tracking rows; "best / C++ reference" is the best preset's tracking step+estimate over
-it, from the same run (the issue's goal: <= 1). The
+motion as the tracking rows. The two are timed in :data:`ROUNDS` rounds of :data:`BLOCK` steps, ours
+then the reference's (the C++ program stays running between them), and "best / C++ reference" is the
+median over the rounds of the two medians' ratio (:func:`paired_ratio`; the issue's goal: <= 1): this
+machine's speed changes for seconds at a time, and each pair of blocks sees the same machine. The
 "N=1" row is the best preset's step with one sample: the cost per step that does not shrink with N
 (numpy's per-call overhead, the kidnap test's 2,000 candidates), the bound at small N.
 Where numba is installed the step runs its compiled loops (:mod:`vizloc_msgs_py.jit`; every row above);
@@ -39,6 +41,7 @@ import os
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
+import contextlib  # noqa: E402
 import math  # noqa: E402
 import shutil  # noqa: E402
 import subprocess  # noqa: E402
@@ -70,6 +73,9 @@ REPEATS = 25
 SIZES = (500, 5_000, 50_000)
 #: Walks (seeds 0, 1, ...) of the ``walk`` rows (the default of :func:`run`).
 WALKS = 5
+#: Paired rounds of the C++ comparison, and the steps each side times per round (defaults of :func:`run`).
+ROUNDS = 15
+BLOCK = 5
 
 
 def _median_ms(fn: Callable[[], object], repeats: int = REPEATS) -> float:
@@ -117,52 +123,101 @@ def walk_times(params: McParams, walks: int, steps: int = 50) -> NDArray[np.floa
     return 1000.0 * np.array(times)
 
 
-def reference_times(
-    field: FieldMap,
-    truth: tuple[float, float, float],
-    increment: NDArray[np.float64],
-    camera: Camera,
-    *,
-    sizes: tuple[int, ...],
-    repeats: int,
-) -> dict[int, float] | None:
-    """Median ms of the C++ reference filter's step (``cpp/pf_reference.cpp``: predict, weight,
-    resample, estimate; tracking, set around ``truth`` before each step) per N of ``sizes``,
-    compiled here with ``g++ -O2``; None, with a note on stderr, where no C++ compiler is found."""
-    compiler = shutil.which("g++") or shutil.which("c++")
-    if compiler is None:
-        print("bench_mcl: no C++ compiler (g++): the C++ reference rows are left out", file=sys.stderr)
-        return None
-    source = Path(__file__).resolve().parent / "cpp" / "pf_reference.cpp"
-    moved = compose(np.array(truth), increment)
-    seen = ideal_pixels(field.beacon_xy, moved[None, :], camera)[0]
-    sensor = BEST.sensor
-    lines = [
-        f"{float(field.width)!r} {float(field.height)!r} {float(camera.alpha)!r} {float(camera.L)!r} {camera.width} "
-        f"{sensor.sigma!r} {sensor.p_miss!r} {sensor.p_false!r} {len(field.beacon_xy)}",
-        *(f"{float(x)!r} {float(y)!r}" for x, y in field.beacon_xy),
-        " ".join(str(int(v)) for v in seen),
-        " ".join(repr(float(v)) for v in increment),
-        f"{BEST.random_movement!r} {BEST.random_movement!r} {BEST.min_sigma_xy!r} {BEST.min_sigma_theta!r} "
-        f"{BEST.lateral_ratio!r}",
-        " ".join(repr(float(v)) for v in truth),
-        *(f"{n} {repeats}" for n in sizes),
-    ]
-    with tempfile.TemporaryDirectory() as tmp:
-        binary = Path(tmp) / "pf_reference"
+class Reference:
+    """The C++ reference filter (``cpp/pf_reference.cpp``: predict, weight, resample, estimate; tracking,
+    set around ``truth`` before each step), compiled here with ``g++ -O2`` and kept running, so that its
+    timings can be taken a block at a time between the Python ones (:meth:`median_ms`).
+
+    Use as a context manager; :meth:`start` returns None, with a note on stderr, where no C++ compiler
+    is found.
+    """
+
+    def __init__(self, process: subprocess.Popen[str], tmp: tempfile.TemporaryDirectory[str]) -> None:
+        self._process = process
+        self._tmp = tmp
+
+    @classmethod
+    def start(
+        cls,
+        field: FieldMap,
+        truth: tuple[float, float, float],
+        increment: NDArray[np.float64],
+        camera: Camera,
+    ) -> Reference | None:
+        """Compile and start the reference on ``field``, the image after ``increment`` from ``truth``."""
+        compiler = shutil.which("g++") or shutil.which("c++")
+        if compiler is None:
+            print("bench_mcl: no C++ compiler (g++): the C++ reference rows are left out", file=sys.stderr)
+            return None
+        source = Path(__file__).resolve().parent / "cpp" / "pf_reference.cpp"
+        moved = compose(np.array(truth), increment)
+        seen = ideal_pixels(field.beacon_xy, moved[None, :], camera)[0]
+        sensor = BEST.sensor
+        lines = [
+            f"{float(field.width)!r} {float(field.height)!r} {float(camera.alpha)!r} {float(camera.L)!r} "
+            f"{camera.width} {sensor.sigma!r} {sensor.p_miss!r} {sensor.p_false!r} {len(field.beacon_xy)}",
+            *(f"{float(x)!r} {float(y)!r}" for x, y in field.beacon_xy),
+            " ".join(str(int(v)) for v in seen),
+            " ".join(repr(float(v)) for v in increment),
+            f"{BEST.random_movement!r} {BEST.random_movement!r} {BEST.min_sigma_xy!r} "
+            f"{BEST.min_sigma_theta!r} {BEST.lateral_ratio!r}",
+            " ".join(repr(float(v)) for v in truth),
+        ]
+        tmp = tempfile.TemporaryDirectory()
+        binary = Path(tmp.name) / "pf_reference"
         subprocess.run([compiler, "-O2", "-std=c++17", "-o", str(binary), str(source)], check=True)
-        done = subprocess.run(
-            [str(binary)], input="\n".join(lines) + "\n", capture_output=True, text=True, check=True
+        process = subprocess.Popen(
+            [str(binary)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True
         )
-    times = dict(line.split() for line in done.stdout.splitlines())
-    return {n: float(times[str(n)]) for n in sizes}
+        assert process.stdin is not None
+        process.stdin.write("\n".join(lines) + "\n")
+        return cls(process, tmp)
+
+    def median_ms(self, n: int, repeats: int) -> float:
+        """The median ms of ``repeats`` reference steps at ``n`` samples, timed now."""
+        stdin, stdout = self._process.stdin, self._process.stdout
+        assert stdin is not None and stdout is not None
+        stdin.write(f"{n} {repeats}\n")
+        stdin.flush()
+        reply = stdout.readline().split()
+        if len(reply) != 2 or int(reply[0]) != n:
+            raise RuntimeError(f"bench_mcl: the C++ reference answered {reply!r} to {n} {repeats}")
+        return float(reply[1])
+
+    def __enter__(self) -> Reference:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._process.stdin is not None:
+            self._process.stdin.close()  # end of input: the program writes its checksum and ends
+        self._process.wait(timeout=60)
+        if self._process.stdout is not None:
+            self._process.stdout.close()
+        self._tmp.cleanup()
+
+
+def paired_ratio(ours_ms: list[float], reference_ms: list[float]) -> float:
+    """The median over rounds of ``ours / reference``, each pair timed one right after the other.
+
+    The machine's speed here changes from one second to the next (the C++ step alone takes 0.24 or
+    0.38-0.42 ms for seconds at a time at N = 500, on either core), so a ratio of medians taken a minute
+    apart measures the machine as much as the code; the pairs see the same machine.
+    """
+    if len(ours_ms) != len(reference_ms) or not ours_ms:
+        raise ValueError("paired_ratio needs as many rounds of each, and at least one")
+    return float(np.median(np.asarray(ours_ms) / np.asarray(reference_ms)))
 
 
 def run(
-    sizes: tuple[int, ...] = SIZES, repeats: int = REPEATS, walks: int = WALKS
+    sizes: tuple[int, ...] = SIZES,
+    repeats: int = REPEATS,
+    walks: int = WALKS,
+    rounds: int = ROUNDS,
+    block: int = BLOCK,
 ) -> list[tuple[str, float]]:
-    """``(label, median ms)`` rows, for each N in ``sizes``, medians of ``repeats`` timings, and the
-    ``walk`` rows over ``walks`` walks (``run(sizes=(200,), repeats=2, walks=1)`` is a quick smoke run)."""
+    """``(label, median ms)`` rows, for each N in ``sizes``, medians of ``repeats`` timings, the
+    ``walk`` rows over ``walks`` walks, and the C++ comparison over ``rounds`` paired rounds of ``block``
+    steps each (``run(sizes=(200,), repeats=2, walks=1, rounds=3)`` is a quick smoke run)."""
 
     def timed(fn: Callable[[], object]) -> float:
         return _median_ms(fn, repeats)
@@ -271,10 +326,25 @@ def run(
                 )
         finally:
             jit.AVAILABLE = True
-    reference = reference_times(field, truth, increment, camera, sizes=sizes, repeats=repeats)
-    for n, ms in (reference or {}).items():
-        rows.append((f"mcl C++ reference N={n} tracking step+estimate [ms]", ms))
-        rows.append((f"mcl best / C++ reference N={n} tracking step+estimate", best_tracking[n] / ms))
+    with Reference.start(field, truth, increment, camera) or contextlib.nullcontext() as reference:
+        if reference is not None:  # rounds of one block each, ours then the reference's, at each N
+            for n in sizes:
+                core = Condensation(field, camera, replace(BEST, n_samples=n), np.random.default_rng(0))
+                ours, theirs = [], []
+                for _ in range(rounds):
+                    times = []
+                    for _ in range(block):
+                        _converged(core, truth)
+                        started = time.perf_counter()
+                        core.step(increment, moved)
+                        core.estimate()
+                        times.append(time.perf_counter() - started)
+                    ours.append(1000.0 * float(np.median(times)))
+                    theirs.append(reference.median_ms(n, block))
+                label = f"N={n} tracking step+estimate"
+                rows.append((f"mcl C++ reference {label} [ms]", float(np.median(theirs))))
+                rows.append((f"mcl best {label}, paired [ms]", float(np.median(ours))))
+                rows.append((f"mcl best / C++ reference {label}, paired", paired_ratio(ours, theirs)))
     return rows
 
 

@@ -17,7 +17,8 @@
 //   floors floor_xy floor_theta, lateral_ratio (the lateral deviation over the forward one)
 //   true pose: x y theta               (each timed step starts from a set around it)
 //   then pairs "N repeats"
-// Output: one line per pair, "N median_ms".
+// Output: one line per pair, "N median_ms", flushed at once (the caller may send the next pair after
+// reading it, interleaving these timings with its own).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -201,6 +202,7 @@ int main() {
         }
         std::nth_element(times.begin(), times.begin() + times.size() / 2, times.end());
         std::printf("%d %.6f\n", n, times[times.size() / 2]);
+        std::fflush(stdout);  // bench_mcl asks for a block at a time, between its own
     }
     std::fprintf(stderr, "checksum %g\n", sink);
     return 0;

@@ -22,6 +22,7 @@ def test_bench_bayes_tiny_run() -> None:
         "bayes: best preset slices holding belief (median of 360), robocup",
         "bayes: best preset step ms, tracking from the true pose, robocup",
         "bayes: best preset slices holding belief, tracking, robocup",
+        "bayes: best, every slice moved (motion_threshold 0), robocup",
         "bayes: start-up s, robocup",
         "bayes: peak RSS MB after robocup",
     ]
