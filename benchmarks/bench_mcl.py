@@ -26,6 +26,9 @@ motion as the tracking rows. The two are timed in :data:`ROUNDS` rounds of :data
 then the reference's (the C++ program stays running between them), and "best / C++ reference" is the
 median over the rounds of the two medians' ratio (:func:`paired_ratio`; the issue's goal: <= 1): this
 machine's speed changes for seconds at a time, and each pair of blocks sees the same machine. The
+"best without the kidnap test" rows are the best preset with ``kidnap_candidates`` 0, in the same
+rounds: the work the reference does (its step scores no uniform candidates), so the part of the ratio
+the kidnap test's 2,000 candidates take. The
 "N=1" row is the best preset's step with one sample: the cost per step that does not shrink with N
 (numpy's per-call overhead, the kidnap test's 2,000 candidates), the bound at small N.
 Where numba is installed the step runs its compiled loops (:mod:`vizloc_msgs_py.jit`; every row above);
@@ -329,22 +332,31 @@ def run(
     with Reference.start(field, truth, increment, camera) or contextlib.nullcontext() as reference:
         if reference is not None:  # rounds of one block each, ours then the reference's, at each N
             for n in sizes:
-                core = Condensation(field, camera, replace(BEST, n_samples=n), np.random.default_rng(0))
-                ours, theirs = [], []
+                best = replace(BEST, n_samples=n)
+                cores = {  # the best preset, and without its kidnap test: the reference's work
+                    "best": Condensation(field, camera, best, np.random.default_rng(0)),
+                    "best without the kidnap test": Condensation(
+                        field, camera, replace(best, kidnap_candidates=0), np.random.default_rng(0)
+                    ),
+                }
+                ours: dict[str, list[float]] = {name: [] for name in cores}
+                theirs = []
                 for _ in range(rounds):
-                    times = []
-                    for _ in range(block):
-                        _converged(core, truth)
-                        started = time.perf_counter()
-                        core.step(increment, moved)
-                        core.estimate()
-                        times.append(time.perf_counter() - started)
-                    ours.append(1000.0 * float(np.median(times)))
+                    for name, core in cores.items():
+                        times = []
+                        for _ in range(block):
+                            _converged(core, truth)
+                            started = time.perf_counter()
+                            core.step(increment, moved)
+                            core.estimate()
+                            times.append(time.perf_counter() - started)
+                        ours[name].append(1000.0 * float(np.median(times)))
                     theirs.append(reference.median_ms(n, block))
                 label = f"N={n} tracking step+estimate"
                 rows.append((f"mcl C++ reference {label} [ms]", float(np.median(theirs))))
-                rows.append((f"mcl best {label}, paired [ms]", float(np.median(ours))))
-                rows.append((f"mcl best / C++ reference {label}, paired", paired_ratio(ours, theirs)))
+                for name, ms in ours.items():
+                    rows.append((f"mcl {name} {label}, paired [ms]", float(np.median(ms))))
+                    rows.append((f"mcl {name} / C++ reference {label}, paired", paired_ratio(ms, theirs)))
     return rows
 
 

@@ -26,9 +26,10 @@ def test_bench_mcl_tiny_run() -> None:
     # per preset (paper, robust, best): 2 phases x (step, step+estimate, the work around it) and the
     # walk's median, p99 and max; the paper rows add 5 parts; then the best preset with one sample
     # and, where numba is there, the best preset without it and the gain; where a C++ compiler is
-    # found, the C++ reference and the best preset's ratio to it
+    # found, the C++ reference and, paired with it, the best preset with and without its kidnap test
+    # (each a time and a ratio)
     with_reference = shutil.which("g++") or shutil.which("c++")
-    assert len(rows) == 3 * (6 + 3) + 5 + 1 + (2 if compiled else 0) + (3 if with_reference else 0)
+    assert len(rows) == 3 * (6 + 3) + 5 + 1 + (2 if compiled else 0) + (5 if with_reference else 0)
     if compiled:
         gain = dict(rows)["mcl best numpy only / compiled N=200 tracking step+estimate"]
         assert gain == (
@@ -42,6 +43,10 @@ def test_bench_mcl_tiny_run() -> None:
         assert "mcl best N=200 tracking step+estimate, paired [ms]" in labels
         ratio = rows_by_label["mcl best / C++ reference N=200 tracking step+estimate, paired"]
         assert 0.0 < ratio < 100.0  # a step of a few hundred microseconds on either side
+        bound = rows_by_label[
+            "mcl best without the kidnap test / C++ reference N=200 tracking step+estimate, paired"
+        ]
+        assert 0.0 < bound < 100.0
     assert "mcl robust N=200 tracking step [ms]" in labels
     assert "mcl best N=200 tracking step+estimate [ms]" in labels
     assert "mcl best N=200 tracking estimate+particles+metrics [ms]" in labels
