@@ -95,6 +95,25 @@ def _converged(core: Condensation, pose: tuple[float, float, float]) -> None:
     core.initialize(np.array(pose), np.diag([0.03**2, 0.03**2, math.radians(2.0) ** 2]))
 
 
+def _tracking_ms(
+    core: Condensation,
+    truth: tuple[float, float, float],
+    increment: NDArray[np.float64],
+    image: NDArray[np.uint8],
+    count: int,
+) -> float:
+    """Median ms of ``count`` tracking steps with their estimate: each from a set concentrated around
+    ``truth`` (outside the timing), moved by ``increment``, weighted by ``image``."""
+    times = []
+    for _ in range(count):
+        _converged(core, truth)
+        started = time.perf_counter()
+        core.step(increment, image)
+        core.estimate()
+        times.append(time.perf_counter() - started)
+    return 1000.0 * float(np.median(times))
+
+
 def walk_times(params: McParams, walks: int, steps: int = 50) -> NDArray[np.float64]:
     """Milliseconds of ``step`` + ``estimate`` at every image of ``walks`` simulated walks (seeds 0, 1, ...)
     of ``steps`` images, 30 % motion and image noise, a kidnap half-way; ``(walks * steps,)``."""
@@ -299,64 +318,43 @@ def run(
             rows.append((f"{label} median [ms]", float(np.median(ms))))
             rows.append((f"{label} p99 [ms]", float(np.percentile(ms, 99))))
             rows.append((f"{label} max [ms]", float(ms.max())))
-    fixed = []  # the best preset's cost per step that does not grow with N: one sample
+    # the best preset's cost per step that does not grow with N: one sample
     core = Condensation(field, camera, replace(BEST, n_samples=1), np.random.default_rng(0))
-    for _ in range(max(repeats, 25)):
-        _converged(core, truth)
-        started = time.perf_counter()
-        core.step(increment, moved)
-        core.estimate()
-        fixed.append(time.perf_counter() - started)
-    rows.append(
-        ("mcl best N=1 tracking step+estimate (the fixed cost) [ms]", 1000.0 * float(np.median(fixed)))
-    )
+    fixed_ms = _tracking_ms(core, truth, increment, moved, max(repeats, 25))
+    rows.append(("mcl best N=1 tracking step+estimate (the fixed cost) [ms]", fixed_ms))
     if jit.AVAILABLE:  # the same tracking step+estimate with the compiled loops switched off
         jit.AVAILABLE = False
         try:
             for n in sizes:
                 core = Condensation(field, camera, replace(BEST, n_samples=n), np.random.default_rng(0))
-                times = []
-                for _ in range(repeats):
-                    _converged(core, truth)
-                    started = time.perf_counter()
-                    core.step(increment, moved)
-                    core.estimate()
-                    times.append(time.perf_counter() - started)
-                ms = 1000.0 * float(np.median(times))
-                rows.append((f"mcl best N={n} tracking step+estimate, numpy only [ms]", ms))
-                rows.append(
-                    (f"mcl best numpy only / compiled N={n} tracking step+estimate", ms / best_tracking[n])
-                )
+                numpy_ms = _tracking_ms(core, truth, increment, moved, repeats)
+                rows.append((f"mcl best N={n} tracking step+estimate, numpy only [ms]", numpy_ms))
+                gain = numpy_ms / best_tracking[n]
+                rows.append((f"mcl best numpy only / compiled N={n} tracking step+estimate", gain))
         finally:
             jit.AVAILABLE = True
     with Reference.start(field, truth, increment, camera) or contextlib.nullcontext() as reference:
         if reference is not None:  # rounds of one block each, ours then the reference's, at each N
             for n in sizes:
                 best = replace(BEST, n_samples=n)
-                cores = {  # the best preset, and without its kidnap test: the reference's work
+                cores = {  # the best preset, and without its kidnap test: nearer the reference's work
                     "best": Condensation(field, camera, best, np.random.default_rng(0)),
                     "best without the kidnap test": Condensation(
                         field, camera, replace(best, kidnap_candidates=0), np.random.default_rng(0)
                     ),
                 }
                 ours: dict[str, list[float]] = {name: [] for name in cores}
-                theirs = []
+                theirs: list[float] = []
                 for _ in range(rounds):
                     for name, core in cores.items():
-                        times = []
-                        for _ in range(block):
-                            _converged(core, truth)
-                            started = time.perf_counter()
-                            core.step(increment, moved)
-                            core.estimate()
-                            times.append(time.perf_counter() - started)
-                        ours[name].append(1000.0 * float(np.median(times)))
+                        ours[name].append(_tracking_ms(core, truth, increment, moved, block))
                     theirs.append(reference.median_ms(n, block))
                 label = f"N={n} tracking step+estimate"
                 rows.append((f"mcl C++ reference {label} [ms]", float(np.median(theirs))))
-                for name, ms in ours.items():
-                    rows.append((f"mcl {name} {label}, paired [ms]", float(np.median(ms))))
-                    rows.append((f"mcl {name} / C++ reference {label}, paired", paired_ratio(ms, theirs)))
+                for name, rounds_ms in ours.items():
+                    rows.append((f"mcl {name} {label}, paired [ms]", float(np.median(rounds_ms))))
+                    ratio = paired_ratio(rounds_ms, theirs)
+                    rows.append((f"mcl {name} / C++ reference {label}, paired", ratio))
     return rows
 
 
