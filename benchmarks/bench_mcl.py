@@ -23,7 +23,8 @@ note, where there is no C++ compiler): a plain particle filter's step in C++ (pr
 preset's noise, a per-beacon bearing sensor model without occlusion, systematic resampling, the
 weighted mean and covariance; no kidnap test, no main-cluster search) on the same map, image and
 motion as the tracking rows. The two are timed in :data:`ROUNDS` rounds of :data:`BLOCK` steps, ours
-then the reference's (the C++ program stays running between them), and "best / C++ reference" is the
+then the reference's (the C++ program stays running between them; each side runs one step more first,
+untimed, after the other's block), and "best / C++ reference" is the
 median over the rounds of the two medians' ratio (:func:`paired_ratio`; the issue's goal: <= 1): this
 machine's speed changes for seconds at a time, and each pair of blocks sees the same machine. The
 "best without the kidnap test" rows are the best preset with ``kidnap_candidates`` 0, in the same
@@ -101,17 +102,19 @@ def _tracking_ms(
     increment: NDArray[np.float64],
     image: NDArray[np.uint8],
     count: int,
+    untimed: int = 0,
 ) -> float:
     """Median ms of ``count`` tracking steps with their estimate: each from a set concentrated around
-    ``truth`` (outside the timing), moved by ``increment``, weighted by ``image``."""
+    ``truth`` (outside the timing), moved by ``increment``, weighted by ``image``; ``untimed`` more
+    steps are run first and left out (the C++ reference leaves out the first step of each block)."""
     times = []
-    for _ in range(count):
+    for _ in range(untimed + count):
         _converged(core, truth)
         started = time.perf_counter()
         core.step(increment, image)
         core.estimate()
         times.append(time.perf_counter() - started)
-    return 1000.0 * float(np.median(times))
+    return 1000.0 * float(np.median(times[untimed:]))
 
 
 def walk_times(params: McParams, walks: int, steps: int = 50) -> NDArray[np.float64]:
@@ -347,7 +350,7 @@ def run(
                 theirs: list[float] = []
                 for _ in range(rounds):
                     for name, core in cores.items():
-                        ours[name].append(_tracking_ms(core, truth, increment, moved, block))
+                        ours[name].append(_tracking_ms(core, truth, increment, moved, block, untimed=1))
                     theirs.append(reference.median_ms(n, block))
                 label = f"N={n} tracking step+estimate"
                 rows.append((f"mcl C++ reference {label} [ms]", float(np.median(theirs))))

@@ -68,3 +68,32 @@ def test_paired_ratio_is_the_median_of_the_rounds_ratios() -> None:
     assert module.paired_ratio([0.5], [0.25]) == 2.0
     with pytest.raises(ValueError, match="as many rounds"):
         module.paired_ratio([0.3, 0.2], [0.3])
+
+
+def test_tracking_ms_runs_the_untimed_steps_first_and_leaves_them_out(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    spec = importlib.util.spec_from_file_location("bench_mcl", BENCH)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    clock = [0.0]
+
+    class Core:  # its first step takes 0.1 s of the fake clock, each later one 1 ms
+        steps = 0
+
+        def initialize(self, pose: object, covariance: object) -> None:
+            pass
+
+        def step(self, increment: object, image: object) -> None:
+            clock[0] += 0.1 if self.steps == 0 else 0.001
+            self.steps += 1
+
+        def estimate(self) -> None:
+            pass
+
+    monkeypatch.setattr(module.time, "perf_counter", lambda: clock[0])
+    core = Core()
+    assert module._tracking_ms(core, (1.0, 1.0, 0.0), None, None, 1, untimed=1) == pytest.approx(1.0)
+    assert core.steps == 2
+    assert module._tracking_ms(Core(), (1.0, 1.0, 0.0), None, None, 1) == pytest.approx(100.0)
