@@ -210,7 +210,7 @@ def test_a_filter_run_is_the_numpy_one_sample_for_sample(
 def test_warm_up_compiles_what_a_step_runs() -> None:
     kernels = {
         "score_poses": compiled._score_poses,
-        "score_pixels": compiled._score_pixels,
+        "score_views": compiled._score_views,
         "move": motion._move,
         "systematic": resampling._systematic,
         "concentrated": estimation._concentrated,

@@ -37,8 +37,9 @@ Beyond the paper, each switched by a parameter (the ``PAPER`` preset has all off
 - the *start by sensor resetting* (:meth:`Condensation.locate`): the first image after a reset
   draws the set from ``start_candidates`` uniform candidates by their fit;
 - a *candidate pool* (``candidate_pool``): the uniform candidates of the three above are drawn
-  once, with their ideal pixels; each use scores the first ones it needs, so a candidate costs
-  its scoring only (the pool is drawn from the rng when the core is built or reconfigured);
+  once, with their ideal pixels (and, for each beacon, the candidates that see it); each use scores
+  the first ones it needs, so a candidate costs its scoring only, of the beacons it sees (the pool is
+  drawn from the rng when the core is built or reconfigured);
 - *KLD-adaptive sample size* (:mod:`vizloc_mcl.kld`; Fox 2003): the new set is cut from
   ``kld_max`` parents in random order at Fox's bound, within ``[kld_min, kld_max]``.
 
@@ -79,7 +80,7 @@ from vizloc_msgs_py.errors import ParameterError
 from vizloc_msgs_py.geometry import PoseEstimate, wrap_angle
 from vizloc_msgs_py.map_model import FieldMap, load_map
 from vizloc_msgs_py.sensor.model import SensorModel
-from vizloc_msgs_py.sensor.scorer import Scorer, image_scorer
+from vizloc_msgs_py.sensor.scorer import Scorer, Views, image_scorer, views
 
 __all__ = ["Condensation", "make_condensation", "warm_up"]
 
@@ -108,8 +109,7 @@ def make_condensation(field: FieldMap, camera: Camera, params: McParams | None =
 def warm_up() -> None:
     """Compile the step's compiled loops (:mod:`vizloc_msgs_py.jit`), or load them from numba's cache,
     once per process: a few steps of a throwaway eight-sample filter on the robocup map through each
-    of them (the kidnap test on a part of its candidate pool, the start on all of it: two array
-    layouts), with an rng of its own; the loops' argument types are the same on every map. Compiling
+    of them (the start and the kidnap test score its candidate pool), with an rng of its own; the loops' argument types are the same on every map. Compiling
     takes some 8 s here the first time after an install or an edit, loading from the cache some
     0.3 s; without numba this returns at once."""
     if not jit.AVAILABLE:
@@ -158,7 +158,7 @@ class Condensation:
         self._tested: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None  # its candidates
         self._unknown = True  # position unknown: the next image may start by sensor resetting
         self._scorer: tuple[tuple[SensorModel, bytes], Scorer] | None = None
-        self._pool: tuple[NDArray[np.float64], NDArray[np.intp]] | None = None  # the candidate pool
+        self._pool: tuple[NDArray[np.float64], NDArray[np.intp], Views] | None = None  # the candidate pool
         if params.candidate_pool:
             self._pool_of(self._pool_size())
         self.reset()
@@ -479,12 +479,18 @@ class Condensation:
             poses = self._uniform(count)
             return poses, self.likelihood(image, poses)
         pool_poses, pool_pixels = self._pool_of(first + count)
-        log_p = self._score(image, pool_pixels[:, first : first + count])
+        scorer = self._scorer_of(image)
+        if scorer.compiled:  # only the candidates that see each beacon (the same numbers)
+            assert self._pool is not None
+            log_p = scorer.views(self._pool[2], first, count)
+        else:
+            log_p = self._score(image, pool_pixels[:, first : first + count])
         return pool_poses[first : first + count], np.exp(log_p, out=log_p)
 
     def _pool_of(self, size: int) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
         """The candidate pool, at least ``size`` poses ``(K, 3)`` and their pixels ``(B, K)`` (grown with
-        fresh uniform poses when it is smaller)."""
+        fresh uniform poses when it is smaller), whose :func:`~vizloc_msgs_py.sensor.scorer.views` are
+        kept beside them."""
         pool = self._pool
         have = 0 if pool is None else pool[0].shape[0]
         if pool is None or have < size:
@@ -493,8 +499,8 @@ class Condensation:
             if pool is not None:
                 poses = np.concatenate([pool[0], poses])
                 pixels = np.concatenate([pool[1], pixels], axis=1)
-            pool = self._pool = (poses, pixels)
-        return pool
+            pool = self._pool = (poses, pixels, views(pixels))
+        return pool[0], pool[1]
 
     def _pool_size(self) -> int:
         """The pool the parameters need: the start's, the kidnap test's and an injection's candidates."""

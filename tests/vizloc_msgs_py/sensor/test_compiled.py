@@ -19,7 +19,7 @@ from vizloc_msgs_py.camera import Camera, ideal_image, ideal_pixels_by_beacon
 from vizloc_msgs_py.map_model import Beacon, FieldMap, load_map
 from vizloc_msgs_py.sensor import compiled
 from vizloc_msgs_py.sensor.model import SensorModel
-from vizloc_msgs_py.sensor.scorer import Scorer, image_scorer
+from vizloc_msgs_py.sensor.scorer import Scorer, image_scorer, views
 
 pytestmark = pytest.mark.skipif(not jit.AVAILABLE, reason="numba is not installed or VIZLOC_NUMBA=0")
 
@@ -59,6 +59,31 @@ def test_scores_of_poses_and_pixels_equal_numpy_bit_for_bit(name: str) -> None:
             pixels = ideal_pixels_by_beacon(beacon_xy, poses, CAMERA, dtype=np.intp)
             assert np.array_equal(scorer(pixels), expected)
             assert np.array_equal(scorer(pixels[:, ::2]), expected[::2])  # a strided view, as a pool's part
+            kept = views(pixels)  # the beacons each pose sees, as a candidate pool keeps them
+            count = poses.shape[0]
+            assert np.array_equal(scorer.views(kept, 0, count), expected)
+            first = count // 3
+            assert np.array_equal(
+                scorer.views(kept, first, count - 2 * first), expected[first : count - first]
+            )
+
+
+def test_views_keep_each_pose_s_beacons_in_view_and_a_range_must_be_kept() -> None:
+    pixels = np.array([[3, -1, -1, 0], [-1, -1, 7, 79], [5, -1, 2, -1]], dtype=np.intp)  # (B = 3, P = 4)
+    kept = views(pixels)
+    assert kept.offsets.tolist() == [0, 2, 4, 6] and kept.size == 4  # pose 1 sees nothing
+    assert kept.poses.tolist() == [0, 3, 2, 3, 0, 2]
+    assert kept.pixels.tolist() == [3, 0, 7, 79, 5, 2]
+    field = replace(load_map("robocup"), beacons=load_map("robocup").beacons[:3])
+    scorer = scorer_for(field, (0.5, 0.5, 0.3))
+    assert np.array_equal(scorer.views(kept, 1, 3), scorer.score(pixels)[1:])
+    assert scorer.views(kept, 4, 0).shape == (0,)
+    with pytest.raises(ValueError, match=r"poses 2 \.\. 5 are not all among the 4 kept"):
+        scorer.views(kept, 2, 3)
+    eq4 = image_scorer(replace(SENSOR, model="eq4"), field.beacon_colour_ids, np.zeros(80, np.uint8), 80)
+    assert scorer.compiled and not eq4.compiled
+    with pytest.raises(RuntimeError, match="per-beacon form and numba"):
+        eq4.views(kept, 0, 4)
 
 
 def test_poses_on_pixel_boundaries_the_view_s_edge_and_the_scope() -> None:

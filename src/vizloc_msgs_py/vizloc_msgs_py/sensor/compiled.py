@@ -7,7 +7,11 @@ one loop over the poses, compiled:
 
 - :func:`score_pixels`: ``log p(image | pose)`` of beacon-major pixels ``(B, P)`` from the scorer's
   tables (:class:`~vizloc_msgs_py.sensor.scorer.BeaconTables`);
-- :func:`score_poses`: eq. 5 with occlusion and the same score, pose by pose, without the pixels.
+- :func:`score_poses`: eq. 5 with occlusion and the same score, pose by pose, without the pixels;
+- :func:`score_views`: the same score of a range of poses kept beacon by beacon as the poses that see
+  it (a candidate pool's :class:`~vizloc_msgs_py.sensor.scorer.Views`), touching those only: a pool's
+  candidate sees 1.7 of the robocup map's 12 beacons on average, and 2,000 of them score in half the
+  time of their pixels (11 against 23 us, ``timeit``, one run).
 
 Both add the same terms in the same order as the numpy scorer, in float64, so the results are equal
 bit for bit. Eq. 5 is decided as :func:`vizloc_msgs_py.camera.ideal_pixel` decides it, more cheaply:
@@ -34,7 +38,7 @@ from numpy.typing import NDArray
 
 from vizloc_msgs_py.jit import jit
 
-__all__ = ["score_pixels", "score_poses"]
+__all__ = ["score_pixels", "score_poses", "score_views"]
 
 _EPS = 1e-9  # vizloc_msgs_py.camera._EPS: a bearing on a pixel boundary lands in the pixel it starts
 _FRAGILE = 1e-12  # relative: ranges this close to L, or to each other, are left to the numpy form
@@ -93,6 +97,48 @@ def _score_pixels(
             for i in range(n_poses):
                 best[i] = max(best[i], terms[row[i] + 1])
         for i in range(n_poses):
+            out[i] += best[i]
+
+
+@jit
+def _score_views(
+    offsets: NDArray[np.intp],
+    poses: NDArray[np.intp],
+    pixels: NDArray[np.intp],
+    first: int,
+    ideal: NDArray[np.float64],
+    real: NDArray[np.float64],
+    starts: NDArray[np.intp],
+    members: NDArray[np.intp],
+    constant: float,
+    out: NDArray[np.float64],
+) -> None:
+    # :func:`_score_pixels`'s sums, in its order, without its terms of unseen beacons (0.0, also the
+    # start of each received beacon's best term): beacon by beacon, the poses of the range that see it.
+    count = out.shape[0]
+    stop = first + count
+    lo = np.empty(ideal.shape[0], dtype=np.intp)
+    hi = np.empty(ideal.shape[0], dtype=np.intp)
+    for b in range(ideal.shape[0]):  # the beacon's entries of the range: poses ascending
+        lo[b] = offsets[b] + np.searchsorted(poses[offsets[b] : offsets[b + 1]], first)
+        hi[b] = offsets[b] + np.searchsorted(poses[offsets[b] : offsets[b + 1]], stop)
+    out[:] = 0.0
+    for b in range(ideal.shape[0]):
+        terms = ideal[b]
+        for e in range(lo[b], hi[b]):
+            out[poses[e] - first] += terms[pixels[e] + 1]
+    for i in range(count):
+        out[i] += constant
+    best = np.empty(count)
+    for j in range(real.shape[0]):
+        best[:] = 0.0
+        terms = real[j]
+        for m in range(starts[j], starts[j + 1]):
+            b = members[m]
+            for e in range(lo[b], hi[b]):
+                i = poses[e] - first
+                best[i] = max(best[i], terms[pixels[e] + 1])
+        for i in range(count):
             out[i] += best[i]
 
 
@@ -296,6 +342,26 @@ def score_pixels(
     (:class:`~vizloc_msgs_py.sensor.scorer.BeaconTables`)."""
     out = np.empty(pixels.shape[1])
     _score_pixels(pixels, ideal, real, starts, members, constant, out)
+    return out
+
+
+def score_views(
+    offsets: NDArray[np.intp],
+    poses: NDArray[np.intp],
+    pixels: NDArray[np.intp],
+    first: int,
+    count: int,
+    ideal: NDArray[np.float64],
+    real: NDArray[np.float64],
+    starts: NDArray[np.intp],
+    members: NDArray[np.intp],
+    constant: float,
+) -> NDArray[np.float64]:
+    """``log p`` ``(count,)`` of poses ``first .. first + count`` of ``size`` kept as the poses that see each
+    beacon (beacon ``b``'s are ``poses[offsets[b]:offsets[b + 1]]``, ascending, with its ``pixels`` in
+    the same entries), scored as :func:`score_pixels` scores their beacon-major pixels, bit for bit."""
+    out = np.empty(count)
+    _score_views(offsets, poses, pixels, first, ideal, real, starts, members, constant, out)
     return out
 
 

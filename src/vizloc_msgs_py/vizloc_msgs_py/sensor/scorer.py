@@ -19,8 +19,10 @@ once; the choice between the forms is made here, as in :mod:`vizloc_msgs_py.sens
   the beacons some pose sees (an unseen beacon's terms are 0, the smallest received-beacon term): a
   tracking filter's samples see a few of the map's beacons, and no ``(B, P)`` temporaries are made.
 
-:meth:`Scorer.poses` scores poses themselves (the camera model, then the scorer). For the per-beacon
-form, both it and the scorer of pixels run the compiled loops of :mod:`vizloc_msgs_py.sensor.compiled`
+:meth:`Scorer.poses` scores poses themselves (the camera model, then the scorer), and
+:meth:`Scorer.views` a range of poses kept as :class:`Views` (:func:`views`: for each beacon, the poses
+that see it; for a particle filter's candidate pool, whose pixels are kept). For the per-beacon
+form, the first two and the scorer of pixels run the compiled loops of :mod:`vizloc_msgs_py.sensor.compiled`
 when numba is there (:mod:`vizloc_msgs_py.jit`): the same numbers bit for bit, without numpy's
 fixed cost per call. Measured here on the robocup map (``timeit`` minima, compiled against numpy):
 poses around one pose 0.08-0.09 against 0.31-0.53 ms at 500 (three runs), 5.1 against 6.7 ms at
@@ -43,7 +45,7 @@ from vizloc_msgs_py.sensor import compiled
 from vizloc_msgs_py.sensor.eq4 import image_beacons
 from vizloc_msgs_py.sensor.model import SensorModel
 
-__all__ = ["BeaconTables", "Scorer", "beacon_tables", "image_scorer"]
+__all__ = ["BeaconTables", "Scorer", "Views", "beacon_tables", "image_scorer", "views"]
 
 #: ``pixels (B, P) int (-1 = unseen) -> log p (P,) float64``.
 PixelScorer = Callable[[NDArray[np.intp]], NDArray[np.float64]]
@@ -66,6 +68,28 @@ class BeaconTables:
 
 
 @dataclass(frozen=True)
+class Views:
+    """Beacon-major pixels ``(B, P)`` beacon by beacon, of the poses that see it only: beacon ``b`` is in
+    view of poses ``poses[offsets[b]:offsets[b + 1]]``, ascending, at the ``pixels`` of the same entries.
+
+    offsets : (B + 1,); poses, pixels : (E,), one entry per beacon in view of a pose; size : P.
+    """
+
+    offsets: NDArray[np.intp]
+    poses: NDArray[np.intp]
+    pixels: NDArray[np.intp]
+    size: int
+
+
+def views(pixels: NDArray[np.intp]) -> Views:
+    """The :class:`Views` of beacon-major ``pixels : (B, P)`` (-1 unseen)."""
+    pixels = np.asarray(pixels)
+    beacons, poses = np.nonzero(pixels >= 0)  # beacon-major (C order), poses ascending
+    offsets = np.searchsorted(beacons, np.arange(pixels.shape[0] + 1)).astype(np.intp)
+    return Views(offsets, poses.astype(np.intp), pixels[beacons, poses].astype(np.intp), pixels.shape[1])
+
+
+@dataclass(frozen=True)
 class Scorer:
     """The unclamped ``log p(image | pose)`` of one received image, for pixels or for poses.
 
@@ -83,6 +107,32 @@ class Scorer:
             return self.score(pixels)
         return compiled.score_pixels(
             pixels, tables.ideal, tables.real, tables.starts, tables.members, tables.constant
+        )
+
+    @property
+    def compiled(self) -> bool:
+        """Whether the compiled loops score (the per-beacon form, numba there): :meth:`views` needs them."""
+        return self.tables is not None and jit.AVAILABLE
+
+    def views(self, kept: Views, first: int, count: int) -> NDArray[np.float64]:
+        """``log p`` ``(count,)`` of the poses ``first .. first + count`` of ``kept``: equal to scoring
+        their beacon-major pixels. Only where :attr:`compiled` (the caller scores the pixels otherwise)."""
+        tables = self.tables
+        if tables is None or not jit.AVAILABLE:
+            raise RuntimeError("Scorer.views needs the per-beacon form and numba (see Scorer.compiled)")
+        if not 0 <= first <= first + count <= kept.size:
+            raise ValueError(f"poses {first} .. {first + count} are not all among the {kept.size} kept")
+        return compiled.score_views(
+            kept.offsets,
+            kept.poses,
+            kept.pixels,
+            first,
+            count,
+            tables.ideal,
+            tables.real,
+            tables.starts,
+            tables.members,
+            tables.constant,
         )
 
     def poses(
