@@ -109,9 +109,10 @@ def make_condensation(field: FieldMap, camera: Camera, params: McParams | None =
 def warm_up() -> None:
     """Compile the step's compiled loops (:mod:`vizloc_msgs_py.jit`), or load them from numba's cache,
     once per process: a few steps of a throwaway eight-sample filter on the robocup map through each
-    of them (the start and the kidnap test score its candidate pool), with an rng of its own; the loops' argument types are the same on every map. Compiling
-    takes some 8 s here the first time after an install or an edit, loading from the cache some
-    0.3 s; without numba this returns at once."""
+    of them (the start and the kidnap test score its candidate pool), with an rng of its own; the
+    loops' argument types are the same on every map. Compiling takes some 8 s here the first time
+    after an install or an edit, loading from the cache some 0.3 s; without numba this returns at
+    once."""
     if not jit.AVAILABLE:
         return
     field, camera = load_map("robocup"), Camera()

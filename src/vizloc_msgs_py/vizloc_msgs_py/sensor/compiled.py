@@ -357,9 +357,9 @@ def score_views(
     members: NDArray[np.intp],
     constant: float,
 ) -> NDArray[np.float64]:
-    """``log p`` ``(count,)`` of poses ``first .. first + count`` of ``size`` kept as the poses that see each
-    beacon (beacon ``b``'s are ``poses[offsets[b]:offsets[b + 1]]``, ascending, with its ``pixels`` in
-    the same entries), scored as :func:`score_pixels` scores their beacon-major pixels, bit for bit."""
+    """``log p`` ``(count,)`` of poses ``first .. first + count`` kept as the poses that see each beacon
+    (beacon ``b``'s are ``poses[offsets[b]:offsets[b + 1]]``, ascending, with its ``pixels`` in the same
+    entries), scored as :func:`score_pixels` scores their beacon-major pixels, bit for bit."""
     out = np.empty(count)
     _score_views(offsets, poses, pixels, first, ideal, real, starts, members, constant, out)
     return out
