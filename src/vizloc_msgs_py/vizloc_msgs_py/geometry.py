@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["PoseEstimate", "compose", "relative_motion", "wrap_angle", "wrap_near"]
+__all__ = ["PoseEstimate", "compose", "map_to_odom", "relative_motion", "wrap_angle", "wrap_near"]
 
 
 def wrap_angle(angle: np.ndarray | float) -> np.ndarray | float:
@@ -66,6 +66,22 @@ def compose(poses: np.ndarray, increment: np.ndarray) -> np.ndarray:
     y = poses[..., 1] + s * increment[..., 0] + c * increment[..., 1]
     theta = wrap_angle(poses[..., 2] + increment[..., 2])
     return np.stack([x, y, theta], axis=-1)
+
+
+def map_to_odom(map_pose: np.ndarray, odom_pose: np.ndarray) -> np.ndarray:
+    """The ``map -> odom`` transform ``(x, y, theta)`` that puts the robot's odometry pose at its map pose.
+
+    With ``T = map_to_odom(map_pose, odom_pose)``, ``compose(T, odom_pose) == map_pose`` (to rounding):
+    the transform a localizer publishes on ``/tf`` (as nav2_amcl does) so that ``map -> odom -> base_link``
+    gives its estimate. map_pose, odom_pose : (3,) float
+    """
+    map_pose = np.asarray(map_pose, dtype=np.float64)
+    odom_pose = np.asarray(odom_pose, dtype=np.float64)
+    theta = float(wrap_angle(map_pose[2] - odom_pose[2]))
+    c, s = math.cos(theta), math.sin(theta)
+    x = map_pose[0] - (c * odom_pose[0] - s * odom_pose[1])
+    y = map_pose[1] - (s * odom_pose[0] + c * odom_pose[1])
+    return np.array([x, y, theta])
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,8 @@ __all__ = [
     "MCL_PARTICLES",
     "MCL_POSE",
     "ODOM",
+    "TF",
+    "TF_STATIC",
     "TOPIC_TYPES",
 ]
 
@@ -32,6 +34,8 @@ CAMERA_IMAGE_COLOR = "/camera/image_color"
 GROUND_TRUTH = "/ground_truth"
 FIELD_MARKERS = "/field_markers"
 CLOCK = "/clock"
+TF = "/tf"
+TF_STATIC = "/tf_static"
 INITIAL_POSE = "/initialpose"
 BAYES_POSE = "/bayes/pose"
 BAYES_PARTICLES = "/bayes/particles"
@@ -56,6 +60,8 @@ TOPIC_TYPES = {
     GROUND_TRUTH: "nav_msgs/msg/Odometry",
     FIELD_MARKERS: "visualization_msgs/msg/MarkerArray",
     CLOCK: "rosgraph_msgs/msg/Clock",
+    TF: "tf2_msgs/msg/TFMessage",
+    TF_STATIC: "tf2_msgs/msg/TFMessage",
     INITIAL_POSE: "geometry_msgs/msg/PoseWithCovarianceStamped",
     BAYES_POSE: "geometry_msgs/msg/PoseWithCovarianceStamped",
     BAYES_PARTICLES: "geometry_msgs/msg/PoseArray",

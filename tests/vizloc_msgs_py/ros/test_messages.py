@@ -9,6 +9,7 @@ import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 
 from vizloc_msgs_py import ImageError, MessageError, load_map
+from vizloc_msgs_py.ros import messages
 from vizloc_msgs_py.ros.messages import (
     belief_to_grid,
     clock_msg,
@@ -236,3 +237,19 @@ def test_our_bytes_are_what_ros_2_reads_and_writes(msg):
 def test_undecodable_bytes_are_a_message_error():
     with pytest.raises(MessageError, match="sensor_msgs/msg/Image: bytes do not decode"):
         deserialize(b"\x00\x01\x00\x00\x01", "sensor_msgs/msg/Image")
+
+
+def test_transforms_round_trip_and_refuse_nan():
+    pose = np.array([1.25, -0.5, 2.0])
+    msg = messages.transforms_to_tf([(1_500_000_000, "map", "odom", pose)], z=0.2)
+    data = messages.serialize(msg)
+    ((stamp, parent, child, back),) = messages.tf_to_transforms(
+        messages.deserialize(data, "tf2_msgs/msg/TFMessage")
+    )
+    assert (stamp, parent, child) == (1_500_000_000, "map", "odom")
+    np.testing.assert_allclose(back, pose, atol=1e-12)
+    assert msg.transforms[0].transform.translation.z == 0.2
+    q = msg.transforms[0].transform.rotation
+    assert abs(q.x**2 + q.y**2 + q.z**2 + q.w**2 - 1.0) < 1e-12
+    with pytest.raises(MessageError, match="NaN"):
+        messages.transforms_to_tf([(0, "map", "odom", np.array([np.nan, 0.0, 0.0]))])

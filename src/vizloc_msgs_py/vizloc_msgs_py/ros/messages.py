@@ -61,6 +61,8 @@ __all__ = [
     "serialize",
     "stamp_to_ns",
     "status_to_metrics",
+    "tf_to_transforms",
+    "transforms_to_tf",
     "yaw_to_quaternion",
 ]
 
@@ -89,6 +91,9 @@ KeyValue = _T["diagnostic_msgs/msg/KeyValue"]
 DiagnosticStatus = _T["diagnostic_msgs/msg/DiagnosticStatus"]
 Clock = _T["rosgraph_msgs/msg/Clock"]
 Duration = _T["builtin_interfaces/msg/Duration"]
+Transform = _T["geometry_msgs/msg/Transform"]
+TransformStamped = _T["geometry_msgs/msg/TransformStamped"]
+TFMessage = _T["tf2_msgs/msg/TFMessage"]
 
 POSE_ARRAY = "geometry_msgs/msg/PoseArray"
 
@@ -266,6 +271,41 @@ def pose_to_odometry(
 def odometry_to_pose(msg: Any) -> np.ndarray:
     """The planar pose ``(3,)`` of an ``Odometry``; refuses NaN/inf and non-unit quaternions."""
     return _planar(msg.pose.pose, "odometry")
+
+
+def transforms_to_tf(transforms: list[tuple[int, str, str, np.ndarray]], z: float = 0.0) -> Any:
+    """``tf2_msgs/TFMessage`` of planar transforms ``(stamp_ns, parent, child, (x, y, theta))``.
+
+    ``z`` lifts every child frame (a camera's mounting height); refuses a transform holding NaN or
+    inf (MessageError), so a ``/tf`` consumer never sees one.
+    """
+    stamped = []
+    for stamp_ns, parent, child, pose in transforms:
+        x, y, theta = (float(v) for v in pose)
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(theta)):
+            raise MessageError(f"transform {parent} -> {child}: holds NaN or inf")
+        transform = Transform(translation=Vector3(x=x, y=y, z=float(z)), rotation=yaw_to_quaternion(theta))
+        stamped.append(
+            TransformStamped(header=_header(stamp_ns, parent), child_frame_id=child, transform=transform)
+        )
+    return TFMessage(transforms=stamped)
+
+
+def tf_to_transforms(msg: Any) -> list[tuple[int, str, str, np.ndarray]]:
+    """The planar transforms ``(stamp_ns, parent, child, (x, y, theta))`` of a ``TFMessage``
+    (z and any tilt left out); refuses NaN/inf and non-unit quaternions."""
+    out = []
+    for t in msg.transforms:
+        v = t.transform.translation
+        if not all(math.isfinite(c) for c in (v.x, v.y, v.z)):
+            raise MessageError(f"transform {t.header.frame_id} -> {t.child_frame_id}: holds NaN or inf")
+        theta = quaternion_to_yaw(
+            t.transform.rotation, f"transform {t.header.frame_id} -> {t.child_frame_id}"
+        )
+        out.append(
+            (stamp_to_ns(t.header.stamp), t.header.frame_id, t.child_frame_id, np.array([v.x, v.y, theta]))
+        )
+    return out
 
 
 def poses_to_pose_array(poses: np.ndarray, stamp_ns: int, frame_id: str = FRAME_MAP) -> Any:
