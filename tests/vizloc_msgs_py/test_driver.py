@@ -7,18 +7,22 @@ import pytest
 import threadpoolctl
 
 from tests.vizloc_msgs_py.dead_reckoning import DeadReckoning, DeadReckoningParams
-from vizloc_msgs_py import load_map
+from vizloc_msgs_py import load_map, topics
 from vizloc_msgs_py.camera import Camera
 from vizloc_msgs_py.driver import (
     Defects,
     Driver,
     OdometryBuffer,
     guard_image,
+    interpolate_pose,
     is_odom_jump,
     limit_blas_threads,
     localize,
 )
-from vizloc_msgs_py.geometry import compose, relative_motion
+from vizloc_msgs_py.geometry import compose, relative_motion, wrap_angle
+from vizloc_msgs_py.ros.bagio import BagWriter
+from vizloc_msgs_py.ros.localize_bag import load_inputs
+from vizloc_msgs_py.ros.messages import image_to_msg, pose_to_odometry
 
 S = 1_000_000_000
 INCREMENT = np.array([0.1, 0.0, 0.2])
@@ -129,7 +133,8 @@ def test_odometry_buffer_frames_restarts_and_capacity():
     for stamp in (1, 2, 3, 4):
         assert buffer.add(stamp, np.full(3, float(stamp)), "odom")
     assert buffer.stamps == [2, 3, 4]
-    assert buffer.at(3)[0] == 3.0 and buffer.at(100)[0] == 4.0 and buffer.at(1) is None
+    assert buffer.at(3)[0] == 3.0 and buffer.at(1) is None
+    assert buffer.at(6)[0] == 6.0  # the last motion extrapolated (2 ns past the newest)
     assert not buffer.add(5, np.zeros(3), "other_odom")
     assert buffer.add(1, np.zeros(3), "odom") and buffer.stamps == [1]  # a restart clears it
 
@@ -165,3 +170,77 @@ def test_relative_motion_of_one_pair_is_that_of_the_pair_among_many() -> None:
     assert one.shape == (2000, 3)
     np.testing.assert_array_equal(one, many)
     assert np.all((-np.pi < many[:, 2]) & (many[:, 2] <= np.pi))
+
+
+def _truth(t_ns: np.ndarray) -> np.ndarray:
+    """A robot driving a straight line while it spins at 2 rad/s (heading through +-pi): linear in
+    time in x, y and the unwrapped heading, so interpolating its samples gives it exactly."""
+    t = (np.asarray(t_ns, dtype=np.float64) - 10 * S) / S
+    return np.stack([0.3 + 0.4 * t, -0.2 + 0.25 * t, np.asarray(wrap_angle(3.0 + 2.0 * t))], axis=-1)
+
+
+class _Increments(DeadReckoning):
+    """Records the increments it is given."""
+
+    def step(self, increment, image) -> None:
+        self.increments.append(np.array(increment))
+        super().step(increment, image)
+
+    def reset(self) -> None:
+        super().reset()
+        self.increments: list[np.ndarray] = []
+
+
+def _offset_streams() -> tuple[np.ndarray, np.ndarray]:
+    """Odometry at 50 Hz and images at 30 Hz, the images 7 ms after the odometry's phase, 2 s long."""
+    odom = 10 * S + np.arange(101, dtype=np.int64) * (S // 50)
+    images = 10 * S + 7_000_000 + np.arange(59, dtype=np.int64) * (S // 30)
+    return odom, images
+
+
+def test_odometry_is_interpolated_at_the_image_stamps_of_unsynchronised_streams(tmp_path):
+    odom_stamps, image_stamps = _offset_streams()
+    path = tmp_path / "offset"
+    with BagWriter(path) as writer:
+        writer.add_topic(topics.ODOM, "nav_msgs/msg/Odometry")
+        writer.add_topic(topics.CAMERA_IMAGE, "sensor_msgs/msg/Image")
+        for stamp, pose in zip(odom_stamps, _truth(odom_stamps), strict=True):
+            writer.write(topics.ODOM, int(stamp), pose_to_odometry(pose, int(stamp)))
+        for stamp in image_stamps:
+            writer.write(topics.CAMERA_IMAGE, int(stamp), image_to_msg(np.zeros(80, np.uint8), int(stamp)))
+    inputs = load_inputs(path)
+    core = _Increments(load_map("robocup"), Camera(), DeadReckoningParams())
+    defects = Defects()
+    localize(core, inputs.odom_stamps, inputs.odom_poses, inputs.images, defects=defects)
+    truth = _truth(image_stamps)
+    expected = relative_motion(truth[:-1], truth[1:])
+    np.testing.assert_allclose(np.array(core.increments[1:]), expected, rtol=0.0, atol=1e-9)
+    assert not defects.kinds
+    # the latest pose at or before each image (what the buffer gave before) is off by up to 1.5 degrees
+    latest = _truth(odom_stamps[np.searchsorted(odom_stamps, image_stamps, side="right") - 1])
+    stale = relative_motion(latest[:-1], latest[1:])
+    assert np.abs(stale[:, 2] - expected[:, 2]).max() > np.radians(1.0)
+
+
+def test_odometry_is_extrapolated_at_most_odom_wait_then_the_newest_is_used_and_counted():
+    odom_stamps = np.array([10 * S, 10 * S + S // 50])
+    lines: list[str] = []
+    defects = Defects(lines.append)
+    buffer = OdometryBuffer(max_extrapolation=0.1, defects=defects)
+    for stamp, pose in zip(odom_stamps, _truth(odom_stamps), strict=True):
+        buffer.add(int(stamp), pose)
+    ahead = 10 * S + S // 10  # 80 ms past the newest, within 0.1 s: the motion goes on
+    np.testing.assert_allclose(buffer.at(ahead), _truth(np.array([ahead]))[0], atol=1e-12)
+    assert not lines
+    late = 10 * S + S // 2  # 480 ms past it: the newest pose as it is, one line
+    np.testing.assert_array_equal(buffer.at(late), _truth(odom_stamps)[1])
+    buffer.at(late + 1)
+    assert defects.count("odom_stale") == 2 and len(lines) == 1 and "odom_wait" in lines[0]
+
+
+def test_interpolated_heading_takes_the_shorter_way_round_the_circle():
+    p0, p1 = np.array([0.0, 0.0, np.pi - 0.1]), np.array([1.0, 2.0, -np.pi + 0.1])
+    middle = interpolate_pose(p0, p1, 0, 10, 5)
+    np.testing.assert_allclose(middle[:2], [0.5, 1.0])
+    assert abs(abs(middle[2]) - np.pi) < 1e-12  # through pi, not through 0
+    np.testing.assert_allclose(interpolate_pose(p0, p1, 0, 10, 0), p0, atol=1e-15)

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 import threadpoolctl
 
-from vizloc_msgs_py.geometry import PoseEstimate, relative_motion
+from vizloc_msgs_py.geometry import PoseEstimate, relative_motion, wrap_angle
 from vizloc_msgs_py.localizer import Localizer
 from vizloc_msgs_py.params import check_ranges, param
 
@@ -45,6 +45,7 @@ __all__ = [
     "OdometryBuffer",
     "StepRecord",
     "guard_image",
+    "interpolate_pose",
     "is_odom_jump",
     "limit_blas_threads",
     "localize",
@@ -176,14 +177,26 @@ class Defects:
 
 
 class OdometryBuffer:
-    """Odometry poses by stamp, in one frame; the pose at or before a stamp.
+    """Odometry poses by stamp, in one frame; the pose at any stamp, interpolated as tf2 does.
+
+    :meth:`at` gives the pose at a stamp between two odometry messages by interpolating them
+    (position linearly, heading on the circle: the shorter way round), the stored pose itself at a
+    stamp it holds, and beyond the newest one the motion of the last two extrapolated for at most
+    ``max_extrapolation`` seconds (the node's ``odom_wait``); later than that, the newest pose as it is,
+    noted in ``defects`` as ``odom_stale``. A stamp before the first pose has none (None). A real
+    robot's odometry (50-100 Hz) and camera (30 Hz) are not synchronised: the latest pose at or before
+    an image would be up to one odometry period stale (20 ms at 50 Hz: over a degree at 1 rad/s).
 
     A pose in another frame than the first one is refused (``add`` returns False); a stamp
     earlier than the newest clears the buffer first (a restart). ``capacity`` bounds it (live).
     """
 
-    def __init__(self, capacity: int | None = None) -> None:
+    def __init__(
+        self, capacity: int | None = None, max_extrapolation: float = 0.5, defects: Defects | None = None
+    ) -> None:
         self.capacity = capacity
+        self.max_extrapolation = max_extrapolation
+        self.defects = defects
         self.frame: str | None = None
         self.stamps: list[int] = []
         self.poses: list[np.ndarray] = []
@@ -207,9 +220,42 @@ class OdometryBuffer:
         return self.stamps[-1] if self.stamps else None
 
     def at(self, stamp: int) -> np.ndarray | None:
-        """The latest pose at or before ``stamp``; None when there is none."""
+        """The pose ``(3,)`` at ``stamp`` (interpolated, or extrapolated, see the class); None before the first."""
         index = bisect.bisect_right(self.stamps, stamp) - 1
-        return self.poses[index] if index >= 0 else None
+        if index < 0:
+            return None
+        if self.stamps[index] == stamp:
+            return self.poses[index]
+        if index + 1 < len(self.stamps):
+            return interpolate_pose(
+                self.poses[index], self.poses[index + 1], self.stamps[index], self.stamps[index + 1], stamp
+            )
+        late_s = 1e-9 * (stamp - self.stamps[index])
+        if index == 0 or late_s > self.max_extrapolation:
+            if index > 0 and self.defects is not None:
+                self.defects.note(
+                    "odom_stale",
+                    stamp,
+                    f"no odometry within {late_s * 1000.0:.0f} ms of the image (more than odom_wait "
+                    f"{self.max_extrapolation:g} s): the newest pose is used as it is",
+                )
+            return self.poses[index]
+        return interpolate_pose(
+            self.poses[index - 1], self.poses[index], self.stamps[index - 1], self.stamps[index], stamp
+        )
+
+
+def interpolate_pose(p0: np.ndarray, p1: np.ndarray, t0: int, t1: int, t: int) -> np.ndarray:
+    """The pose at ``t`` on the straight motion from ``p0`` at ``t0`` to ``p1`` at ``t1`` (ns; beyond
+    ``t1``, extrapolated): position linearly, heading along the shorter arc, wrapped into (-pi, pi].
+
+    p0, p1 : (3,) float; returns (3,) float64
+    """
+    f = (t - t0) / (t1 - t0)
+    dtheta = float(wrap_angle(p1[2] - p0[2]))
+    return np.array(
+        [p0[0] + f * (p1[0] - p0[0]), p0[1] + f * (p1[1] - p0[1]), wrap_angle(p0[2] + f * dtheta)]
+    )
 
 
 class Driver:
@@ -315,14 +361,17 @@ def localize(
     *,
     colour_ids: np.ndarray | None = None,
     max_odom_jump: float = 0.0,
+    odom_wait: float = DriverParams.odom_wait,
     defects: Defects | None = None,
 ) -> LocalizationRun:
     """Run ``core`` over recorded images (in stamp order) with their odometry, through a :class:`Driver`.
 
     ``on_step(record)`` is called after each processed image (a :class:`StepRecord`), before the
-    next one; the writer of ``localize_bag`` uses it.
+    next one; the writer of ``localize_bag`` uses it. Each image's odometry pose is interpolated at its
+    stamp (:class:`OdometryBuffer`, extrapolated at most ``odom_wait`` seconds past the last pose).
     """
-    odometry = OdometryBuffer()
+    defects = Defects() if defects is None else defects
+    odometry = OdometryBuffer(max_extrapolation=odom_wait, defects=defects)
     for stamp, pose in zip(odom_stamps, np.asarray(odom_poses).reshape(-1, 3), strict=True):
         odometry.add(int(stamp), pose)
     driver = Driver(core, colour_ids, max_odom_jump, defects)
