@@ -116,5 +116,6 @@ def test_shipped_maps_by_name():
         "robocup_symmetric",
         "robocup_few",
         "large",
+        "spl",
     }
     assert load_map("robocup").name == "robocup"
