@@ -12,8 +12,13 @@ A map file (``config/maps/*.yaml``) looks like::
       - {type: arc, centre: [0.0, 1.2], radius: 0.3, start_deg: -90, end_deg: 90}
     beacons:
       - {id: 1, position: [0.0, 0.0], colour: pink}
+      - {id: 2, position: [2.90, 0.0], colour: pink, radius: 0.04, height: 0.25}
+    beacon_radius: 0.05         # optional: every beacon's radius (default 0.05 m) ...
+    beacon_height: 0.30         # ... and height (default 0.30 m), unless the beacon says otherwise
 
-Units are SI; the only keys in degrees end in ``_deg``.  Every refusal raises
+A physical beacon is a vertical cylinder of that radius and height standing on the floor at
+its position, in its colour's RGB (the MuJoCo world builds it so; the cone camera model
+needs only the position). Units are SI; the only keys in degrees end in ``_deg``.  Every refusal raises
 :class:`~vizloc_msgs_py.errors.MapError` with a one-line message
 ``<file>: <key>: <problem>``.
 """
@@ -32,6 +37,8 @@ from vizloc_msgs_py.errors import MapError
 from vizloc_msgs_py.paths import resolve_named_yaml, shipped_dir
 
 __all__ = [
+    "BEACON_HEIGHT",
+    "BEACON_RADIUS",
     "Arc",
     "Beacon",
     "Colour",
@@ -42,6 +49,11 @@ __all__ = [
     "maps_dir",
     "resolve_map_path",
 ]
+
+#: Radius of a physical beacon (a vertical cylinder), metres, unless the map says otherwise.
+BEACON_RADIUS = 0.05
+#: Height of a physical beacon above the floor, metres, unless the map says otherwise.
+BEACON_HEIGHT = 0.30
 
 
 @dataclass(frozen=True)
@@ -55,12 +67,17 @@ class Colour:
 
 @dataclass(frozen=True)
 class Beacon:
-    """A coloured beacon at a fixed position on the field (metres, map frame)."""
+    """A coloured beacon at a fixed position on the field (metres, map frame).
+
+    Physically a vertical cylinder of ``radius`` and ``height`` (metres) standing on the floor.
+    """
 
     id: int
     x: float
     y: float
     colour: Colour
+    radius: float = BEACON_RADIUS
+    height: float = BEACON_HEIGHT
 
 
 @dataclass(frozen=True)
@@ -222,8 +239,12 @@ def map_from_dict(data: Any, source: str = "<map>") -> FieldMap:
         _parse_line(check, check.mapping(line, f"lines[{i}]"), f"lines[{i}]")
         for i, line in enumerate(check.sequence(data.get("lines", []), "lines"))
     )
+    shape = (
+        check.positive(data.get("beacon_radius", BEACON_RADIUS), "beacon_radius"),
+        check.positive(data.get("beacon_height", BEACON_HEIGHT), "beacon_height"),
+    )
     beacons = _parse_beacons(
-        check, check.sequence(check.get(data, "beacons", ""), "beacons"), colours, width, height
+        check, check.sequence(check.get(data, "beacons", ""), "beacons"), colours, width, height, shape
     )
     return FieldMap(name, width, height, tuple(colours.values()), lines, beacons)
 
@@ -273,7 +294,12 @@ def _parse_line(check: _Checker, spec: dict[str, Any], key: str) -> Segment | Ar
 
 
 def _parse_beacons(
-    check: _Checker, raw: list[Any], colours: dict[str, Colour], width: float, height: float
+    check: _Checker,
+    raw: list[Any],
+    colours: dict[str, Colour],
+    width: float,
+    height: float,
+    shape: tuple[float, float],
 ) -> tuple[Beacon, ...]:
     beacons: list[Beacon] = []
     seen: set[int] = set()
@@ -294,7 +320,9 @@ def _parse_beacons(
         if colour_name not in colours:
             known = ", ".join(sorted(colours))
             raise check.fail(f"{key}.colour", f"unknown colour {colour_name!r} (palette: {known})")
-        beacons.append(Beacon(beacon_id, x, y, colours[colour_name]))
+        radius = check.positive(spec.get("radius", shape[0]), f"{key}.radius")
+        tall = check.positive(spec.get("height", shape[1]), f"{key}.height")
+        beacons.append(Beacon(beacon_id, x, y, colours[colour_name], radius, tall))
     if not beacons:
         raise check.fail("beacons", "no beacons")
     return tuple(beacons)
