@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from tests.vizloc_bayes.reference import ReferenceGrid
-from vizloc_bayes.grid import BayesGrid, log_odds_of, logit
+from vizloc_bayes.grid import BayesGrid, floored_log_odds_of, log_odds_of, logit
 from vizloc_bayes.params import BEST, PAPER, PAPER_SENSOR, ROBUST, BayesParams, preset
 from vizloc_msgs_py.camera import Camera, grid_pixels, ideal_image, ideal_pixels
 from vizloc_msgs_py.errors import ImageError, ParameterError
@@ -519,6 +519,46 @@ def test_log_odds_of_equals_logit() -> None:
     got = log_odds_of(np.log(p))
     np.testing.assert_allclose(got, [logit(float(v)) for v in p], rtol=1e-5)
     assert got.dtype == np.float32
+
+
+def same_bits(a: np.ndarray, b: np.ndarray) -> bool:
+    return a.dtype == b.dtype == np.float32 and np.array_equal(a.view(np.int32), b.view(np.int32))
+
+
+@pytest.mark.parametrize("size", [0, 1, 7, 16, 17, 63, 64, 65, 1000, 4099])
+def test_floored_log_odds_of_is_log_odds_of_bit_for_bit_on_clamped_values(size: int) -> None:
+    """Random likelihoods clamped as the sensor model clamps them, mostly at the floor, some above, some
+    at the ceiling: every length around the SIMD widths."""
+    rng = np.random.default_rng(size)
+    sensor = PAPER_SENSOR
+    log_p = (-rng.exponential(4.0, size) * rng.integers(0, 2, size)).astype(np.float32)
+    log_p[rng.random(size) < 0.7] = -100.0
+    sensor.clamp(log_p)
+    floor = sensor.clamp(np.full(1, -np.inf, dtype=np.float32))[0]
+    assert np.count_nonzero(log_p == floor) >= 0.5 * size
+    expected = log_odds_of(log_p.copy())
+    got = floored_log_odds_of(log_p, floor)
+    assert same_bits(got, expected)
+    assert got is log_p
+
+
+def test_floored_log_odds_of_is_log_odds_of_bit_for_bit_on_the_papers_images() -> None:
+    """The paper's likelihood of every cell of a 10 cm x 10 cm x 5 degree robocup cube, for noisy
+    images along a walk (beacons seen, and none)."""
+    field = load_map("robocup")
+    params = replace(PAPER, resolution=0.1, angle_resolution_deg=5.0)
+    grid = BayesGrid(field, params=params)
+    rng = np.random.default_rng(3)
+    noise = ImageNoise(p_offset=0.2, max_offset=4, p_mutation=0.001)
+    floor = grid._log_p_floor
+    assert floor == np.float32(math.log(PAPER_SENSOR.p_min))
+    images = [np.zeros(80, dtype=np.uint8)]
+    for _ in range(12):
+        pose = (rng.uniform(0.2, 2.7), rng.uniform(0.2, 2.2), rng.uniform(-math.pi, math.pi))
+        images.append(apply_noise(ideal_image(field, pose, grid.camera), noise, field.colour_ids, rng))
+    for image in images:
+        log_p = PAPER_SENSOR.clamp(PAPER_SENSOR.grid_log_likelihoods(grid.observation, image))
+        assert same_bits(floored_log_odds_of(log_p.copy(), floor), log_odds_of(log_p.copy()))
 
 
 def test_rolled_cube_reports_logical_headings() -> None:

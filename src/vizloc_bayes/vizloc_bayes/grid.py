@@ -42,7 +42,8 @@ y, ``estimate_window_deg`` in heading); particles: the ``top_k`` most probable c
 Speed. The ideal images of all cells are computed once at start-up
 (:func:`vizloc_msgs_py.camera.grid_pixels`) into the :class:`GridCache`, which gives the
 sensor model for every cell as a cached dense baseline plus a correction on the few cells
-that see each colour received. Headings are rolled by moving an index offset, not data;
+that see each colour received. The clamped log-odds of the observation are computed on the cells above
+the sensor clamp's floor only (:func:`floored_log_odds_of`). Headings are rolled by moving an index offset, not data;
 equal translations of consecutive slices are applied as one block copy.
 
 Presets: :mod:`vizloc_bayes.params`.
@@ -63,10 +64,12 @@ from vizloc_msgs_py.geometry import PoseEstimate, wrap_angle
 from vizloc_msgs_py.map_model import FieldMap
 from vizloc_msgs_py.sensor.grid_cache import GridCache
 
-__all__ = ["BayesGrid", "log_odds_of", "logit"]
+__all__ = ["BayesGrid", "floored_log_odds_of", "log_odds_of", "logit"]
 
 #: What :meth:`BayesGrid.observation_key` returns: the map, camera, cells and penalty.
 ObservationKey = tuple[str, float, float, bytes, bytes, Camera, float, float, float]
+
+_FLOOR_LANES = 64  # elements of the array the floor's log-odds is computed in (several SIMD widths)
 
 
 def logit(p: float) -> float:
@@ -80,6 +83,25 @@ def log_odds_of(log_p: NDArray[np.float32]) -> NDArray[np.float32]:
     np.negative(tail, out=tail)
     np.log(tail, out=tail)
     log_p -= tail
+    return log_p
+
+
+def floored_log_odds_of(log_p: NDArray[np.float32], floor: np.float32) -> NDArray[np.float32]:
+    """:func:`log_odds_of` of ``log p : (N,) float32`` clamped from below at ``floor``, in place; returns it.
+
+    The same values bit for bit, but only the cells above the floor go through ``expm1`` and ``log``
+    (gathered, computed, put back) and the floor's log-odds is computed once for all the others. A
+    clamped likelihood takes few distinct values per image (the paper's ``e^{-d^2}``: 1 to 9 on the
+    robocup walk, ``bench_bayes``'s inputs), and most cells sit at the floor: 0.1-0.5 % of the cells
+    are above it when the image holds a beacon, 14 % when it holds none (the cells that see nothing
+    either). On the robocup cube that is 0.5 ms against 14.5 ms for the whole cube (``timeit``).
+    """
+    live = np.flatnonzero(log_p > floor)
+    values = log_odds_of(log_p[live])
+    # the floor's value through the same vectorised loop as the whole-cube form (a lone element
+    # could take another code path)
+    log_p.fill(log_odds_of(np.full(_FLOOR_LANES, floor, dtype=np.float32))[0])
+    log_p[live] = values
     return log_p
 
 
@@ -133,6 +155,8 @@ class BayesGrid:
         self.l_min = np.float32(logit(p.cube_p_min))
         self.l_max = np.float32(logit(p.cube_p_max))
         self.sensor = p.sensor
+        #: The lowest ``log p`` the sensor's clamp leaves (as :meth:`SensorModel.clamp` writes it).
+        self._log_p_floor = p.sensor.clamp(np.full(1, -np.inf, dtype=np.float32))[0]
         self.l_enter = float(np.clip(logit(p.entering_probability), self.l_min, self.l_max))
         self.log_floor = np.float32(math.log(p.belief_floor))
         if p.normalised:  # the floor bounds the cube from below; there is no ceiling
@@ -400,7 +424,7 @@ class BayesGrid:
             peaks -= top
             self._peaks = np.clip(peaks, self.log_floor, np.float32(0.0), out=peaks)
             return
-        increment = log_odds_of(log_p)
+        increment = floored_log_odds_of(log_p, self._log_p_floor)
         if self.log_r_apriori != 0.0:
             increment -= np.float32(self.log_r_apriori)
         self._add_logical(increment)
