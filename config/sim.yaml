@@ -45,3 +45,15 @@ sim_node:
     image_noise.max_offset: 4
     # Per-pixel flip probability (the paper's P_mutation). Range [0, 1].
     image_noise.p_mutation: 0.0
+    # The map frame: of /ground_truth and /field_markers, parent of the true pose on /tf.
+    global_frame_id: map
+    # The odometry frame: of /odom, parent of the base on /tf.
+    odom_frame_id: odom
+    # The robot's frame: child of /odom, /ground_truth and of the odometry on /tf.
+    base_frame_id: base_link
+    # The camera's frame: of the images, child of the base on /tf_static.
+    camera_frame_id: camera
+    # The true pose's frame on /tf, child of the map frame (for viewers and evaluation).
+    truth_frame_id: base_link_truth
+    # Height of the camera above the robot's centre, metres. Range [0, 100].
+    camera_height: 0.2

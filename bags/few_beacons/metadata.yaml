@@ -5,6 +5,8 @@ rosbag2_bagfile_information:
     camera.L: '2.5'
     camera.alpha: '1.0471975511965976'
     camera.width: '80'
+    frames: '{"base_frame_id": "base_link", "camera_frame_id": "camera", "camera_height":
+      0.2, "global_frame_id": "map", "odom_frame_id": "odom", "truth_frame_id": "base_link_truth"}'
     generator: vizloc_sim
     map: robocup_few
     params: '{"camera": {"L": 2.5, "alpha": 1.0471975511965976, "width": 80}, "field_margin":
@@ -19,11 +21,11 @@ rosbag2_bagfile_information:
   files:
   - duration:
       nanoseconds: 49000000000
-    message_count: 201
+    message_count: 252
     path: few_beacons.mcap
     starting_time:
       nanoseconds_since_epoch: 1000000000
-  message_count: 201
+  message_count: 252
   relative_file_paths:
   - few_beacons.mcap
   ros_distro: rosbags
@@ -54,6 +56,29 @@ rosbag2_bagfile_information:
       type: visualization_msgs/msg/MarkerArray
       type_description_hash: 
         RIHS01_86cb8800b6fb05b5eff1abd7a56f62a5641d3ae9a1c29e78e67e704f1d067dcf
+  - message_count: 1
+    topic_metadata:
+      name: /tf_static
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 4294967295
+          sec: 2147483647
+        depth: 1
+        durability: transient_local
+        history: keep_last
+        lifespan:
+          nsec: 4294967295
+          sec: 2147483647
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 4294967295
+          sec: 2147483647
+        reliability: reliable
+      serialization_format: cdr
+      type: tf2_msgs/msg/TFMessage
+      type_description_hash: 
+        RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087
   - message_count: 50
     topic_metadata:
       name: /odom
@@ -77,6 +102,29 @@ rosbag2_bagfile_information:
       type: nav_msgs/msg/Odometry
       type_description_hash: 
         RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
+  - message_count: 50
+    topic_metadata:
+      name: /tf
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 4294967295
+          sec: 2147483647
+        depth: 10
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 4294967295
+          sec: 2147483647
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 4294967295
+          sec: 2147483647
+        reliability: reliable
+      serialization_format: cdr
+      type: tf2_msgs/msg/TFMessage
+      type_description_hash: 
+        RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087
   - message_count: 50
     topic_metadata:
       name: /camera/image

@@ -1,20 +1,24 @@
-"""sim_node over real DDS: odometry, 80-pixel images, ground truth, latched markers, /clock."""
+"""sim_node over real DDS: odometry, TF, 80-pixel images, ground truth, latched markers and camera mount, /clock."""
 
 from __future__ import annotations
 
 import itertools
 import threading
 
+import numpy as np
 import pytest
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image
+from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import MarkerArray
 
 from tests.rostools import executable, probe_node, wait_for
 from vizloc_msgs_py import topics
 from vizloc_msgs_py.ros import messages
 from vizloc_msgs_py.ros.node import LATCHED_QOS, SENSOR_QOS
+from vizloc_sim.ros.sim_node import TF_QOS
+from vizloc_sim.tools.bags import FRAME_TRUTH
 
 pytestmark = pytest.mark.ros
 
@@ -42,20 +46,25 @@ def test_sim_node_publishes_odometry_and_80_pixel_images_on_simulated_time():
         "steps:=10",
         "-p",
         "use_sim_time:=true",
+        "-p",
+        "camera_height:=0.35",
     ]
     with probe_node("sim_probe") as probe, executable("sim_node", *args) as process:
         odom = _collect(probe, Odometry, topics.ODOM, SENSOR_QOS)
         images = _collect(probe, Image, topics.CAMERA_IMAGE, SENSOR_QOS)
         truth = _collect(probe, Odometry, topics.GROUND_TRUTH, SENSOR_QOS)
+        tf = _collect(probe, TFMessage, topics.TF, TF_QOS)
         clock = _collect(probe, Clock, topics.CLOCK, 10)
-        assert wait_for(lambda: len(odom) >= 5 and len(images) >= 5 and len(truth) >= 5, 20.0), (
+        assert wait_for(lambda: min(len(odom), len(images), len(truth), len(tf)) >= 5, 20.0), (
             process.poll(),
             len(odom),
             len(images),
+            len(tf),
         )
-        # a late subscriber still gets the transient-local field markers
+        # a late subscriber still gets the transient-local field markers and camera mount
         markers = _collect(probe, MarkerArray, topics.FIELD_MARKERS, LATCHED_QOS)
-        assert wait_for(lambda: len(markers) >= 1, 10.0)
+        static = _collect(probe, TFMessage, topics.TF_STATIC, LATCHED_QOS)
+        assert wait_for(lambda: len(markers) >= 1 and len(static) >= 1, 10.0)
         assert process.poll() is None
     image = images[0]
     assert (image.height, image.width, image.encoding) == (1, 80, "mono8")
@@ -65,6 +74,24 @@ def test_sim_node_publishes_odometry_and_80_pixel_images_on_simulated_time():
     assert all(b - a == 1_000_000_000 for a, b in itertools.pairwise(stamps))  # period 1 s
     assert clock and max(messages.stamp_to_ns(c.clock) for c in clock) >= stamps[0]
     assert len(markers[0].markers) == 13  # field lines + 12 beacons
+    # /tf: the odometry as odom -> base_link and the truth as map -> base_link_truth, each step's
+    # stamp on simulated time, the same poses as /odom and /ground_truth
+    odom_at = {messages.stamp_to_ns(m.header.stamp): messages.odometry_to_pose(m) for m in odom}
+    truth_at = {messages.stamp_to_ns(m.header.stamp): messages.odometry_to_pose(m) for m in truth}
+    checked = 0
+    for msg in tf:
+        (s1, parent1, child1, t1), (s2, parent2, child2, t2) = messages.tf_to_transforms(msg)
+        assert (parent1, child1, parent2, child2) == ("odom", "base_link", "map", FRAME_TRUTH)
+        assert s1 == s2 and (s1 - stamps[0]) % 1_000_000_000 == 0
+        if s1 in odom_at and s1 in truth_at:
+            np.testing.assert_allclose(t1, odom_at[s1], rtol=0, atol=1e-12)
+            np.testing.assert_allclose(t2, truth_at[s1], rtol=0, atol=1e-12)
+            checked += 1
+    assert checked >= 3
+    (mount,) = static[0].transforms
+    assert (mount.header.frame_id, mount.child_frame_id) == ("base_link", "camera")
+    assert (mount.transform.translation.z, mount.transform.rotation.w) == (0.35, 1.0)
+    assert messages.stamp_to_ns(mount.header.stamp) == 1_000_000_000  # the run's first simulated stamp
 
 
 def test_sim_node_refuses_a_bad_parameter_in_one_line():

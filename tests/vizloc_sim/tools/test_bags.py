@@ -1,8 +1,10 @@
-"""make_bag and the reference bags: determinism, the contract's topics and types, readability."""
+"""make_bag and the reference bags: determinism, the contract's topics and types, TF, readability."""
 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import json
 from pathlib import Path
 
 import numpy as np
@@ -14,12 +16,26 @@ from vizloc_msgs_py.ros import messages
 from vizloc_msgs_py.ros.bagio import bag_metadata, bag_topics, read_messages, read_raw
 from vizloc_sim.simulator import SimParams
 from vizloc_sim.tools import make_bag
-from vizloc_sim.tools.bags import SIM_TOPICS
+from vizloc_sim.tools.bags import FRAME_TRUTH, SIM_TOPICS, Frames
 from vizloc_sim.tools.reference_bags import REFERENCE_BAGS
 
 BAGS = Path(__file__).resolve().parents[3] / "bags"
 ARGS = ["--scenario", "random_walk", "--seed", "9", "--steps", "12", "--motion-noise", "0.3"]
 ARGS += ["--image-noise.p-offset", "0.2", "--image-noise.p-mutation", "0.01"]
+TF_TOPICS = {topics.TF, topics.TF_STATIC}
+
+#: The reference bags' messages on every topic but /tf and /tf_static, as they were before the TF
+#: topics came (the bags of commit bedb1b3): (count, SHA-256 over each message's topic, log time and
+#: bytes, in bag order). The cone-camera world stays byte for byte what it was.
+BEFORE_TF = {
+    "few_beacons": (201, "d18a6ee22ea254f62bb3badbcde53ff3d1580c06c37cf31736e9120893e82193"),
+    "fig2": (121, "ebbd5a76c4eeaa50255d55ebfe63aaa440e5885da6a19e74a6968fe32808adb6"),
+    "kidnap": (241, "7e911e6e4e9dcb5b03459761a1132f304f1a5f1eb0f9d3a155c6b4793475e4cf"),
+    "large": (241, "739d49ae5a40f00ddb8c123549a15e9a125b70d87132658f5c98a2a8b4b8a8ae"),
+    "symmetric": (201, "1c2392d6ebf5f979ae3baaa6a5bdaf1eefc6cf8894d9fe19d06242f5cb865dc5"),
+    "walk_noise10": (201, "efcd4dcefe87bed136e9fec35b0118d3244befda6b8389ad301d65aaa4b6eb39"),
+    "walk_noise30": (201, "99a4324aebe91abeb3bfb18d24706acc136732e4ffcf92dd7d0e5df0dc88bf52"),
+}
 
 
 def _mcap(bag: Path) -> Path:
@@ -60,6 +76,9 @@ def test_make_bag_refuses_to_overwrite_unless_told(tmp_path, capsys):
         (["--motion-noise-trans", "5"], "motion_noise_trans"),
         (["--steps", "0"], "steps"),
         (["--start", "10", "10", "0"], "not on the field"),
+        (["--camera-height", "-1"], "camera_height"),
+        (["--odom-frame-id", "/odom"], "odom_frame_id"),
+        (["--truth-frame-id", "base_link"], "its own name"),
     ],
 )
 def test_make_bag_bad_input_is_one_line(tmp_path, capsys, extra, words):
@@ -89,6 +108,8 @@ def test_make_bag_help_documents_every_parameter(capsys):
         "--kidnap-step",
     ):
         assert option in text
+    for f in dataclasses.fields(Frames):
+        assert "--" + f.name.replace("_", "-") in text
 
 
 @pytest.mark.parametrize("name", sorted(REFERENCE_BAGS))
@@ -103,10 +124,13 @@ def test_reference_bag_holds_the_contract(name):
         counts[message.topic] += 1
         assert message.stamp_ns >= last
         last = message.stamp_ns
-        header = (
-            message.msg.markers[0].header if message.topic == topics.FIELD_MARKERS else message.msg.header
-        )
-        assert messages.stamp_to_ns(header.stamp) == message.stamp_ns
+        if message.topic == topics.FIELD_MARKERS:
+            headers = [marker.header for marker in message.msg.markers]
+        elif message.topic in TF_TOPICS:
+            headers = [transform.header for transform in message.msg.transforms]
+        else:
+            headers = [message.msg.header]
+        assert {messages.stamp_to_ns(header.stamp) for header in headers} == {message.stamp_ns}
         if message.topic == topics.CAMERA_IMAGE:
             msg = message.msg
             assert (msg.height, msg.width, msg.encoding, msg.step) == (1, 80, "mono8", 80)
@@ -115,14 +139,70 @@ def test_reference_bag_holds_the_contract(name):
             assert (message.msg.header.frame_id, message.msg.child_frame_id) == ("odom", "base_link")
         elif message.topic == topics.GROUND_TRUTH:
             assert message.msg.header.frame_id == "map"
-    assert counts == {t: (1 if t == topics.FIELD_MARKERS else steps) for t in SIM_TOPICS}
+    assert counts == {t: (1 if t in (topics.FIELD_MARKERS, topics.TF_STATIC) else steps) for t in SIM_TOPICS}
     # the mcap library reads the same file, checking every CRC
     with _mcap(bag).open("rb") as stream:
         reader = make_reader(stream, validate_crcs=True)
         schemas = {channel.topic for channel in reader.get_summary().channels.values()}
         n = sum(1 for _ in reader.iter_messages())
     assert schemas == set(SIM_TOPICS)
-    assert n == 4 * steps + 1
+    assert n == 5 * steps + 2
+
+
+@pytest.mark.parametrize("name", sorted(REFERENCE_BAGS))
+def test_reference_bag_topics_but_tf_are_byte_for_byte_as_before_tf(name):
+    digest = hashlib.sha256()
+    count = 0
+    for m in read_raw(BAGS / name):
+        if m.topic not in TF_TOPICS:
+            digest.update(m.topic.encode() + b"\0" + str(m.stamp_ns).encode() + b"\0" + bytes(m.data))
+            count += 1
+    assert (count, digest.hexdigest()) == BEFORE_TF[name]
+
+
+def _poses(bag: Path, topic: str) -> list[tuple[int, np.ndarray]]:
+    return [(m.stamp_ns, messages.odometry_to_pose(m.msg)) for m in read_messages(bag, [topic])]
+
+
+@pytest.mark.parametrize("name", ["fig2", "kidnap"])
+def test_reference_bag_tf_is_the_odometry_the_truth_and_the_camera_mount(name):
+    bag = BAGS / name
+    odom, truth = _poses(bag, topics.ODOM), _poses(bag, topics.GROUND_TRUTH)
+    tf = [messages.tf_to_transforms(m.msg) for m in read_messages(bag, [topics.TF])]
+    assert len(tf) == len(odom) == len(truth) > 0
+    for transforms, (odom_ns, odom_pose), (truth_ns, truth_pose) in zip(tf, odom, truth, strict=True):
+        (s1, parent1, child1, t1), (s2, parent2, child2, t2) = transforms
+        assert (s1, parent1, child1) == (odom_ns, "odom", "base_link")
+        assert (s2, parent2, child2) == (truth_ns, "map", FRAME_TRUTH)
+        np.testing.assert_allclose(t1, odom_pose, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(t2, truth_pose, rtol=0, atol=1e-12)
+    (static,) = read_messages(bag, [topics.TF_STATIC])
+    (mount,) = static.msg.transforms
+    assert (mount.header.frame_id, mount.child_frame_id) == ("base_link", "camera")
+    v, q = mount.transform.translation, mount.transform.rotation
+    assert (v.x, v.y, v.z, q.x, q.y, q.z, q.w) == (0.0, 0.0, 0.2, 0.0, 0.0, 0.0, 1.0)
+    assert json.loads(bag_metadata(bag)["frames"]) == dataclasses.asdict(Frames())
+
+
+def test_make_bag_frames_and_camera_height_are_options(tmp_path):
+    frames = ["--odom-frame-id", "wheel_odom", "--base-frame-id", "robot", "--camera-height", "0.5"]
+    assert make_bag.main([str(tmp_path / "default"), *ARGS]) == 0
+    assert make_bag.main([str(tmp_path / "other"), *ARGS, *frames]) == 0
+    (odom, *_) = read_messages(tmp_path / "other", [topics.ODOM])
+    assert (odom.msg.header.frame_id, odom.msg.child_frame_id) == ("wheel_odom", "robot")
+    (tf, *_) = read_messages(tmp_path / "other", [topics.TF])
+    assert [(t.header.frame_id, t.child_frame_id) for t in tf.msg.transforms] == [
+        ("wheel_odom", "robot"),
+        ("map", FRAME_TRUTH),
+    ]
+    (static,) = read_messages(tmp_path / "other", [topics.TF_STATIC])
+    assert static.msg.transforms[0].header.frame_id == "robot"
+    assert static.msg.transforms[0].transform.translation.z == 0.5
+    # the images and the truth do not name the odometry or base frame: the same bytes
+    for topic in (topics.CAMERA_IMAGE, topics.FIELD_MARKERS):
+        a = [m.data for m in read_raw(tmp_path / "default", [topic])]
+        b = [m.data for m in read_raw(tmp_path / "other", [topic])]
+        assert a == b and len(a) > 0
 
 
 def test_reference_bag_metadata_lets_localize_bag_rebuild_map_and_camera():

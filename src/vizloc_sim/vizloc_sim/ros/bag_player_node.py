@@ -5,7 +5,10 @@ Plays any rosbag2 bag ``rosbags`` reads (``make_bag``'s, ``record``'s, or one fr
 serialized messages published as they are stored. Before each message it publishes
 ``/clock`` with the message's log time (unless ``--no-clock``; a ``/clock`` topic in
 the bag is then not replayed), so nodes with ``use_sim_time:=true`` follow the bag.
-Topics recorded transient-local (``/field_markers``) are published transient-local.
+Topics recorded transient-local (``/field_markers``, ``/tf_static``) are published
+transient-local. A topic whose message type this install has no rclpy class for is left out
+with a warning (refused when named with ``--topics``). The player's own timing runs on the
+monotonic clock, so it plays the same with ``use_sim_time:=true``.
 ``--loop`` plays again from the start (the clock jumps back, as with ``ros2 bag play
 --loop``); otherwise it exits when done.
 """
@@ -89,6 +92,23 @@ def play(
     return True
 
 
+def _classes(
+    available: dict[str, str], wanted: set[str], named: bool
+) -> tuple[dict[str, type], dict[str, str]]:
+    """The rclpy class of each wanted topic's type, and the topics whose type this install lacks with
+    why (a topic ``named`` on the command line is refused instead, BagError)."""
+    classes: dict[str, type] = {}
+    skipped: dict[str, str] = {}
+    for topic in sorted(wanted):
+        try:
+            classes[topic] = message_class(available[topic])
+        except VizlocError as error:
+            if named:
+                raise VizlocError(f"{topic}: {error}") from None
+            skipped[topic] = str(error)
+    return classes, skipped
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="bag_player",
@@ -129,7 +149,10 @@ def main(argv: list[str] | None = None) -> int:
             )
         if not args.no_clock:
             wanted.discard(topics.CLOCK)
-        classes = {topic: message_class(available[topic]) for topic in sorted(wanted)}
+        classes, skipped = _classes(available, wanted, named=args.topics is not None)
+        for topic, error in skipped.items():
+            print(f"bag_player: warning: not playing {topic}: {error}", file=sys.stderr)
+        wanted = set(classes)
         messages = list(read_raw(args.bag, wanted))
         if not messages:
             raise VizlocError(

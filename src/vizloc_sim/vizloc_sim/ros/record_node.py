@@ -3,11 +3,12 @@
 Subscribes to the topics it is given as *serialized* messages of whatever type the
 graph reports (so any standard message type works, localizer outputs included), and
 writes each message's bytes as received, with the receive time (the node's clock,
-simulated with ``use_sim_time``) as log time. A topic that has no publisher yet is
-picked up as soon as one appears. A topic published transient-local (``/field_markers``,
-the localizers' poses) is subscribed transient-local, so its last message is recorded
-even if it was sent before ``record`` started. SIGINT (Ctrl-C) or SIGTERM finalizes the
-bag with everything received; so does ``--duration``. Messages reach the disk at least
+simulated with ``use_sim_time``: the latest ``/clock``) as log time. A topic that has no
+publisher yet is picked up as soon as one appears. A topic published transient-local
+(``/field_markers``, ``/tf_static``, the localizers' poses) is subscribed transient-local, so
+its last message is recorded even if it was sent before ``record`` started. SIGINT (Ctrl-C) or
+SIGTERM finalizes the bag with everything received; so does ``--duration`` (wall-clock seconds,
+also with ``use_sim_time``). Messages reach the disk at least
 once a second, so after a SIGKILL ``python -m vizloc_msgs_py.ros.bagio recover BAG`` rebuilds
 a readable bag from all but the last second.
 """
@@ -20,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -46,10 +48,13 @@ class Recorder(Node):
         self.counts: dict[str, int] = {}
         self._subs: dict[str, Any] = {}
         self._skipped: set[str] = set()
-        self.create_timer(_DISCOVERY_PERIOD, self._discover)
-        self.create_timer(_FLUSH_PERIOD, self.writer.flush)  # also when messages stop coming
+        # discovery, flushing and --duration are the process's business: on the steady clock, so they
+        # run the same with use_sim_time (whose ROS clock stands still until /clock arrives)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(_DISCOVERY_PERIOD, self._discover, clock=steady)
+        self.create_timer(_FLUSH_PERIOD, self.writer.flush, clock=steady)  # also when messages stop coming
         if duration is not None:
-            self.create_timer(duration, self._stop)
+            self.create_timer(duration, self._stop, clock=steady)
         self._discover()
 
     def _qos(self, topic: str) -> tuple[QoSProfile, bool]:
@@ -97,7 +102,7 @@ def _parser() -> argparse.ArgumentParser:
         prog="record",
         description="Record ROS 2 topics (any type, serialized) into a rosbag2 MCAP bag. "
         "SIGINT or SIGTERM finalizes the bag with everything received.",
-        epilog="example: record runs/live /odom /camera/image /ground_truth /mcl/pose /bayes/pose "
+        epilog="example: record runs/live /odom /tf /tf_static /camera/image /ground_truth /mcl/pose /bayes/pose "
         "[--ros-args -p use_sim_time:=true]",
     )
     parser.add_argument("output", type=Path, help="Bag directory to write.")
@@ -107,7 +112,7 @@ def _parser() -> argparse.ArgumentParser:
         "--duration",
         type=float,
         default=None,
-        help="Stop after this many seconds (default: until signalled).",
+        help="Stop after this many wall-clock seconds (default: until signalled).",
     )
     return parser
 

@@ -1,9 +1,12 @@
 """``sim_node``: the simulator, live over ROS 2.
 
 Runs a scenario of :mod:`vizloc_sim.simulator` (all the math lives there) and, at
-``rate`` Hz of wall-clock time, publishes one step: ``/odom``, ``/camera/image``,
-``/camera/image_color``, ``/ground_truth`` (the same messages as a bag from
-``make_bag``), after ``/field_markers`` once (transient-local) at start-up.
+``rate`` Hz of wall-clock time, publishes one step: ``/odom``, ``/tf`` (the same odometry
+pose as ``odom -> base_link``, and the true pose as ``map -> base_link_truth`` for viewers and
+evaluation), ``/camera/image``, ``/camera/image_color``, ``/ground_truth`` (the same messages
+as a bag from ``make_bag``), after ``/field_markers`` and ``/tf_static`` (the camera's mounting
+``base_link -> camera``, ``camera_height`` up) once, transient-local, at start-up. The frame
+names are parameters (:class:`~vizloc_sim.tools.bags.Frames`, the localizers' names).
 
 Time: with ``use_sim_time:=true`` the node publishes ``/clock`` itself, advancing by
 the simulator's ``period`` per step, and stamps every message with that simulated time
@@ -42,9 +45,12 @@ from vizloc_msgs_py.params import check_ranges, flat_param_infos, param, updated
 from vizloc_msgs_py.ros import messages
 from vizloc_msgs_py.ros.node import LATCHED_QOS, SENSOR_QOS, declare_params, message_class, run_node
 from vizloc_sim.simulator import T0_NS, SimParams, Step, run
-from vizloc_sim.tools.bags import step_messages
+from vizloc_sim.tools.bags import Frames, static_tf, step_messages
 
-__all__ = ["SimNode", "SimNodeParams", "main"]
+__all__ = ["TF_QOS", "SimNode", "SimNodeParams", "main"]
+
+#: ``/tf`` as tf2's broadcasters offer it: reliable, volatile, 100 deep.
+TF_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -80,7 +86,7 @@ RUNTIME = ("rate", "loop", "log_every")
 
 def read_only() -> dict[str, str]:
     """Every parameter of the node but :data:`RUNTIME`, with why it is read-only."""
-    names = [n for n, _ in flat_param_infos(SimNodeParams)] + [n for n, _ in flat_param_infos(SimParams)]
+    names = [n for cls in (SimNodeParams, SimParams, Frames) for n, _ in flat_param_infos(cls)]
     why = {name: _FIXED for name in names if name not in RUNTIME}
     why["start_delay"] = "only the time before the first step; it has passed once the node runs."
     return why
@@ -93,6 +99,7 @@ class SimNode(Node):
         super().__init__("sim_node")
         self.node_params: SimNodeParams = declare_params(self, SimNodeParams, read_only=read_only())
         self.sim_params: SimParams = declare_params(self, SimParams, read_only=read_only())
+        self.frames: Frames = declare_params(self, Frames, read_only=read_only())
         self.field = load_map(self.node_params.map)
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
         self._lap_steps = self._lap(T0_NS)  # fails here, at start-up, on a bad scenario
@@ -107,6 +114,9 @@ class SimNode(Node):
         self._markers = self.create_publisher(
             message_class(topics.TOPIC_TYPES[topics.FIELD_MARKERS]), topics.FIELD_MARKERS, LATCHED_QOS
         )
+        tf_class = message_class(topics.TOPIC_TYPES[topics.TF])
+        self._outputs[topics.TF] = self.create_publisher(tf_class, topics.TF, TF_QOS)
+        self._static_tf = self.create_publisher(tf_class, topics.TF_STATIC, LATCHED_QOS)
         self._clock_pub = (
             self.create_publisher(
                 message_class(topics.TOPIC_TYPES[topics.CLOCK]),
@@ -119,7 +129,10 @@ class SimNode(Node):
         first_stamp = T0_NS if self.sim_time else self.get_clock().now().nanoseconds
         if self._clock_pub is not None:
             self._clock_pub.publish(messages.serialize(messages.clock_msg(first_stamp)))
-        self._markers.publish(messages.serialize(messages.map_to_markers(self.field, first_stamp)))
+        self._markers.publish(
+            messages.serialize(messages.map_to_markers(self.field, first_stamp, self.frames.global_frame_id))
+        )
+        self._static_tf.publish(messages.serialize(static_tf(first_stamp, self.frames)))
         # the timer runs on the steady clock: with use_sim_time the ROS clock is the one we publish
         self._step_timer: Any = None
         if self.node_params.start_delay > 0.0:
@@ -185,7 +198,7 @@ class SimNode(Node):
         stamp = step.stamp_ns if self.sim_time else self.get_clock().now().nanoseconds
         if self._clock_pub is not None:
             self._clock_pub.publish(messages.serialize(messages.clock_msg(stamp)))
-        for topic, msg in step_messages(step, self.field, stamp):
+        for topic, msg in step_messages(step, self.field, stamp, self.frames):
             self._outputs[topic].publish(messages.serialize(msg))
         self._count += 1
         every = self.node_params.log_every
@@ -202,8 +215,8 @@ def main(args: list[str] | None = None) -> None:
     sys.exit(
         run_node(
             SimNode,
-            "sim_node: the vizloc simulator, live (odometry, 80-pixel images, ground truth, field markers).",
-            [(SimNodeParams, ""), (SimParams, "")],
+            "sim_node: the vizloc simulator, live (odometry, TF, 80-pixel images, ground truth, field markers).",
+            [(SimNodeParams, ""), (SimParams, ""), (Frames, "")],
             args,
         )
     )

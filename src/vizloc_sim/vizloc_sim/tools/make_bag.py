@@ -2,7 +2,12 @@
 
 The same arguments and seed always give the same messages, byte for byte. Every
 simulator parameter (:class:`~vizloc_sim.simulator.SimParams`, nested camera and image
-noise included) is an option, generated from the parameter's own description and range.
+noise included) and every TF frame (:class:`~vizloc_sim.tools.bags.Frames`) is an option,
+generated from the parameter's own description and range.
+
+A world is a function of :data:`WORLDS`, ``(args, field map, SimParams, Frames) -> steps
+written``, that simulates the run and writes its bag; the cone camera of the paper is
+:func:`write_cone_run`.
 """
 
 from __future__ import annotations
@@ -11,23 +16,25 @@ import argparse
 import dataclasses
 import math
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from vizloc_msgs_py.errors import VizlocError
-from vizloc_msgs_py.map_model import load_map
+from vizloc_msgs_py.map_model import FieldMap, load_map
 from vizloc_msgs_py.params import param_infos, params_from_dict
 from vizloc_sim.simulator import BUILTIN_SCENARIOS, SimParams, simulate
-from vizloc_sim.tools.bags import write_simulation_bag
+from vizloc_sim.tools.bags import Frames, write_simulation_bag
 
-__all__ = ["build_parser", "main", "params_from_args"]
+__all__ = ["WORLDS", "build_parser", "frames_from_args", "main", "params_from_args", "write_cone_run"]
 
 _DESCRIPTION = """\
 Simulate the robot of the paper (actuation noise on its commands, noisy 80-pixel images
-from the cone camera) and write the run as a rosbag2 MCAP bag with /odom, /camera/image,
-/camera/image_color, /ground_truth and /field_markers, deterministically: the same
-arguments and seed give the same messages byte for byte. Refuses to overwrite an existing
-bag unless --overwrite is given."""
+from the cone camera) and write the run as a rosbag2 MCAP bag with /odom, /tf
+(odom -> base_link and the true map -> base_link_truth), /camera/image, /camera/image_color,
+/ground_truth, /field_markers and /tf_static (base_link -> camera), deterministically: the
+same arguments and seed give the same messages byte for byte. Refuses to overwrite an
+existing bag unless --overwrite is given."""
 
 _EPILOG = """\
 example:
@@ -50,6 +57,11 @@ def _sim_options() -> list[tuple[str, str, Any, str]]:
     return sorted(options, key=lambda option: option[0])
 
 
+def _frame_options() -> list[tuple[str, str, Any, str]]:
+    """``(option, parameter name, default, help)`` for every Frames field."""
+    return [(_option(info.name), info.name, info.default, _help(info)) for info in param_infos(Frames)]
+
+
 def _option(name: str) -> str:
     return "--" + name.replace("_", "-")
 
@@ -60,7 +72,8 @@ def _help(info: Any) -> str:
         lo = "-inf" if info.lo is None else f"{info.lo:g}"
         hi = "inf" if info.hi is None else f"{info.hi:g}"
         limits = f" Range [{lo}, {hi}]."
-    return f"{info.description}{limits} Default {info.default:g}.".replace("%", "%%")
+    default = info.default if isinstance(info.default, str) else f"{info.default:g}"
+    return f"{info.description}{limits} Default {default}.".replace("%", "%%")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -115,6 +128,17 @@ def build_parser() -> argparse.ArgumentParser:
         group.add_argument(
             option, dest=name, type=kind, default=None, metavar=kind.__name__.upper(), help=text
         )
+    frames = parser.add_argument_group("TF frames (the sim_node parameters of the same names)")
+    for option, name, _default, text in _frame_options():
+        metavar = "NAME" if isinstance(_default, str) else "FLOAT"
+        frames.add_argument(
+            option,
+            dest=name,
+            type=str if metavar == "NAME" else float,
+            default=None,
+            metavar=metavar,
+            help=text,
+        )
     return parser
 
 
@@ -129,6 +153,42 @@ def params_from_args(args: argparse.Namespace) -> SimParams:
     return params_from_dict(SimParams, values)
 
 
+def frames_from_args(args: argparse.Namespace) -> Frames:
+    """The :class:`Frames` of parsed arguments (unset options keep their defaults)."""
+    values = {
+        name: getattr(args, name) for _, name, _, _ in _frame_options() if getattr(args, name) is not None
+    }
+    return params_from_dict(Frames, values)
+
+
+def write_cone_run(args: argparse.Namespace, field_map: FieldMap, params: SimParams, frames: Frames) -> int:
+    """The cone-camera world of the paper: simulate the run of ``args`` and write its bag; returns its steps."""
+    options: dict[str, Any] = {}
+    if args.start is not None:
+        options["start"] = (args.start[0], args.start[1], math.radians(args.start[2]))
+    if args.kidnap_step is not None:
+        if args.scenario != "kidnap":
+            raise VizlocError("--kidnap-step: only for --scenario kidnap")
+        options["kidnap_step"] = args.kidnap_step
+    steps = simulate(field_map, args.scenario, params, args.seed, args.steps, **options)
+    write_simulation_bag(
+        args.output,
+        steps,
+        field_map,
+        map_ref=str(args.map),
+        params=params,
+        scenario=str(args.scenario),
+        seed=args.seed,
+        frames=frames,
+        overwrite=args.overwrite,
+    )
+    return len(steps)
+
+
+#: The worlds a bag can be simulated in: name -> the function that simulates and writes the run.
+WORLDS: dict[str, Callable[[argparse.Namespace, FieldMap, SimParams, Frames], int]] = {"cone": write_cone_run}
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status (1 with a one-line error on bad input)."""
     args = build_parser().parse_args(argv)
@@ -136,30 +196,14 @@ def main(argv: list[str] | None = None) -> int:
         if args.output.exists() and not args.overwrite:
             raise VizlocError(f"{args.output}: already exists (use --overwrite to replace it)")
         params = params_from_args(args)
+        frames = frames_from_args(args)
         field_map = load_map(args.map)
-        options: dict[str, Any] = {}
-        if args.start is not None:
-            options["start"] = (args.start[0], args.start[1], math.radians(args.start[2]))
-        if args.kidnap_step is not None:
-            if args.scenario != "kidnap":
-                raise VizlocError("--kidnap-step: only for --scenario kidnap")
-            options["kidnap_step"] = args.kidnap_step
-        steps = simulate(field_map, args.scenario, params, args.seed, args.steps, **options)
-        write_simulation_bag(
-            args.output,
-            steps,
-            field_map,
-            map_ref=str(args.map),
-            params=params,
-            scenario=str(args.scenario),
-            seed=args.seed,
-            overwrite=args.overwrite,
-        )
+        n_steps = WORLDS["cone"](args, field_map, params, frames)
     except VizlocError as error:
         print(f"make_bag: error: {error}", file=sys.stderr)
         return 1
     print(
-        f"make_bag: wrote {args.output} ({len(steps)} steps, {args.scenario} on {field_map.name}, seed {args.seed})"
+        f"make_bag: wrote {args.output} ({n_steps} steps, {args.scenario} on {field_map.name}, seed {args.seed})"
     )
     return 0
 
