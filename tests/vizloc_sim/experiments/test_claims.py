@@ -243,3 +243,45 @@ def test_maps_goal_reports_the_paired_comparison():
     ten = [tracked([5] * 10, 0.9, 0.05, 1), tracked([6] * 10, 0.9, 0.05, 1)]
     runs = {**{k: ten[0] for k in same}, "h2h_few/b": ten[1]}
     assert "later on 10, sooner on 0 of 10 bags, sign test p < 0.01)" in maps(runs).measured
+
+
+def test_exponential_prediction_runs_through_the_two_smallest_cubes():
+    cells = [1e6, 2e6, 4e6, 8e6]
+    doubling = [10.0 * 2 ** (c / 1e6 - 1) for c in cells]  # an exponential: x2 per million cells
+    assert claims.exponential_prediction(cells, doubling) == pytest.approx(doubling[-1])
+    linear = [10.0 * c / 1e6 for c in cells]  # x2 from 1 M to 2 M, so the exponential says x128 at 8 M
+    assert claims.exponential_prediction(cells, linear) == pytest.approx(10.0 * 2**7)
+    assert claims.exponential_prediction(cells[::-1], linear[::-1]) == pytest.approx(10.0 * 2**7)
+
+
+def test_bound_goal_reads_each_larger_field_against_the_near_optimal_filter():
+    goal = claims._bound_goal("b", ("h2h_large30", "h2h_spl30"))
+    optimal = tracked([8, 9, 9], 0.80, 0.05, 1)
+    near = {f"{c}/{m}": s for c in ("h2h_large30", "h2h_spl30") for m, s in (("optimal", optimal),)}
+    ok = {
+        **near,
+        "h2h_large30/b": tracked([10, 11, 11], 0.76, 0.06, 1),
+        "h2h_spl30/b": tracked([9] * 3, 0.8, 0.05, 1),
+    }
+    verdict = goal(ok)
+    assert verdict.verdict == HOLDS
+    assert "large30: first within 11 (near-optimal 9) ✓" in verdict.measured
+    assert "large30: inside after 0.760 (near-optimal 0.800) ✓" in verdict.measured
+    assert "near-optimal: first within 9, inside after 0.800" in verdict.measured  # its figures beside
+    # three images later on one field: a miss; 0.06 below on the other too: most checks fail
+    late = {**ok, "h2h_spl30/b": tracked([12] * 3, 0.8, 0.05, 1)}
+    assert goal(late).verdict == PARTLY and "spl30: first within 12 (near-optimal 9) ✗" in goal(late).measured
+    low = {**late, "h2h_large30/b": tracked([10, 11, 11], 0.74, 0.06, 1)}
+    assert goal(low).verdict == FAILS
+
+
+def test_nees_goal_checks_every_map_and_noise():
+    goal = claims._nees_goal("b", ("h2h_noise10", "h2h_noise30", "h2h_spl30"))
+    honest = {f"{c}/b": tracked([3, 3], 0.9, 0.05, 1.1) for c in ("h2h_noise10", "h2h_noise30", "h2h_spl30")}
+    assert goal(honest).verdict == HOLDS
+    cautious = {**honest, "h2h_noise10/b": tracked([3, 3], 0.9, 0.05, 0.36)}
+    assert goal(cautious).verdict == PARTLY and "noise10: 0.36 ✗" in goal(cautious).measured
+    bad = {**cautious, "h2h_spl30/b": tracked([3, 3], 0.9, 0.05, 2.6)}
+    assert goal(bad).verdict == FAILS
+    with_bound = {**honest, "h2h_spl30/optimal": tracked([3, 3], 0.9, 0.05, 0.9)}
+    assert "spl30: 1.10 (near-optimal 0.90) ✓" in goal(with_bound).measured

@@ -58,14 +58,31 @@ def test_claims_name_existing_conditions():
             assert name in keys, (claim.key, name)
     six = [m.name for m in paper.HEAD_TO_HEAD_METHODS]
     for name in paper.HEAD_TO_HEAD:  # every head-to-head condition runs all six methods on one bag
-        assert [m.name for m in table[name].methods][:6] == six
+        if table[name].map_spec == "spl":  # but the 7.8 M-cell field: no paper or robust grid
+            assert table[name].methods == paper.SPL_METHODS
+            assert {"bayes_best", "mcl_best", "optimal", "oracle"} <= {m.name for m in paper.SPL_METHODS}
+            assert table[name].camera().L == paper.SPL_CAMERA_SCOPE
+        else:
+            assert [m.name for m in table[name].methods][:6] == six
         assert table[name].steps == 50
     # the goals' conditions also run the robust presets (before and after on the same bags)
     for claim in CLAIMS:
         for key in claim.conditions:
             if key.endswith("_robust"):
                 condition = key.split("/")[0]
-                assert [m.name for m in table[condition].methods][6:] == ["bayes_robust", "mcl_robust"]
+                assert [m.name for m in table[condition].methods][-2:] == ["bayes_robust", "mcl_robust"]
+
+
+def test_the_larger_fields_run_at_both_motion_noises_with_the_bound_beside_the_best_forms():
+    table = paper.conditions_by_name()
+    for name in ("h2h_few30", "h2h_large30", "h2h_spl30", "h2h_few", "h2h_large", "h2h_spl10"):
+        condition = table[name]
+        assert name in paper.HEAD_TO_HEAD
+        assert (condition.p_offset, condition.p_mutation) == (0.2, 0.001)
+        assert condition.motion_noise == (0.30 if name.endswith("30") else 0.10)
+        assert {"bayes_best", "mcl_best", "optimal"} <= {m.name for m in condition.methods}
+    # the time-against-cells series reaches the SPL field's 7.8 M cells with its camera
+    assert table["bayes_size_spl"].map_spec == "spl" and table["bayes_size_spl"].camera().L == 6.0
 
 
 def test_every_condition_runs_the_preset_its_methods_name():

@@ -105,3 +105,12 @@ def test_an_unknown_method_kind_is_refused():
 
     with pytest.raises(VizlocError, match="kind must be one of"):
         Method("x", "kalman")
+
+
+def test_a_condition_s_camera_scope_reaches_the_simulator_and_the_filter():
+    wide = replace(BOTH, camera_scope=6.0)
+    assert wide.camera().L == 6.0 and wide.sim_params().camera.L == 6.0
+    assert BOTH.camera().L == 2.5 and "camera scope 6 m" in wide.describe()
+    near, far = (run_job(Job(c, c.methods[1], seed=2)) for c in (BOTH, wide))
+    np.testing.assert_array_equal(near.truth, far.truth)  # the same walk, seen further
+    assert not np.array_equal(near.poses, far.poses)

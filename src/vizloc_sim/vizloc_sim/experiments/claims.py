@@ -22,11 +22,14 @@ from vizloc_sim.maps import build_map
 
 __all__ = [
     "BEACON_COUNTS",
+    "BOUND_CONDITIONS",
     "CLAIMS",
     "FAILS",
+    "GROWTH_CONDITIONS",
     "HOLDS",
     "MCL_COS_CLAIM",
     "MCL_POS_CLAIM",
+    "NEES_CONDITIONS",
     "NOT_RUN",
     "PARTLY",
     "RANDOM_MOVEMENTS",
@@ -36,6 +39,7 @@ __all__ = [
     "Verdict",
     "cm_text",
     "evaluate_claims",
+    "exponential_prediction",
     "growth_exponent",
     "images_text",
     "minimum_sufficient",
@@ -256,25 +260,42 @@ def _cells(s: Stats) -> float:
     )
 
 
+#: The timing conditions of the grid's growth with the field: robocup (1.0 M cells), 1.5x (2.3 M),
+#: the large map (4.0 M) and the SPL field (7.8 M).
+GROWTH_CONDITIONS = ("bayes_base", "bayes_size_1.5", "bayes_size_2", "bayes_size_spl")
+
+
+def exponential_prediction(cells: Sequence[float], ms: Sequence[float]) -> float:
+    """The time at the largest cube of an exponential in the cells through the two smallest:
+    ``ms_0 * (ms_1 / ms_0) ** ((c_n - c_0) / (c_1 - c_0))``."""
+    order = np.argsort(np.asarray(cells, float))
+    c = np.asarray(cells, float)[order]
+    t = np.asarray(ms, float)[order]
+    return float(t[0] * (t[1] / t[0]) ** ((c[-1] - c[0]) / (c[1] - c[0])))
+
+
 def rule_bayes_growth(s: dict[str, Stats]) -> Verdict:
-    names = ["bayes_base", "bayes_size_1.5", "bayes_size_2"]
+    names = list(GROWTH_CONDITIONS)
     cells = [_cells(s[n]) for n in names]
     ms = [s[n].median_ms for n in names]
     k = growth_exponent(cells, ms)
+    predicted = exponential_prediction(cells, ms)
     startup = [float(np.median(s[n].startup_s)) if len(s[n].startup_s) else float("nan") for n in names]
-    verdict = HOLDS if k > 1.2 else PARTLY if k >= 0.8 else FAILS
+    verdict = HOLDS if ms[-1] >= predicted else PARTLY if k >= 0.8 else FAILS
     measured = (
         "; ".join(
             f"{c / 1e6:.2f} M cells: {t:.1f} ms/image, start-up {u:.1f} s"
             for c, t, u in zip(cells, ms, startup, strict=True)
         )
-        + f"; ms ∝ cells^{k:.2f}"
+        + f"; ms ∝ cells^{k:.2f}; {cells[0] / 1e6:.1f} M to {cells[-1] / 1e6:.1f} M cells "
+        f"(x{cells[-1] / cells[0]:.1f}): x{ms[-1] / ms[0]:.1f} in time, where an exponential through the two "
+        f"smallest cubes would give x{predicted / ms[0]:.3g}"
     )
     return Verdict(
         measured,
         verdict,
-        "k > 1.2 in ms ∝ cells^k (faster than the cells); partly if 0.8 <= k <= 1.2 "
-        "(grows with the cells, i.e. the area, not exponentially)",
+        "holds if the largest cube's time reaches the exponential through the two smallest; partly if "
+        "0.8 <= k in ms ∝ cells^k (it grows with the cells, i.e. the area, as a power, not exponentially)",
     )
 
 
@@ -577,6 +598,78 @@ def _no_worse_goal(
     return rule
 
 
+#: The larger fields of issue 31 at 30 % motion noise (P_offset 0.2, P_mutation 0.001): each best
+#: form within GOAL_BOUND_INSIDE of the near-optimal filter's inside after, and its first within at
+#: most GOAL_BOUND_FIRST images after the near-optimal filter's, on the same bags.
+BOUND_CONDITIONS = ("h2h_large30", "h2h_spl30", "h2h_few30")
+GOAL_BOUND_INSIDE = 0.05
+GOAL_BOUND_FIRST = 2
+#: Every map at 10 % and at 30 % motion noise: the median 2-D NEES in GOAL_NEES.
+NEES_CONDITIONS = (
+    "h2h_noise10",
+    "h2h_noise30",
+    "h2h_few",
+    "h2h_few30",
+    "h2h_large",
+    "h2h_large30",
+    "h2h_spl10",
+    "h2h_spl30",
+)
+
+
+def _bound_goal(
+    method: str, conditions: Sequence[str] = BOUND_CONDITIONS
+) -> Callable[[dict[str, Stats]], Verdict]:
+    def rule(s: dict[str, Stats]) -> Verdict:
+        checks = []
+        for condition in conditions:
+            now, optimal = s[f"{condition}/{method}"], s[f"{condition}/optimal"]
+            first = (now.median_first_within, optimal.median_first_within)
+            inside = (now.nanmedian("inside_after"), optimal.nanmedian("inside_after"))
+            where = condition.removeprefix("h2h_")
+            checks.append(
+                (
+                    f"{where}: first within {images_text(first[0])} (near-optimal {images_text(first[1])})",
+                    first[0] <= first[1] + GOAL_BOUND_FIRST,
+                )
+            )
+            checks.append(
+                (
+                    f"{where}: inside after {inside[0]:.3f} (near-optimal {inside[1]:.3f})",
+                    inside[0] >= inside[1] - GOAL_BOUND_INSIDE,
+                )
+            )
+        verdict = _goal_verdict(
+            checks,
+            f"on each map median first within at most {GOAL_BOUND_FIRST} images after the near-optimal filter's "
+            f"and median inside after at most {GOAL_BOUND_INSIDE} below it, on the same bags; partly if most",
+        )
+        bounds = "; ".join(f"{c.removeprefix('h2h_')}{_bound_text(s, c)}" for c in conditions)
+        return dataclasses.replace(verdict, measured=f"{verdict.measured}. {bounds}")
+
+    return rule
+
+
+def _nees_goal(
+    method: str, conditions: Sequence[str] = NEES_CONDITIONS
+) -> Callable[[dict[str, Stats]], Verdict]:
+    def rule(s: dict[str, Stats]) -> Verdict:
+        checks = []
+        for condition in conditions:
+            nees = s[f"{condition}/{method}"].nanmedian("nees")
+            optimal = s.get(f"{condition}/optimal")
+            bound = f" (near-optimal {optimal.nanmedian('nees'):.2f})" if optimal is not None else ""
+            where = condition.removeprefix("h2h_")
+            checks.append((f"{where}: {nees:.2f}{bound}", GOAL_NEES[0] <= nees <= GOAL_NEES[1]))
+        return _goal_verdict(
+            checks,
+            f"median 2-D NEES in [{GOAL_NEES[0]}, {GOAL_NEES[1]}] on every map at 10% and 30% motion noise; "
+            "partly if on most",
+        )
+
+    return rule
+
+
 def _kidnap_rule(name: str) -> Callable[[dict[str, Stats]], Verdict]:
     def rule(s: dict[str, Stats]) -> Verdict:
         r = s[name]
@@ -661,7 +754,7 @@ CLAIMS: tuple[Claim, ...] = (
         _BAYES,
         "Bayes time per iteration grows exponentially with the environment size",
         "24-48 s for 2-4 iterations (P-III 1.1 GHz); 'grows exponentially' (Sec. 5)",
-        ("bayes_base", "bayes_size_1.5", "bayes_size_2"),
+        GROWTH_CONDITIONS,
         rule_bayes_growth,
     ),
     Claim(
@@ -825,6 +918,38 @@ CLAIMS: tuple[Claim, ...] = (
         "— (goal)",
         ("h2h_few/mcl_best", "h2h_few/mcl_robust", "h2h_large/mcl_best", "h2h_large/mcl_robust"),
         _no_worse_goal("mcl_best", "mcl_robust"),
+    ),
+    Claim(
+        "bayes_best_bound",
+        _BEYOND,
+        "Bayes (best) near the bound on the larger fields (large map, SPL field, 6 beacons; 30% motion noise)",
+        "— (goal)",
+        tuple(f"{c}/{m}" for c in BOUND_CONDITIONS for m in ("bayes_best", "optimal")),
+        _bound_goal("bayes_best"),
+    ),
+    Claim(
+        "mcl_best_bound",
+        _BEYOND,
+        "MCL (best) near the bound on the larger fields (large map, SPL field, 6 beacons; 30% motion noise)",
+        "— (goal)",
+        tuple(f"{c}/{m}" for c in BOUND_CONDITIONS for m in ("mcl_best", "optimal")),
+        _bound_goal("mcl_best"),
+    ),
+    Claim(
+        "bayes_best_nees",
+        _BEYOND,
+        "Bayes (best) publishes an honest covariance on every map at 10% and 30% motion noise",
+        "— (goal)",
+        tuple(f"{c}/bayes_best" for c in NEES_CONDITIONS),
+        _nees_goal("bayes_best"),
+    ),
+    Claim(
+        "mcl_best_nees",
+        _BEYOND,
+        "MCL (best) publishes an honest covariance on every map at 10% and 30% motion noise",
+        "— (goal)",
+        tuple(f"{c}/mcl_best" for c in NEES_CONDITIONS),
+        _nees_goal("mcl_best"),
     ),
     Claim(
         "mcl_kidnap",

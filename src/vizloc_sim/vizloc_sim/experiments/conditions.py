@@ -98,20 +98,25 @@ class Condition:
     kidnap_step: int | None = None
     bag: str | None = None
     max_seeds: int | None = None
+    camera_scope: float | None = None
 
     def __post_init__(self) -> None:
         names = [m.name for m in self.methods]
         if not names or len(set(names)) != len(names):
             raise VizlocError(f"condition {self.name}: needs methods with distinct names, got {names}")
 
+    def camera(self) -> Camera:
+        """The camera of this world: the default one, with :attr:`camera_scope` where given."""
+        return Camera() if self.camera_scope is None else Camera(L=self.camera_scope)
+
     def sim_params(self, camera: Camera | None = None) -> SimParams:
-        """The simulator's parameters for this condition."""
+        """The simulator's parameters for this condition (its own camera unless one is given)."""
         floors = {} if self.noise_floors else {"noise_floor_trans": 0.0, "noise_floor_rot": 0.0}
         return SimParams(
             **floors,
             motion_noise_trans=self.motion_noise,
             motion_noise_rot=self.motion_noise,
-            camera=Camera() if camera is None else camera,
+            camera=self.camera() if camera is None else camera,
             image_noise=ImageNoise(p_offset=self.p_offset, p_mutation=self.p_mutation),
         )
 
@@ -138,11 +143,19 @@ class Condition:
             noise = "no motion noise"
         if self.p_offset or self.p_mutation:
             noise += f", P_offset {self.p_offset:g}, P_mutation {self.p_mutation:g}"
-        return f"{self.map_spec}, {self.scenario} x {self.steps}, {noise}"
+        scope = "" if self.camera_scope is None else f", camera scope {self.camera_scope:g} m"
+        return f"{self.map_spec}{scope}, {self.scenario} x {self.steps}, {noise}"
 
     def cost(self, method: Method) -> float:
         """A rough relative cost of one run, to schedule the costliest first."""
         per_image = {"bayes": 50.0, "mcl": 1.0, "optimal": 20.0, "oracle": 30.0}[method.kind]
         if method.kind == "mcl" and method.params is not None:
             per_image *= max(1.0, getattr(method.params, "n_samples", 1000) / 1000.0) ** 0.7
-        return per_image * self.steps * (4.0 if "large" in self.map_spec or "scale" in self.map_spec else 1.0)
+        size = (
+            8.0
+            if "spl" in self.map_spec
+            else 4.0
+            if "large" in self.map_spec or "scale" in self.map_spec
+            else 1.0
+        )
+        return per_image * self.steps * size

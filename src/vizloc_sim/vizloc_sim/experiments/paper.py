@@ -54,6 +54,8 @@ __all__ = [
     "HEAD_TO_HEAD_METHODS",
     "KIDNAP_STEPS",
     "MCL_STEPS",
+    "SPL_CAMERA_SCOPE",
+    "SPL_METHODS",
     "conditions_by_name",
     "main",
 ]
@@ -70,6 +72,9 @@ HEAD_TO_HEAD_STEPS = 50
 #: The timing-only Bayes conditions (larger fields): seeds and images.
 TIMING_SEEDS = 4
 TIMING_STEPS = 15
+
+#: The SPL field's camera scope ``L``, metres (``config/maps/spl.yaml``: the camera that sees across it).
+SPL_CAMERA_SCOPE = 6.0
 
 #: The paper's "combined noise" (images).
 COMBINED_IMAGE = {"p_offset": 0.2, "p_mutation": 0.001}
@@ -126,6 +131,14 @@ def _conditions() -> list[Condition]:
             "bayes_size_2",
             "Bayes (paper), large 2x field (timing)",
             map_spec="large",
+            steps=TIMING_STEPS,
+            max_seeds=TIMING_SEEDS,
+        ),
+        b(
+            "bayes_size_spl",
+            "Bayes (paper), SPL field 9 m x 6 m (timing)",
+            map_spec="spl",
+            camera_scope=SPL_CAMERA_SCOPE,
             steps=TIMING_STEPS,
             max_seeds=TIMING_SEEDS,
         ),
@@ -189,8 +202,15 @@ BEFORE_METHODS = (
 )
 
 
+#: The methods on the SPL field (7.8 M cells at the paper's resolution): the best forms of both
+#: filters, the paper's MCL, the near-optimal filter and the oracle. The paper's and the robust grid
+#: are left out there: each would add a grid run of the 7.8 M-cell cube per bag to ``make paper``.
+SPL_METHODS = tuple(m for m in HEAD_TO_HEAD_METHODS if m.name != "bayes_paper") + BEFORE_METHODS[1:]
+
+
 def _head_to_head() -> list[Condition]:
-    """Every method on the same bags: three motion-noise levels, then the variants at 10 %."""
+    """Every method on the same bags: three motion-noise levels, the variants at 10 %, then the
+    larger fields (the 6-beacon map, the large map and the SPL field) at 30 % and 10 %."""
     noisy: dict[str, Any] = {"steps": HEAD_TO_HEAD_STEPS, **COMBINED_IMAGE}
 
     def h(name: str, label: str, **world: Any) -> Condition:
@@ -224,6 +244,29 @@ def _head_to_head() -> list[Condition]:
             "large map (5.80 m x 4.80 m), 10% motion + image noise",
             map_spec="large",
             motion_noise=0.10,
+        ),
+        h("h2h_few30", "6 beacons, 30% motion + image noise", map_spec="robocup_few", motion_noise=0.30),
+        h(
+            "h2h_large30",
+            "large map (5.80 m x 4.80 m), 30% motion + image noise",
+            map_spec="large",
+            motion_noise=0.30,
+        ),
+        Condition(
+            "h2h_spl30",
+            "SPL field (9.00 m x 6.00 m, camera scope 6 m), 30% motion + image noise",
+            SPL_METHODS,
+            map_spec="spl",
+            camera_scope=SPL_CAMERA_SCOPE,
+            **{**noisy, "motion_noise": 0.30},
+        ),
+        Condition(
+            "h2h_spl10",
+            "SPL field (9.00 m x 6.00 m, camera scope 6 m), 10% motion + image noise",
+            SPL_METHODS,
+            map_spec="spl",
+            camera_scope=SPL_CAMERA_SCOPE,
+            **{**noisy, "motion_noise": 0.10},
         ),
     ]
 

@@ -109,7 +109,7 @@ def run_job(job: Job) -> RunResult:
     """Run one job (see the module docstring)."""
     condition, method = job.condition, job.method
     field_map = build_map(condition.map_spec)
-    camera = Camera()
+    camera = condition.camera()
     odom_stamps, odom_poses, images, truth_by_stamp, kidnaps, steps = _inputs(
         condition, job.seed, job.steps, camera
     )
