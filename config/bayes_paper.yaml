@@ -20,6 +20,16 @@ bayes_node:
     max_odom_jump: 2.0
     # Threads numpy's BLAS may use in this process (1: localizers sharing a machine do not contend for its cores; 0: BLAS's own default, one per core).
     blas_threads: 1
+    # Frame of the map: the pose's, the particles' and the parent of the map -> odom transform.
+    global_frame_id: map
+    # Frame of the odometry: the child of the map -> odom transform.
+    odom_frame_id: odom
+    # Frame of the robot's body: the child of the odometry (map -> odom -> base_link).
+    base_frame_id: base_link
+    # Publish map -> odom on /tf for each processed image.
+    tf_broadcast: true
+    # Seconds the map -> odom transform is future-dated past its image's stamp, s.
+    transform_tolerance: 1.0
     # Cell size in x and y, metres.
     resolution: 0.05
     # Cell size in heading, degrees (360 must be a whole multiple of it).

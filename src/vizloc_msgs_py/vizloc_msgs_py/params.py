@@ -205,10 +205,14 @@ def parse_assignments(pairs: list[str]) -> dict[str, Any]:
     return values
 
 
-def node_values(values: dict[str, Any], driver_cls: type) -> tuple[dict[str, Any], dict[str, Any]]:
+def node_values(
+    values: dict[str, Any], driver_cls: type | tuple[type, ...]
+) -> tuple[dict[str, Any], dict[str, Any]]:
     """Split a node's flat parameters into ``(those of driver_cls, those of the core)``; the keys of
-    the node itself (:data:`NODE_KEYS`: map, camera.*, use_sim_time) are dropped."""
-    driver_names = {info.name for info in param_infos(driver_cls)}
+    the node itself (:data:`NODE_KEYS`: map, camera.*, use_sim_time) are dropped. ``driver_cls``: one
+    parameter class of the node's own, or several (their keys together in the first dict)."""
+    classes = driver_cls if isinstance(driver_cls, tuple) else (driver_cls,)
+    driver_names = {info.name for cls in classes for info in param_infos(cls)}
     driver: dict[str, Any] = {}
     core: dict[str, Any] = {}
     for key, value in values.items():
@@ -219,9 +223,11 @@ def node_values(values: dict[str, Any], driver_cls: type) -> tuple[dict[str, Any
     return driver, core
 
 
-def params_from_file(cls: type, path: str | Path, node: str, driver_cls: type | None = None) -> Any:
+def params_from_file(
+    cls: type, path: str | Path, node: str, driver_cls: type | tuple[type, ...] | None = None
+) -> Any:
     """``cls`` built from the core parameters of ``node`` in a ROS 2 parameter file (node-only keys,
-    and those of ``driver_cls``, ignored)."""
+    and those of ``driver_cls``, one class or several, ignored)."""
     values = read_params_file(path, node)
     if driver_cls is not None:
         _, values = node_values(values, driver_cls)

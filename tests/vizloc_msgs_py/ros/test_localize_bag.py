@@ -9,10 +9,17 @@ import pytest
 
 from tests.robustness.helpers import REFERENCE_BAG, one_line_refusal
 from tests.vizloc_msgs_py.dead_reckoning import DeadReckoning, DeadReckoningParams
-from vizloc_msgs_py.geometry import compose
+from vizloc_msgs_py.geometry import PoseEstimate, compose, wrap_angle
 from vizloc_msgs_py.ros.bagio import BagWriter, bag_metadata, bag_topics, read_messages
 from vizloc_msgs_py.ros.localize_bag import load_inputs, localize_bag_main
-from vizloc_msgs_py.ros.messages import image_to_msg, msg_to_pose, pose_to_odometry
+from vizloc_msgs_py.ros.messages import (
+    image_to_msg,
+    msg_to_pose,
+    odometry_to_pose,
+    pose_to_odometry,
+    stamp_to_ns,
+    tf_to_transforms,
+)
 
 INCREMENT = np.array([0.1, 0.0, 0.2])
 
@@ -53,7 +60,7 @@ def test_localize_bag_writes_stamped_estimates(tmp_path, capsys):
     )
     assert status == 0
     assert "dr: 6 images, step median" in capsys.readouterr().out
-    assert set(bag_topics(out)) == {"/dr/pose", "/dr/particles", "/dr/metrics"}
+    assert set(bag_topics(out)) == {"/dr/pose", "/tf", "/dr/particles", "/dr/metrics"}
     messages = list(read_messages(out))
     poses = [m for m in messages if m.topic == "/dr/pose"]
     assert [m.stamp_ns for m in poses] == [1_000_000_000 + i * 100_000_000 for i in range(6)]
@@ -72,7 +79,8 @@ def test_localize_bag_namespace_prefixes_every_topic(tmp_path):
     out = tmp_path / "out"
     argv = [str(source), "--out", str(out), "--namespace", "paper", "--quiet"]
     assert localize_bag_main("dr", DeadReckoningParams, DeadReckoning, argv) == 0
-    assert set(bag_topics(out)) == {"/paper/dr/pose", "/paper/dr/particles", "/paper/dr/metrics"}
+    # /tf stays absolute, as tf2's broadcasters publish it
+    assert set(bag_topics(out)) == {"/paper/dr/pose", "/tf", "/paper/dr/particles", "/paper/dr/metrics"}
 
 
 def test_many_bad_images_give_one_summary_line(tmp_path, capsys):
@@ -149,3 +157,113 @@ def test_localize_bag_refuses_a_negative_max_odom_jump(tmp_path, capsys, method)
     main = importlib.import_module(f"vizloc_{method}.localize_bag").main
     argv = [str(REFERENCE_BAG), "--out", str(tmp_path / "o"), "-p", "max_odom_jump=-1", "--quiet"]
     one_line_refusal(main, argv, capsys, "max_odom_jump")
+
+
+def _transforms_and_poses(out, pose_topic):
+    """The ``/tf`` transforms (log stamp, header stamp, parent, child, (x, y, theta), quaternion norm)
+    and the poses ``{stamp: (3,)}`` of an output bag."""
+    transforms, poses = [], {}
+    for m in read_messages(out, ["/tf", pose_topic]):
+        if m.topic == "/tf":
+            (transform,) = m.msg.transforms
+            q = transform.transform.rotation
+            norm = float(np.sqrt(q.x**2 + q.y**2 + q.z**2 + q.w**2))
+            ((stamp, parent, child, planar),) = tf_to_transforms(m.msg)
+            transforms.append((m.stamp_ns, stamp, parent, child, planar, norm))
+        else:
+            poses[stamp_to_ns(m.msg.header.stamp)] = msg_to_pose(m.msg)[0]
+    return transforms, poses
+
+
+def test_map_to_odom_of_each_image_composed_with_its_odometry_gives_the_pose(tmp_path):
+    """The best MCL over the reference bag: ``map -> odom`` (future-dated by transform_tolerance, 1 s)
+    times the input's odometry at each image is the published pose to 1 mm, 1 mrad."""
+    main = importlib.import_module("vizloc_mcl.localize_bag").main
+    out = tmp_path / "out"
+    assert main([str(REFERENCE_BAG), "--out", str(out), "--quiet", "-p", "n_samples=500"]) == 0
+    odometry = {
+        stamp_to_ns(m.msg.header.stamp): odometry_to_pose(m.msg)
+        for m in read_messages(REFERENCE_BAG, ["/odom"])
+    }
+    transforms, poses = _transforms_and_poses(out, "/mcl/pose")
+    assert len(transforms) == len(poses) > 10
+    offsets = set()
+    for log_stamp, stamp, parent, child, planar, norm in transforms:
+        assert (parent, child) == ("map", "odom") and abs(norm - 1.0) < 1e-9
+        offsets.add(stamp - log_stamp)
+        expected = poses[log_stamp]
+        got = compose(planar, odometry[log_stamp])
+        assert np.hypot(*(got[:2] - expected[:2])) < 1e-3
+        assert abs(wrap_angle(got[2] - expected[2])) < 1e-3
+    assert offsets == {1_000_000_000}
+    distinct = {tuple(np.round(t[4], 3)) for t in transforms}
+    assert len(distinct) > len(transforms) // 2, "the transform follows the estimate, it is not constant"
+
+
+def test_the_transform_uses_the_odometry_interpolated_at_the_image(tmp_path):
+    """Odometry at 50 Hz, images at 30 Hz 7 ms after it: each transform is made with the odometry
+    interpolated at the image's stamp (the pose the driver stepped with), stamped as the image with
+    ``transform_tolerance:=0``, frames as set."""
+    source = tmp_path / "in"
+    velocity = np.array([0.4, 0.1, 0.9])  # m/s, m/s, rad/s in the odometry frame: a straight-line motion
+    with BagWriter(source) as writer:
+        writer.add_topic("/odom", "nav_msgs/msg/Odometry")
+        writer.add_topic("/camera/image", "sensor_msgs/msg/Image")
+        writer.set_metadata("map", "robocup")
+        for i in range(50):
+            stamp = 1_000_000_000 + i * 20_000_000
+            pose = velocity * 1e-9 * (stamp - 1_000_000_000)
+            pose[2] = wrap_angle(pose[2])
+            writer.write("/odom", stamp, pose_to_odometry(pose, stamp))
+        for i in range(25):
+            stamp = 1_007_000_000 + i * 33_333_333
+            writer.write("/camera/image", stamp, image_to_msg(np.zeros(80, np.uint8), stamp))
+    out = tmp_path / "out"
+    argv = [
+        str(source),
+        "--out",
+        str(out),
+        "--quiet",
+        "-p",
+        "transform_tolerance=0",
+        "-p",
+        "odom_frame_id=wheels",
+    ]
+    assert localize_bag_main("dr", DeadReckoningParams, DeadReckoning, argv) == 0
+    transforms, poses = _transforms_and_poses(out, "/dr/pose")
+    assert len(transforms) == 25
+    for log_stamp, stamp, parent, child, planar, _ in transforms:
+        assert stamp == log_stamp and (parent, child) == ("map", "wheels")
+        truth = velocity * 1e-9 * (stamp - 1_000_000_000)
+        got = compose(planar, truth)
+        assert np.hypot(*(got[:2] - poses[stamp][:2])) < 1e-9
+        assert abs(wrap_angle(got[2] - poses[stamp][2])) < 1e-9
+
+
+class NotFinite(DeadReckoning):
+    """Dead reckoning whose estimate is NaN from the fourth image on."""
+
+    def estimate(self) -> PoseEstimate:
+        estimate = super().estimate()
+        if len(self.images) >= 4:
+            return PoseEstimate(np.full(3, np.nan), estimate.cov)
+        return estimate
+
+
+def test_a_non_finite_estimate_gives_no_transform_and_one_summary_line(tmp_path, capsys):
+    source = make_input(tmp_path / "in", steps=8)
+    out = tmp_path / "out"
+    assert localize_bag_main("dr", DeadReckoningParams, NotFinite, [str(source), "--out", str(out)]) == 0
+    transforms, _ = _transforms_and_poses(out, "/no/pose")  # the NaN poses do not decode
+    assert len(transforms) == 3
+    assert all(np.all(np.isfinite(t[4])) for t in transforms)
+    (line,) = [line for line in capsys.readouterr().err.splitlines() if "tf_not_finite" in line]
+    assert "5 x tf_not_finite" in line and "first at stamp 1300000000 ns" in line
+
+
+def test_tf_broadcast_false_writes_no_transform(tmp_path):
+    source = make_input(tmp_path / "in")
+    out = tmp_path / "out"
+    argv = [str(source), "--out", str(out), "--quiet", "-p", "tf_broadcast=false"]
+    assert localize_bag_main("dr", DeadReckoningParams, DeadReckoning, argv) == 0
+    assert "/tf" not in bag_topics(out)

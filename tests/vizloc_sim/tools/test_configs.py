@@ -13,6 +13,7 @@ from vizloc_mcl.params import McParams
 from vizloc_msgs_py.camera import Camera
 from vizloc_msgs_py.driver import DriverParams
 from vizloc_msgs_py.params import flat_param_infos, params_from_file
+from vizloc_msgs_py.ros.outputs import TfParams
 from vizloc_sim.tools import configs
 
 CONFIG = REPO / "config"
@@ -36,12 +37,13 @@ def test_check_names_a_file_that_drifted(tmp_path, capsys):
 def test_each_file_reads_back_as_its_preset_and_documents_every_key(name):
     config = configs.CONFIGS[name]
     cls = BayesParams if config.node == "bayes_node" else McParams
-    assert params_from_file(cls, CONFIG / name, config.node, DriverParams) == config.params
+    assert params_from_file(cls, CONFIG / name, config.node, (DriverParams, TfParams)) == config.params
     text = (CONFIG / name).read_text(encoding="utf-8")
     values = yaml.safe_load(text)[config.node]["ros__parameters"]
     documented = [
         *flat_param_infos(cls),
         *flat_param_infos(DriverParams),
+        *flat_param_infos(TfParams),
         *flat_param_infos(Camera, "camera."),
     ]
     assert set(values) == {key for key, _ in documented} | {"map"}

@@ -1,11 +1,14 @@
 """``localize_bag``: run a localizer core over a recorded bag, offline, for either method (no rclpy).
 
 Reads ``/odom`` and ``/camera/image`` from the input bag; for each image, takes the odometry at
-the image's stamp (the latest at or before it), applies the motion since the previous image
-and the observation (:class:`vizloc_msgs_py.driver.Driver`, the node's loop), and writes what
-the node publishes (:class:`vizloc_msgs_py.ros.outputs.Outputs`), stamped as the input image:
-``/<method>/pose``, ``/<method>/particles``, ``/<method>/metrics`` and, for the grid,
-``/<method>/belief``.
+the image's stamp (interpolated between the odometry messages around it, as the node does),
+applies the motion since the previous image and the observation
+(:class:`vizloc_msgs_py.driver.Driver`, the node's loop), and writes what the node publishes
+(:class:`vizloc_msgs_py.ros.outputs.Outputs`), at the input image's stamp: ``/<method>/pose``,
+``/tf`` (``map -> odom`` from the estimate and that odometry pose, future-dated by
+``transform_tolerance`` as live; ``-p transform_tolerance:=0`` stamps it as the image, ``-p
+tf_broadcast:=false`` leaves it out), ``/<method>/particles``, ``/<method>/metrics`` and, for the
+grid, ``/<method>/belief``.
 
 The map and camera default to those recorded in the input bag's metadata
 (:mod:`vizloc_msgs_py.ros.bag_contract`); ``--map`` or ``-p map=...`` chooses another map (a
@@ -33,7 +36,14 @@ import numpy as np
 
 from vizloc_msgs_py import topics
 from vizloc_msgs_py.camera import Camera
-from vizloc_msgs_py.driver import Defects, DriverParams, StepRecord, limit_blas_threads, localize
+from vizloc_msgs_py.driver import (
+    Defects,
+    DriverParams,
+    OdometryBuffer,
+    StepRecord,
+    limit_blas_threads,
+    localize,
+)
 from vizloc_msgs_py.errors import BagError, ParameterError, VizlocError
 from vizloc_msgs_py.localizer import Localizer
 from vizloc_msgs_py.map_model import FieldMap, load_map
@@ -41,7 +51,7 @@ from vizloc_msgs_py.params import node_values, params_from_dict, parse_assignmen
 from vizloc_msgs_py.ros import messages
 from vizloc_msgs_py.ros.bag_contract import contract_of
 from vizloc_msgs_py.ros.bagio import BagWriter, bag_topics, read_messages
-from vizloc_msgs_py.ros.outputs import Outputs
+from vizloc_msgs_py.ros.outputs import Outputs, TfParams
 
 __all__ = ["Inputs", "load_inputs", "localize_bag_main"]
 
@@ -174,8 +184,10 @@ def localize_bag_main(
         field = load_map(_map_choice(args.map, assigned) or contract.map_ref)
         values = read_params_file(args.params_file, f"{method}_node") if args.params_file else {}
         values.update(assigned)
-        driver_values, core_values = node_values(values, DriverParams)
+        driver_values, rest = node_values(values, DriverParams)
+        tf_values, core_values = node_values(rest, TfParams)
         driver = params_from_dict(DriverParams, driver_values)
+        tf = params_from_dict(TfParams, tf_values)
         limit_blas_threads(driver.blas_threads)
         params = params_from_dict(params_cls, core_values, base=base)
         defects = Defects()
@@ -183,10 +195,17 @@ def localize_bag_main(
         started = time.perf_counter()
         core = make_core(field, contract.camera, params)
         startup = time.perf_counter() - started
-        outputs = Outputs(method, args.max_particles, belief=belief, namespace=args.namespace)
+        outputs = Outputs(
+            method, args.max_particles, belief=belief, namespace=args.namespace, tf=tf, defects=defects
+        )
+        # the odometry pose each image was stepped with, for its map -> odom: the same buffer as
+        # localize's, asked the same stamps (its odom_stale defects are localize's to note)
+        odometry = OdometryBuffer(max_extrapolation=driver.odom_wait)
+        for odom_stamp, odom_pose in zip(inputs.odom_stamps, inputs.odom_poses, strict=True):
+            odometry.add(int(odom_stamp), odom_pose)
         with BagWriter(args.out, overwrite=args.overwrite) as writer:
             for topic in outputs.topics:
-                writer.add_topic(f"/{topic.name}", topic.msgtype, latched=topic.latched)
+                writer.add_topic(topic.path, topic.msgtype, latched=topic.latched)
             writer.set_metadata("method", method)
             writer.set_metadata("input", str(args.input))
             writer.set_metadata("map", field.name)
@@ -196,8 +215,8 @@ def localize_bag_main(
             show = not args.quiet and sys.stderr.isatty()
 
             def write_step(record: StepRecord) -> None:
-                for topic, data in outputs.messages(core, record):
-                    writer.write(f"/{topic.name}", record.stamp, data)
+                for topic, data in outputs.messages(core, record, odom=odometry.at(record.stamp)):
+                    writer.write(topic.path, record.stamp, data)
                 if show:
                     print(f"\r{method}: image {record.index + 1}/{total}", end="", file=sys.stderr)
 
@@ -211,6 +230,7 @@ def localize_bag_main(
                     on_step=write_step,
                     colour_ids=field.colour_ids,
                     max_odom_jump=driver.max_odom_jump,
+                    odom_wait=driver.odom_wait,
                     defects=defects,
                 )
                 times = list(run.compute_ms)

@@ -5,13 +5,28 @@ stamp (waiting up to ``odom_wait`` for it when the image arrives first) and hand
 ROS-free :class:`vizloc_msgs_py.driver.Driver` (the same loop as ``localize_bag``, where the cases
 of a time jump, a duplicate image, unknown colours and an odometry jump are decided). It publishes
 what :class:`vizloc_msgs_py.ros.outputs.Outputs` builds: ``<method>/pose`` (transient-local),
-``<method>/particles``, ``<method>/metrics`` and, for the grid, ``<method>/belief``, all stamped
-as the image; the pose goes out first, as soon as the estimate is known, before the rest is built.
+``/tf`` (``map -> odom`` from the estimate and the odometry pose the image was stepped with,
+future-dated by ``transform_tolerance``, as nav2_amcl), ``<method>/particles``,
+``<method>/metrics`` and, for the grid, ``<method>/belief``, all stamped as the image; the pose
+goes out first, as soon as the estimate is known, then the transform, then the rest.
+
+A managed (lifecycle) node, as nav2_amcl is: ``configure`` builds the core, ``activate`` starts
+processing images and publishing, ``deactivate`` stops both (every output; images that arrive
+while inactive are dropped, as nav2_amcl drops scans, odometry is still buffered) and keeps the
+belief, so the next ``activate`` continues from it with the motion since the last image;
+``cleanup`` frees the core, ``shutdown`` frees it and shuts the node's context down (the
+process exits). With ``autostart`` (default true) the node configures and activates itself at
+start-up, so ``ros2 run`` alone brings it up; with ``autostart:=false`` it waits, unconfigured,
+for a lifecycle manager (``/<node>/change_state``). A transition the current state does not
+have is refused (``success: false``) and the node goes on (rclpy 7.1's own service would raise
+and end the node's spin). ``/initialpose`` is taken only while active, as nav2_amcl's.
 ``/initialpose`` re-initialises around the given pose, ``<method>/global_localization`` resets to
 "position unknown". Messages travel as serialized bytes, converted once by
 :mod:`vizloc_msgs_py.ros.messages`. Bad messages are dropped and summarised, one warning per kind of
 defect and then a count at most every ``_THROTTLE_S`` seconds; the node keeps running. Odometry in
-another frame than its first message's is dropped, ``/initialpose`` in a frame other than ``map``.
+another frame than its first message's is dropped, ``/initialpose`` in a frame other than
+``global_frame_id``; odometry whose frames are not ``odom_frame_id -> base_frame_id`` is used and
+noted once (the broadcast ``map -> odom`` names ``odom_frame_id``).
 
 Every parameter applies at runtime (``ros2 param set``), as nav2_amcl's do. A set is checked as a
 whole before it is accepted: a value out of range is refused by its descriptor, a set that makes
@@ -20,19 +35,22 @@ naming the parameter. An accepted change applies at the next image: a new map or
 the core ("position unknown", logged); new core parameters go to the core's ``reconfigure``, which
 keeps the belief where the change allows it (a new ``n_samples`` resamples the current set) and says
 whether it did (logged); a core without one is rebuilt. The node's own parameters (``max_particles``,
-``odom_wait``, ``max_odom_jump``, ``blas_threads``) apply at once.
+``odom_wait``, ``max_odom_jump``, ``blas_threads``, the frames and TF ones) apply at once.
 """
 
 from __future__ import annotations
 
 import time
+import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
+import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.node import Node
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.parameter import Parameter
 from std_srvs.srv import Empty
 
@@ -49,28 +67,51 @@ from vizloc_msgs_py.driver import (
 from vizloc_msgs_py.errors import VizlocError
 from vizloc_msgs_py.localizer import Localizer
 from vizloc_msgs_py.map_model import FieldMap, load_map
-from vizloc_msgs_py.params import updated
+from vizloc_msgs_py.params import param, updated
 from vizloc_msgs_py.ros import messages
-from vizloc_msgs_py.ros.node import LATCHED_QOS, POSE_QOS, SENSOR_QOS, declare_params, message_class
-from vizloc_msgs_py.ros.outputs import Outputs
+from vizloc_msgs_py.ros.node import (
+    LATCHED_QOS,
+    POSE_QOS,
+    SENSOR_QOS,
+    TF_QOS,
+    declare_params,
+    message_class,
+)
+from vizloc_msgs_py.ros.outputs import Outputs, OutputTopic, TfParams
 
-__all__ = ["LocalizerNode"]
+__all__ = ["LifecycleParams", "LocalizerNode"]
 
 #: Covariance used for an ``/initialpose`` that gives none: 10 cm, 10 degrees.
 _DEFAULT_INITIAL_COV = np.diag([0.1**2, 0.1**2, np.radians(10.0) ** 2])
 _ODOM_HISTORY = 200
 #: Seconds between two summary lines of one kind of defect while such messages keep coming.
 _THROTTLE_S = 10.0
+_SUCCESS, _FAILURE, _ERROR = (
+    TransitionCallbackReturn.SUCCESS,
+    TransitionCallbackReturn.FAILURE,
+    TransitionCallbackReturn.ERROR,
+)
+
+
+@dataclass(frozen=True)
+class LifecycleParams:
+    """How the managed node starts."""
+
+    autostart: bool = param(
+        True, "Configure and activate at start-up (false: wait unconfigured for a lifecycle manager)."
+    )
 
 
 @dataclass(frozen=True)
 class Setup:
-    """Everything the node's parameters set: the map (name and loaded), camera, the loop's and the core's."""
+    """Everything the node's parameters set: the map (name and loaded), camera, the loop's, the frames'
+    and the core's."""
 
     map_name: str
     field: FieldMap
     camera: Camera
     driver: DriverParams
+    tf: TfParams
     core: Any
 
     def changed(self, changes: dict[str, Any]) -> Setup:
@@ -80,6 +121,7 @@ class Setup:
             self,
             camera=updated(self.camera, changes, "camera."),
             driver=updated(self.driver, changes),
+            tf=updated(self.tf, changes),
             core=updated(self.core, changes),
         )
         if "map" in changes and changes["map"] != self.map_name:
@@ -87,8 +129,13 @@ class Setup:
         return setup
 
 
-class LocalizerNode(Node):
-    """A localizer node around any :class:`~vizloc_msgs_py.localizer.Localizer` core."""
+class LocalizerNode(LifecycleNode):
+    """A managed localizer node around any :class:`~vizloc_msgs_py.localizer.Localizer` core.
+
+    Its subscriptions, publishers (lifecycle publishers: silent unless active), service and timer
+    exist from the start (entities are not created while the events executor spins); the
+    transitions build, guard and free the core.
+    """
 
     def __init__(
         self,
@@ -102,10 +149,16 @@ class LocalizerNode(Node):
     ) -> None:
         """``defaults``: the core's parameter dataclass, or an instance of it whose values are the
         parameters' defaults (the best configuration); ``node_options`` go to rclpy's ``Node``
-        (``context``, ``parameter_overrides``)."""
+        (``context``, ``parameter_overrides``). With ``autostart`` the node is active on return;
+        a core that cannot be built raises its error."""
         super().__init__(node_name or f"{method}_node", **node_options)
+        self._refuse_invalid_transitions()
         self.method = method
         self.make_core = make_core
+        self.belief = belief
+        lifecycle = declare_params(
+            self, LifecycleParams, read_only={"autostart": "it acts at start-up only."}
+        )
         map_name = self.declare_parameter(
             "map",
             "robocup",
@@ -118,44 +171,144 @@ class LocalizerNode(Node):
             load_map(str(map_name)),
             declare_params(self, Camera, "camera."),
             declare_params(self, DriverParams),
+            declare_params(self, TfParams),
             declare_params(self, defaults),
         )
-        limit_blas_threads(self.setup.driver.blas_threads)
-        started = time.perf_counter()
-        self.core = make_core(self.setup.field, self.setup.camera, self.setup.core)
-        self.get_logger().info(
-            f"{method}: map {self.setup.field.name} ({len(self.setup.field.beacons)} beacons), "
-            f"ready in {time.perf_counter() - started:.2f} s"
-        )
         self.defects = Defects(self.get_logger().warning, throttle_s=_THROTTLE_S)
-        self.driver = Driver(
-            self.core, self.setup.field.colour_ids, self.setup.driver.max_odom_jump, self.defects
+        self.outputs = Outputs(
+            method, self.setup.driver.max_particles, belief=belief, tf=self.setup.tf, defects=self.defects
         )
-        self.odometry = OdometryBuffer(_ODOM_HISTORY)
-        self.outputs = Outputs(method, self.setup.driver.max_particles, belief=belief)
+        #: The core and the loop around it: built by configure, None while unconfigured.
+        self.core: Any = None
+        self.driver: Driver | None = None
+        self.odometry = OdometryBuffer(_ODOM_HISTORY, self.setup.driver.odom_wait, self.defects)
+        self.active = False
         self._waiting: list[tuple[int, np.ndarray, float]] = []
         self._next_setup: Setup | None = None
+        self._failure: BaseException | None = None
         #: The serialized-message handlers of the inputs, by topic (the subscriptions call them).
         self.inputs: dict[str, Callable[[bytes], None]] = {}
         #: What the last processed image gave (None before the first).
         self.last_record: StepRecord | None = None
 
-        topics_out = [self.outputs.pose, self.outputs.particles, self.outputs.metrics]
-        topics_out += [self.outputs.belief_topic] if belief else []
-        self._output_pubs = {
-            topic.name: self.create_publisher(
-                message_class(topic.msgtype),
-                topic.name,
-                (POSE_QOS if topic is self.outputs.pose else LATCHED_QOS) if topic.latched else SENSOR_QOS,
-            )
-            for topic in topics_out
-        }
+        outputs = [self.outputs.pose, self.outputs.particles, self.outputs.metrics]
+        outputs += [self.outputs.belief_topic] if belief else []
+        self._output_pubs = {topic.name: self._publisher(topic) for topic in outputs}
+        try:
+            self._output_pubs[self.outputs.tf_topic.name] = self._publisher(self.outputs.tf_topic, TF_QOS)
+        except VizlocError:  # no tf2_msgs for rclpy in this environment
+            self.get_logger().warning("tf2_msgs is not installed: no map -> odom on /tf")
         self._subscribe(topics.ODOM, self._on_odom)
         self._subscribe(topics.CAMERA_IMAGE, self._on_image)
         self._subscribe(topics.INITIAL_POSE, self._on_initial_pose)
         self.create_service(Empty, f"{method}/global_localization", self._on_global_localization)
-        self.create_timer(0.05, self._flush_waiting)
+        self.create_timer(0.05, self._on_timer)
+        self._exit_requested = False
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        if lifecycle.autostart:
+            for trigger in (self.trigger_configure, self.trigger_activate):
+                if trigger() != _SUCCESS:
+                    raise self._failure or VizlocError(f"{self.get_name()}: start-up transition failed")
+
+    def _publisher(self, topic: OutputTopic, qos: Any = None) -> Any:
+        if qos is None:
+            qos = (POSE_QOS if topic is self.outputs.pose else LATCHED_QOS) if topic.latched else SENSOR_QOS
+        return self.create_lifecycle_publisher(message_class(topic.msgtype), topic.name, qos)
+
+    def _refuse_invalid_transitions(self) -> None:
+        """Answer ``success: false`` to a transition the current state does not have (rclpy 7.1's
+        change_state service raises on one, which ends the executor's spin)."""
+        service = self._service_change_state
+        answer = service.callback
+
+        def guarded(request: Any, response: Any) -> Any:
+            try:
+                return answer(request, response)
+            except _rclpy.RCLError:
+                self.get_logger().warning(
+                    f"transition {request.transition.label or request.transition.id} refused in state "
+                    f"{self._state_machine.current_state[1]}"
+                )
+                response.success = False
+                return response
+
+        service.callback = guarded
+
+    # -- lifecycle --------------------------------------------------------------------------
+    def _transition(self, name: str, action: Callable[[], None]) -> TransitionCallbackReturn:
+        """Run one transition's ``action``: a VizlocError fails it (logged, the state stays), any other
+        error is logged with its traceback and ends in rclpy's error processing."""
+        try:
+            action()
+        except VizlocError as error:
+            self._failure = error
+            self.get_logger().error(f"{name} failed: {error}")
+            return _FAILURE
+        except Exception as error:
+            self._failure = error
+            self.get_logger().error(f"{name} failed:\n{traceback.format_exc()}")
+            return _ERROR
+        return _SUCCESS
+
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Build the core from the parameters (those set while unconfigured included)."""
+
+        def configure() -> None:
+            if self._next_setup is not None:
+                self.setup, self._next_setup = self._next_setup, None
+            self._apply_loop_params(self.setup)
+            started = time.perf_counter()
+            self.core = self.make_core(self.setup.field, self.setup.camera, self.setup.core)
+            self.driver = Driver(
+                self.core, self.setup.field.colour_ids, self.setup.driver.max_odom_jump, self.defects
+            )
+            self.get_logger().info(
+                f"{self.method}: map {self.setup.field.name} ({len(self.setup.field.beacons)} beacons), "
+                f"ready in {time.perf_counter() - started:.2f} s"
+            )
+
+        return self._transition("configure", configure)
+
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Process images and publish."""
+        self.active = True
+        self.get_logger().info(f"{self.method}: active")
+        return super().on_activate(state)
+
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Stop processing and publishing; the belief is kept."""
+        self.active = False
+        self._waiting.clear()
+        self.get_logger().info(f"{self.method}: inactive (belief kept)")
+        return super().on_deactivate(state)
+
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Free the core."""
+        self._free()
+        return super().on_cleanup(state)
+
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Free the core; the context shuts down at the next timer tick, after this answer went out."""
+        self._free()
+        self._exit_requested = True
+        return super().on_shutdown(state)
+
+    def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """After a transition raised: free the core and go back to unconfigured."""
+        self._free()
+        return _SUCCESS
+
+    def _free(self) -> None:
+        self.active = False
+        self._waiting.clear()
+        self.core = self.driver = self.last_record = None
+
+    def _on_timer(self) -> None:
+        if self._exit_requested:
+            self._exit_requested = False
+            rclpy.try_shutdown(context=self.context)
+            return
+        self._flush_waiting()
 
     # -- parameters at runtime -------------------------------------------------------------
     @property
@@ -180,11 +333,20 @@ class LocalizerNode(Node):
             return SetParametersResult(successful=False, reason=str(error))
         if upcoming != base:
             self._next_setup = upcoming
-            self.driver.max_odom_jump = upcoming.driver.max_odom_jump  # the loop's apply at once
-            self.outputs.max_particles = upcoming.driver.max_particles
             if upcoming.driver.blas_threads != base.driver.blas_threads:
                 limit_blas_threads(upcoming.driver.blas_threads)
+            self._apply_loop_params(upcoming, blas=False)
         return SetParametersResult(successful=True)
+
+    def _apply_loop_params(self, setup: Setup, blas: bool = True) -> None:
+        """The node's own parameters (the loop's, the frames and TF): they apply at once."""
+        if blas:
+            limit_blas_threads(setup.driver.blas_threads)
+        if self.driver is not None:
+            self.driver.max_odom_jump = setup.driver.max_odom_jump
+        self.odometry.max_extrapolation = setup.driver.odom_wait
+        self.outputs.max_particles = setup.driver.max_particles
+        self.outputs.tf = setup.tf
 
     def _apply_setup(self) -> None:
         """Apply the parameters set since the last image."""
@@ -202,13 +364,14 @@ class LocalizerNode(Node):
                 self.get_logger().info(f"{self.method}: new parameters applied, belief kept")
             else:
                 self.get_logger().info(f"{self.method}: new parameters applied: position unknown")
-        if upcoming.field is not old.field:
+        if upcoming.field is not old.field and self.driver is not None:
             self.driver.colour_ids = upcoming.field.colour_ids
 
     def _rebuild(self, why: str) -> None:
         started = time.perf_counter()
         self.core = self.make_core(self.setup.field, self.setup.camera, self.setup.core)
-        self.driver.core = self.core
+        if self.driver is not None:
+            self.driver.core = self.core
         self.get_logger().info(
             f"{self.method}: {why}: core rebuilt in {time.perf_counter() - started:.2f} s, position unknown"
         )
@@ -243,9 +406,19 @@ class LocalizerNode(Node):
                 f"/odom in frame {msg.header.frame_id!r}, earlier ones in {self.odometry.frame!r} (dropped)",
             )
             return
+        tf = self.outputs.tf
+        if (msg.header.frame_id, msg.child_frame_id) != (tf.odom_frame_id, tf.base_frame_id):
+            self.defects.note(
+                "odom frames",
+                stamp,
+                f"/odom is {msg.header.frame_id!r} -> {msg.child_frame_id!r}, not odom_frame_id -> "
+                f"base_frame_id ({tf.odom_frame_id!r} -> {tf.base_frame_id!r}): used as it is",
+            )
         self._flush_waiting()
 
     def _on_image(self, msg: Any, stamp: int) -> None:
+        if not self.active:  # inactive: dropped, as nav2_amcl drops scans
+            return
         try:
             image = messages.msg_to_image(msg, self.camera.width)
         except VizlocError as error:
@@ -256,7 +429,7 @@ class LocalizerNode(Node):
 
     def _flush_waiting(self) -> None:
         """Process waiting images whose odometry has arrived (or waited long enough)."""
-        while self._waiting:
+        while self._waiting and self.active:
             stamp, image, arrived = self._waiting[0]
             newest = self.odometry.newest()
             waited = time.monotonic() - arrived
@@ -265,17 +438,24 @@ class LocalizerNode(Node):
             self._waiting.pop(0)
             self._process(stamp, image)
 
+    def _publish(self, topic: OutputTopic, data: bytes) -> None:
+        publisher = self._output_pubs.get(topic.name)
+        if publisher is not None:
+            publisher.publish(data)
+
     def _process(self, stamp: int, image: np.ndarray) -> None:
+        assert self.driver is not None  # active: configured
         self._apply_setup()
-        elapsed = self.driver.step(stamp, image, self.odometry.at(stamp))
+        odom = self.odometry.at(stamp)  # once: the driver steps with it, the transform is made from it
+        elapsed = self.driver.step(stamp, image, odom)
         if elapsed is None:
             return
         estimate = self.core.estimate()
         # the pose first, before the metrics, particles and belief are computed: what a user waits for
-        self._output_pubs[self.outputs.pose.name].publish(self.outputs.pose_message(estimate, stamp))
+        self._publish(self.outputs.pose, self.outputs.pose_message(estimate, stamp))
         record = StepRecord(self.driver.steps - 1, stamp, estimate, elapsed, self.core.metrics())
-        for topic, data in self.outputs.messages(self.core, record, pose=False):
-            self._output_pubs[topic.name].publish(data)
+        for topic, data in self.outputs.messages(self.core, record, pose=False, odom=odom):
+            self._publish(topic, data)
         self.last_record = record
         if self.driver.steps % 20 == 1:
             x, y, theta = record.estimate.pose
@@ -284,11 +464,15 @@ class LocalizerNode(Node):
             )
 
     def _on_initial_pose(self, msg: Any, stamp: int) -> None:
-        if msg.header.frame_id not in ("", topics.FRAME_MAP):
+        if not self.active:
+            self.get_logger().warning("/initialpose while not active (dropped)")
+            return
+        frame = self.outputs.tf.global_frame_id
+        if msg.header.frame_id not in ("", frame):
             self.defects.note(
                 "initialpose frame",
                 stamp,
-                f"/initialpose in frame {msg.header.frame_id!r}, expected 'map' (dropped)",
+                f"/initialpose in frame {msg.header.frame_id!r}, expected {frame!r} (dropped)",
             )
             return
         try:
@@ -309,6 +493,9 @@ class LocalizerNode(Node):
         self.get_logger().info(f"re-initialised around ({pose[0]:.2f}, {pose[1]:.2f})")
 
     def _on_global_localization(self, request: Empty.Request, response: Empty.Response) -> Empty.Response:
+        if self.driver is None:
+            self.get_logger().warning("global localization while unconfigured: nothing to reset")
+            return response
         self.driver.reset()
         self.get_logger().info("global localization: position unknown")
         return response

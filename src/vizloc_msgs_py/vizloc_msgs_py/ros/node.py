@@ -45,6 +45,7 @@ __all__ = [
     "LATCHED_QOS",
     "POSE_QOS",
     "SENSOR_QOS",
+    "TF_QOS",
     "declare_params",
     "make_executor",
     "message_class",
@@ -82,6 +83,16 @@ POSE_QOS = QoSProfile(
     depth=10,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+
+
+#: ``/tf``: as tf2's broadcasters publish it (``tf2_ros::DynamicBroadcasterQoS``): reliable, volatile,
+#: 100 deep.
+TF_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=100,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
 )
 
 

@@ -23,6 +23,7 @@ from vizloc_mcl import params as mcl
 from vizloc_msgs_py.camera import Camera
 from vizloc_msgs_py.driver import DriverParams
 from vizloc_msgs_py.params import flat_param_infos
+from vizloc_msgs_py.ros.outputs import TfParams
 
 __all__ = ["CONFIGS", "ConfigFile", "main", "render"]
 
@@ -100,7 +101,12 @@ def render(config: ConfigFile) -> str:
         "    # Map: a shipped map name or a YAML path.",
         "    map: robocup",
     ]
-    sections: Sequence[tuple[Any, str]] = ((Camera(), "camera."), (DriverParams(), ""), (config.params, ""))
+    sections: Sequence[tuple[Any, str]] = (
+        (Camera(), "camera."),
+        (DriverParams(), ""),
+        (TfParams(), ""),
+        (config.params, ""),
+    )
     for instance, prefix in sections:
         for name, info in flat_param_infos(instance, prefix):
             lines.append(f"    # {info.description}")
