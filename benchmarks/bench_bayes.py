@@ -1,24 +1,29 @@
-"""Grid Bayes speed: full step (motion + observation) on the default and the large cube.
+"""Grid Bayes speed: full step (motion + observation) on the default, the large and the SPL cube.
 
-``run()`` returns (label, value) rows: median ms per step of the fast core on robocup
-(58 x 48 x 360) and large (116 x 96 x 360), a straightforward numpy step on robocup
-(``distances_to_image`` on the pixel representation of every cell, then the same log-odds
-update and a per-slice ``np.roll`` shift) and the ratio, start-up seconds and peak memory.
-Inputs: a 30% motion-noise random walk from the simulator, with image noise. Run alone:
-``OMP_NUM_THREADS=1 python benchmarks/bench_bayes.py``. The step rows are the paper preset's; the
-robust preset (normalised mode, isotropic motion blur) and the best (the default: the heading motion
-model, :mod:`vizloc_bayes.drive`) are timed on the same inputs for both cubes, with the goals of
-issue 13 as ratios: best / paper on each cube (at most 1.5), and the best on a cube against the best
-on the first (at most 4.5 for the 4M-cell cube). The best preset's cost follows the heading slices that
-hold belief (its ``motion_threshold``), so each cube also gets the median count of those slices, and the
-best step of a tracking filter (started at the walk's first true pose) with its count and ratio: the
-comparison without the images a lost filter spends spread over most headings (on a sparse map the
-belief still spreads over more slices than on robocup). The "every slice moved" rows time the best
-preset with ``motion_threshold`` 0, each slice moved exactly as a dense step does, on the same inputs:
-what the scaling of the step is without the saving that follows the held slices (a sparse map's
-belief holds many more slices, so that saving shrinks on the 4M cube and the ratio of the two cubes
-grows).
-``run(steps=3, maps=("robocup",), reference=False)`` is the few-second form a test calls.
+``run()`` returns :class:`benchrows.Row` values: the median (and p99) ms per step of the fast core on
+robocup (58 x 48 x 360) and large (116 x 96 x 360), each with its ratio to a straightforward numpy step
+on robocup timed in the same run (``distances_to_image`` on the pixel representation of every cell,
+then the same log-odds update and a per-slice ``np.roll`` shift: the in-run reference that
+``benchmarks/baseline.json`` holds the ratios to), start-up seconds and peak memory. Inputs: a 30%
+motion-noise random walk from the simulator, with image noise. Run alone:
+``OMP_NUM_THREADS=1 python benchmarks/bench_bayes.py``. The paper preset's step on robocup carries
+issue 31's goal (at most 0.15x the straightforward update); the robust preset (normalised mode,
+isotropic motion blur) and the best (the default: the heading motion model, :mod:`vizloc_bayes.drive`)
+are timed on the same inputs for both cubes, with the goals of issue 13 as ratios: best / paper on each
+cube (at most 1.5), and the best on a cube against the best on the first (at most 4.5 for the 4M-cell
+cube). The best preset's cost follows the heading slices that hold belief (its ``motion_threshold``),
+so each cube also gets the median count of those slices, and the best step of a tracking filter
+(started at the walk's first true pose) with its count: the comparison without the images a lost filter
+spends spread over most headings. The "every slice moved" rows time the best preset with
+``motion_threshold`` 0, each slice moved exactly as a dense step does, on the same inputs.
+
+The SPL rows (:func:`spl_rows`, issue 31 item 2) run in a fresh process, so that its peak RSS is the
+SPL grid's own (Python, numpy and numba included): the best preset on ``config/maps/spl.yaml``
+(180 x 120 x 360 = 7,776,000 cells, camera scope L = 6 m) over a 50-image walk that starts lost, and
+again tracking from the walk's first true pose; goals: median <= 30 ms and p99 <= 60 ms lost, median
+<= 15 ms tracking, peak memory <= 1.5 GB.
+``run(steps=3, maps=("robocup",), reference=False, spl="spl:scale=0.25", spl_steps=3)`` is the
+few-second form a test calls.
 """
 
 from __future__ import annotations
@@ -28,11 +33,16 @@ import os
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
+import argparse  # noqa: E402
+import json  # noqa: E402
 import math  # noqa: E402
 import resource  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
 import time  # noqa: E402
 from collections.abc import Sequence  # noqa: E402
 from dataclasses import replace  # noqa: E402
+from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -45,7 +55,11 @@ from vizloc_msgs_py.localizer import Localizer  # noqa: E402
 from vizloc_msgs_py.map_model import FieldMap, load_map  # noqa: E402
 from vizloc_msgs_py.noise import ImageNoise  # noqa: E402
 from vizloc_msgs_py.sensor.eq4 import distances_to_image  # noqa: E402
+from vizloc_sim.maps import build_map  # noqa: E402
 from vizloc_sim.simulator import SimParams, simulate  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from benchrows import Goal, Row, against, rows_from_json, rows_to_json, timed  # noqa: E402
 
 Inputs = list[tuple[np.ndarray, np.ndarray]]
 
@@ -53,9 +67,16 @@ Inputs = list[tuple[np.ndarray, np.ndarray]]
 TRACKING_COV = np.diag([0.05**2, 0.05**2, math.radians(5.0) ** 2])
 
 
-def _inputs(field: FieldMap, steps: int, seed: int = 0) -> tuple[Inputs, np.ndarray]:
+def _inputs(
+    field: FieldMap, steps: int, seed: int = 0, camera: Camera | None = None
+) -> tuple[Inputs, np.ndarray]:
     """The walk's ``(increment, image)`` per step, and its first true pose."""
-    params = SimParams(motion_noise_trans=0.3, motion_noise_rot=0.3, image_noise=ImageNoise(0.2, 4, 0.001))
+    params = SimParams(
+        motion_noise_trans=0.3,
+        motion_noise_rot=0.3,
+        camera=Camera() if camera is None else camera,
+        image_noise=ImageNoise(0.2, 4, 0.001),
+    )
     run = simulate(field, "random_walk", params, seed, steps)
     out, previous = [], None
     for step in run:
@@ -64,23 +85,19 @@ def _inputs(field: FieldMap, steps: int, seed: int = 0) -> tuple[Inputs, np.ndar
     return out, run[0].truth
 
 
-def _time_steps(core: Localizer | _NumpyStep, inputs: Inputs) -> float:
-    return _timed(core, inputs)[0]
-
-
-def _timed(core: Localizer | _NumpyStep, inputs: Inputs) -> tuple[float, float]:
-    """Median ms per step, and (a grid's) median count of heading slices whose peak is within the
+def _timed(core: Localizer | _NumpyStep, inputs: Inputs) -> tuple[list[float], float]:
+    """The ms of each step, and (a grid's) median count of heading slices whose peak is within the
     best preset's ``motion_threshold`` of the cube's (0 for another core)."""
     times, held = [], []
     log_threshold = np.float32(math.log(BEST.motion_threshold))
     for increment, image in inputs:
         started = time.perf_counter()
         core.step(increment, image)
-        times.append(time.perf_counter() - started)
+        times.append(1000.0 * (time.perf_counter() - started))
         if isinstance(core, BayesGrid):
             peaks = slice_peaks(core.logodds)
             held.append(int(np.count_nonzero(peaks >= peaks.max() + log_threshold)))
-    return 1000.0 * float(np.median(times)), float(np.median(held)) if held else 0.0
+    return times, float(np.median(held)) if held else 0.0
 
 
 class _NumpyStep:
@@ -110,30 +127,111 @@ class _NumpyStep:
 
 
 def _peak_rss_mb() -> float:
+    """This process's peak resident set, MiB: ``VmHWM`` of ``/proc/self/status`` (its own memory map's,
+    where ``ru_maxrss`` would carry a parent's peak over ``fork``), else ``ru_maxrss``."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def run(
-    steps: int = 40, maps: Sequence[str] = ("robocup", "large"), reference: bool = True
-) -> list[tuple[str, float]]:
-    """The benchmark rows over ``steps`` simulated steps per cube of ``maps``.
+#: The in-run reference of every grid row's ratio.
+REFERENCE = "straightforward numpy update, robocup 1M"
+#: The camera of the SPL field (``config/maps/spl.yaml``: scope L = 6 m, the camera parameter).
+SPL_CAMERA = Camera(L=6.0)
+#: Issue 31's goals on the SPL field, in ms and MB.
+SPL_GOALS = {"lost": (30.0, 60.0), "tracking": 15.0, "memory": 1500.0}
 
-    ``reference``: also time the straightforward numpy step (on ``robocup`` only, slow).
+
+def spl_rows(map_spec: str = "spl", steps: int = 50) -> list[Row]:
+    """The best preset on the SPL field (issue 31 item 2), measured in this process: start-up, a
+    ``steps``-image walk from a uniform start (median, p99), the same walk tracking from its first true
+    pose, and this process's peak RSS (call it in a fresh one: :func:`spl_rows_in_subprocess`)."""
+    field = build_map(map_spec)
+    started = time.perf_counter()
+    grid = BayesGrid(field, SPL_CAMERA, BEST)
+    startup = time.perf_counter() - started
+    inputs, start = _inputs(field, steps, camera=SPL_CAMERA)
+    lost_ms, held = _timed(grid, inputs)
+    grid.initialize(start, TRACKING_COV)
+    tracking_ms, tracking_held = _timed(grid, inputs)
+    name = f"{map_spec} {grid.nx}x{grid.ny}x{grid.nt} ({grid.size:,} cells)"
+    median_goal, p99_goal = SPL_GOALS["lost"]
+    issue = "issue 31"
+    return [
+        timed(
+            f"grid best preset step, {steps}-image walk from lost, {name}",
+            lost_ms,
+            goals=(Goal("median", median_goal, issue), Goal("p99", p99_goal, issue)),
+            note=f"camera L = {SPL_CAMERA.L:g} m; median {held:g} of {grid.nt} slices hold belief",
+        ),
+        timed(
+            f"grid best preset step, the walk tracking from the true pose, {map_spec}",
+            tracking_ms,
+            goals=(Goal("median", SPL_GOALS["tracking"], issue),),
+            note=f"median {tracking_held:g} of {grid.nt} slices hold belief",
+        ),
+        Row(f"grid best preset start-up, {map_spec}", startup, "s"),
+        Row(
+            f"grid best preset peak RSS, {map_spec}",
+            _peak_rss_mb(),
+            "MB",
+            goals=(Goal("median", SPL_GOALS["memory"], issue),),
+            note="peak RSS (VmHWM) of a fresh process that builds the grid and runs both walks (Python, numpy, numba included)",
+        ),
+    ]
+
+
+def spl_rows_in_subprocess(map_spec: str = "spl", steps: int = 50) -> list[Row]:
+    """:func:`spl_rows` in a fresh Python process (its peak RSS the SPL grid's), single-threaded."""
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+    done = subprocess.run(
+        [sys.executable, __file__, "--spl", map_spec, "--steps", str(steps)],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=False,
+    )
+    if done.returncode != 0:
+        raise RuntimeError(
+            f"bench_bayes --spl {map_spec}: exit {done.returncode}: {done.stderr.strip()[-500:]}"
+        )
+    return list(rows_from_json(json.loads(done.stdout))["spl"])
+
+
+def run(
+    steps: int = 40,
+    maps: Sequence[str] = ("robocup", "large"),
+    reference: bool = True,
+    spl: str | None = "spl",
+    spl_steps: int = 50,
+) -> list[Row]:
+    """The benchmark rows over ``steps`` simulated steps per cube of ``maps``, and the SPL rows of
+    ``spl`` (a map spec; None: none) over ``spl_steps`` images.
+
+    ``reference``: also time the straightforward numpy step (on ``robocup`` only, slow), and give every
+    step row its ratio to it.
     """
-    rows: list[tuple[str, float]] = []
+    rows: list[Row] = []
     camera = Camera()
     first: dict[str, float] | None = None  # the first map's step times, by the kind of step
+    reference_ms: float | None = None
+    issue13, issue31 = "issue 13", "issue 31"
     for position, name in enumerate(maps):
         field = load_map(name)
         started = time.perf_counter()
         grid = BayesGrid(field, camera, PAPER)
         startup = time.perf_counter() - started
         inputs, start = _inputs(field, steps)
-        step_ms = _time_steps(grid, inputs)
+        step_ms, _ = _timed(grid, inputs)
         label = f"{name} {grid.nx}x{grid.ny}x{grid.nt} ({grid.size:,} cells)"
-        rows.append((f"bayes: step ms, {label}", step_ms))
+        paper_goals = (Goal("ratio", 0.15, issue31),) if name == "robocup" else ()
+        rows.append(timed(f"grid paper preset step, {label}", step_ms, goals=paper_goals))
         robust = BayesGrid(field, camera, ROBUST, observation=grid.observation)
-        rows.append((f"bayes: robust preset step ms (blur on), {name}", _time_steps(robust, inputs)))
+        rows.append(timed(f"grid robust preset step (blur on), {name}", _timed(robust, inputs)[0]))
         del robust
         best = BayesGrid(field, camera, BEST)  # its own cache: the per-beacon sensor model
         best_ms, held = _timed(best, inputs)
@@ -141,34 +239,75 @@ def run(
         tracking_ms, tracking_held = _timed(best, inputs)
         best_observation = best.observation
         del best
-        rows.append((f"bayes: best preset step ms (heading model), {name}", best_ms))
-        rows.append((f"bayes: best / paper step time, {name}", best_ms / step_ms))
-        rows.append((f"bayes: best preset slices holding belief (median of 360), {name}", held))
-        rows.append((f"bayes: best preset step ms, tracking from the true pose, {name}", tracking_ms))
-        rows.append((f"bayes: best preset slices holding belief, tracking, {name}", tracking_held))
         dense = BayesGrid(field, camera, replace(BEST, motion_threshold=0.0), observation=best_observation)
-        dense_ms = _time_steps(dense, inputs)
+        dense_ms, _ = _timed(dense, inputs)
         del dense, best_observation
-        rows.append((f"bayes: best, every slice moved (motion_threshold 0), {name}", dense_ms))
-        times = {"": step_ms, "best ": best_ms, "best tracking ": tracking_ms, "best every slice ": dense_ms}
+        medians = {
+            kind: float(np.median(ms))
+            for kind, ms in (
+                ("", step_ms),
+                ("best ", best_ms),
+                ("best tracking ", tracking_ms),
+                ("best every slice ", dense_ms),
+            )
+        }
+        rows += [
+            timed(f"grid best preset step (heading model), {name}", best_ms),
+            Row(
+                f"grid best / paper step time, {name}",
+                medians["best "] / medians[""],
+                "x",
+                goals=(Goal("median", 1.5, issue13),),
+            ),
+            Row(f"grid best preset slices holding belief (median of {grid.nt}), {name}", held, ""),
+            timed(f"grid best preset step, tracking from the true pose, {name}", tracking_ms),
+            Row(f"grid best preset slices holding belief, tracking, {name}", tracking_held, ""),
+            timed(f"grid best, every slice moved (motion_threshold 0), {name}", dense_ms),
+        ]
         if first is None:
-            first = times
+            first = medians
         else:
-            for kind, ms in times.items():
-                rows.append((f"bayes: {kind}{name} / {kind}{maps[0]} step time", ms / first[kind]))
-        rows.append((f"bayes: start-up s, {name}", startup))
-        whole = " (whole run)" if position == len(maps) - 1 and position > 0 else ""
-        rows.append((f"bayes: peak RSS MB after {name}{whole}", _peak_rss_mb()))
+            for kind, ms in medians.items():
+                goals = (Goal("median", 4.5, issue13),) if kind == "best " and name == "large" else ()
+                rows.append(
+                    Row(f"grid {kind}{name} / {kind}{maps[0]} step time", ms / first[kind], "x", goals=goals)
+                )
+        rows.append(Row(f"grid paper preset start-up, {name}", startup, "s"))
+        whole = " (whole run so far)" if position == len(maps) - 1 and position > 0 else ""
+        rows.append(
+            Row(
+                f"grid peak RSS after {name}{whole}",
+                _peak_rss_mb(),
+                "MB",
+                note="peak RSS (VmHWM) of the make bench process",
+            )
+        )
         if reference and name == "robocup":
             straightforward = _NumpyStep(grid)
-            ref_ms = _time_steps(straightforward, inputs[: max(5, steps // 4)])
-            rows.append(("bayes: straightforward numpy step ms, robocup", ref_ms))
-            rows.append(("bayes: speed-up, straightforward / fast", ref_ms / step_ms))
+            ref_times, _ = _timed(straightforward, inputs[: max(5, steps // 4)])
+            reference_ms = float(np.median(ref_times))
+            rows.append(timed("grid straightforward numpy update (the reference), robocup", ref_times))
             del straightforward
         del grid
+    if spl is not None:
+        rows += spl_rows_in_subprocess(spl, spl_steps)
+    if reference_ms is not None:
+        rows = against(rows, reference_ms, REFERENCE, lambda row: "(the reference)" not in row.label)
     return rows
 
 
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description="Grid Bayes speed benchmark (make bench runs it).")
+    parser.add_argument("--spl", metavar="MAP", help="only the SPL rows on MAP, as JSON (for a subprocess)")
+    parser.add_argument("--steps", type=int, default=50, help="images of the SPL walk")
+    args = parser.parse_args(argv)
+    if args.spl:
+        print(json.dumps(rows_to_json({"spl": spl_rows(args.spl, args.steps)}, {})))
+        return 0
+    for row in run():
+        print(f"{row.label:<70} {row.median:>12.3f} {row.unit}")
+    return 0
+
+
 if __name__ == "__main__":
-    for label, value in run():
-        print(f"{label:<60} {value:>12.3f}")
+    sys.exit(main())

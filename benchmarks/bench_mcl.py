@@ -32,6 +32,13 @@ rounds: the work the reference does (its step scores no uniform candidates), so 
 the kidnap test's 2,000 candidates take. The
 "N=1" row is the best preset's step with one sample: the cost per step that does not shrink with N
 (numpy's per-call overhead, the kidnap test's 2,000 candidates), the bound at small N.
+Every row at an N carries its ratio to the C++ reference's step at that N in the same run (the paired
+rows their :func:`paired_ratio`; the reference alone is timed at the N no paired round has, such as the
+walks' N), the ratio ``benchmarks/baseline.json`` holds it to. The SPL rows (:func:`spl_rows`, issue 31
+item 5: step median <= 5 ms, p99 <= 15 ms) time the best preset on ``config/maps/spl.yaml`` with its
+camera (L = 6 m) over the same kidnap walks, at its fixed N = 10,000 and with KLD-adaptive sampling,
+each row noting the N it ran at and the fraction of its images inside 10 cm / 10 degrees, its ratio
+against the C++ reference on the SPL field at that N.
 Where numba is installed the step runs its compiled loops (:mod:`vizloc_msgs_py.jit`; every row above);
 the "numpy only" rows time the best preset's tracking step+estimate again with them switched off, in the
 same run, and "numpy only / compiled" is the gain. The timings start after :func:`warm_up`.
@@ -55,6 +62,7 @@ import time  # noqa: E402
 from collections.abc import Callable  # noqa: E402
 from dataclasses import replace  # noqa: E402
 from pathlib import Path  # noqa: E402
+from typing import NamedTuple  # noqa: E402
 
 import numpy as np  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
@@ -67,9 +75,13 @@ from vizloc_msgs_py.geometry import compose, relative_motion  # noqa: E402
 from vizloc_msgs_py.map_model import FieldMap, load_map  # noqa: E402
 from vizloc_msgs_py.sensor.beacons import log_likelihoods_to_image  # noqa: E402
 from vizloc_msgs_py.sensor.eq4 import distances_to_image  # noqa: E402
+from vizloc_sim.evaluation.metrics import inside, pose_errors  # noqa: E402
 from vizloc_sim.experiments.conditions import Condition, Method, method_rng  # noqa: E402
 from vizloc_sim.maps import build_map  # noqa: E402
 from vizloc_sim.simulator import simulate  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from benchrows import Goal, Row, timed  # noqa: E402
 
 #: Timed steps per row (the default of :func:`run`).
 REPEATS = 25
@@ -82,18 +94,39 @@ ROUNDS = 15
 BLOCK = 5
 
 
-def _median_ms(fn: Callable[[], object], repeats: int = REPEATS) -> float:
+def _times_ms(fn: Callable[[], object], repeats: int = REPEATS) -> list[float]:
     times = []
     for _ in range(repeats):
         started = time.perf_counter()
         fn()
-        times.append(time.perf_counter() - started)
-    return 1000.0 * float(np.median(times))
+        times.append(1000.0 * (time.perf_counter() - started))
+    return times
 
 
 def _converged(core: Condensation, pose: tuple[float, float, float]) -> None:
     """Concentrate the set around ``pose`` (3 cm, 2 degrees): the tracking phase of a run."""
     core.initialize(np.array(pose), np.diag([0.03**2, 0.03**2, math.radians(2.0) ** 2]))
+
+
+def _tracking_times(
+    core: Condensation,
+    truth: tuple[float, float, float],
+    increment: NDArray[np.float64],
+    image: NDArray[np.uint8],
+    count: int,
+    untimed: int = 0,
+) -> list[float]:
+    """The ms of ``count`` tracking steps with their estimate: each from a set concentrated around
+    ``truth`` (outside the timing), moved by ``increment``, weighted by ``image``; ``untimed`` more
+    steps are run first and left out (the C++ reference leaves out the first step of each block)."""
+    times = []
+    for _ in range(untimed + count):
+        _converged(core, truth)
+        started = time.perf_counter()
+        core.step(increment, image)
+        core.estimate()
+        times.append(1000.0 * (time.perf_counter() - started))
+    return times[untimed:]
 
 
 def _tracking_ms(
@@ -104,35 +137,43 @@ def _tracking_ms(
     count: int,
     untimed: int = 0,
 ) -> float:
-    """Median ms of ``count`` tracking steps with their estimate: each from a set concentrated around
-    ``truth`` (outside the timing), moved by ``increment``, weighted by ``image``; ``untimed`` more
-    steps are run first and left out (the C++ reference leaves out the first step of each block)."""
-    times = []
-    for _ in range(untimed + count):
-        _converged(core, truth)
-        started = time.perf_counter()
-        core.step(increment, image)
-        core.estimate()
-        times.append(time.perf_counter() - started)
-    return 1000.0 * float(np.median(times[untimed:]))
+    """The median of :func:`_tracking_times`."""
+    return float(np.median(_tracking_times(core, truth, increment, image, count, untimed)))
 
 
-def walk_times(params: McParams, walks: int, steps: int = 50) -> NDArray[np.float64]:
-    """Milliseconds of ``step`` + ``estimate`` at every image of ``walks`` simulated walks (seeds 0, 1, ...)
-    of ``steps`` images, 30 % motion and image noise, a kidnap half-way; ``(walks * steps,)``."""
+class Walks(NamedTuple):
+    """Every image of a few simulated walks: the ms of ``step`` + ``estimate``, the sample count after
+    the step, and whether the estimate was inside the tolerance (10 cm, 10 degrees); ``(images,)`` each."""
+
+    ms: NDArray[np.float64]
+    n_samples: NDArray[np.float64]
+    inside: NDArray[np.bool_]
+
+
+def walk_times(
+    params: McParams,
+    walks: int,
+    steps: int = 50,
+    map_spec: str = "robocup",
+    camera_scope: float | None = None,
+) -> Walks:
+    """``step`` + ``estimate`` at every image of ``walks`` simulated walks (seeds 0, 1, ...) of ``steps``
+    images on ``map_spec``, 30 % motion and image noise, a kidnap half-way."""
     condition = Condition(
         "walk",
         "",
         (Method("m", "mcl", params),),
+        map_spec=map_spec,
         scenario="kidnap",
         steps=steps,
         motion_noise=0.30,
         p_offset=0.2,
         p_mutation=0.001,
+        camera_scope=camera_scope,
     )
     field = build_map(condition.map_spec)
-    camera = Camera()
-    times = []
+    camera = condition.camera()
+    times, counts, estimates, truths = [], [], [], []
     for seed in range(walks):
         run = simulate(field, condition.scenario, condition.sim_params(camera), seed, steps)
         core = Condensation(field, camera, params, method_rng(seed))
@@ -143,9 +184,13 @@ def walk_times(params: McParams, walks: int, steps: int = 50) -> NDArray[np.floa
             previous = odom
             started = time.perf_counter()
             core.step(increment, step.image)
-            core.estimate()
+            estimate = core.estimate()
             times.append(time.perf_counter() - started)
-    return 1000.0 * np.array(times)
+            counts.append(core.samples.shape[0])
+            estimates.append(estimate.pose)
+            truths.append(step.truth)
+    ok = inside(*pose_errors(np.array(estimates), np.array(truths)))
+    return Walks(1000.0 * np.array(times), np.array(counts, dtype=float), ok)
 
 
 class Reference:
@@ -233,19 +278,53 @@ def paired_ratio(ours_ms: list[float], reference_ms: list[float]) -> float:
     return float(np.median(np.asarray(ours_ms) / np.asarray(reference_ms)))
 
 
+#: The SPL field (``config/maps/spl.yaml``) and its camera scope (metres) for the SPL rows.
+SPL = ("spl", 6.0)
+#: Issue 31 item 5's goals for MCL on the SPL field: median and p99 ms of a step.
+SPL_GOALS = (5.0, 15.0)
+#: The in-run reference of the MCL rows' ratios.
+REFERENCE = "C++ particle filter, same N"
+
+
+def spl_rows(walks: int, steps: int = 50, spl: tuple[str, float] = SPL) -> tuple[list[Row], list[int]]:
+    """The best preset on the SPL field, fixed N and KLD-adaptive (issue 31 item 5), over ``walks``
+    kidnap walks of ``steps`` images: rows of the step+estimate (median, p99, the N in its note), and
+    the median N of each row (for its C++ reference)."""
+    map_spec, scope = spl
+    median_goal, p99_goal = SPL_GOALS
+    goals = (Goal("median", median_goal, "issue 31"), Goal("p99", p99_goal, "issue 31"))
+    rows, sizes = [], []
+    kld = replace(BEST, kld=True)
+    for name, params in (("best", BEST), ("best, KLD-adaptive N", kld)):
+        walked = walk_times(params, walks, steps, map_spec, scope)
+        n = int(np.median(walked.n_samples))
+        if params.kld:
+            counts = f"N median {n:,} ({int(walked.n_samples.min()):,}-{int(walked.n_samples.max()):,}, KLD {params.kld_min:,}-{params.kld_max:,})"
+        else:
+            counts = f"N = {n:,}"
+        note = f"{counts}; camera L = {scope:g} m; {walked.inside.mean():.2f} of the images inside 10 cm / 10 deg"
+        label = f"mcl {name} on {map_spec}, {walks} kidnap walks of {steps} images, step+estimate"
+        rows.append(timed(label, walked.ms.tolist(), goals=goals, note=note))
+        sizes.append(n)
+    return rows, sizes
+
+
 def run(
     sizes: tuple[int, ...] = SIZES,
     repeats: int = REPEATS,
     walks: int = WALKS,
     rounds: int = ROUNDS,
     block: int = BLOCK,
-) -> list[tuple[str, float]]:
-    """``(label, median ms)`` rows, for each N in ``sizes``, medians of ``repeats`` timings, the
-    ``walk`` rows over ``walks`` walks, and the C++ comparison over ``rounds`` paired rounds of ``block``
-    steps each (``run(sizes=(200,), repeats=2, walks=1, rounds=3)`` is a quick smoke run)."""
+    spl: tuple[str, float] | None = SPL,
+) -> list[Row]:
+    """The rows, for each N in ``sizes``, over ``repeats`` timings, the ``walk`` rows over ``walks``
+    walks (and on the ``spl`` field: its map spec and camera scope, None: none), and the C++ comparison
+    over ``rounds`` paired rounds of ``block`` steps each; every row at an N gets its ratio to the C++
+    reference at that N (``run(sizes=(200,), repeats=2, walks=1, rounds=3, spl=("spl:scale=0.25", 6.0))``
+    is a quick smoke run)."""
 
-    def timed(fn: Callable[[], object]) -> float:
-        return _median_ms(fn, repeats)
+    def parts(fn: Callable[[], object]) -> list[float]:
+        return _times_ms(fn, repeats)
 
     warm_up()
     field = load_map("robocup")
@@ -254,7 +333,14 @@ def run(
     image = ideal_image(field, truth, camera)
     increment = np.array([0.1, 0.0, math.radians(10.0)])
     moved = ideal_image(field, tuple(compose(np.array(truth), increment)), camera)  # after the motion
-    rows = []
+    rows: list[Row] = []
+    at_n: dict[str, int] = {}  # the N of each row on robocup that has one: its C++ reference's
+
+    def add(row: Row, n: int | None = None) -> None:
+        rows.append(row)
+        if n is not None:
+            at_n[row.label] = n
+
     best_tracking: dict[int, float] = {}
     for name, base in (("paper", PAPER), ("robust", ROBUST), ("best", BEST)):
         for n in sizes:
@@ -276,66 +362,83 @@ def run(
                     core.particles(500)
                     core.metrics()
                     done = time.perf_counter()
-                    step.append(stepped - started)
-                    with_estimate.append(estimated - started)
-                    around.append(done - stepped)
+                    step.append(1000.0 * (stepped - started))
+                    with_estimate.append(1000.0 * (estimated - started))
+                    around.append(1000.0 * (done - stepped))
                 label = f"mcl {name} N={n} {phase}"
-                rows.append((f"{label} step [ms]", 1000.0 * float(np.median(step))))
-                rows.append((f"{label} step+estimate [ms]", 1000.0 * float(np.median(with_estimate))))
-                rows.append((f"{label} estimate+particles+metrics [ms]", 1000.0 * float(np.median(around))))
+                add(timed(f"{label} step", step), n)
+                add(timed(f"{label} step+estimate", with_estimate), n)
+                goals = (
+                    (Goal("median", 0.5, "issue 13"),)
+                    if (name, n, phase) == ("best", 5_000, "tracking")
+                    else ()
+                )
+                add(timed(f"{label} estimate+particles+metrics", around, goals=goals))
                 if name == "best" and phase == "tracking":
-                    best_tracking[n] = 1000.0 * float(np.median(with_estimate))
+                    best_tracking[n] = float(np.median(with_estimate))
             if name == "paper":
                 core = Condensation(field, camera, replace(base, n_samples=n), np.random.default_rng(0))
                 core.step(np.zeros(3), image)
                 samples = core.samples.copy()
                 pixels = ideal_pixels(field.beacon_xy, samples, camera)
-                rows.append((f"mcl   predict N={n} [ms]", timed(lambda c=core: c.predict(increment))))
-                rows.append(
-                    (
-                        f"mcl   ideal_pixels N={n} [ms]",
-                        timed(lambda s=samples: ideal_pixels(field.beacon_xy, s, camera)),
-                    )
-                )
-                rows.append(
-                    (
-                        f"mcl   distances_to_image N={n} [ms]",
-                        timed(lambda p=pixels: distances_to_image(p, field.beacon_colour_ids, image)),
-                    )
-                )
                 beacons = ROBUST.sensor.beacons
-                rows.append(
-                    (
-                        f"mcl   log_likelihoods_to_image N={n} [ms]",
-                        timed(
+                add(timed(f"mcl paper, part: predict N={n}", parts(lambda c=core: c.predict(increment))), n)
+                add(
+                    timed(
+                        f"mcl paper, part: ideal_pixels N={n}",
+                        parts(lambda s=samples: ideal_pixels(field.beacon_xy, s, camera)),
+                    ),
+                    n,
+                )
+                add(
+                    timed(
+                        f"mcl paper, part: distances_to_image N={n}",
+                        parts(lambda p=pixels: distances_to_image(p, field.beacon_colour_ids, image)),
+                    ),
+                    n,
+                )
+                add(
+                    timed(
+                        f"mcl paper, part: log_likelihoods_to_image N={n}",
+                        parts(
                             lambda p=pixels, b=beacons: log_likelihoods_to_image(
                                 p, field.beacon_colour_ids, image, b
                             )
                         ),
-                    )
+                    ),
+                    n,
                 )
-                rows.append((f"mcl   resample N={n} [ms]", timed(core.resample)))
+                add(timed(f"mcl paper, part: resample N={n}", parts(core.resample)), n)
         if walks > 0:
-            ms = walk_times(base, walks)
+            walked = walk_times(base, walks)
             label = f"mcl {name} N={base.n_samples} walk step+estimate"
-            rows.append((f"{label} median [ms]", float(np.median(ms))))
-            rows.append((f"{label} p99 [ms]", float(np.percentile(ms, 99))))
-            rows.append((f"{label} max [ms]", float(ms.max())))
+            goals = (Goal("p99", 15.0, "issue 13"),) if name == "best" else ()
+            note = f"{walks} kidnap walks of 50 images; {walked.inside.mean():.2f} of the images inside"
+            add(timed(label, walked.ms.tolist(), goals=goals, note=note), base.n_samples)
+            add(Row(f"{label} max", float(walked.ms.max()), "ms"), base.n_samples)
+    spl_sizes: list[int] = []
+    if spl is not None and walks > 0:
+        spl_part, spl_sizes = spl_rows(walks, spl=spl)
+    else:
+        spl_part = []
     # the best preset's cost per step that does not grow with N: one sample
     core = Condensation(field, camera, replace(BEST, n_samples=1), np.random.default_rng(0))
-    fixed_ms = _tracking_ms(core, truth, increment, moved, max(repeats, 25))
-    rows.append(("mcl best N=1 tracking step+estimate (the fixed cost) [ms]", fixed_ms))
+    fixed = _tracking_times(core, truth, increment, moved, max(repeats, 25))
+    add(
+        timed("mcl best N=1 tracking step+estimate (the fixed cost)", fixed)
+    )  # no ratio: the C++ N=1 is noise
     if jit.AVAILABLE:  # the same tracking step+estimate with the compiled loops switched off
         jit.AVAILABLE = False
         try:
             for n in sizes:
                 core = Condensation(field, camera, replace(BEST, n_samples=n), np.random.default_rng(0))
-                numpy_ms = _tracking_ms(core, truth, increment, moved, repeats)
-                rows.append((f"mcl best N={n} tracking step+estimate, numpy only [ms]", numpy_ms))
-                gain = numpy_ms / best_tracking[n]
-                rows.append((f"mcl best numpy only / compiled N={n} tracking step+estimate", gain))
+                numpy_ms = _tracking_times(core, truth, increment, moved, repeats)
+                add(timed(f"mcl best N={n} tracking step+estimate, numpy only", numpy_ms), n)
+                gain = float(np.median(numpy_ms)) / best_tracking[n]
+                add(Row(f"mcl best numpy only / compiled N={n} tracking step+estimate", gain, "x"))
         finally:
             jit.AVAILABLE = True
+    reference_ms: dict[int, float] = {}
     with Reference.start(field, truth, increment, camera) or contextlib.nullcontext() as reference:
         if reference is not None:  # rounds of one block each, ours then the reference's, at each N
             for n in sizes:
@@ -352,15 +455,57 @@ def run(
                     for name, core in cores.items():
                         ours[name].append(_tracking_ms(core, truth, increment, moved, block, untimed=1))
                     theirs.append(reference.median_ms(n, block))
+                reference_ms[n] = float(np.median(theirs))
                 label = f"N={n} tracking step+estimate"
-                rows.append((f"mcl C++ reference {label} [ms]", float(np.median(theirs))))
+                rows.append(
+                    Row(
+                        f"mcl C++ reference (the reference) {label}",
+                        reference_ms[n],
+                        note=f"median of {rounds} rounds' medians",
+                    )
+                )
                 for name, rounds_ms in ours.items():
-                    rows.append((f"mcl {name} {label}, paired [ms]", float(np.median(rounds_ms))))
-                    ratio = paired_ratio(rounds_ms, theirs)
-                    rows.append((f"mcl {name} / C++ reference {label}, paired", ratio))
+                    goals = (Goal("ratio", 1.0, "issue 13"),) if name == "best" else ()
+                    rows.append(
+                        Row(
+                            f"mcl {name} {label}, paired",
+                            float(np.median(rounds_ms)),
+                            ratio=paired_ratio(rounds_ms, theirs),
+                            reference="C++ particle filter, paired rounds",
+                            goals=goals,
+                            note=f"ratio: median of {rounds} rounds' ratios",
+                        )
+                    )
+            for n in sorted(set(at_n.values()) - set(reference_ms)):  # the reference alone at the other N
+                reference_ms[n] = float(np.median([reference.median_ms(n, block) for _ in range(rounds)]))
+    spl_field = build_map(spl[0]) if spl is not None else field
+    with (
+        Reference.start(
+            spl_field, (spl_field.width / 2, spl_field.height / 2, 0.3), increment, Camera(L=spl[1])
+        )
+        if spl is not None and spl_part
+        else contextlib.nullcontext()
+    ) as spl_reference:
+        if spl_reference is not None:
+            for row, n in zip(spl_part, spl_sizes, strict=True):
+                ms = float(np.median([spl_reference.median_ms(n, block) for _ in range(rounds)]))
+                rows.append(
+                    replace(
+                        row, ratio=row.median / ms, reference=f"C++ particle filter on {spl[0]}, N = {n:,}"
+                    )
+                )
+        else:
+            rows += spl_part
+    if reference_ms:
+        rows = [
+            replace(row, ratio=row.median / reference_ms[at_n[row.label]], reference=REFERENCE)
+            if row.label in at_n and row.ratio is None
+            else row
+            for row in rows
+        ]
     return rows
 
 
 if __name__ == "__main__":
-    for label, value in run():
-        print(f"{label:<60} {value:12.3f}")
+    for row in run():
+        print(f"{row.label:<70} {row.median:12.3f} {row.unit}")

@@ -11,9 +11,9 @@ N = 5,000) over a simulated 30% motion-noise walk with image noise:
   image handed to the node's subscription handlers (decode, guard, step, estimate, metrics, messages,
   publish).
 
-Rows per configuration: the median core step (``core.step`` alone), the median whole path, and
-``around`` = whole - step, as ms and as a fraction of the step; and the whole path's 99th percentile
-(what the soak's image-to-pose p99 starts from). Targets (issue 14): around <= 30% of
+Rows per configuration: the core step (``core.step`` alone) and the whole path, each median and 99th
+percentile (the whole path's p99 is what the soak's image-to-pose p99 starts from), and ``around`` =
+whole - step (medians), in ms and as its ratio to the step (the in-run reference). Targets (issue 14): around <= 30% of
 the step for the grid's paper preset on the million-cell cube, and <= 0.5 ms for MCL at N = 5,000.
 ``run(images=3, sizes=(300,))`` is the tiny form a test runs.
 """
@@ -25,6 +25,7 @@ import os
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
+import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
 from dataclasses import replace  # noqa: E402
@@ -46,6 +47,9 @@ from vizloc_msgs_py.ros.bagio import BagWriter  # noqa: E402
 from vizloc_msgs_py.ros.outputs import Outputs  # noqa: E402
 from vizloc_sim.simulator import SimParams, simulate  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from benchrows import Goal, Row, timed  # noqa: E402
+
 
 def _walk(images: int) -> list[Any]:
     noise = SimParams(motion_noise_trans=0.3, motion_noise_rot=0.3, image_noise=ImageNoise(0.2, 4, 0.001))
@@ -64,20 +68,32 @@ def _configurations(sizes: tuple[int, ...]) -> list[tuple[str, str, Any, Any, bo
     return out
 
 
-def _rows(label: str, where: str, step: list[float], whole: list[float]) -> list[tuple[str, float]]:
+#: Issue 14's goals on the work around the step: (label, figure, bound).
+GOALS = {"bayes paper": Goal("ratio", 0.30, "issue 14"), "mcl best N=5000": Goal("median", 0.5, "issue 14")}
+
+
+def _rows(label: str, where: str, step: list[float], whole: list[float]) -> list[Row]:
+    """The core step, the whole path (median, p99) and the work around the step, with its ratio to
+    the step (the in-run reference)."""
     s, w = float(np.median(step)), float(np.median(whole))
+    goal = GOALS.get(label)
     return [
-        (f"outputs {where} {label}: core step [ms]", s),
-        (f"outputs {where} {label}: whole path per image [ms]", w),
-        (f"outputs {where} {label}: around the step [ms]", w - s),
-        (f"outputs {where} {label}: around / step", (w - s) / s),
-        (f"outputs {where} {label}: whole path p99 [ms]", float(np.percentile(whole, 99))),
+        timed(f"outputs {where} {label}: core step", step),
+        timed(f"outputs {where} {label}: whole path per image", whole),
+        Row(
+            f"outputs {where} {label}: around the step",
+            w - s,
+            ratio=(w - s) / s,
+            reference="the core step (medians)",
+            goals=() if goal is None else (goal,),
+            note="whole path median - core step median",
+        ),
     ]
 
 
 def offline(
     label: str, method: str, params: Any, make_core: Any, *, belief: bool, walk: list[Any]
-) -> list[tuple[str, float]]:
+) -> list[Row]:
     field, camera = load_map("robocup"), Camera()
     core = make_core(field, camera, params)
     odometry = OdometryBuffer()
@@ -101,9 +117,7 @@ def offline(
     return _rows(label, "offline", step[1:], whole[1:])
 
 
-def live(
-    label: str, method: str, params: Any, make_core: Any, *, belief: bool, walk: list[Any]
-) -> list[tuple[str, float]]:
+def live(label: str, method: str, params: Any, make_core: Any, *, belief: bool, walk: list[Any]) -> list[Row]:
     import rclpy
     from rclpy.parameter import Parameter
 
@@ -142,12 +156,10 @@ def live(
     return _rows(label, "live", step[1:], whole[1:])
 
 
-def run(
-    images: int = 40, sizes: tuple[int, ...] = (5_000,), live_too: bool = True
-) -> list[tuple[str, float]]:
+def run(images: int = 40, sizes: tuple[int, ...] = (5_000,), live_too: bool = True) -> list[Row]:
     """``(label, value)`` rows for every configuration, offline (and live)."""
     walk = _walk(images)
-    rows: list[tuple[str, float]] = []
+    rows: list[Row] = []
     for label, method, params, make_core, belief in _configurations(sizes):
         rows += offline(label, method, params, make_core, belief=belief, walk=walk)
         if live_too:
@@ -156,5 +168,5 @@ def run(
 
 
 if __name__ == "__main__":
-    for label, value in run():
-        print(f"{label:<60} {value:>12.3f}")
+    for row in run():
+        print(f"{row.label:<60} {row.median:>12.3f} {row.unit}")

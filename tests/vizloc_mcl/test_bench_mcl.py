@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib.util
 import math
 import shutil
+import sys
 from pathlib import Path
 
 import pytest
@@ -14,52 +15,74 @@ from vizloc_msgs_py import jit
 BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_mcl.py"
 
 
-def test_bench_mcl_tiny_run() -> None:
+def _load():
     spec = importlib.util.spec_from_file_location("bench_mcl", BENCH)
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
+    sys.modules["bench_mcl"] = module
     spec.loader.exec_module(module)
+    return module
+
+
+def test_bench_mcl_tiny_run() -> None:
+    module = _load()
     compiled = jit.AVAILABLE
-    rows = module.run(sizes=(200,), repeats=2, walks=1, rounds=3)
+    rows = module.run(sizes=(200,), repeats=2, walks=1, rounds=3, spl=("spl:scale=0.25", 6.0))
     assert jit.AVAILABLE == compiled  # switched back on after the numpy-only rows
-    labels = [label for label, _ in rows]
+    labels = [row.label for row in rows]
+    assert len(set(labels)) == len(labels)
     # per preset (paper, robust, best): 2 phases x (step, step+estimate, the work around it) and the
-    # walk's median, p99 and max; the paper rows add 5 parts; then the best preset with one sample
-    # and, where numba is there, the best preset without it and the gain; where a C++ compiler is
-    # found, the C++ reference and, paired with it, the best preset with and without its kidnap test
-    # (each a time and a ratio)
+    # walk's median (with p99) and max; the paper rows add 5 parts; the two SPL rows; the best preset
+    # with one sample and, where numba is there, the best preset without it and the gain; where a C++
+    # compiler is found, the C++ reference and, paired with it, the best preset with and without its
+    # kidnap test
     with_reference = shutil.which("g++") or shutil.which("c++")
-    assert len(rows) == 3 * (6 + 3) + 5 + 1 + (2 if compiled else 0) + (5 if with_reference else 0)
+    assert len(rows) == 3 * (6 + 2) + 5 + 2 + 1 + (2 if compiled else 0) + (3 if with_reference else 0)
+    by_label = {row.label: row for row in rows}
     if compiled:
-        gain = dict(rows)["mcl best numpy only / compiled N=200 tracking step+estimate"]
+        gain = by_label["mcl best numpy only / compiled N=200 tracking step+estimate"].median
         assert gain == (
-            dict(rows)["mcl best N=200 tracking step+estimate, numpy only [ms]"]
-            / dict(rows)["mcl best N=200 tracking step+estimate [ms]"]
+            by_label["mcl best N=200 tracking step+estimate, numpy only"].median
+            / by_label["mcl best N=200 tracking step+estimate"].median
         )
-    assert "mcl best N=1 tracking step+estimate (the fixed cost) [ms]" in labels
+    assert "mcl best N=1 tracking step+estimate (the fixed cost)" in labels
     if with_reference:
-        rows_by_label = dict(rows)
-        assert "mcl C++ reference N=200 tracking step+estimate [ms]" in labels
-        assert "mcl best N=200 tracking step+estimate, paired [ms]" in labels
-        ratio = rows_by_label["mcl best / C++ reference N=200 tracking step+estimate, paired"]
-        assert 0.0 < ratio < 100.0  # a step of a few hundred microseconds on either side
-        bound = rows_by_label[
-            "mcl best without the kidnap test / C++ reference N=200 tracking step+estimate, paired"
-        ]
-        assert 0.0 < bound < 100.0
-    assert "mcl robust N=200 tracking step [ms]" in labels
-    assert "mcl best N=200 tracking step+estimate [ms]" in labels
-    assert "mcl best N=200 tracking estimate+particles+metrics [ms]" in labels
-    assert "mcl   log_likelihoods_to_image N=200 [ms]" in labels
-    assert "mcl best N=10000 walk step+estimate max [ms]" in labels
-    assert all(math.isfinite(value) and value > 0.0 for _, value in rows)
+        cpp = by_label["mcl C++ reference (the reference) N=200 tracking step+estimate"].median
+        assert 0.0 < by_label["mcl best N=200 tracking step+estimate, paired"].ratio < 100.0
+        assert (
+            0.0
+            < by_label["mcl best without the kidnap test N=200 tracking step+estimate, paired"].ratio
+            < 100.0
+        )
+        # every row at N = 200 is held to the reference's step at N = 200 in the same run
+        step = by_label["mcl robust N=200 tracking step"]
+        assert step.ratio == step.median / cpp and step.reference == module.REFERENCE
+        # the walks' N (10,000 for the best preset) has the reference timed alone; the SPL rows their own
+        assert by_label["mcl best N=10000 walk step+estimate"].ratio is not None
+        spl = [row for row in rows if " on spl:scale=0.25," in row.label]
+        assert len(spl) == 2 and all(row.ratio is not None and "spl" in row.reference for row in spl)
+    assert by_label["mcl best N=1 tracking step+estimate (the fixed cost)"].ratio is None
+    assert "mcl robust N=200 tracking step" in labels
+    assert "mcl best N=200 tracking estimate+particles+metrics" in labels
+    assert "mcl paper, part: log_likelihoods_to_image N=200" in labels
+    assert "mcl best N=10000 walk step+estimate max" in labels
+    walk = by_label["mcl best N=10000 walk step+estimate"]
+    assert (
+        walk.p99 is not None
+        and walk.median <= walk.p99 <= by_label["mcl best N=10000 walk step+estimate max"].median
+    )
+    # the SPL rows: issue 31 item 5's goals and the N they ran at
+    fixed, kld = (
+        by_label[f"mcl {name} on spl:scale=0.25, 1 kidnap walks of 50 images, step+estimate"]
+        for name in ("best", "best, KLD-adaptive N")
+    )
+    assert [(g.figure, g.at_most) for g in fixed.goals] == [("median", 5.0), ("p99", 15.0)]
+    assert fixed.note.startswith("N = 10,000;") and kld.note.startswith("N median ")
+    assert all(math.isfinite(row.median) and row.median > 0.0 for row in rows)
 
 
 def test_paired_ratio_is_the_median_of_the_rounds_ratios() -> None:
-    spec = importlib.util.spec_from_file_location("bench_mcl", BENCH)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = _load()
     # a slow minute for the reference in round 2, for ours in round 3: the ratio of the medians
     # (0.30 / 0.26) says 1.15, each round says 1.0, 0.5 and 2.0
     ours = [0.26, 0.21, 0.52, 0.30, 0.25]
@@ -73,10 +96,7 @@ def test_paired_ratio_is_the_median_of_the_rounds_ratios() -> None:
 def test_tracking_ms_runs_the_untimed_steps_first_and_leaves_them_out(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    spec = importlib.util.spec_from_file_location("bench_mcl", BENCH)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = _load()
     clock = [0.0]
 
     class Core:  # its first step takes 0.1 s of the fake clock, each later one 1 ms

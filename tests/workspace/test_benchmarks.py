@@ -1,18 +1,30 @@
-"""Every benchmark runs (in a tiny form), so a benchmark that stops running fails the tests."""
+"""Every benchmark runs (in a tiny form), so a benchmark that stops running fails the tests; and
+``make bench``'s report and baseline check (benchmarks/benchrows.py, benchmarks/run.py) do what they say."""
 
 from __future__ import annotations
 
 import importlib.util
+import json
 import math
+import sys
+import textwrap
+import time
 from pathlib import Path
+
+import pytest
 
 BENCHMARKS = Path(__file__).resolve().parents[2] / "benchmarks"
 
 
-def _load(name: str):
-    spec = importlib.util.spec_from_file_location(name, BENCHMARKS / f"{name}.py")
+def _load(name: str, directory: Path = BENCHMARKS):
+    """The module ``name`` of ``directory``, loaded once (the benchmarks share ``benchrows``' classes)."""
+    loaded = sys.modules.get(name)
+    if loaded is not None and Path(getattr(loaded, "__file__", "")) == directory / f"{name}.py":
+        return loaded
+    spec = importlib.util.spec_from_file_location(name, directory / f"{name}.py")
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
     spec.loader.exec_module(module)
     return module
 
@@ -22,20 +34,207 @@ def test_every_benchmark_module_is_run_by_a_test():
     modules = {p.stem for p in BENCHMARKS.glob("bench_*.py")}
     tested = {"bench_bayes", "bench_mcl", "bench_outputs"}
     assert modules <= tested, modules - tested
+    assert set(_load("run").TINY) == modules  # make bench --tiny has a tiny size for each
 
 
 def test_bench_outputs_tiny_run():
-    rows = _load("bench_outputs").run(images=3, sizes=(300,))
-    labels = [label for label, _ in rows]
-    assert "outputs offline bayes paper: around / step" in labels
-    assert "outputs live mcl best N=300: whole path per image [ms]" in labels
-    assert len(rows) == 4 * 2 * 5  # 4 configurations x offline/live x 5 rows
-    values = dict(rows)
-    for label, value in rows:
-        assert math.isfinite(value), label
-        if label.endswith("[ms]") and "around" not in label:
-            assert value > 0.0, label
-    step = values["outputs offline bayes paper: core step [ms]"]
-    assert values["outputs offline bayes paper: whole path per image [ms]"] >= step
-    whole = values["outputs offline bayes paper: whole path per image [ms]"]
-    assert values["outputs offline bayes paper: whole path p99 [ms]"] >= whole
+    rows = {row.label: row for row in _load("bench_outputs").run(images=3, sizes=(300,))}
+    assert "outputs offline bayes paper: around the step" in rows
+    assert "outputs live mcl best N=300: whole path per image" in rows
+    assert len(rows) == 4 * 2 * 3  # 4 configurations x offline/live x 3 rows
+    for label, row in rows.items():
+        assert math.isfinite(row.median), label
+        if "around" not in label:
+            assert row.median > 0.0 and row.p99 is not None and row.p99 >= row.median, label
+    step = rows["outputs offline bayes paper: core step"].median
+    whole = rows["outputs offline bayes paper: whole path per image"].median
+    assert whole >= step
+    around = rows["outputs offline bayes paper: around the step"]
+    assert around.median == pytest.approx(whole - step) and around.ratio == pytest.approx(
+        (whole - step) / step
+    )
+    assert [g.source for g in around.goals] == ["issue 14"]
+
+
+# ---------------------------------------------------------------------------------------- the check
+
+
+def _rows(step_ratio: float = 0.1, cpp_ratio: float = 0.9) -> list:
+    Row = _load("benchrows").Row
+    return [
+        Row("grid paper preset step, robocup", 6.0, p99=8.0, ratio=step_ratio, reference="straightforward"),
+        Row("grid straightforward numpy update (the reference), robocup", 60.0, p99=61.0),
+        Row("mcl best N=500 tracking step+estimate, paired", 0.25, ratio=cpp_ratio, reference="C++"),
+        Row("grid peak RSS after robocup", 240.0, "MB"),
+    ]
+
+
+def test_the_baseline_limit_is_one_and_a_half_times_the_highest_run():
+    rows = _load("benchrows")
+    runs = [_rows(0.10, 0.80), _rows(0.11, 1.10), _rows(0.10, 0.90)]
+    baseline = rows.baseline_from_runs(
+        runs, {"commit": "abc", "date": "today", "cpu": "AMD EPYC", "cores": 2}
+    )
+    assert baseline["commit"] == "abc" and baseline["machine"]["cpu"] == "AMD EPYC"
+    step = baseline["ratios"]["grid paper preset step, robocup"]
+    assert step == {"ratio": 0.1, "runs": [0.1, 0.11, 0.1], "limit": pytest.approx(0.165)}
+    # the C++ ratio swings on its own: its slack is its own highest run, 1.10, times 1.5
+    assert baseline["ratios"]["mcl best N=500 tracking step+estimate, paired"]["limit"] == pytest.approx(1.65)
+    assert "highest" in baseline["how"] and "3 runs" in baseline["how"]
+    assert len(baseline["ratios"]) == 2  # rows without a ratio are not held to anything
+
+
+def test_a_ratio_twice_as_bad_fails_the_check_and_is_named():
+    rows = _load("benchrows")
+    baseline = rows.baseline_from_runs([_rows()], {"commit": "abc"})
+    assert rows.compare(_rows(), baseline).behind == []
+    assert rows.compare(_rows(0.149), baseline).behind == []  # within 1.5x
+    check = rows.compare(_rows(step_ratio=0.2), baseline)  # the grid step twice as slow against its reference
+    assert [label for label, *_ in check.behind] == ["grid paper preset step, robocup"]
+    (message,) = check.messages()
+    assert message.startswith("grid paper preset step, robocup: ratio 0.200") and "limit 0.150" in message
+    nan = rows.compare(_rows(step_ratio=float("nan")), baseline)  # a broken ratio fails too
+    assert len(nan.behind) == 1
+    # a row the baseline does not know is reported as new, a baseline row the run lacks as missing
+    renamed = [rows.Row("grid paper preset step, robocup 1M", 6.0, ratio=0.1), *_rows()[1:]]
+    check = rows.compare(renamed, baseline)
+    assert check.new == ["grid paper preset step, robocup 1M"]
+    assert check.missing == ["grid paper preset step, robocup"]
+
+
+def test_the_report_shows_every_row_its_goals_and_what_fell_behind():
+    rows = _load("benchrows")
+    goal = rows.Goal("ratio", 0.15, "issue 31")
+    sections = {
+        "bench_bayes": [
+            rows.Row(
+                "grid paper preset step, robocup",
+                9.0,
+                p99=12.5,
+                ratio=0.15,
+                reference="straightforward",
+                goals=(goal,),
+            )
+        ]
+    }
+    sections["bench_mcl"] = _rows(cpp_ratio=2.0)[2:]
+    info = {
+        "cpu": "AMD EPYC",
+        "cores": 2,
+        "commit": "0123456789abcdef",
+        "date": "2026-12-24",
+        "load_average": [1.0, 1.0, 1.0],
+    }
+    baseline = rows.baseline_from_runs([_rows()], info)
+    check = rows.compare([row for part in sections.values() for row in part], baseline)
+    text = rows.markdown(sections, info, check, 60.0)
+    assert "AMD EPYC, 2 cores" in text and "`0123456789`" in text
+    for part in sections.values():
+        for row in part:
+            assert f"| {row.label} |" in text
+    assert "| 9 ms | 12.5 ms | 0.15x | straightforward | ratio <= 0.15x (issue 31): met |" in text
+    assert "1 ratio(s) more than 1.5x behind" in text
+    assert "- mcl best N=500 tracking step+estimate, paired: ratio 2.000" in text
+    # the JSON holds every row and reads back as the same rows
+    data = json.loads(json.dumps(rows.rows_to_json(sections, info)))
+    assert rows.rows_from_json(data) == sections
+    assert data["machine"]["commit"] == "0123456789abcdef"
+
+
+def test_slowed_runs_a_function_longer_and_puts_it_back():
+    rows = _load("benchrows")
+
+    def busy() -> float:
+        started = time.perf_counter()
+        while time.perf_counter() - started < 0.002:
+            pass
+        return 1.0
+
+    module = type(sys)("slow_target")
+    module.busy = busy
+    sys.modules["slow_target"] = module
+    try:
+        with rows.slowed("slow_target:busy", 3.0):
+            started = time.perf_counter()
+            assert module.busy() == 1.0
+            slowed = time.perf_counter() - started
+        assert module.busy is busy
+        assert slowed >= 0.0055  # its own 2 ms and 4 ms more
+        with pytest.raises(ValueError, match="module:attribute"):
+            with rows.slowed("slow_target", 2.0):
+                pass
+    finally:
+        del sys.modules["slow_target"]
+
+
+FAKE_CORE = """
+import time
+
+def _spin(seconds):
+    started = time.perf_counter()
+    while time.perf_counter() - started < seconds:
+        pass
+
+def step():
+    _spin(0.002)
+
+def reference():
+    _spin(0.004)
+"""
+
+FAKE_BENCH = """
+import time
+import numpy as np
+import fakecore
+from benchrows import against, timed
+
+def run():
+    ours, theirs = [], []
+    for _ in range(9):  # paired: each step beside a reference step
+        for fn, times in ((fakecore.step, ours), (fakecore.reference, theirs)):
+            started = time.perf_counter()
+            fn()
+            times.append(1000.0 * (time.perf_counter() - started))
+    rows = [timed("fake step", ours), timed("fake reference (the reference)", theirs)]
+    return against(rows, float(np.median(theirs)), "fake reference", lambda row: "reference" not in row.label)
+"""
+
+
+def test_run_py_fails_on_a_slowed_step_and_names_its_ratio(tmp_path, monkeypatch, capsys):
+    """The whole path of make bench on a two-row benchmark: a run, a baseline written from it, a run
+    within it (exit 0), and a run with the step slowed 3x by ``--slow`` (exit 1, the ratio named)."""
+    directory = tmp_path / "benchmarks"
+    directory.mkdir()
+    (directory / "fakecore.py").write_text(textwrap.dedent(FAKE_CORE))
+    (directory / "bench_fake.py").write_text(textwrap.dedent(FAKE_BENCH))
+    run = _load("run")
+    monkeypatch.setattr(run, "HERE", directory)
+    monkeypatch.syspath_prepend(str(directory))
+    baseline = tmp_path / "baseline.json"
+    assert run.main(["--out", str(tmp_path / "first"), "--no-check"]) == 0
+    first = json.loads((tmp_path / "first" / "latest.json").read_text())
+    assert [row["label"] for row in first["benchmarks"]["bench_fake"]] == [
+        "fake step",
+        "fake reference (the reference)",
+    ]
+    assert first["machine"]["cores"] >= 1 and "took_s" in first["machine"]
+    args = [
+        "--write-baseline",
+        "--from",
+        str(tmp_path / "first" / "latest.json"),
+        "--baseline",
+        str(baseline),
+    ]
+    assert run.main(args) == 0
+    assert list(json.loads(baseline.read_text())["ratios"]) == ["fake step"]
+    assert run.main(["--out", str(tmp_path / "again"), "--baseline", str(baseline)]) == 0
+    capsys.readouterr()
+    slow = ["--out", str(tmp_path / "slow"), "--baseline", str(baseline), "--slow", "fakecore:step=3"]
+    assert run.main(slow) == 1
+    printed = capsys.readouterr().out
+    assert "1 ratio(s) more than 1.5x behind" in printed and "  fake step: ratio " in printed
+    report = (tmp_path / "slow" / "latest.md").read_text()
+    assert (
+        "- fake step: ratio" in report
+        and "fakecore:step x3" in (tmp_path / "slow" / "latest.json").read_text()
+    )
