@@ -7,18 +7,23 @@ import threading
 from collections import Counter
 from pathlib import Path
 
+import numpy as np
 import pytest
 from mcap.reader import make_reader
 from nav_msgs.msg import Odometry
-from rclpy.serialization import deserialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image
+from tf2_msgs.msg import TFMessage
 
 from tests.rostools import executable, probe_node, wait_for
 from vizloc_msgs_py import topics
 from vizloc_msgs_py.ros import messages
-from vizloc_msgs_py.ros.bagio import bag_topics, read_messages, read_raw
-from vizloc_msgs_py.ros.node import SENSOR_QOS
+from vizloc_msgs_py.ros.bagio import BagWriter, bag_topics, read_messages, read_raw
+from vizloc_msgs_py.ros.node import LATCHED_QOS, SENSOR_QOS
+from vizloc_sim.ros import bag_player_node as bag_player
+from vizloc_sim.ros.bag_player_node import topic_classes
+from vizloc_sim.ros.sim_node import TF_QOS
 
 pytestmark = pytest.mark.ros
 
@@ -39,13 +44,13 @@ def _lines(process) -> list[str]:
 
 def test_record_survives_sigint_with_a_readable_bag(tmp_path):
     out = tmp_path / "live"
-    wanted = [topics.ODOM, topics.CAMERA_IMAGE, topics.FIELD_MARKERS]
+    wanted = [topics.ODOM, topics.TF, topics.CAMERA_IMAGE, topics.FIELD_MARKERS, topics.TF_STATIC]
     with (
         executable("sim_node", "--ros-args", "-p", "rate:=20.0", "-p", "loop:=true", "-p", "log_every:=0"),
         executable("record", str(out), *wanted) as recorder,
     ):
         lines = _lines(recorder)
-        assert wait_for(lambda: sum("recording /" in line for line in lines) == 3, 20.0), lines
+        assert wait_for(lambda: sum("recording /" in line for line in lines) == len(wanted), 20.0), lines
         # a second's worth of steps at 20 Hz, then Ctrl-C
         assert not wait_for(lambda: recorder.poll() is not None, 1.5)
         recorder.send_signal(signal.SIGINT)
@@ -56,24 +61,33 @@ def test_record_survives_sigint_with_a_readable_bag(tmp_path):
         counts[message.topic] += 1
         if message.topic == topics.CAMERA_IMAGE:
             assert messages.msg_to_image(message.msg).shape == (80,)
-    assert counts[topics.ODOM] >= 10 and counts[topics.CAMERA_IMAGE] >= 10
-    assert counts[topics.FIELD_MARKERS] == 1  # sent before record started: transient-local
+    assert counts[topics.ODOM] >= 10 and counts[topics.CAMERA_IMAGE] >= 10 and counts[topics.TF] >= 10
+    # sent before record started: transient-local
+    assert counts[topics.FIELD_MARKERS] == counts[topics.TF_STATIC] == 1
     (mcap_file,) = out.glob("*.mcap")
     with mcap_file.open("rb") as stream:
         assert sum(1 for _ in make_reader(stream, validate_crcs=True).iter_messages()) == sum(counts.values())
 
 
 def test_bag_player_publishes_the_bag_in_order_with_clock():
+    """Also with use_sim_time (its pacing is its own, on the monotonic clock); /tf_static transient-local."""
     bag = BAGS / "fig2"
     expected = list(read_raw(bag, [topics.CAMERA_IMAGE]))
+    expected_tf = {m.stamp_ns: m.data for m in read_raw(bag, [topics.TF])}
     with probe_node("player_probe") as probe:
         images: list[Image] = []
         odom: list[Odometry] = []
         clock: list[Clock] = []
+        tf: list[TFMessage] = []
+        static: list[TFMessage] = []
         probe.create_subscription(Image, topics.CAMERA_IMAGE, images.append, SENSOR_QOS)
         probe.create_subscription(Odometry, topics.ODOM, odom.append, SENSOR_QOS)
         probe.create_subscription(Clock, topics.CLOCK, clock.append, 10)
-        with executable("bag_player", str(bag), "--rate", "10", "--delay", "5") as player:
+        probe.create_subscription(TFMessage, topics.TF, tf.append, TF_QOS)
+        # transient-local: receives nothing unless the player offers it transient-local too
+        probe.create_subscription(TFMessage, topics.TF_STATIC, static.append, LATCHED_QOS)
+        args = ["--rate", "10", "--delay", "5", "--ros-args", "-p", "use_sim_time:=true"]
+        with executable("bag_player", str(bag), *args) as player:
             output, _ = player.communicate(timeout=60)
             assert player.returncode == 0, output
             assert "done" in output
@@ -88,3 +102,30 @@ def test_bag_player_publishes_the_bag_in_order_with_clock():
     assert len(odom) >= len(expected) - 3
     clock_ns = [messages.stamp_to_ns(c.clock) for c in clock]
     assert clock_ns == sorted(clock_ns) and clock_ns[-1] == received[-1]
+    assert len(tf) >= len(expected) - 3
+    for msg in tf:
+        stamp = messages.stamp_to_ns(msg.transforms[0].header.stamp)
+        assert serialize_message(msg) == expected_tf[stamp]
+    assert [(t.header.frame_id, t.child_frame_id) for m in static for t in m.transforms] == [
+        ("base_link", "camera")
+    ]
+
+
+def _bag_with_a_foreign_type(path: Path) -> Path:
+    """/odom and /blob, of a type no install has an rclpy class for (its definition only in the bag)."""
+    with BagWriter(path) as writer:
+        writer.add_topic(topics.ODOM, topics.TOPIC_TYPES[topics.ODOM])
+        writer.add_topic("/blob", "vizloc_foreign_msgs/msg/Blob", msgdef="uint8[] data")
+        writer.write(topics.ODOM, 1_000_000_000, messages.pose_to_odometry(np.zeros(3), 1_000_000_000))
+        writer.write("/blob", 1_000_000_000, b"\x00\x01\x00\x00\x00\x00\x00\x00")
+    return path
+
+
+def test_bag_player_leaves_out_a_type_it_lacks_and_refuses_it_when_named(tmp_path, capsys):
+    bag = _bag_with_a_foreign_type(tmp_path / "foreign")
+    classes, skipped = topic_classes(bag_topics(bag), {topics.ODOM, "/blob"}, named=False)
+    assert set(classes) == {topics.ODOM} and set(skipped) == {"/blob"}
+    assert "vizloc_foreign_msgs/msg/Blob" in skipped["/blob"]
+    assert bag_player.main([str(bag), "--topics", "/blob"]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("bag_player: error: /blob:") and "\n" not in err

@@ -33,7 +33,7 @@ from vizloc_msgs_py.ros.bagio import BagMessage, bag_topics, read_raw
 from vizloc_msgs_py.ros.messages import clock_msg, serialize
 from vizloc_msgs_py.ros.node import message_class
 
-__all__ = ["latched_topics", "main", "play"]
+__all__ = ["latched_topics", "main", "play", "topic_classes"]
 
 _SLEEP_SLICE = 0.05
 
@@ -49,7 +49,7 @@ def latched_topics(path: str | Path) -> set[str]:
                     latched.add(connection.topic)
     except Exception:  # an older bag without readable QoS: fall back to the known latched topic
         pass
-    return latched or ({topics.FIELD_MARKERS} & set(bag_topics(path)))
+    return latched or ({topics.FIELD_MARKERS, topics.TF_STATIC} & set(bag_topics(path)))
 
 
 def _qos(latched: bool) -> QoSProfile:
@@ -92,7 +92,7 @@ def play(
     return True
 
 
-def _classes(
+def topic_classes(
     available: dict[str, str], wanted: set[str], named: bool
 ) -> tuple[dict[str, type], dict[str, str]]:
     """The rclpy class of each wanted topic's type, and the topics whose type this install lacks with
@@ -149,7 +149,7 @@ def main(argv: list[str] | None = None) -> int:
             )
         if not args.no_clock:
             wanted.discard(topics.CLOCK)
-        classes, skipped = _classes(available, wanted, named=args.topics is not None)
+        classes, skipped = topic_classes(available, wanted, named=args.topics is not None)
         for topic, error in skipped.items():
             print(f"bag_player: warning: not playing {topic}: {error}", file=sys.stderr)
         wanted = set(classes)
