@@ -587,3 +587,58 @@ def status_to_metrics(msg: Any) -> dict[str, float]:
         except ValueError:
             continue
     return values
+
+
+# -- camera images (a real camera's or the MuJoCo world's) ------------------------------------------
+
+
+def rgb_to_image_raw(image: np.ndarray, stamp_ns: int, frame_id: str = FRAME_CAMERA) -> Any:
+    """An ``(H, W, 3) uint8`` RGB image as an ``rgb8`` ``sensor_msgs/Image`` (row 0 at the top)."""
+    image = np.ascontiguousarray(image, dtype=np.uint8)
+    if image.ndim != 3 or image.shape[2] != 3:
+        raise ImageError(f"image: an rgb8 image must be H x W x 3, got shape {image.shape}")
+    height, width = image.shape[:2]
+    return _T["sensor_msgs/msg/Image"](
+        header=_header(stamp_ns, frame_id),
+        height=height,
+        width=width,
+        encoding="rgb8",
+        is_bigendian=0,
+        step=3 * width,
+        data=image.reshape(-1).copy(),
+    )
+
+
+def camera_info_msg(
+    K: np.ndarray,
+    width: int,
+    height: int,
+    stamp_ns: int,
+    frame_id: str = FRAME_CAMERA,
+    d: np.ndarray | None = None,
+    distortion_model: str = "plumb_bob",
+) -> Any:
+    """``sensor_msgs/CameraInfo`` of a camera matrix ``K (3, 3)`` for ``width x height`` images:
+    distortion ``d`` (default the five plumb-bob zeros), ``R`` identity, ``P = [K | 0]``, no binning,
+    the full image as ROI."""
+    K = np.asarray(K, dtype=np.float64).reshape(3, 3)
+    if not np.all(np.isfinite(K)):
+        raise MessageError("camera_info: K holds NaN or inf")
+    coefficients = np.zeros(5) if d is None else np.asarray(d, dtype=np.float64).reshape(-1)
+    P = np.zeros((3, 4))
+    P[:, :3] = K
+    return _T["sensor_msgs/msg/CameraInfo"](
+        header=_header(stamp_ns, frame_id),
+        height=int(height),
+        width=int(width),
+        distortion_model=distortion_model,
+        d=coefficients.copy(),
+        k=K.reshape(9).copy(),
+        r=np.eye(3).reshape(9),
+        p=P.reshape(12),
+        binning_x=0,
+        binning_y=0,
+        roi=_T["sensor_msgs/msg/RegionOfInterest"](
+            x_offset=0, y_offset=0, height=0, width=0, do_rectify=False
+        ),
+    )
