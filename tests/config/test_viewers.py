@@ -1,6 +1,9 @@
 """The shipped viewer configurations, config/vizloc.rviz (RViz2) and
 config/foxglove/vizloc_layout.json (Foxglove), reference only topics the vizloc nodes publish,
-with the message type each display or panel takes, in the frame ``map``.
+with the message type each display or panel takes, in the frame ``map``, and only TF frames the
+nodes publish (the simulator's ``odom -> base_link``, ``map -> base_link_truth`` and
+``base_link -> camera``, a localizer's ``map -> odom``, with their default names), showing the robot
+at ``base_link`` and the truth at ``base_link_truth`` through TF.
 
 Each check is a small function over the parsed file, so that the negative tests can feed it
 a copy with one thing broken and see it report exactly that.
@@ -19,7 +22,9 @@ from typing import Any
 import pytest
 import yaml
 
+from vizloc_msgs_py.ros.outputs import TfParams
 from vizloc_msgs_py.topics import TOPIC_TYPES
+from vizloc_sim.tools.bags import Frames
 
 CONFIG = Path(__file__).resolve().parents[2] / "config"
 RVIZ = CONFIG / "vizloc.rviz"
@@ -71,6 +76,18 @@ REQUIRED = {
     "/bayes/belief",
     "/camera/image_color",
 }
+
+#: The TF tree the nodes publish with their default frame names: child -> parent.
+_SIM, _LOCALIZER = Frames(), TfParams()
+TF_TREE = {
+    _SIM.base_frame_id: _SIM.odom_frame_id,  # sim_node, /tf
+    _SIM.truth_frame_id: _SIM.global_frame_id,  # sim_node, /tf
+    _SIM.camera_frame_id: _SIM.base_frame_id,  # sim_node, /tf_static
+    _LOCALIZER.odom_frame_id: _LOCALIZER.global_frame_id,  # a localizer, /tf
+}
+FRAMES = set(TF_TREE) | set(TF_TREE.values())
+#: The frames a view shows the robot at: the estimate through TF, and the truth.
+ROBOT_FRAMES = {_SIM.base_frame_id, _SIM.truth_frame_id}
 FIELD_CENTRE = (1.45, 1.20)
 FIELD_SIZE = (2.90, 2.40)
 NUMERIC = {"double", "float", "int8", "uint8", "int16", "uint16", "int32", "uint32", "int64", "uint64"}
@@ -154,6 +171,57 @@ def rviz_qos_problems(config: dict[str, Any]) -> list[str]:
         if topic in TRANSIENT_LOCAL and reliability[topic] != "Reliable":
             problems.append(f"{topic}: reliability {reliability[topic]!r}, must be 'Reliable'")
     return problems
+
+
+def rviz_tf_tree(config: dict[str, Any]) -> dict[str, str]:
+    """child -> parent of the enabled TF displays' ``Tree``."""
+    edges: dict[str, str] = {}
+
+    def walk(parent: str, children: Any) -> None:
+        for child, grandchildren in (children or {}).items():
+            edges[child] = parent
+            walk(child, grandchildren)
+
+    for display in rviz_displays(config):
+        if display["Class"] == "rviz_default_plugins/TF" and display.get("Enabled", True):
+            for root, children in (display.get("Tree") or {}).items():
+                walk(root, children)
+    return edges
+
+
+def rviz_frames(config: dict[str, Any]) -> dict[str, set[str]]:
+    """frame -> where the config names it: the fixed frame, displays' ``Reference Frame``, the TF
+    displays' ``Frames`` and ``Tree``, the views' ``Target Frame`` (``<Fixed Frame>`` is the fixed one)."""
+    manager = config["Visualization Manager"]
+    named: dict[str, set[str]] = {}
+
+    def add(frame: Any, where: str) -> None:
+        if isinstance(frame, str) and frame and frame != "<Fixed Frame>":
+            named.setdefault(frame, set()).add(where)
+
+    add(manager["Global Options"]["Fixed Frame"], "Fixed Frame")
+    for display in rviz_displays(config):
+        add(display.get("Reference Frame"), display["Name"])
+        if display["Class"] == "rviz_default_plugins/TF":
+            for frame in display.get("Frames", {}):
+                if frame != "All Enabled":
+                    add(frame, f"{display['Name']}: Frames")
+    for child, parent in rviz_tf_tree(config).items():
+        add(child, "TF Tree")
+        add(parent, "TF Tree")
+    views = manager["Views"]
+    for view in [views["Current"], *views.get("Saved", [])]:
+        add(view.get("Target Frame"), view["Name"])
+    return named
+
+
+def rviz_robot_frames(config: dict[str, Any]) -> set[str]:
+    """The frames enabled Axes displays draw the robot at."""
+    return {
+        d["Reference Frame"]
+        for d in rviz_displays(config)
+        if d["Class"] == "rviz_default_plugins/Axes" and d.get("Enabled", True)
+    }
 
 
 # -- Foxglove --------------------------------------------------------------------------------
@@ -259,6 +327,34 @@ def plot_path_problems(layout: dict[str, Any]) -> list[str]:
     return problems
 
 
+def foxglove_frames(layout: dict[str, Any]) -> dict[str, set[str]]:
+    """frame -> where a 3D panel names it: ``followTf``, ``transforms`` (``frame:<id>``), layers' ``frameId``."""
+    named: dict[str, set[str]] = {}
+    for pid, cfg in panels(layout, "3D").items():
+        if cfg.get("followTf"):
+            named.setdefault(cfg["followTf"], set()).add(f"{pid}: followTf")
+        for key in cfg.get("transforms", {}):
+            named.setdefault(key.removeprefix("frame:"), set()).add(f"{pid}: transforms")
+        for layer_id, layer in cfg.get("layers", {}).items():
+            if layer.get("frameId"):
+                named.setdefault(layer["frameId"], set()).add(f"{pid}: {layer_id}")
+    return named
+
+
+def foxglove_shown_frames(layout: dict[str, Any]) -> set[str]:
+    """The frames an on-screen 3D panel draws (its transforms shown, the frame's own ``visible``)."""
+    on_screen = layout_panel_ids(layout["layout"])
+    shown = set()
+    for pid, cfg in panels(layout, "3D").items():
+        if pid in on_screen and cfg.get("scene", {}).get("transforms", {}).get("visible", True):
+            shown |= {
+                key.removeprefix("frame:")
+                for key, s in cfg.get("transforms", {}).items()
+                if s.get("visible", True)
+            }
+    return shown
+
+
 # -- shared ----------------------------------------------------------------------------------
 
 
@@ -280,6 +376,15 @@ def topic_problems(referenced: dict[str, set[str]] | dict[str, set[frozenset[str
     return problems
 
 
+def frame_problems(named: dict[str, set[str]]) -> list[str]:
+    """Each frame a view names that no vizloc node publishes (a display there would show nothing)."""
+    return [
+        f"{frame}: named by {', '.join(sorted(where))}; no vizloc node publishes it"
+        for frame, where in sorted(named.items())
+        if frame not in FRAMES
+    ]
+
+
 # -- the RViz config -------------------------------------------------------------------------
 
 
@@ -289,6 +394,18 @@ def test_rviz_topics_are_published_with_the_type_of_their_display(rviz: dict[str
 
 def test_rviz_fixed_frame_is_map(rviz: dict[str, Any]) -> None:
     assert rviz["Visualization Manager"]["Global Options"]["Fixed Frame"] == "map"
+
+
+def test_rviz_names_only_frames_the_nodes_publish(rviz: dict[str, Any]) -> None:
+    assert frame_problems(rviz_frames(rviz)) == []
+
+
+def test_rviz_shows_the_tf_tree_the_nodes_publish(rviz: dict[str, Any]) -> None:
+    assert rviz_tf_tree(rviz) == TF_TREE
+
+
+def test_rviz_shows_the_robot_and_the_truth_through_tf(rviz: dict[str, Any]) -> None:
+    assert rviz_robot_frames(rviz) == ROBOT_FRAMES
 
 
 def test_rviz_subscribes_the_latched_topics_transient_local_and_reliable(rviz: dict[str, Any]) -> None:
@@ -354,6 +471,14 @@ def test_foxglove_shows_the_field_both_localizers_and_the_camera(layout: dict[st
     assert foxglove_shown_topics(layout) >= REQUIRED
 
 
+def test_foxglove_names_only_frames_the_nodes_publish(layout: dict[str, Any]) -> None:
+    assert frame_problems(foxglove_frames(layout)) == []
+
+
+def test_foxglove_shows_the_robot_and_the_truth_through_tf(layout: dict[str, Any]) -> None:
+    assert foxglove_shown_frames(layout) >= ROBOT_FRAMES
+
+
 # -- the checks can fail ---------------------------------------------------------------------
 
 
@@ -399,6 +524,33 @@ def test_renamed_foxglove_topics_are_reported(layout: dict[str, Any]) -> None:
     assert "/bayes/pose" not in foxglove_shown_topics(broken)
     (problem,) = plot_path_problems(broken)
     assert "has no field 'position'" in problem
+
+
+def test_a_frame_no_node_publishes_is_reported(rviz: dict[str, Any], layout: dict[str, Any]) -> None:
+    broken = copy.deepcopy(rviz)
+    (robot,) = [d for d in rviz_displays(broken) if d.get("Reference Frame") == "base_link"]
+    robot["Reference Frame"] = "base_footprint"
+    (problem,) = frame_problems(rviz_frames(broken))
+    assert problem.startswith("base_footprint: named by Robot")
+    assert ROBOT_FRAMES - rviz_robot_frames(broken) == {"base_link"}
+    broken_layout = copy.deepcopy(layout)
+    (field,) = panels(broken_layout, "3D").values()
+    field["followTf"] = "world"
+    (problem,) = frame_problems(foxglove_frames(broken_layout))
+    assert problem.startswith("world: named by 3D!vizloc-field: followTf")
+
+
+def test_a_wrong_tf_tree_or_hidden_frames_are_reported(rviz: dict[str, Any], layout: dict[str, Any]) -> None:
+    broken = copy.deepcopy(rviz)
+    (tf,) = [d for d in rviz_displays(broken) if d["Class"] == "rviz_default_plugins/TF"]
+    tf["Tree"]["map"]["base_link"] = tf["Tree"]["map"]["odom"].pop("base_link")  # base_link off map
+    assert rviz_tf_tree(broken)["base_link"] == "map" != TF_TREE["base_link"]
+    broken_layout = copy.deepcopy(layout)
+    (field,) = panels(broken_layout, "3D").values()
+    field["transforms"]["frame:base_link_truth"]["visible"] = False
+    assert ROBOT_FRAMES - foxglove_shown_frames(broken_layout) == {"base_link_truth"}
+    field["scene"]["transforms"]["visible"] = False
+    assert foxglove_shown_frames(broken_layout) == set()
 
 
 def test_a_hidden_foxglove_belief_grid_is_not_shown(layout: dict[str, Any]) -> None:
