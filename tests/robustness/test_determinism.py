@@ -22,6 +22,9 @@ def test_make_bag_same_seed_same_messages_other_seed_other_messages(tmp_path):
     a, b, c = ([(m.topic, m.stamp_ns, m.data) for m in read_raw(tmp_path / n)] for n in "abc")
     assert len(a) > 100 and a == b
     assert a != c
+    # the TF topics too: /tf once per image, /tf_static once
+    assert [t for t, _, _ in a].count("/tf") == 30 and [t for t, _, _ in a].count("/tf_static") == 1
+    assert [m for m in a if m[0] == "/tf"] != [m for m in c if m[0] == "/tf"]
 
 
 @pytest.mark.parametrize("method", ["bayes", "mcl"])
