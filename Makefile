@@ -14,7 +14,7 @@ export AMENT_PREFIX_PATH := $(VENV)
 export PATH := $(VENV)/bin:$(PATH)
 export PYTHONDONTWRITEBYTECODE := 1
 
-PACKAGES := vizloc_msgs_py vizloc_sim vizloc_bayes vizloc_mcl
+PACKAGES := vizloc_msgs_py vizloc_sim vizloc_bayes vizloc_mcl vizloc_vision
 PACKAGE_FILES := $(wildcard src/*/setup.py src/*/setup.cfg src/*/package.xml src/*/resource/*)
 DATA_FILES := $(wildcard config/*.yaml config/*.rviz config/foxglove/*.json config/maps/*.yaml config/scenarios/*.yaml src/*/launch/*.py)
 
