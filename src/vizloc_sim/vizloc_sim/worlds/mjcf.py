@@ -62,10 +62,8 @@ class WorldModel:
     line_width: float = param(0.02, "Width of the white field lines, metres.", 0.001, 0.5)
     wheel_radius: float = param(0.03, "Radius of the two driven wheels, metres.", 0.01, 0.2)
     wheel_separation: float = param(0.14, "Distance between the two driven wheels, metres.", 0.05, 1.0)
-    wheel_friction: float = param(1.0, "Sliding friction coefficient of the wheels on the carpet.", 0.05, 5.0)
-    caster_friction: float = param(
-        0.02, "Sliding friction coefficient of the caster on the carpet.", 0.0, 5.0
-    )
+    wheel_friction: float = param(0.7, "Sliding friction coefficient of the wheels on the carpet.", 0.05, 5.0)
+    caster_friction: float = param(0.3, "Sliding friction coefficient of the caster on the carpet.", 0.0, 5.0)
     mass: float = param(1.2, "Mass of the chassis, kilograms (the wheels add 0.1 each).", 0.1, 100.0)
     motor_torque: float = param(0.1, "Torque limit of each wheel motor, newton metres.", 0.001, 100.0)
     servo_kp: float = param(2.0, "Stiffness of the wheel position servo, N m per radian.", 0.01, 1e4)
