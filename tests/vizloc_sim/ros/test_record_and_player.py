@@ -20,10 +20,9 @@ from tests.rostools import executable, probe_node, wait_for
 from vizloc_msgs_py import topics
 from vizloc_msgs_py.ros import messages
 from vizloc_msgs_py.ros.bagio import BagWriter, bag_topics, read_messages, read_raw
-from vizloc_msgs_py.ros.node import LATCHED_QOS, SENSOR_QOS
+from vizloc_msgs_py.ros.node import LATCHED_QOS, SENSOR_QOS, TF_QOS
 from vizloc_sim.ros import bag_player_node as bag_player
 from vizloc_sim.ros.bag_player_node import topic_classes
-from vizloc_sim.ros.sim_node import TF_QOS
 
 pytestmark = pytest.mark.ros
 

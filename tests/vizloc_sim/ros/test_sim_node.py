@@ -16,8 +16,7 @@ from visualization_msgs.msg import MarkerArray
 from tests.rostools import executable, probe_node, wait_for
 from vizloc_msgs_py import topics
 from vizloc_msgs_py.ros import messages
-from vizloc_msgs_py.ros.node import LATCHED_QOS, SENSOR_QOS
-from vizloc_sim.ros.sim_node import TF_QOS
+from vizloc_msgs_py.ros.node import LATCHED_QOS, SENSOR_QOS, TF_QOS
 from vizloc_sim.tools.bags import FRAME_TRUTH
 
 pytestmark = pytest.mark.ros

@@ -20,8 +20,7 @@ from tests.rostools import executable, probe_node, wait_for
 from vizloc_msgs_py import topics
 from vizloc_msgs_py.ros import messages
 from vizloc_msgs_py.ros.bagio import read_messages, read_raw
-from vizloc_msgs_py.ros.node import POSE_QOS
-from vizloc_sim.ros.sim_node import TF_QOS
+from vizloc_msgs_py.ros.node import POSE_QOS, TF_QOS
 
 pytestmark = pytest.mark.ros
 

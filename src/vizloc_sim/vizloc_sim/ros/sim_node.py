@@ -43,14 +43,18 @@ from vizloc_msgs_py.geometry import compose
 from vizloc_msgs_py.map_model import load_map
 from vizloc_msgs_py.params import check_ranges, flat_param_infos, param, updated
 from vizloc_msgs_py.ros import messages
-from vizloc_msgs_py.ros.node import LATCHED_QOS, SENSOR_QOS, declare_params, message_class, run_node
+from vizloc_msgs_py.ros.node import (
+    LATCHED_QOS,
+    SENSOR_QOS,
+    TF_QOS,
+    declare_params,
+    message_class,
+    run_node,
+)
 from vizloc_sim.simulator import T0_NS, SimParams, Step, run
 from vizloc_sim.tools.bags import Frames, static_tf, step_messages
 
-__all__ = ["TF_QOS", "SimNode", "SimNodeParams", "main"]
-
-#: ``/tf`` as tf2's broadcasters offer it: reliable, volatile, 100 deep.
-TF_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+__all__ = ["SimNode", "SimNodeParams", "main"]
 
 
 @dataclasses.dataclass(frozen=True)
