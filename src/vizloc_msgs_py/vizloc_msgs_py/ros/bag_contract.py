@@ -2,7 +2,8 @@
 
 ``make_bag`` (and the experiment runner's bags) record, as strings: ``map`` (a shipped map's
 bare name or a path), ``camera.alpha`` / ``camera.L`` / ``camera.width``, ``scenario``,
-``seed``, ``steps``, ``params`` (JSON of the simulator parameters), ``kidnapped_steps``
+``seed``, ``steps``, ``params`` (JSON of the simulator parameters), ``frames`` (``make_bag``:
+JSON of the TF frame names and the camera's height above ``base_link``), ``kidnapped_steps``
 (comma-separated step indices, 0-based, of the images right after the robot was carried
 away) and ``generator``. ``localize_bag`` records ``method``, ``input``, ``params`` (JSON of
 the core's parameters), ``startup_s`` and ``median_compute_ms``. This module reads them back
