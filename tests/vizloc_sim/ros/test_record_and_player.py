@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import signal
 import threading
+import time
 from collections import Counter
 from pathlib import Path
 
@@ -43,6 +44,7 @@ def _lines(process) -> list[str]:
 
 def test_record_survives_sigint_with_a_readable_bag(tmp_path):
     out = tmp_path / "live"
+    started_ns = time.time_ns()
     wanted = [topics.ODOM, topics.TF, topics.CAMERA_IMAGE, topics.FIELD_MARKERS, topics.TF_STATIC]
     with (
         executable("sim_node", "--ros-args", "-p", "rate:=20.0", "-p", "loop:=true", "-p", "log_every:=0"),
@@ -63,6 +65,14 @@ def test_record_survives_sigint_with_a_readable_bag(tmp_path):
     assert counts[topics.ODOM] >= 10 and counts[topics.CAMERA_IMAGE] >= 10 and counts[topics.TF] >= 10
     # sent before record started: transient-local
     assert counts[topics.FIELD_MARKERS] == counts[topics.TF_STATIC] == 1
+    # sim_node on wall-clock time: /tf stamped as /odom, at the time of publication
+    odom_stamps = {messages.stamp_to_ns(m.msg.header.stamp) for m in read_messages(out, [topics.ODOM])}
+    tf_stamps = [
+        {messages.stamp_to_ns(t.header.stamp) for t in m.msg.transforms}
+        for m in read_messages(out, [topics.TF])
+    ]
+    assert all(len(s) == 1 and s <= odom_stamps for s in tf_stamps)
+    assert all(started_ns <= stamp < time.time_ns() for stamp in odom_stamps)
     (mcap_file,) = out.glob("*.mcap")
     with mcap_file.open("rb") as stream:
         assert sum(1 for _ in make_reader(stream, validate_crcs=True).iter_messages()) == sum(counts.values())
