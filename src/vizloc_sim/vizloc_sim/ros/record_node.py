@@ -1,17 +1,15 @@
 """``record``: record ROS 2 topics into a rosbag2 MCAP bag, without rosbag2.
 
-Subscribes to the topics it is given as *serialized* messages of whatever type the
-graph reports (so any standard message type works, localizer outputs included), and
-writes each message's bytes as received, with the receive time (the node's clock,
-simulated with ``use_sim_time``: the latest ``/clock``, 0 before the first one arrives) as log
-time. A topic that has no
-publisher yet is picked up as soon as one appears. A topic published transient-local
-(``/field_markers``, ``/tf_static``, the localizers' poses) is subscribed transient-local, so
-its last message is recorded even if it was sent before ``record`` started. SIGINT (Ctrl-C) or
-SIGTERM finalizes the bag with everything received; so does ``--duration`` (wall-clock seconds,
-also with ``use_sim_time``). Messages reach the disk at least
-once a second, so after a SIGKILL ``python -m vizloc_msgs_py.ros.bagio recover BAG`` rebuilds
-a readable bag from all but the last second.
+Subscribes to the topics it is given as *serialized* messages of whatever type the graph reports
+(so any standard message type works, localizer outputs included), and writes each message's
+bytes as received, with the receive time (the node's clock, simulated with ``use_sim_time``: the
+latest ``/clock``, 0 before the first one arrives) as log time. A topic that has no publisher
+yet is picked up as soon as one appears. A topic published transient-local (``/field_markers``,
+``/tf_static``, the localizers' poses) is subscribed transient-local, so its last message is
+recorded even if it was sent before ``record`` started. SIGINT (Ctrl-C) or SIGTERM finalizes the
+bag with everything received; so does ``--duration`` (wall-clock seconds, also with
+``use_sim_time``). Messages reach the disk at least once a second, so after a SIGKILL ``python
+-m vizloc_msgs_py.ros.bagio recover BAG`` rebuilds a readable bag from all but the last second.
 """
 
 from __future__ import annotations
