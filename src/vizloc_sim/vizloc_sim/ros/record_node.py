@@ -8,8 +8,9 @@ yet is picked up as soon as one appears. A topic published transient-local (``/f
 ``/tf_static``, the localizers' poses) is subscribed transient-local, so its last message is
 recorded even if it was sent before ``record`` started. SIGINT (Ctrl-C) or SIGTERM finalizes the
 bag with everything received; so does ``--duration`` (wall-clock seconds, also with
-``use_sim_time``). Messages reach the disk at least once a second, so after a SIGKILL ``python
--m vizloc_msgs_py.ros.bagio recover BAG`` rebuilds a readable bag from all but the last second.
+``use_sim_time``). Messages reach the disk at least once a second, so after a SIGKILL
+``python -m vizloc_msgs_py.ros.bagio recover BAG`` rebuilds a readable bag from all but the last
+second.
 """
 
 from __future__ import annotations
