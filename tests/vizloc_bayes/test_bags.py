@@ -125,7 +125,7 @@ def test_localize_bag_writes_poses_belief_and_times(
     )
     assert "step median" in capsys.readouterr().out
     topics_seen = {m.topic for m in read_messages(out)}
-    assert topics_seen == {"/bayes/pose", "/bayes/particles", "/bayes/metrics", "/bayes/belief"}
+    assert topics_seen == {"/bayes/pose", "/tf", "/bayes/particles", "/bayes/metrics", "/bayes/belief"}
     assert float(bag_metadata(out)["median_compute_ms"]) > 0.0
     poses = [m.msg for m in read_messages(out, ["/bayes/pose"])]
     truth = truth_of(path)
