@@ -202,3 +202,20 @@ def test_no_renderer_is_refused_in_one_line_naming_what_to_install(env):
     lines = done.stdout.splitlines()
     assert len(lines) == 1 and lines[0].startswith("REFUSED MuJoCo world: "), done.stdout + done.stderr
     assert "install EGL" in lines[0] and f"MUJOCO_GL={env['MUJOCO_GL']}" in lines[0]
+
+
+def test_light_scale_and_tint():
+    """``light`` scales the lights (the detector's x0.5 / x1.5 conditions), ``tint_*`` colours them."""
+    field = one_beacon(2.5, 1.5)
+    start = np.array([1.5, 1.5, 0.0])
+    means = {}
+    for name, model in {
+        "default": WorldModel(width=64, height=48),
+        "dim": WorldModel(width=64, height=48, light=0.5),
+        "warm": WorldModel(width=64, height=48, tint_r=1.2, tint_b=0.7),
+    }.items():
+        with MujocoWorld(field, MujocoParams(model=model)) as w:
+            w.reset(start)
+            means[name] = w.render()[24:].reshape(-1, 3).mean(axis=0)  # the floor: carpet and beacon
+    assert means["dim"] == pytest.approx(0.5 * means["default"], rel=0.08)
+    assert means["warm"][0] > 1.1 * means["default"][0] and means["warm"][2] < 0.8 * means["default"][2]

@@ -7,6 +7,7 @@ map frame (x, y on the floor, z up, metres):
   plane at ``z = 0``; the map's white lines, ``line_width`` wide, as thin flat boxes just above it
   (an arc or circle as a chain of chords, at most :data:`ARC_CHORD` = 2 mm from the true arc); no
   collision for the lines;
+- **background**: a flat grey skybox beyond the wall, scaled and tinted as the lights are;
 - **wall**: a low wall (``wall_height``, :data:`WALL_RGB`) standing on the carpet's edge, ``border``
   outside the field on every side;
 - **beacons**: per map beacon a vertical cylinder of the beacon's ``radius`` and ``height``
@@ -21,8 +22,13 @@ map frame (x, y on the floor, z up, metres):
   damping ``servo_kv``, torque limited to ``motor_torque``): the world drives it along a
   setpoint, as a motor controller with encoders does.
 
-Physics: time step ``timestep``, the implicit-in-velocity integrator, wheel-carpet friction
-``wheel_friction``; everything else MuJoCo's defaults.
+Lights: a headlight and a directional light from above, no shadows, scaled by ``light`` and
+coloured by ``tint_*`` (the detector's illumination conditions).
+
+Physics: time step ``timestep``, the implicit-in-velocity integrator; the wheels' and the caster's
+own friction (``wheel_friction``, ``caster_friction``; ``priority`` 1 so they, not the carpet's,
+hold in their contacts) and a stiff wheel contact (``solref`` 0.004 s: the wheels sink 6 um,
+so the rolling radius is the nominal one); everything else MuJoCo's defaults.
 """
 
 from __future__ import annotations
@@ -164,14 +170,16 @@ def build_mjcf(
         specular="0 0 0",
     )
     asset = _sub(root, "asset")
+    # the background (the room beyond the wall) is not lit by MuJoCo: it takes the lights' scale and tint
+    sky = _vec(*(min(1.0, c / 255.0 * model.light * t) for c, t in zip(_SKY_RGB, tint, strict=True)))
     _sub(
         asset,
         "texture",
         name="sky",
         type="skybox",
         builtin="flat",
-        rgb1=_vec(*(c / 255.0 for c in _SKY_RGB)),
-        rgb2=_vec(*(c / 255.0 for c in _SKY_RGB)),
+        rgb1=sky,
+        rgb2=sky,
         width="8",
         height="8",
     )
