@@ -93,6 +93,10 @@ def read_only() -> dict[str, str]:
     names = [n for cls in (SimNodeParams, SimParams, Frames) for n, _ in flat_param_infos(cls)]
     why = {name: _FIXED for name in names if name not in RUNTIME}
     why["start_delay"] = "only the time before the first step; it has passed once the node runs."
+    for name, _ in flat_param_infos(Frames):
+        why[name] = (
+            "the frames are set at start-up (/tf_static goes out once); restart sim_node to change them."
+        )
     return why
 
 
