@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -135,26 +136,35 @@ def test_patch_cmake_exports_is_idempotent_and_left_nothing_to_patch(tmp_path):
 
 
 def test_a_ros_install_providing_tf2_msgs_is_not_shadowed(tmp_path):
-    """provided.py: a prefix of AMENT_PREFIX_PATH (not the venv) whose ament index lists tf2_msgs
-    provides it (make setup then generates nothing); the venv's own copy does not count."""
+    """provided.py: a prefix of AMENT_PREFIX_PATH (not the venv) whose ament index lists tf2_msgs, or
+    a Python path outside the venv that holds it, provides it (make setup then generates nothing);
+    the venv's own copy does not count."""
     script = INTERFACES / "provided.py"
     ros = tmp_path / "opt_ros_jazzy"
     marker = ros / "share" / "ament_index" / "resource_index" / "packages" / "tf2_msgs"
     marker.parent.mkdir(parents=True)
     marker.write_text("")
 
-    def provided(prefix_path: str) -> subprocess.CompletedProcess:
+    python_path = tmp_path / "site-packages"
+    (python_path / "tf2_msgs").mkdir(parents=True)
+    (python_path / "tf2_msgs" / "__init__.py").write_text("")
+
+    def provided(prefix_path: str, **env: str) -> subprocess.CompletedProcess:
         return subprocess.run(
             [sys.executable, str(script), "tf2_msgs", "--venv", sys.prefix, "--prefix-path", prefix_path],
             capture_output=True,
             text=True,
             check=False,
+            env={**os.environ, **env},
         )
 
     found = provided(f"{sys.prefix}:{ros}")
     assert found.returncode == 0 and str(ros) in found.stdout
     assert provided(sys.prefix).returncode == 1
     assert provided("").returncode == 1
+    # a sourced install's Python packages (PYTHONPATH) provide it too
+    on_path = provided("", PYTHONPATH=str(python_path))
+    assert on_path.returncode == 0 and str(python_path) in on_path.stdout
 
 
 @pytest.mark.ros
