@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -19,6 +22,7 @@ from vizloc_sim.tools.mujoco_bags import (
     CAMERA_INFO,
     MUJOCO_TOPICS,
     REFERENCE_ARGUMENTS,
+    main,
     make_mujoco_bag,
 )
 from vizloc_sim.worlds.mjcf import WorldModel
@@ -110,3 +114,30 @@ def test_the_mount_in_the_frames_must_be_the_models(tmp_path):
 def test_reference_arguments_name_the_world():
     assert REFERENCE_ARGUMENTS[:2] == ("--world", "mujoco")
     assert "--map=robocup" in REFERENCE_ARGUMENTS
+
+
+def test_the_command_line_writes_a_bag_with_its_options(tmp_path, capsys):
+    out = tmp_path / "cli"
+    argv = [str(out), "--steps", "2", "--seed", "4", "--model.width", "32", "--model.height", "24"]
+    assert main([*argv, "--ball", "1.0", "1.0", "--model.light", "1.5"]) == 0
+    meta = bag_metadata(out)
+    assert (meta["camera.image_width"], meta["camera.image_height"], meta["steps"]) == ("32", "24", "2")
+    assert '"light": 1.5' in meta["params"]
+    assert main(argv) == 1  # exists
+    assert capsys.readouterr().err.strip().endswith("already exists (use --overwrite to replace it)")
+
+
+def test_the_command_line_refuses_bad_values_in_one_line(tmp_path, capsys):
+    assert main([str(tmp_path / "bad"), "--model.light", "-1"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "light: must be in [0, 5], got -1" in err
+    assert not (tmp_path / "bad").exists()
+
+
+def test_the_command_line_without_egl_fails_in_one_line(tmp_path):
+    env = {**os.environ, "MUJOCO_GL": "egl", "__EGL_VENDOR_LIBRARY_FILENAMES": "/nonexistent/50_mesa.json"}
+    command = [sys.executable, "-m", "vizloc_sim.tools.mujoco_bags", str(tmp_path / "b"), "--steps", "1"]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=120, env=env, check=False)
+    assert done.returncode == 1
+    assert done.stderr.count("\n") == 1 and done.stderr.startswith("mujoco_bags: error: MuJoCo world: ")
+    assert "install EGL" in done.stderr

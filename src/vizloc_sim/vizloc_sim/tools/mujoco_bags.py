@@ -29,6 +29,7 @@ import argparse
 import dataclasses
 import json
 import math
+import sys
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
@@ -36,6 +37,7 @@ from typing import Any
 from vizloc_msgs_py import topics
 from vizloc_msgs_py.errors import VizlocError
 from vizloc_msgs_py.map_model import FieldMap, load_map
+from vizloc_msgs_py.params import flat_param_infos, params_from_dict
 from vizloc_msgs_py.ros import messages
 from vizloc_msgs_py.ros.bagio import BagWriter
 from vizloc_sim.simulator import SimParams
@@ -49,6 +51,8 @@ __all__ = [
     "CAMERA_INFO",
     "MUJOCO_TOPICS",
     "REFERENCE_ARGUMENTS",
+    "build_parser",
+    "main",
     "make_mujoco_bag",
     "mujoco_metadata",
     "mujoco_step_messages",
@@ -147,6 +151,14 @@ def mujoco_metadata(
     return info
 
 
+def _check_mount(params: MujocoParams, frames: Frames) -> None:
+    if abs(frames.camera_height - params.model.camera_height) > 1e-12:
+        raise VizlocError(
+            f"camera_height: the frames' {frames.camera_height:g} m is not the model's "
+            f"{params.model.camera_height:g} m (the /tf_static mount must be where the images were taken)"
+        )
+
+
 def write_mujoco_bag(
     path: str | Path,
     steps: Sequence[WorldStep],
@@ -166,11 +178,7 @@ def write_mujoco_bag(
     """
     if not steps:
         raise ValueError("write_mujoco_bag: no steps to write")
-    if abs(frames.camera_height - params.model.camera_height) > 1e-12:
-        raise VizlocError(
-            f"camera_height: the frames' {frames.camera_height:g} m is not the model's "
-            f"{params.model.camera_height:g} m (the /tf_static mount must be where the images were taken)"
-        )
+    _check_mount(params, frames)
     info = mujoco_metadata(
         steps, field_map, params, map_ref=map_ref, scenario=scenario, seed=seed, frames=frames
     )
@@ -205,6 +213,7 @@ def make_mujoco_bag(
         params = MujocoParams(
             model=dataclasses.replace(MujocoParams().model, camera_height=frames.camera_height)
         )
+    _check_mount(params, frames)
     field_map = load_map(map_ref)
     run_steps = list(run(field_map, scenario, params, seed, steps, balls=balls, **scenario_options))
     write_mujoco_bag(
@@ -266,3 +275,90 @@ def write_reference_bag(path: str | Path, *, overwrite: bool = True) -> int:
     """Write the reference MuJoCo bag (:data:`REFERENCE_ARGUMENTS`) at ``path``; returns its steps."""
     map_ref, scenario, seed, steps = _REFERENCE
     return make_mujoco_bag(path, map_ref, scenario, seed, steps, overwrite=overwrite)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of ``python -m vizloc_sim.tools.mujoco_bags``: ``make_bag --world mujoco`` with every
+    :class:`~vizloc_sim.worlds.mujoco_world.MujocoParams` field an option, and balls on the floor."""
+    parser = argparse.ArgumentParser(
+        prog="python -m vizloc_sim.tools.mujoco_bags",
+        description="Run a scenario in the MuJoCo world and write its bag (/camera/image_raw, "
+        "/camera/camera_info, /odom, /tf, /tf_static, /ground_truth, /field_markers); the same "
+        "arguments and seed give the same bytes on one machine.",
+    )
+    parser.add_argument("output", type=Path, help="Bag directory to write (rosbag2 layout).")
+    parser.add_argument("--map", default="robocup", help="Shipped map name or YAML path. Default robocup.")
+    parser.add_argument(
+        "--scenario", default="random_walk", help="Scenario (as make_bag). Default random_walk."
+    )
+    parser.add_argument("--seed", type=int, default=0, help="Seed of the scenario's draws. Default 0.")
+    parser.add_argument(
+        "--steps", type=int, default=None, help="Images (step 0 included). Default: the scenario's."
+    )
+    parser.add_argument(
+        "--start",
+        type=float,
+        nargs=3,
+        metavar=("X", "Y", "THETA_DEG"),
+        default=None,
+        help="Start pose: metres, metres, degrees.",
+    )
+    parser.add_argument("--kidnap-step", type=int, default=None, help="kidnap: the step of the kidnap.")
+    parser.add_argument(
+        "--ball",
+        type=float,
+        nargs=2,
+        action="append",
+        default=[],
+        metavar=("X", "Y"),
+        help="An orange ball (4 cm radius) lying at X, Y (a distractor); repeatable.",
+    )
+    parser.add_argument("--overwrite", action="store_true", help="Replace an existing bag at OUTPUT.")
+    group = parser.add_argument_group("MuJoCo world parameters")
+    for name, info in flat_param_infos(MujocoParams):
+        kind = int if isinstance(info.default, int) and not isinstance(info.default, bool) else float
+        group.add_argument(
+            "--" + name.replace("_", "-"),
+            dest=name,
+            type=kind,
+            default=None,
+            metavar=kind.__name__.upper(),
+            help=f"{info.description} Default {info.default:g}.".replace("%", "%%"),
+        )
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the exit status (1 with a one-line error on bad input)."""
+    args = build_parser().parse_args(argv)
+    try:
+        if args.output.exists() and not args.overwrite:
+            raise VizlocError(f"{args.output}: already exists (use --overwrite to replace it)")
+        values = {name: getattr(args, name) for name, _ in flat_param_infos(MujocoParams)}
+        params = params_from_dict(MujocoParams, {k: v for k, v in values.items() if v is not None})
+        options: dict[str, Any] = {}
+        if args.start is not None:
+            options["start"] = (args.start[0], args.start[1], math.radians(args.start[2]))
+        if args.kidnap_step is not None:
+            options["kidnap_step"] = args.kidnap_step
+        n = make_mujoco_bag(
+            args.output,
+            args.map,
+            args.scenario,
+            args.seed,
+            args.steps,
+            params=params,
+            frames=Frames(camera_height=params.model.camera_height),
+            balls=[Ball(x, y) for x, y in args.ball],
+            overwrite=args.overwrite,
+            **options,
+        )
+    except VizlocError as error:
+        print(f"mujoco_bags: error: {error}", file=sys.stderr)
+        return 1
+    print(f"mujoco_bags: wrote {args.output} ({n} steps, {args.scenario} on {args.map}, seed {args.seed})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
