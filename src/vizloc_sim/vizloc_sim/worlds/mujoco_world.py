@@ -108,7 +108,8 @@ def import_mujoco() -> ModuleType:
             f"MuJoCo world: mujoco does not load with MUJOCO_GL={os.environ['MUJOCO_GL']} "
             f"({_one_line(error)}); {INSTALL_HINT}"
         ) from None
-    return mujoco
+    module: ModuleType = mujoco
+    return module
 
 
 def min_jerk(s: np.ndarray | float) -> np.ndarray:
