@@ -2,7 +2,7 @@
 
 ``run()`` returns :class:`benchrows.Row` values: the median (and p99) ms per step of the fast core on
 robocup (58 x 48 x 360) and large (116 x 96 x 360), each with its ratio to a straightforward numpy step
-on robocup timed in the same run (``distances_to_image`` on the pixel representation of every cell,
+on robocup timed in the same run, a block of its steps right after the row (:class:`_Reference`) (``distances_to_image`` on the pixel representation of every cell,
 then the same log-odds update and a per-slice ``np.roll`` shift: the in-run reference that
 ``benchmarks/baseline.json`` holds the ratios to), start-up seconds and peak memory. Inputs: a 30%
 motion-noise random walk from the simulator, with image noise. Run alone:
@@ -22,8 +22,8 @@ SPL grid's own (Python, numpy and numba included): the best preset on ``config/m
 (180 x 120 x 360 = 7,776,000 cells, camera scope L = 6 m) over a 50-image walk that starts lost, and
 again tracking from the walk's first true pose; goals: median <= 30 ms and p99 <= 60 ms lost, median
 <= 15 ms tracking, peak memory <= 1.5 GB.
-``run(steps=3, maps=("robocup",), reference=False, spl="spl:scale=0.25", spl_steps=3)`` is the
-few-second form a test calls.
+``run(steps=3, maps=("robocup",), spl="spl:scale=0.25", spl_steps=3, block=2)`` is the few-second
+form a test calls.
 """
 
 from __future__ import annotations
@@ -59,7 +59,7 @@ from vizloc_sim.maps import build_map  # noqa: E402
 from vizloc_sim.simulator import SimParams, simulate  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from benchrows import Goal, Row, against, rows_from_json, rows_to_json, timed  # noqa: E402
+from benchrows import Goal, Row, rows_from_json, rows_to_json, timed  # noqa: E402
 
 Inputs = list[tuple[np.ndarray, np.ndarray]]
 
@@ -202,23 +202,59 @@ def spl_rows_in_subprocess(map_spec: str = "spl", steps: int = 50) -> list[Row]:
     return list(rows_from_json(json.loads(done.stdout))["spl"])
 
 
+class _Reference:
+    """The straightforward update on robocup (:class:`_NumpyStep`), timed ``block`` steps at a time right
+    after each row it is the reference of: each ratio pairs a row with the reference on the same machine
+    state (the machine's speed here changes for seconds at a time)."""
+
+    def __init__(self, steps: int, block: int = 5) -> None:
+        field = load_map("robocup")
+        self._step = _NumpyStep(BayesGrid(field, Camera(), PAPER))
+        self._inputs, _ = _inputs(field, max(block, steps // 4))
+        self._block = block
+        self._next = 0
+        self.times: list[float] = []
+
+    def block(self) -> list[float]:
+        """The ms of the next ``block`` reference steps, timed now."""
+        chosen = [self._inputs[(self._next + i) % len(self._inputs)] for i in range(self._block)]
+        self._next += self._block
+        times, _ = _timed(self._step, chosen)
+        self.times += times
+        return times
+
+    def ratio(self, row: Row, block: list[float]) -> Row:
+        """``row`` with its ratio to the reference's ``block`` (timed right after it)."""
+        return replace(row, ratio=row.median / float(np.median(block)), reference=REFERENCE)
+
+
 def run(
     steps: int = 40,
     maps: Sequence[str] = ("robocup", "large"),
     reference: bool = True,
     spl: str | None = "spl",
     spl_steps: int = 50,
+    block: int = 5,
 ) -> list[Row]:
     """The benchmark rows over ``steps`` simulated steps per cube of ``maps``, and the SPL rows of
     ``spl`` (a map spec; None: none) over ``spl_steps`` images.
 
-    ``reference``: also time the straightforward numpy step (on ``robocup`` only, slow), and give every
-    step row its ratio to it.
+    ``reference``: also time the straightforward numpy step on robocup (slow), ``block`` steps right
+    after each step row, and give the row its ratio to that block.
     """
     rows: list[Row] = []
     camera = Camera()
     first: dict[str, float] | None = None  # the first map's step times, by the kind of step
-    reference_ms: float | None = None
+    straightforward = _Reference(steps, block) if reference else None
+
+    def paired(times_ms: list[float]) -> tuple[list[float], list[float] | None]:
+        return times_ms, None if straightforward is None else straightforward.block()
+
+    def row(label: str, pair: tuple[list[float], list[float] | None], goals: tuple[Goal, ...] = ()) -> Row:
+        times_ms, block = pair
+        out = timed(label, times_ms, goals=goals)
+        return out if straightforward is None or block is None else straightforward.ratio(out, block)
+
     issue13, issue31 = "issue 13", "issue 31"
     for position, name in enumerate(maps):
         field = load_map(name)
@@ -226,43 +262,48 @@ def run(
         grid = BayesGrid(field, camera, PAPER)
         startup = time.perf_counter() - started
         inputs, start = _inputs(field, steps)
-        step_ms, _ = _timed(grid, inputs)
+        paper = paired(_timed(grid, inputs)[0])
         label = f"{name} {grid.nx}x{grid.ny}x{grid.nt} ({grid.size:,} cells)"
         paper_goals = (Goal("ratio", 0.15, issue31),) if name == "robocup" else ()
-        rows.append(timed(f"grid paper preset step, {label}", step_ms, goals=paper_goals))
+        rows.append(row(f"grid paper preset step, {label}", paper, paper_goals))
         robust = BayesGrid(field, camera, ROBUST, observation=grid.observation)
-        rows.append(timed(f"grid robust preset step (blur on), {name}", _timed(robust, inputs)[0]))
-        del robust
+        rows.append(row(f"grid robust preset step (blur on), {name}", paired(_timed(robust, inputs)[0])))
+        nt = grid.nt
+        del robust, grid
         best = BayesGrid(field, camera, BEST)  # its own cache: the per-beacon sensor model
         best_ms, held = _timed(best, inputs)
+        lost = paired(best_ms)
         best.initialize(start, TRACKING_COV)
         tracking_ms, tracking_held = _timed(best, inputs)
+        tracking = paired(tracking_ms)
         best_observation = best.observation
         del best
-        dense = BayesGrid(field, camera, replace(BEST, motion_threshold=0.0), observation=best_observation)
-        dense_ms, _ = _timed(dense, inputs)
-        del dense, best_observation
+        dense_grid = BayesGrid(
+            field, camera, replace(BEST, motion_threshold=0.0), observation=best_observation
+        )
+        dense = paired(_timed(dense_grid, inputs)[0])
+        del dense_grid, best_observation
         medians = {
-            kind: float(np.median(ms))
-            for kind, ms in (
-                ("", step_ms),
-                ("best ", best_ms),
-                ("best tracking ", tracking_ms),
-                ("best every slice ", dense_ms),
+            kind: float(np.median(pair[0]))
+            for kind, pair in (
+                ("", paper),
+                ("best ", lost),
+                ("best tracking ", tracking),
+                ("best every slice ", dense),
             )
         }
         rows += [
-            timed(f"grid best preset step (heading model), {name}", best_ms),
+            row(f"grid best preset step (heading model), {name}", lost),
             Row(
                 f"grid best / paper step time, {name}",
                 medians["best "] / medians[""],
                 "x",
                 goals=(Goal("median", 1.5, issue13),),
             ),
-            Row(f"grid best preset slices holding belief (median of {grid.nt}), {name}", held, ""),
-            timed(f"grid best preset step, tracking from the true pose, {name}", tracking_ms),
+            Row(f"grid best preset slices holding belief (median of {nt}), {name}", held, ""),
+            row(f"grid best preset step, tracking from the true pose, {name}", tracking),
             Row(f"grid best preset slices holding belief, tracking, {name}", tracking_held, ""),
-            timed(f"grid best, every slice moved (motion_threshold 0), {name}", dense_ms),
+            row(f"grid best, every slice moved (motion_threshold 0), {name}", dense),
         ]
         if first is None:
             first = medians
@@ -279,20 +320,25 @@ def run(
                 f"grid peak RSS after {name}{whole}",
                 _peak_rss_mb(),
                 "MB",
-                note="peak RSS (VmHWM) of the make bench process",
+                note="peak RSS (VmHWM) of the make bench process"
+                + ("" if straightforward is None else ", the reference's pixels of robocup's cells included"),
             )
         )
-        if reference and name == "robocup":
-            straightforward = _NumpyStep(grid)
-            ref_times, _ = _timed(straightforward, inputs[: max(5, steps // 4)])
-            reference_ms = float(np.median(ref_times))
-            rows.append(timed("grid straightforward numpy update (the reference), robocup", ref_times))
-            del straightforward
-        del grid
     if spl is not None:
-        rows += spl_rows_in_subprocess(spl, spl_steps)
-    if reference_ms is not None:
-        rows = against(rows, reference_ms, REFERENCE, lambda row: "(the reference)" not in row.label)
+        before = None if straightforward is None else straightforward.block()
+        spl_part = spl_rows_in_subprocess(spl, spl_steps)
+        if straightforward is not None and before is not None:  # the reference before and after the process
+            around = before + straightforward.block()
+            spl_part = [r if r.unit != "ms" else straightforward.ratio(r, around) for r in spl_part]
+        rows += spl_part
+    if straightforward is not None:
+        rows.append(
+            timed(
+                "grid straightforward numpy update (the reference), robocup",
+                straightforward.times,
+                note=f"{len(straightforward.times)} steps in blocks of {block}, one block after each row it is the reference of",
+            )
+        )
     return rows
 
 

@@ -32,9 +32,9 @@ rounds: the work the reference does (its step scores no uniform candidates), so 
 the kidnap test's 2,000 candidates take. The
 "N=1" row is the best preset's step with one sample: the cost per step that does not shrink with N
 (numpy's per-call overhead, the kidnap test's 2,000 candidates), the bound at small N.
-Every row at an N carries its ratio to the C++ reference's step at that N in the same run (the paired
-rows their :func:`paired_ratio`; the reference alone is timed at the N no paired round has, such as the
-walks' N), the ratio ``benchmarks/baseline.json`` holds it to. The SPL rows (:func:`spl_rows`, issue 31
+Every row at an N carries its ratio to the C++ reference's step at that N, a block of :data:`BLOCK` of
+its steps timed right after the row (the C++ program runs through the whole benchmark; the paired rows
+their :func:`paired_ratio`): the ratio ``benchmarks/baseline.json`` holds it to. The SPL rows (:func:`spl_rows`, issue 31
 item 5: step median <= 5 ms, p99 <= 15 ms) time the best preset on ``config/maps/spl.yaml`` with its
 camera (L = 6 m) over the same kidnap walks, at its fixed N = 10,000 and with KLD-adaptive sampling,
 each row noting the N it ran at and the fraction of its images inside 10 cm / 10 degrees, its ratio
@@ -286,14 +286,19 @@ SPL_GOALS = (5.0, 15.0)
 REFERENCE = "C++ particle filter, same N"
 
 
-def spl_rows(walks: int, steps: int = 50, spl: tuple[str, float] = SPL) -> tuple[list[Row], list[int]]:
+def spl_rows(
+    walks: int,
+    steps: int = 50,
+    spl: tuple[str, float] = SPL,
+    pair: Callable[[Row, int], Row] = lambda row, n: row,
+) -> list[Row]:
     """The best preset on the SPL field, fixed N and KLD-adaptive (issue 31 item 5), over ``walks``
-    kidnap walks of ``steps`` images: rows of the step+estimate (median, p99, the N in its note), and
-    the median N of each row (for its C++ reference)."""
+    kidnap walks of ``steps`` images: rows of the step+estimate (median, p99, the N in its note), each
+    handed to ``pair`` with its median N right after its walks (for its ratio to the C++ reference)."""
     map_spec, scope = spl
     median_goal, p99_goal = SPL_GOALS
     goals = (Goal("median", median_goal, "issue 31"), Goal("p99", p99_goal, "issue 31"))
-    rows, sizes = [], []
+    rows = []
     kld = replace(BEST, kld=True)
     for name, params in (("best", BEST), ("best, KLD-adaptive N", kld)):
         walked = walk_times(params, walks, steps, map_spec, scope)
@@ -304,9 +309,8 @@ def spl_rows(walks: int, steps: int = 50, spl: tuple[str, float] = SPL) -> tuple
             counts = f"N = {n:,}"
         note = f"{counts}; camera L = {scope:g} m; {walked.inside.mean():.2f} of the images inside 10 cm / 10 deg"
         label = f"mcl {name} on {map_spec}, {walks} kidnap walks of {steps} images, step+estimate"
-        rows.append(timed(label, walked.ms.tolist(), goals=goals, note=note))
-        sizes.append(n)
-    return rows, sizes
+        rows.append(pair(timed(label, walked.ms.tolist(), goals=goals, note=note), n))
+    return rows
 
 
 def run(
@@ -319,27 +323,59 @@ def run(
 ) -> list[Row]:
     """The rows, for each N in ``sizes``, over ``repeats`` timings, the ``walk`` rows over ``walks``
     walks (and on the ``spl`` field: its map spec and camera scope, None: none), and the C++ comparison
-    over ``rounds`` paired rounds of ``block`` steps each; every row at an N gets its ratio to the C++
-    reference at that N (``run(sizes=(200,), repeats=2, walks=1, rounds=3, spl=("spl:scale=0.25", 6.0))``
+    over ``rounds`` paired rounds of ``block`` steps each; every row at an N gets its ratio to a block of
+    ``block`` C++ reference steps at that N timed right after it (``run(sizes=(200,), repeats=2, walks=1, rounds=3, spl=("spl:scale=0.25", 6.0))``
     is a quick smoke run)."""
+
+    warm_up()
+    field = load_map("robocup")
+    camera = Camera()
+    truth = (1.2, 1.0, 0.3)
+    increment = np.array([0.1, 0.0, math.radians(10.0)])
+    rows: list[Row] = []
+    with contextlib.ExitStack() as stack:
+        reference = Reference.start(field, truth, increment, camera)
+        if reference is not None:
+            stack.enter_context(reference)
+        spl_reference = None
+        if spl is not None and walks > 0 and reference is not None:
+            spl_field = build_map(spl[0])
+            spl_truth = (spl_field.width / 2, spl_field.height / 2, 0.3)
+            spl_reference = Reference.start(spl_field, spl_truth, increment, Camera(L=spl[1]))
+            if spl_reference is not None:
+                stack.enter_context(spl_reference)
+        _rows(rows, reference, spl_reference, sizes, repeats, walks, rounds, block, spl)
+    return rows
+
+
+def _rows(
+    rows: list[Row],
+    reference: Reference | None,
+    spl_reference: Reference | None,
+    sizes: tuple[int, ...],
+    repeats: int,
+    walks: int,
+    rounds: int,
+    block: int,
+    spl: tuple[str, float] | None,
+) -> None:
+    """:func:`run`'s rows into ``rows``, each row at an N with its ratio to a block of ``reference``'s
+    steps at that N timed right after it (where there is a reference)."""
 
     def parts(fn: Callable[[], object]) -> list[float]:
         return _times_ms(fn, repeats)
 
-    warm_up()
     field = load_map("robocup")
     camera = Camera()
     truth = (1.2, 1.0, 0.3)
     image = ideal_image(field, truth, camera)
     increment = np.array([0.1, 0.0, math.radians(10.0)])
     moved = ideal_image(field, tuple(compose(np.array(truth), increment)), camera)  # after the motion
-    rows: list[Row] = []
-    at_n: dict[str, int] = {}  # the N of each row on robocup that has one: its C++ reference's
 
     def add(row: Row, n: int | None = None) -> None:
+        if n is not None and reference is not None:
+            row = replace(row, ratio=row.median / reference.median_ms(n, block), reference=REFERENCE)
         rows.append(row)
-        if n is not None:
-            at_n[row.label] = n
 
     best_tracking: dict[int, float] = {}
     for name, base in (("paper", PAPER), ("robust", ROBUST), ("best", BEST)):
@@ -416,11 +452,15 @@ def run(
             note = f"{walks} kidnap walks of 50 images; {walked.inside.mean():.2f} of the images inside"
             add(timed(label, walked.ms.tolist(), goals=goals, note=note), base.n_samples)
             add(Row(f"{label} max", float(walked.ms.max()), "ms"), base.n_samples)
-    spl_sizes: list[int] = []
     if spl is not None and walks > 0:
-        spl_part, spl_sizes = spl_rows(walks, spl=spl)
-    else:
-        spl_part = []
+
+        def spl_pair(row: Row, n: int) -> Row:
+            if spl_reference is None:
+                return row
+            ms = spl_reference.median_ms(n, block)
+            return replace(row, ratio=row.median / ms, reference=f"C++ particle filter on {spl[0]}, same N")
+
+        rows += spl_rows(walks, spl=spl, pair=spl_pair)
     # the best preset's cost per step that does not grow with N: one sample
     core = Condensation(field, camera, replace(BEST, n_samples=1), np.random.default_rng(0))
     fixed = _tracking_times(core, truth, increment, moved, max(repeats, 25))
@@ -438,72 +478,41 @@ def run(
                 add(Row(f"mcl best numpy only / compiled N={n} tracking step+estimate", gain, "x"))
         finally:
             jit.AVAILABLE = True
-    reference_ms: dict[int, float] = {}
-    with Reference.start(field, truth, increment, camera) or contextlib.nullcontext() as reference:
-        if reference is not None:  # rounds of one block each, ours then the reference's, at each N
-            for n in sizes:
-                best = replace(BEST, n_samples=n)
-                cores = {  # the best preset, and without its kidnap test: nearer the reference's work
-                    "best": Condensation(field, camera, best, np.random.default_rng(0)),
-                    "best without the kidnap test": Condensation(
-                        field, camera, replace(best, kidnap_candidates=0), np.random.default_rng(0)
-                    ),
-                }
-                ours: dict[str, list[float]] = {name: [] for name in cores}
-                theirs: list[float] = []
-                for _ in range(rounds):
-                    for name, core in cores.items():
-                        ours[name].append(_tracking_ms(core, truth, increment, moved, block, untimed=1))
-                    theirs.append(reference.median_ms(n, block))
-                reference_ms[n] = float(np.median(theirs))
-                label = f"N={n} tracking step+estimate"
+    if reference is not None:  # rounds of one block each, ours then the reference's, at each N
+        for n in sizes:
+            best = replace(BEST, n_samples=n)
+            cores = {  # the best preset, and without its kidnap test: nearer the reference's work
+                "best": Condensation(field, camera, best, np.random.default_rng(0)),
+                "best without the kidnap test": Condensation(
+                    field, camera, replace(best, kidnap_candidates=0), np.random.default_rng(0)
+                ),
+            }
+            ours: dict[str, list[float]] = {name: [] for name in cores}
+            theirs: list[float] = []
+            for _ in range(rounds):
+                for name, core in cores.items():
+                    ours[name].append(_tracking_ms(core, truth, increment, moved, block, untimed=1))
+                theirs.append(reference.median_ms(n, block))
+            label = f"N={n} tracking step+estimate"
+            rows.append(
+                Row(
+                    f"mcl C++ reference (the reference) {label}",
+                    float(np.median(theirs)),
+                    note=f"median of {rounds} rounds' medians",
+                )
+            )
+            for name, rounds_ms in ours.items():
+                goals = (Goal("ratio", 1.0, "issue 13"),) if name == "best" else ()
                 rows.append(
                     Row(
-                        f"mcl C++ reference (the reference) {label}",
-                        reference_ms[n],
-                        note=f"median of {rounds} rounds' medians",
+                        f"mcl {name} {label}, paired",
+                        float(np.median(rounds_ms)),
+                        ratio=paired_ratio(rounds_ms, theirs),
+                        reference="C++ particle filter, paired rounds",
+                        goals=goals,
+                        note=f"ratio: median of {rounds} rounds' ratios",
                     )
                 )
-                for name, rounds_ms in ours.items():
-                    goals = (Goal("ratio", 1.0, "issue 13"),) if name == "best" else ()
-                    rows.append(
-                        Row(
-                            f"mcl {name} {label}, paired",
-                            float(np.median(rounds_ms)),
-                            ratio=paired_ratio(rounds_ms, theirs),
-                            reference="C++ particle filter, paired rounds",
-                            goals=goals,
-                            note=f"ratio: median of {rounds} rounds' ratios",
-                        )
-                    )
-            for n in sorted(set(at_n.values()) - set(reference_ms)):  # the reference alone at the other N
-                reference_ms[n] = float(np.median([reference.median_ms(n, block) for _ in range(rounds)]))
-    spl_field = build_map(spl[0]) if spl is not None else field
-    with (
-        Reference.start(
-            spl_field, (spl_field.width / 2, spl_field.height / 2, 0.3), increment, Camera(L=spl[1])
-        )
-        if spl is not None and spl_part
-        else contextlib.nullcontext()
-    ) as spl_reference:
-        if spl_reference is not None:
-            for row, n in zip(spl_part, spl_sizes, strict=True):
-                ms = float(np.median([spl_reference.median_ms(n, block) for _ in range(rounds)]))
-                rows.append(
-                    replace(
-                        row, ratio=row.median / ms, reference=f"C++ particle filter on {spl[0]}, N = {n:,}"
-                    )
-                )
-        else:
-            rows += spl_part
-    if reference_ms:
-        rows = [
-            replace(row, ratio=row.median / reference_ms[at_n[row.label]], reference=REFERENCE)
-            if row.label in at_n and row.ratio is None
-            else row
-            for row in rows
-        ]
-    return rows
 
 
 if __name__ == "__main__":

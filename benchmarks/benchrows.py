@@ -20,9 +20,9 @@ import math
 import os
 import platform
 import subprocess
-from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from importlib import import_module
 from pathlib import Path
 from typing import Any
@@ -90,18 +90,6 @@ def timed(
         raise ValueError(f"{label}: no times")
     tail = float(np.percentile(times, 99)) if p99 else None
     return Row(label, float(np.median(times)), "ms", tail, goals=goals, note=note)
-
-
-def against(
-    rows: Iterable[Row], reference_ms: float, reference: str, keep: Callable[[Row], bool]
-) -> list[Row]:
-    """``rows`` with the ratio of each kept ms row's median to ``reference_ms`` (the ``reference``)."""
-    out = []
-    for row in rows:
-        if row.unit == "ms" and row.ratio is None and keep(row):
-            row = replace(row, ratio=row.median / reference_ms, reference=reference)
-        out.append(row)
-    return out
 
 
 # ---------------------------------------------------------------------------------------------- machine

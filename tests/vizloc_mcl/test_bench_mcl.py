@@ -54,10 +54,20 @@ def test_bench_mcl_tiny_run() -> None:
             < by_label["mcl best without the kidnap test N=200 tracking step+estimate, paired"].ratio
             < 100.0
         )
-        # every row at N = 200 is held to the reference's step at N = 200 in the same run
-        step = by_label["mcl robust N=200 tracking step"]
-        assert step.ratio == step.median / cpp and step.reference == module.REFERENCE
-        # the walks' N (10,000 for the best preset) has the reference timed alone; the SPL rows their own
+        # every step row at N = 200 is held to a block of the reference's steps at N = 200 timed after it
+        assert cpp > 0.0
+        steps = [
+            row
+            for row in rows
+            if "N=200" in row.label
+            and row.unit == "ms"
+            and "(the reference)" not in row.label
+            and row.label.endswith(("step", "step+estimate"))
+        ]
+        assert len(steps) == 3 * 2 * 2
+        assert all(row.reference == module.REFERENCE for row in steps)
+        assert all(0.0 < row.ratio < 1000.0 for row in steps)
+        # the walks' rows too, at their N (10,000 for the best preset); the SPL rows on the SPL field
         assert by_label["mcl best N=10000 walk step+estimate"].ratio is not None
         spl = [row for row in rows if " on spl:scale=0.25," in row.label]
         assert len(spl) == 2 and all(row.ratio is not None and "spl" in row.reference for row in spl)

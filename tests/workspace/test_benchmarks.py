@@ -184,9 +184,10 @@ def reference():
 
 FAKE_BENCH = """
 import time
+from dataclasses import replace
 import numpy as np
 import fakecore
-from benchrows import against, timed
+from benchrows import timed
 
 def run():
     ours, theirs = [], []
@@ -195,8 +196,9 @@ def run():
             started = time.perf_counter()
             fn()
             times.append(1000.0 * (time.perf_counter() - started))
-    rows = [timed("fake step", ours), timed("fake reference (the reference)", theirs)]
-    return against(rows, float(np.median(theirs)), "fake reference", lambda row: "reference" not in row.label)
+    step = timed("fake step", ours)
+    step = replace(step, ratio=step.median / float(np.median(theirs)), reference="fake reference")
+    return [step, timed("fake reference (the reference)", theirs)]
 """
 
 
