@@ -39,7 +39,7 @@ def check_wiring(probe, process: subprocess.Popen, method: str, max_particles: i
     tfs: list[TFMessage] = []
     probe.create_subscription(PoseWithCovarianceStamped, f"/{method}/pose", poses.append, POSE_QOS)
     probe.create_subscription(PoseArray, f"/{method}/particles", clouds.append, SENSOR_QOS)
-    probe.create_subscription(TFMessage, "/tf", tfs.append, TF_QOS)
+    probe.create_subscription(TFMessage, "/tf", map_to_odom_into(tfs), TF_QOS)
     odom_pub = probe.create_publisher(Odometry, "/odom", SENSOR_QOS)
     image_pub = probe.create_publisher(Image, "/camera/image", SENSOR_QOS)
     init_pub = probe.create_publisher(PoseWithCovarianceStamped, "/initialpose", SENSOR_QOS)
@@ -80,17 +80,34 @@ def check_wiring(probe, process: subprocess.Popen, method: str, max_particles: i
     return cov
 
 
+def map_to_odom_into(sink: list[TFMessage], odom_frame: str = "odom"):
+    """A ``/tf`` callback keeping the ``map -> odom_frame`` messages in ``sink`` (``/tf`` is every node's:
+    a simulator's ``odom -> base_link`` is left out)."""
+
+    def keep(msg: TFMessage) -> None:
+        if msg.transforms and (msg.transforms[0].header.frame_id, msg.transforms[0].child_frame_id) == (
+            "map",
+            odom_frame,
+        ):
+            sink.append(msg)
+
+    return keep
+
+
 def check_map_to_odom(
-    tfs: list[TFMessage], poses: list[PoseWithCovarianceStamped], odometry: list[np.ndarray]
+    tfs: list[TFMessage],
+    poses: list[PoseWithCovarianceStamped],
+    odometry: list[np.ndarray],
+    odom_frame: str = "odom",
 ) -> None:
-    """Each ``map -> odom`` (future-dated by the default transform_tolerance, 1 s) composed with the
-    odometry of its image is that image's pose, to 1 mm and 1 mrad; the quaternion is a unit one."""
+    """Each ``map -> odom_frame`` (future-dated by the default transform_tolerance, 1 s) composed with
+    the odometry of its image is that image's pose, to 1 mm and 1 mrad; the quaternion is a unit one."""
     for tf, pose, odom in zip(tfs, poses, odometry, strict=True):
         decoded = messages.deserialize(serialize_message(tf), "tf2_msgs/msg/TFMessage")
         ((stamp, parent, child, planar),) = messages.tf_to_transforms(decoded)
         q = tf.transforms[0].transform.rotation
         assert abs(q.x**2 + q.y**2 + q.z**2 + q.w**2 - 1.0) < 1e-9
-        assert (parent, child) == ("map", "odom")
+        assert (parent, child) == ("map", odom_frame)
         assert stamp == stamp_to_ns(pose.header.stamp) + 1_000_000_000
         expected, _ = msg_to_pose(pose)
         got = compose(planar, odom)

@@ -1,6 +1,6 @@
 """``localize_bag IN --out OUT``: grid Bayes localization over a bag, offline (no rclpy).
 
-Writes what ``bayes_node`` publishes: ``/bayes/pose``, ``/bayes/particles`` (the most probable
+Writes what ``bayes_node`` publishes: ``/bayes/pose``, ``/tf`` (``map -> odom``), ``/bayes/particles`` (the most probable
 cells), ``/bayes/metrics`` (``diagnostic_msgs/DiagnosticStatus`` per image: ``compute_ms`` =
 wall-clock milliseconds of the step, and the core's metrics) and ``/bayes/belief`` (the cube's
 slice at the estimated heading, paper Fig. 2), stamped as the input images; the output bag's

@@ -1,6 +1,6 @@
 """``localize_bag IN --out OUT``: the CONDENSATION localizer over a bag, offline (no rclpy).
 
-Writes what ``mcl_node`` publishes: ``/mcl/pose``, ``/mcl/particles`` and ``/mcl/metrics``
+Writes what ``mcl_node`` publishes: ``/mcl/pose``, ``/tf`` (``map -> odom``), ``/mcl/particles`` and ``/mcl/metrics``
 (per-step ``compute_ms``, ``std_x``, ``std_y``, ``std_cos``, ``likely``, ``n_samples``, ``ess``,
 ...); see :mod:`vizloc_msgs_py.ros.localize_bag`. Core parameters: the best configuration
 (:data:`vizloc_mcl.params.BEST`, as ``mcl_node``; ``config/mcl.yaml`` holds the same), under

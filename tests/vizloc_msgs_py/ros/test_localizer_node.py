@@ -21,6 +21,7 @@ from tests.vizloc_msgs_py.dead_reckoning import DeadReckoning, DeadReckoningPara
 from vizloc_msgs_py.ros.localizer_node import LocalizerNode
 from vizloc_msgs_py.ros.messages import image_to_msg, msg_to_pose, pose_to_msg, pose_to_odometry, stamp_to_ns
 from vizloc_msgs_py.ros.node import POSE_QOS, SENSOR_QOS
+from vizloc_msgs_py.ros.outputs import TfParams
 
 pytestmark = pytest.mark.ros
 
@@ -203,6 +204,23 @@ def test_the_nodes_default_to_the_best_configuration(module, lines, capsys):
     out = capsys.readouterr().out
     for line in lines:
         assert line in out
+
+
+def test_frames_and_tf_parameters_apply_at_once_and_are_range_checked():
+    rclpy.init()
+    try:
+        node = LocalizerNode("dr", DeadReckoningParams, DeadReckoning)
+        try:
+            assert node.outputs.tf == TfParams()  # nav2_amcl's defaults
+            changes = [Parameter("global_frame_id", value="world"), Parameter("tf_broadcast", value=False)]
+            assert all(r.successful for r in node.set_parameters(changes))
+            assert node.outputs.tf == TfParams(global_frame_id="world", tf_broadcast=False)
+            refused = node.set_parameters([Parameter("transform_tolerance", value=-1.0)])[0]
+            assert not refused.successful and node.outputs.tf.transform_tolerance == 1.0
+        finally:
+            node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
 
 
 class SlowMetrics(DeadReckoning):

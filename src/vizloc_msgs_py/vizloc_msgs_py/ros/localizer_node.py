@@ -186,6 +186,7 @@ class LocalizerNode(LifecycleNode):
         self._waiting: list[tuple[int, np.ndarray, float]] = []
         self._next_setup: Setup | None = None
         self._failure: BaseException | None = None
+        self._exit_requested = False
         #: The serialized-message handlers of the inputs, by topic (the subscriptions call them).
         self.inputs: dict[str, Callable[[bytes], None]] = {}
         #: What the last processed image gave (None before the first).
@@ -203,7 +204,6 @@ class LocalizerNode(LifecycleNode):
         self._subscribe(topics.INITIAL_POSE, self._on_initial_pose)
         self.create_service(Empty, f"{method}/global_localization", self._on_global_localization)
         self.create_timer(0.05, self._on_timer)
-        self._exit_requested = False
         self.add_on_set_parameters_callback(self._on_set_parameters)
         if lifecycle.autostart:
             for trigger in (self.trigger_configure, self.trigger_activate):
@@ -218,7 +218,9 @@ class LocalizerNode(LifecycleNode):
     def _refuse_invalid_transitions(self) -> None:
         """Answer ``success: false`` to a transition the current state does not have (rclpy 7.1's
         change_state service raises on one, which ends the executor's spin)."""
-        service = self._service_change_state
+        service = getattr(self, "_service_change_state", None)  # rclpy's, when it has the services
+        if service is None:
+            return
         answer = service.callback
 
         def guarded(request: Any, response: Any) -> Any:
