@@ -59,7 +59,7 @@ from vizloc_sim.maps import build_map  # noqa: E402
 from vizloc_sim.simulator import SimParams, simulate  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from benchrows import Goal, Row, rows_from_json, rows_to_json, timed  # noqa: E402
+from benchrows import Goal, Row, rows_from_json, rows_to_json, slowed_as_asked, timed  # noqa: E402
 
 Inputs = list[tuple[np.ndarray, np.ndarray]]
 
@@ -348,7 +348,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--steps", type=int, default=50, help="images of the SPL walk")
     args = parser.parse_args(argv)
     if args.spl:
-        print(json.dumps(rows_to_json({"spl": spl_rows(args.spl, args.steps)}, {})))
+        with slowed_as_asked():  # run.py --slow reaches this process too
+            rows = spl_rows(args.spl, args.steps)
+        print(json.dumps(rows_to_json({"spl": rows}, {})))
         return 0
     for row in run():
         print(f"{row.label:<70} {row.median:>12.3f} {row.unit}")

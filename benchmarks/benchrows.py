@@ -21,7 +21,7 @@ import os
 import platform
 import subprocess
 from collections.abc import Iterable, Iterator, Mapping, Sequence
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from dataclasses import asdict, dataclass, field
 from importlib import import_module
 from pathlib import Path
@@ -298,12 +298,28 @@ def markdown(
 # ---------------------------------------------------------------------------------------------- slowing
 
 
+#: The environment variable that hands ``--slow`` on to the benchmarks' own subprocesses
+#: (``target=factor`` entries separated by ``;``).
+SLOW_ENV = "VIZLOC_BENCH_SLOW"
+
+
+@contextmanager
+def slowed_as_asked() -> Iterator[None]:
+    """Every :func:`slowed` that :data:`SLOW_ENV` names, while inside (a benchmark's subprocess)."""
+    with ExitStack() as stack:
+        for entry in filter(None, os.environ.get(SLOW_ENV, "").split(";")):
+            target, _, factor = entry.rpartition("=")
+            stack.enter_context(slowed(target, float(factor)))
+        yield
+
+
 @contextmanager
 def slowed(target: str, factor: float) -> Iterator[None]:
     """Run ``target`` (``module:attribute.path``, e.g. ``vizloc_bayes.grid:BayesGrid.step``) ``factor``
     times as long while inside: each call is followed by a busy wait of ``factor - 1`` times its own time.
 
-    For checking the baseline end to end (``run.py --slow``) without touching the cores.
+    For checking the baseline end to end (``run.py --slow``) without touching the cores; a benchmark's
+    subprocess started inside applies it too (:func:`slowed_as_asked`, through :data:`SLOW_ENV`).
     """
     import time
 
@@ -325,7 +341,13 @@ def slowed(target: str, factor: float) -> Iterator[None]:
         return result
 
     setattr(owner, name, slow)
+    before = os.environ.get(SLOW_ENV)
+    os.environ[SLOW_ENV] = ";".join(filter(None, (before, f"{target}={factor:g}")))
     try:
         yield
     finally:
         setattr(owner, name, original)
+        if before is None:
+            del os.environ[SLOW_ENV]
+        else:
+            os.environ[SLOW_ENV] = before

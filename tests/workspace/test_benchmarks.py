@@ -6,6 +6,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import math
+import os
 import sys
 import textwrap
 import time
@@ -158,7 +159,12 @@ def test_slowed_runs_a_function_longer_and_puts_it_back():
             started = time.perf_counter()
             assert module.busy() == 1.0
             slowed = time.perf_counter() - started
-        assert module.busy is busy
+            assert os.environ["VIZLOC_BENCH_SLOW"] == "slow_target:busy=3"  # for the benchmarks' subprocesses
+            with rows.slowed_as_asked():  # what such a subprocess does: slowed once more
+                started = time.perf_counter()
+                module.busy()
+                assert time.perf_counter() - started >= 0.0175  # 2 ms x 3 x 3
+        assert module.busy is busy and "VIZLOC_BENCH_SLOW" not in os.environ
         assert slowed >= 0.0055  # its own 2 ms and 4 ms more
         with pytest.raises(ValueError, match="module:attribute"):
             with rows.slowed("slow_target", 2.0):
