@@ -636,3 +636,57 @@ def test_reconfigure_an_unknown_position_stays_unknown_at_the_new_size() -> None
     uniform = np.median(core.likelihood(image))
     core.step(np.zeros(3), image)  # the new start acts on the first image
     assert np.median(core.likelihood(image)) > 1000 * uniform
+
+
+# -- self-tuning prediction noise -------------------------------------------------------------
+
+
+def test_self_tuning_noise_moves_the_low_samples_with_the_lower_random_movement() -> None:
+    params = replace(
+        PAPER, n_samples=20000, random_movement=0.30, adaptive_low=0.10, min_sigma_xy=0.0, min_sigma_theta=0.0
+    )
+    core = make(params)
+    assert core.low_count == 10000  # a fresh set: half and half
+    assert make(replace(params, adaptive_low=0.0)).low_count == 0
+    core.samples = np.tile([1.0, 1.0, 0.0], (20000, 1))
+    core.predict(np.array([0.5, 0.0, 0.0]))
+    assert np.std(core.samples[:10000, 0]) == pytest.approx(0.05, rel=0.04)  # 10 % of 0.5 m
+    assert np.std(core.samples[10000:, 0]) == pytest.approx(0.15, rel=0.04)  # 30 %
+
+
+def test_self_tuning_noise_keeps_each_sample_s_noise_through_resampling() -> None:
+    core = make(replace(PAPER, n_samples=1000, adaptive_low=0.10, adaptive_switch=0.0))
+    core.samples = np.column_stack([np.linspace(0.1, 2.8, 1000), np.full(1000, 1.0), np.zeros(1000)])
+    weights = np.zeros(1000)
+    weights[100:200] = 1.0  # only low-noise samples (the first 500) have weight
+    core.weights = weights / weights.sum()
+    core.resample()
+    assert core.low_count == 1000 and np.all((core.samples[:, 0] >= 0.37) & (core.samples[:, 0] < 0.65))
+    weights = np.r_[np.ones(500), np.zeros(500)]  # the first 500 low again; switching now certain
+    core.weights = weights / weights.sum()
+    core.params = replace(core.params, adaptive_switch=1.0)
+    core.resample()
+    assert core.low_count == 0
+
+
+def _walk_low_share(motion_noise: float, seed: int) -> float:
+    """The mean share of low-noise samples over images 11-25 of a walk round a circle of 0.34 m
+    with that much motion noise (odometry errs by it), started at the true pose."""
+    params = replace(BEST, n_samples=3000, adaptive_low=0.10, kidnap_prior=0.0, start_candidates=0)
+    core = make(params, seed)
+    rng = np.random.default_rng(seed + 100)
+    truth = np.array([1.4, 1.2, 0.3])
+    core.initialize(truth, np.diag([1e-4, 1e-4, 1e-4]))
+    shares = []
+    for k in range(25):
+        command = np.array([0.12, 0.0, 0.35])
+        truth = compose(truth, command * (1.0 + motion_noise * rng.standard_normal(3)))
+        core.step(command, ideal_image(FIELD, tuple(truth), CAMERA))
+        shares.append(core.low_count / core.samples.shape[0])
+    return float(np.mean(shares[10:]))
+
+
+def test_self_tuning_noise_follows_the_motion_noise_it_meets() -> None:
+    exact = np.mean([_walk_low_share(0.0, s) for s in range(3)])
+    noisy = np.mean([_walk_low_share(0.5, s) for s in range(3)])
+    assert exact > 0.8 and noisy < 0.3, (exact, noisy)

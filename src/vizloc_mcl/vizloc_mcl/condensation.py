@@ -10,6 +10,12 @@ piece of its own module:
    deviation ``random_movement`` times the motion (the paper's "random movement", best at
    15 %) with floors ``min_sigma_xy``, ``min_sigma_theta``; the lateral deviation is
    ``lateral_ratio`` of the forward one. Samples that leave the field are put back on its border.
+   With ``adaptive_low > 0`` (*self-tuning prediction noise*, beyond the paper) each sample carries
+   one of two random movements, ``adaptive_low`` or ``random_movement``, and keeps it through
+   resampling (a resampled sample takes the other with probability ``adaptive_switch``; fresh ones
+   either with equal odds): the samples whose noise fits the robot's motion fit the images better
+   and multiply, so the set is as wide as the motion noise it meets, not as the largest it allows.
+   The set is kept with the low-noise samples first (:attr:`Condensation.low_count` of them).
 2. **observation update**: ``omega_i *= p(v | phi_i)``, the sensor model ``params.sensor``
    (a :class:`vizloc_msgs_py.sensor.model.SensorModel` value, handed in: the loop does not
    know which form it is) of the sample's ideal image (:func:`vizloc_msgs_py.camera.ideal_pixels`)
@@ -160,6 +166,7 @@ class Condensation:
         self._unknown = True  # position unknown: the next image may start by sensor resetting
         self._scorer: tuple[tuple[SensorModel, bytes], Scorer] | None = None
         self._pool: tuple[NDArray[np.float64], NDArray[np.intp], Views] | None = None  # the candidate pool
+        self._low = 0  # self-tuning prediction noise: the first _low samples carry adaptive_low
         if params.candidate_pool:
             self._pool_of(self._pool_size())
         self.reset()
@@ -173,6 +180,11 @@ class Condensation:
     def samples(self, value: NDArray[np.float64]) -> None:
         self._samples = value
         self._version += 1
+
+    @property
+    def low_count(self) -> int:
+        """Self-tuning prediction noise: how many samples (the first ones) carry ``adaptive_low``."""
+        return self._low if self.params.adaptive_low > 0.0 else 0
 
     @property
     def weights(self) -> NDArray[np.float64]:
@@ -243,7 +255,7 @@ class Condensation:
         target = min(max(n, params.kld_min), params.kld_max) if params.kld else params.n_samples
         if target != n:
             parents = resample_indices(params.resampling, self.weights, target, self.rng)
-            self.samples = np.take(self.samples, parents, axis=0)
+            self.samples = np.take(self.samples, self._arranged(parents, parents < self._low), axis=0)
             self.weights = np.full(target, 1.0 / target)
             self._ess = float(target)
         return True
@@ -308,17 +320,22 @@ class Condensation:
         (:func:`vizloc_mcl.motion.predict`), and keep it on the field."""
         p = self.params
         a = motion.as_increment(increment)
-        sigma_xy, sigma_theta = motion.sigmas(a, p.random_movement, p.min_sigma_xy, p.min_sigma_theta)
         self._version += 1  # moved in place
-        motion.predict(
-            self.samples,
-            a,
-            sigma_xy=sigma_xy,
-            sigma_theta=sigma_theta,
-            lateral_ratio=p.lateral_ratio,
-            rng=self.rng,
-            bounds=(self.field.width, self.field.height),
-        )
+        low = self.low_count
+        parts = [(self.samples, p.random_movement)]
+        if p.adaptive_low > 0.0:
+            parts = [(self.samples[:low], p.adaptive_low), (self.samples[low:], p.random_movement)]
+        for samples, random_movement in parts:
+            sigma_xy, sigma_theta = motion.sigmas(a, random_movement, p.min_sigma_xy, p.min_sigma_theta)
+            motion.predict(
+                samples,
+                a,
+                sigma_xy=sigma_xy,
+                sigma_theta=sigma_theta,
+                lateral_ratio=p.lateral_ratio,
+                rng=self.rng,
+                bounds=(self.field.width, self.field.height),
+            )
 
     def likelihood(
         self, image: NDArray[np.uint8], poses: NDArray[np.float64] | None = None
@@ -412,6 +429,7 @@ class Condensation:
         if p.start_jitter > 0.0:
             self._jitter(k)
         self.weights = np.full(n, 1.0 / n)
+        self._low = n // 2  # the candidates are uniform: the set's order is independent of the poses
         self._likely = int(np.count_nonzero(likely[parents]))
         self._ess = total * total / float(omega @ omega) * (n / k)
         self._injected = 0
@@ -432,9 +450,20 @@ class Condensation:
             parents = candidates[: n_out - n_random]
         else:
             parents = resample_indices(p.resampling, self.weights, n_out - n_random, self.rng)
+        if p.adaptive_low > 0.0:  # each keeps its parent's noise, or takes the other one
+            low = (parents < self._low) ^ (self.rng.random(parents.shape[0]) < p.adaptive_switch)
+            parents = self._arranged(parents, low)
         new = np.take(self.samples, parents, axis=0)
         if n_random:
-            new = np.concatenate([new, self.injected_samples(n_random)])
+            injected = self.injected_samples(n_random)
+            if p.adaptive_low > 0.0:  # either noise with equal odds: the injected ones' low first
+                inject_low = n_random // 2
+                new = np.concatenate(
+                    [new[: self._low], injected[:inject_low], new[self._low :], injected[inject_low:]]
+                )
+                self._low += inject_low
+            else:
+                new = np.concatenate([new, injected])
         self.samples = new
         self.weights = np.full(new.shape[0], 1.0 / new.shape[0])
         self._injected = n_random
@@ -503,6 +532,14 @@ class Condensation:
             pool = self._pool = (poses, pixels, views(pixels))
         return pool[0], pool[1]
 
+    def _arranged(self, parents: NDArray[np.intp], low: NDArray[np.bool_]) -> NDArray[np.intp]:
+        """Self-tuning prediction noise: ``parents`` with those whose new sample carries
+        ``adaptive_low`` (``low``) first, in their order, and :attr:`low_count` set to their number."""
+        if self.params.adaptive_low <= 0.0:
+            return parents
+        self._low = int(np.count_nonzero(low))
+        return np.concatenate([parents[low], parents[~low]])
+
     def _pool_size(self) -> int:
         """The pool the parameters need: the start's, the kidnap test's and an injection's candidates."""
         p = self.params
@@ -520,6 +557,7 @@ class Condensation:
 
     def _reset_state(self) -> None:
         n = self.samples.shape[0]
+        self._low = n // 2  # a fresh set: its order is independent of the poses
         self.weights = np.full(n, 1.0 / n)
         self._averages = None
         self._likely = 0

@@ -107,6 +107,19 @@ class McParams:
         "Draw the uniform candidates (start, kidnap test, sensor resetting) once, keeping their ideal pixels; "
         "each use scores the first ones it needs (False: fresh candidates each time).",
     )
+    adaptive_low: float = param(
+        0.0,
+        "Self-tuning prediction noise: a second, lower random movement; each sample carries one of the two "
+        "and keeps it through resampling, so the images select the one that fits (0: all use random_movement).",
+        0.0,
+        10.0,
+    )
+    adaptive_switch: float = param(
+        0.05,
+        "Self-tuning prediction noise: probability that a resampled sample takes the other random movement.",
+        0.0,
+        1.0,
+    )
     lateral_ratio: float = param(
         1.0,
         "Prediction: lateral noise deviation as a fraction of the forward one (1: isotropic, the paper).",
