@@ -328,13 +328,15 @@ class Driver:
 @dataclass(frozen=True)
 class StepRecord:
     """One processed image: its index in the input, stamp (ns), the estimate after it, the
-    compute time of ``core.step`` (ms) and the core's metrics."""
+    compute time of ``core.step`` (ms), the core's metrics and the odometry pose ``(3,)`` the image
+    was stepped with (None: none yet; what its ``map -> odom`` is computed from)."""
 
     index: int
     stamp: int
     estimate: PoseEstimate
     compute_ms: float
     metrics: dict[str, float]
+    odom: np.ndarray | None = None
 
 
 @dataclass
@@ -377,10 +379,11 @@ def localize(
     driver = Driver(core, colour_ids, max_odom_jump, defects)
     stamps, poses, covs, times, metrics = [], [], [], [], []
     for index, (stamp, image) in enumerate(images):
-        elapsed = driver.step(stamp, image, odometry.at(stamp))
+        odom = odometry.at(stamp)
+        elapsed = driver.step(stamp, image, odom)
         if elapsed is None:
             continue
-        record = StepRecord(index, stamp, core.estimate(), elapsed, core.metrics())
+        record = StepRecord(index, stamp, core.estimate(), elapsed, core.metrics(), odom)
         stamps.append(stamp)
         poses.append(record.estimate.pose)
         covs.append(record.estimate.cov)

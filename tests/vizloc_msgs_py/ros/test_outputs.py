@@ -62,9 +62,9 @@ def test_no_transform_for_a_non_finite_estimate_or_without_odometry_noted_once_e
 def test_the_transform_follows_the_pose_in_the_list_and_frames_are_the_global_one() -> None:
     core = DeadReckoning(None, None, DeadReckoningParams())
     core.step(np.array([0.3, 0.1, 0.2]), np.zeros(80, np.uint8))
-    record = StepRecord(0, 1_500_000_000, core.estimate(), 1.25, core.metrics())
+    record = StepRecord(0, 1_500_000_000, core.estimate(), 1.25, core.metrics(), np.zeros(3))
     outputs = Outputs("dr", 2, tf=TfParams(global_frame_id="world"))
-    whole = outputs.messages(core, record, odom=np.zeros(3))
+    whole = outputs.messages(core, record)
     assert [topic.path for topic, _ in whole] == ["/dr/pose", "/tf", "/dr/particles", "/dr/metrics"]
     assert [topic.path for topic in outputs.topics] == ["/dr/pose", "/tf", "/dr/particles", "/dr/metrics"]
     assert deserialize(whole[0][1], "geometry_msgs/msg/PoseWithCovarianceStamped").header.frame_id == "world"

@@ -210,3 +210,9 @@ def test_the_demo_compares_the_four_localizers_live(tmp_path):
     assert (tmp_path / "out" / "report" / "errors.png").stat().st_size > 1000
     params = (tmp_path / "out" / "params" / "paper_mcl.yaml").read_text(encoding="utf-8")
     assert "/paper/mcl_node:" in params and "n_samples: 1000" in params
+    broadcasting = [
+        name
+        for name in ("paper_bayes", "best_bayes", "paper_mcl", "best_mcl")
+        if "tf_broadcast: true" in (tmp_path / "out" / "params" / f"{name}.yaml").read_text(encoding="utf-8")
+    ]
+    assert broadcasting == ["best_mcl"]  # one map -> odom on /tf, not four

@@ -39,7 +39,6 @@ from vizloc_msgs_py.camera import Camera
 from vizloc_msgs_py.driver import (
     Defects,
     DriverParams,
-    OdometryBuffer,
     StepRecord,
     limit_blas_threads,
     localize,
@@ -198,11 +197,6 @@ def localize_bag_main(
         outputs = Outputs(
             method, args.max_particles, belief=belief, namespace=args.namespace, tf=tf, defects=defects
         )
-        # the odometry pose each image was stepped with, for its map -> odom: the same buffer as
-        # localize's, asked the same stamps (its odom_stale defects are localize's to note)
-        odometry = OdometryBuffer(max_extrapolation=driver.odom_wait)
-        for odom_stamp, odom_pose in zip(inputs.odom_stamps, inputs.odom_poses, strict=True):
-            odometry.add(int(odom_stamp), odom_pose)
         with BagWriter(args.out, overwrite=args.overwrite) as writer:
             for topic in outputs.topics:
                 writer.add_topic(topic.path, topic.msgtype, latched=topic.latched)
@@ -215,7 +209,7 @@ def localize_bag_main(
             show = not args.quiet and sys.stderr.isatty()
 
             def write_step(record: StepRecord) -> None:
-                for topic, data in outputs.messages(core, record, odom=odometry.at(record.stamp)):
+                for topic, data in outputs.messages(core, record):
                     writer.write(topic.path, record.stamp, data)
                 if show:
                     print(f"\r{method}: image {record.index + 1}/{total}", end="", file=sys.stderr)

@@ -455,8 +455,8 @@ class LocalizerNode(LifecycleNode):
         estimate = self.core.estimate()
         # the pose first, before the metrics, particles and belief are computed: what a user waits for
         self._publish(self.outputs.pose, self.outputs.pose_message(estimate, stamp))
-        record = StepRecord(self.driver.steps - 1, stamp, estimate, elapsed, self.core.metrics())
-        for topic, data in self.outputs.messages(self.core, record, pose=False, odom=odom):
+        record = StepRecord(self.driver.steps - 1, stamp, estimate, elapsed, self.core.metrics(), odom)
+        for topic, data in self.outputs.messages(self.core, record, pose=False):
             self._publish(topic, data)
         self.last_record = record
         if self.driver.steps % 20 == 1:

@@ -145,16 +145,16 @@ class Outputs:
         return messages.serialize(msg)
 
     def messages(
-        self, core: Any, record: StepRecord, *, pose: bool = True, odom: np.ndarray | None = None
+        self, core: Any, record: StepRecord, *, pose: bool = True
     ) -> list[tuple[OutputTopic, bytes]]:
-        """The serialized messages of one step of ``core`` (``record``: what the driver made of it,
-        ``odom``: the odometry pose it was stepped with), in publishing order; without the pose with
+        """The serialized messages of one step of ``core`` (``record``: what the driver made of it, with
+        the odometry pose it was stepped with), in publishing order; without the pose with
         ``pose=False`` (the node sends it first, alone, as soon as the estimate is known:
         :meth:`pose_message`)."""
         stamp, estimate = record.stamp, record.estimate
         frame = self.tf.global_frame_id
         out = [(self.pose, self.pose_message(estimate, stamp))] if pose else []
-        transform = self.tf_message(estimate, odom, stamp)
+        transform = self.tf_message(estimate, record.odom, stamp)
         if transform is not None:
             out.append((self.tf_topic, transform))
         if self.max_particles > 0:

@@ -55,6 +55,9 @@ LOCALIZERS = {
     "paper/mcl": "mcl_paper.yaml",
     "best/mcl": "mcl.yaml",
 }
+#: The one localizer of the four that publishes ``map -> odom`` on ``/tf`` (four would make RViz's
+#: robot jump between them): the best MCL, ``mcl_node``'s own default.
+TF_FROM = "best/mcl"
 SIM_TOPICS = ("/odom", "/camera/image", "/camera/image_color", "/ground_truth", "/field_markers")
 _OUTPUTS = ("pose", "particles", "metrics", "belief")
 
@@ -119,7 +122,8 @@ def sim_arguments(args: argparse.Namespace) -> list[str]:
 
 def params_file(name: str, config: str, out: Path, args: argparse.Namespace) -> Path:
     """The parameter file of ``namespace/method``: ``config`` of the installed package (or the source
-    tree), keyed by the node's full name so that it applies in its namespace; the map and seed of the run."""
+    tree), keyed by the node's full name so that it applies in its namespace; the map and seed of the run,
+    and ``tf_broadcast`` on for :data:`TF_FROM` only."""
     from vizloc_msgs_py.params import read_params_file
     from vizloc_msgs_py.paths import shipped_dir
 
@@ -129,6 +133,7 @@ def params_file(name: str, config: str, out: Path, args: argparse.Namespace) -> 
         raise DemoError(f"{config}: parameter file not found (run `make setup`)")
     values = read_params_file(directory / config, f"{method}_node")
     values["map"] = args.map
+    values["tf_broadcast"] = name == TF_FROM
     if method == "mcl":
         values["seed"] = args.seed
     path = out / "params" / f"{namespace}_{method}.yaml"
