@@ -43,7 +43,10 @@ Speed. The ideal images of all cells are computed once at start-up
 (:func:`vizloc_msgs_py.camera.grid_pixels`) into the :class:`GridCache`, which gives the
 sensor model for every cell as a cached dense baseline plus a correction on the few cells
 that see each colour received. The clamped log-odds of the observation are computed on the cells above
-the sensor clamp's floor only (:func:`floored_log_odds_of`). Headings are rolled by moving an index offset, not data;
+the sensor clamp's floor only (:func:`floored_log_odds_of`). In the normalised mode with the per-beacon
+sensor model, where numba is installed, the observation is one compiled pass over the cube from each
+cell's colour codes (:mod:`vizloc_bayes.observe`: the cache's log-likelihoods, clamped, summed into the
+cube with each slice's maximum, bit for bit the numpy update). Headings are rolled by moving an index offset, not data;
 equal translations of consecutive slices are applied as one block copy.
 
 Presets: :mod:`vizloc_bayes.params`.
@@ -56,8 +59,9 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from vizloc_bayes import drive, estimation, motion
+from vizloc_bayes import drive, estimation, motion, observe
 from vizloc_bayes.params import BEST, BayesParams
+from vizloc_msgs_py import jit
 from vizloc_msgs_py.camera import Camera, grid_pixels
 from vizloc_msgs_py.errors import ImageError, ParameterError
 from vizloc_msgs_py.geometry import PoseEstimate, wrap_angle
@@ -155,8 +159,10 @@ class BayesGrid:
         self.l_min = np.float32(logit(p.cube_p_min))
         self.l_max = np.float32(logit(p.cube_p_max))
         self.sensor = p.sensor
-        #: The lowest ``log p`` the sensor's clamp leaves (as :meth:`SensorModel.clamp` writes it).
-        self._log_p_floor = p.sensor.clamp(np.full(1, -np.inf, dtype=np.float32))[0]
+        #: The lowest and highest ``log p`` the sensor's clamp leaves (as :meth:`SensorModel.clamp` writes them).
+        bounds = p.sensor.clamp(np.array([-np.inf, np.inf], dtype=np.float32))
+        self._bounds = (bounds[0], bounds[1])
+        self._log_p_floor = bounds[0]
         self.l_enter = float(np.clip(logit(p.entering_probability), self.l_min, self.l_max))
         self.log_floor = np.float32(math.log(p.belief_floor))
         if p.normalised:  # the floor bounds the cube from below; there is no ceiling
@@ -175,6 +181,12 @@ class BayesGrid:
                 f"the cube has {self.size} and {p.sensor.penalty:g}"
             )
         self.observation = observation
+        #: The per-beacon observation's colour codes (:mod:`vizloc_bayes.observe`), for its compiled pass
+        #: in the normalised mode; None where it does not apply (eq. 4, the clamped odds, no numba).
+        self._codes: observe.ColourCodes | None = None
+        if p.normalised and p.sensor.model == "beacons" and jit.AVAILABLE:
+            self._codes = observe.codes_of(observation)
+            observe.warm_up()
         self._buffer = np.empty(self.size, dtype=np.float32)  # log p of the update, then metrics() scratch
         self._best_log_p = float("nan")
         #: The slices' maxima (:func:`estimation.slice_peaks`) of the cube as it is, kept from the
@@ -406,24 +418,38 @@ class BayesGrid:
         image = np.asarray(image)
         if image.dtype != np.uint8:
             raise ImageError(f"image must be uint8 colour ids, got {image.dtype}")
-        log_p = self.sensor.grid_log_likelihoods(self.observation, image, out=self._buffer)
-        self._best_log_p = float(log_p.max())
-        self.sensor.clamp(log_p)
         self._peaks = None
         if self.params.normalised:  # log bel = memory log bel + log p, then the maximum to 0 and the floor
             if self.params.memory < 1.0:
                 self.logodds *= np.float32(self.params.memory)
-            self._add_logical(log_p)
-            peaks = estimation.slice_peaks(self.logodds)  # the cube's maximum is theirs
+            if self._codes is not None:  # the same sum and slice maxima in one compiled pass
+                peaks = np.empty(self.nt, dtype=np.float32)
+                self._best_log_p = observe.observe(
+                    self._codes,
+                    image,
+                    self.sensor.beacons,
+                    self.logodds,
+                    self.motion.offset,
+                    self._bounds,
+                    peaks,
+                )
+            else:
+                log_p = self.sensor.grid_log_likelihoods(self.observation, image, out=self._buffer)
+                self._best_log_p = float(log_p.max())
+                self.sensor.clamp(log_p)
+                self._add_logical(log_p)
+                peaks = estimation.slice_peaks(self.logodds)  # the cube's maximum is theirs
             top = peaks.max()
-            self.logodds -= top
             # the floor by clip with the (harmless) ceiling 0: numpy's two-sided clip is vectorised, a
-            # maximum with a scalar here is 3x slower
-            np.clip(self.logodds, self.log_floor, np.float32(0.0), out=self.logodds)
+            # maximum with a scalar here is 3x slower; compiled, the subtraction and the clip are one pass
+            observe.normalise(self.logodds, top, self.log_floor)
             # the same subtraction and clip, both monotonic, take each slice's maximum to its new one
             peaks -= top
             self._peaks = np.clip(peaks, self.log_floor, np.float32(0.0), out=peaks)
             return
+        log_p = self.sensor.grid_log_likelihoods(self.observation, image, out=self._buffer)
+        self._best_log_p = float(log_p.max())
+        self.sensor.clamp(log_p)
         increment = floored_log_odds_of(log_p, self._log_p_floor)
         if self.log_r_apriori != 0.0:
             increment -= np.float32(self.log_r_apriori)
