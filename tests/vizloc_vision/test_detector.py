@@ -136,6 +136,19 @@ def test_global_illumination_changes(light):
     assert np.max(np.abs(errors)) <= TOLERANCE_DEG
 
 
+def test_clipped_colours():
+    """Light x1.5 on a brighter exposure (0.9): the lit side of every beacon clips (an orange reads (255, 178, 0)
+    there, a yellow (255, 255, 0)); a clipped pixel takes the class its colour fits once its clipped
+    channels may be brighter, or joins the blob it touches where two classes fit."""
+    scene = Scene(FIELD, light=(1.5, 1.5, 1.5), exposure=0.9)
+    image = render(scene, _poses(1, 1002)[0])
+    clipped = (image.max(axis=2) >= 250) & (image.min(axis=2) < 150)
+    assert np.count_nonzero(clipped) > 300
+    count, errors = _check_bearings(scene, _poses(12, 1002))
+    assert count >= 15
+    assert np.max(np.abs(errors)) <= TOLERANCE_DEG
+
+
 def test_without_the_gains_a_warm_tint_breaks_the_colours():
     """The same warm tint with the adaptation off loses or mistakes beacons: the gains are what copes."""
     scene = Scene(FIELD, light=(1.35, 1.0, 0.55))

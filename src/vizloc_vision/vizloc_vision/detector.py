@@ -40,6 +40,9 @@ from vizloc_vision.params import DetectorParams, Mount
 
 __all__ = ["DetectionResult", "Detector", "horizon_row", "row_alpha"]
 
+# Least fraction of a blob (with clipped pixels) that must be of its own colour.
+_MIN_OWN = 0.02
+
 #: Input images at most this wide are worked on at full resolution; wider ones are reduced.
 MAX_WORK_WIDTH = 400
 
@@ -90,6 +93,28 @@ def _work_intrinsics(intrinsics: Intrinsics, scale: int) -> Intrinsics:
         intrinsics.d,
         intrinsics.model,
     )
+
+
+def _overlap(a: tuple[int, int, int, int], b: tuple[int, int, int, int]) -> float:
+    """Intersection over the smaller of two boxes ``(x, y, w, h)``."""
+    w = min(a[0] + a[2], b[0] + b[2]) - max(a[0], b[0])
+    h = min(a[1] + a[3], b[1] + b[3]) - max(a[1], b[1])
+    return max(0, w) * max(0, h) / max(1, min(a[2] * a[3], b[2] * b[3]))
+
+
+def _one_colour_per_blob(candidates: list[Detection], pixels: list[int]) -> list[Detection]:
+    """Where the blobs of two colours share their clipped pixels (boxes overlapping by half or more),
+    the one with more pixels of its own colour stays."""
+    order = sorted(range(len(candidates)), key=lambda k: -pixels[k])
+    kept: list[int] = []
+    for k in order:
+        if not any(
+            candidates[j].colour_id != candidates[k].colour_id
+            and _overlap(candidates[j].bbox, candidates[k].bbox) >= 0.5
+            for j in kept
+        ):
+            kept.append(k)
+    return [candidates[k] for k in sorted(kept)]
 
 
 class Detector:
@@ -151,18 +176,32 @@ class Detector:
         counts = np.bincount(labels.ravel(), minlength=256)
         counts[0] = 0
         candidates: list[Detection] = []
+        wild = self.classifier.wild
+        has_wild = counts[wild] > 0
+        counts[wild] = 0
+        pixels: list[int] = []
         for colour_id in np.flatnonzero(counts >= params.min_blob_area):
             shapes = self.shapes.get(int(colour_id))
             if not shapes:
                 continue
-            mask = (labels == colour_id).view(np.uint8)
-            n, components, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+            own = labels == colour_id
+            mask = (own | (labels == wild)) if has_wild else own
+            n, components, stats, _ = cv2.connectedComponentsWithStats(mask.view(np.uint8), connectivity=8)
             for i in range(1, n):
                 x, y, w, h, area = (int(v) for v in stats[i])
                 if h < params.min_blob_height or area < params.min_blob_area:
                     continue
                 sub = components[y : y + h, x : x + w] == i
+                if has_wild:  # a blob's colour is its own pixels': most of it, or it is another colour's
+                    mine = int(np.count_nonzero(own[y : y + h, x : x + w] & sub))
+                    if mine < max(params.min_blob_area, _MIN_OWN * area):
+                        continue
+                else:
+                    mine = area
                 candidates.append(fit_beacon(sub, x, y, int(colour_id), camera, shapes, params, scale))
+                pixels.append(mine)
+        if has_wild:
+            candidates = _one_colour_per_blob(candidates, pixels)
         alpha = row_alpha(intrinsics, self.mount) if alpha is None else alpha
         row = np.zeros(params.width, dtype=np.uint8)
         beacons = sorted((c for c in candidates if c.is_beacon), key=lambda c: c.range)
