@@ -13,7 +13,7 @@ bayes_node:
     camera.width: 80
     # Most poses published on <method>/particles.
     max_particles: 500
-    # Seconds an image waits for the odometry of its stamp before the latest is used.
+    # Seconds an image waits for odometry past its stamp (interpolated at the stamp), and the longest the last motion is extrapolated; beyond that the newest pose is used.
     odom_wait: 0.5
     # Odometry translation between two images beyond which the filter resets (a kidnap), m; 0 = never.
     max_odom_jump: 2.0

@@ -13,7 +13,7 @@ mcl_node:
     camera.width: 80
     # Most poses published on <method>/particles.
     max_particles: 500
-    # Seconds an image waits for the odometry of its stamp before the latest is used.
+    # Seconds an image waits for odometry past its stamp (interpolated at the stamp), and the longest the last motion is extrapolated; beyond that the newest pose is used.
     odom_wait: 0.5
     # Odometry translation between two images beyond which the filter resets (a kidnap), m; 0 = never.
     max_odom_jump: 2.0
@@ -81,6 +81,10 @@ mcl_node:
     start_jitter: 1.0
     # Draw the uniform candidates (start, kidnap test, sensor resetting) once, keeping their ideal pixels; each use scores the first ones it needs (False: fresh candidates each time).
     candidate_pool: true
+    # Self-tuning prediction noise: a second, lower random movement; each sample carries one of the two and keeps it through resampling, so the images select the one that fits (0: all use random_movement).
+    adaptive_low: 0.0
+    # Self-tuning prediction noise: probability that a resampled sample takes the other random movement.
+    adaptive_switch: 0.05
     # Prediction: lateral noise deviation as a fraction of the forward one (1: isotropic, the paper).
     lateral_ratio: 0.2
     # KLD-adaptive sample size (Fox 2003) instead of a fixed N.

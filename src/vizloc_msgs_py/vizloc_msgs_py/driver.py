@@ -58,7 +58,11 @@ class DriverParams:
 
     max_particles: int = param(500, "Most poses published on <method>/particles.", 0, 1_000_000)
     odom_wait: float = param(
-        0.5, "Seconds an image waits for the odometry of its stamp before the latest is used.", 0.0, 10.0
+        0.5,
+        "Seconds an image waits for odometry past its stamp (interpolated at the stamp), and the longest "
+        "the last motion is extrapolated; beyond that the newest pose is used.",
+        0.0,
+        10.0,
     )
     max_odom_jump: float = param(
         2.0,
