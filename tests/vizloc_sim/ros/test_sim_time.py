@@ -29,6 +29,9 @@ SIM_TIME = ["--ros-args", "-p", "use_sim_time:=true"]
 #: The localizer's future-dating of map -> odom (nav2_amcl's transform_tolerance), set apart from its
 #: default so the stamps show it was applied.
 TOLERANCE_NS = 250_000_000
+#: Images of the bag's 30 that discovery may miss at the start on a loaded machine (seen: 4 with the
+#: player's --delay at 3 s and the load average at 7 on 2 cores).
+LOST = 5
 
 
 def _collect(node, msg_type, topic, qos) -> list:
@@ -56,10 +59,10 @@ def test_a_graph_on_simulated_time_stamps_its_outputs_with_the_bags_times(tmp_pa
         tf = _collect(probe, TFMessage, topics.TF, TF_QOS)
         assert wait_for(lambda: probe.count_publishers(topics.MCL_POSE) > 0, 30.0), localizer.poll()
         wall_start = time.time_ns()
-        with executable("bag_player", str(BAG), "--rate", "10", "--delay", "3") as player:
+        with executable("bag_player", str(BAG), "--rate", "10", "--delay", "5") as player:
             output, _ = player.communicate(timeout=60)
             assert player.returncode == 0, output
-        assert wait_for(lambda: len(poses) >= len(images) - 3, 10.0), (len(poses), localizer.poll())
+        assert wait_for(lambda: len(poses) >= len(images) - LOST, 10.0), (len(poses), localizer.poll())
         time.sleep(0.5)
         recorder.terminate()
         assert recorder.wait(timeout=15) == 0
@@ -67,19 +70,19 @@ def test_a_graph_on_simulated_time_stamps_its_outputs_with_the_bags_times(tmp_pa
 
     # the poses: one per image (discovery may miss the first few), stamped as the bag's images
     stamps = [messages.stamp_to_ns(p.header.stamp) for p in poses]
-    assert stamps == images[len(images) - len(stamps) :]
+    assert stamps == images[len(images) - len(stamps) :], stamps
     assert max(stamps) < wall_start // 1000  # the bag's 1..30 s, nowhere near the wall clock
 
     # /tf: the player's odom -> base_link at the bag's times, the localizer's map -> odom future-dated
     transforms = [t for msg in tf for t in messages.tf_to_transforms(msg)]
     played = [s for s, parent, child, _ in transforms if (parent, child) == ("odom", "base_link")]
-    assert set(played) <= set(images) and len(played) >= len(images) - 3
+    assert set(played) <= set(images) and len(played) >= len(images) - LOST
     map_odom = [s for s, parent, child, _ in transforms if (parent, child) == ("map", "odom")]
     assert map_odom == [s + TOLERANCE_NS for s in stamps]
 
     # the recorder on the same clock: each message logged at or after its stamp, within the run
     recorded = list(read_messages(out, [topics.MCL_POSE]))
-    assert len(recorded) >= len(images) - 3
+    assert len(recorded) >= len(images) - LOST
     for message in recorded:
         stamp = messages.stamp_to_ns(message.msg.header.stamp)
         assert stamp <= message.stamp_ns <= stamp + 2_000_000_000, (stamp, message.stamp_ns)
