@@ -76,6 +76,13 @@ class Detection:
         return math.isfinite(self.bearing)
 
 
+def _median(values: np.ndarray) -> float:
+    """The median of a small 1-D array (``numpy.median``'s value, without its overhead)."""
+    ordered = np.sort(values)
+    n = ordered.shape[0]
+    return 0.5 * float(ordered[(n - 1) // 2] + ordered[n // 2])
+
+
 def _slope(ray: np.ndarray) -> float:
     return float(ray[2] / math.hypot(ray[0], ray[1]))
 
@@ -104,7 +111,7 @@ def fit_beacon(
     bearings = np.arctan2(rays[:, 1], rays[:, 0])
     b_left, b_right = bearings[: rows.size], bearings[rows.size :]
     centres, widths = 0.5 * (b_left + b_right), b_left - b_right
-    u_mid = float(np.median(0.5 * (u_left + u_right)))
+    u_mid = float(_median(0.5 * (u_left + u_right)))
     ends = camera.rays(np.array([[u_mid, y - 0.5], [u_mid, y + h - 0.5]]))
     s_top, s_bottom = _slope(ends[0]), _slope(ends[1])
     cut_top, cut_bottom = y == 0, y + h == camera.height
@@ -142,7 +149,7 @@ def fit_beacon(
                     else "its bottom would be in view above the image's lower edge"
                 )
         else:
-            a = float(np.median(widths))
+            a = float(_median(widths))
             r_front = radius / math.sin(min(0.5 * a, 1.5)) - radius
             reason = "" if not (cut_left or cut_right) and h >= w else "fills the view: no range"
         if reason == "" and not r_front > 0.0:
@@ -150,24 +157,24 @@ def fit_beacon(
         if reason == "":
             d = r_front + radius
             expected = 2.0 * math.asin(min(1.0, radius / d))
-            a = float(np.median(widths))
+            a = float(_median(widths))
             if a > expected * (1.0 + params.width_tolerance):
                 reason = f"{math.degrees(a):.1f} degrees wide, a beacon {d:.2f} m away {math.degrees(expected):.1f}"
             elif not (cut_left or cut_right) and a < expected * params.min_width_fraction:
                 reason = f"{math.degrees(a):.1f} degrees wide, too narrow for a beacon {d:.2f} m away"
             else:
                 quarter = max(1, rows.size // 4)
-                drift = abs(float(np.median(centres[:quarter])) - float(np.median(centres[-quarter:])))
+                drift = abs(float(_median(centres[:quarter])) - float(_median(centres[-quarter:])))
                 pixel = 1.0 / float(camera.K[0, 0])
                 if drift > 0.5 * expected + pixel:
                     reason = f"leans: its centre moves {math.degrees(drift):.1f} degrees from top to bottom"
                 else:
                     if cut_left and not cut_right:
-                        bearing = float(np.median(b_right)) + 0.5 * expected
+                        bearing = float(_median(b_right)) + 0.5 * expected
                     elif cut_right and not cut_left:
-                        bearing = float(np.median(b_left)) - 0.5 * expected
+                        bearing = float(_median(b_left)) - 0.5 * expected
                     else:
-                        bearing = float(np.median(centres))
+                        bearing = float(_median(centres))
                     m = camera.mount
                     px, py = m.forward + d * math.cos(bearing), m.left + d * math.sin(bearing)
                     return Detection(colour_id, math.atan2(py, px), math.hypot(px, py), bbox)

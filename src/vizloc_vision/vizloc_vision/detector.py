@@ -42,6 +42,8 @@ __all__ = ["DetectionResult", "Detector", "horizon_row", "row_alpha"]
 
 # Least fraction of a blob (with clipped pixels) that must be of its own colour.
 _MIN_OWN = 0.02
+# Pixels around a colour's bounding box that its blobs' clipped pixels may reach.
+_WILD_MARGIN = 48
 
 #: Input images at most this wide are worked on at full resolution; wider ones are reduced.
 MAX_WORK_WIDTH = 400
@@ -137,6 +139,7 @@ class Detector:
             if (beacon.radius, beacon.height) not in shapes:
                 shapes.append((beacon.radius, beacon.height))
         self._geometry: tuple[Intrinsics, Mount, CameraGeometry, int] | None = None
+        self._alpha: tuple[tuple[Intrinsics, Mount], float] | None = None
 
     def reset(self) -> None:
         """Forget the illumination adaptation."""
@@ -184,8 +187,16 @@ class Detector:
             shapes = self.shapes.get(int(colour_id))
             if not shapes:
                 continue
-            own = labels == colour_id
-            mask = (own | (labels == wild)) if has_wild else own
+            own_full = labels == colour_id
+            # the components are found in the bounding box of the colour's pixels (a beacon's few
+            # hundred pixels, not the frame: what keeps a frame within its time)
+            bx, by, bw, bh = cv2.boundingRect(own_full.view(np.uint8))
+            if has_wild:  # clipped pixels may extend the blobs by a margin
+                bx, by = max(0, bx - _WILD_MARGIN), max(0, by - _WILD_MARGIN)
+                bw = min(camera.width, bx + bw + 2 * _WILD_MARGIN) - bx
+                bh = min(camera.height, by + bh + 2 * _WILD_MARGIN) - by
+            own = own_full[by : by + bh, bx : bx + bw]
+            mask = (own | (labels[by : by + bh, bx : bx + bw] == wild)) if has_wild else own
             n, components, stats, _ = cv2.connectedComponentsWithStats(mask.view(np.uint8), connectivity=8)
             for i in range(1, n):
                 x, y, w, h, area = (int(v) for v in stats[i])
@@ -198,11 +209,16 @@ class Detector:
                         continue
                 else:
                     mine = area
-                candidates.append(fit_beacon(sub, x, y, int(colour_id), camera, shapes, params, scale))
+                candidates.append(
+                    fit_beacon(sub, bx + x, by + y, int(colour_id), camera, shapes, params, scale)
+                )
                 pixels.append(mine)
         if has_wild:
             candidates = _one_colour_per_blob(candidates, pixels)
-        alpha = row_alpha(intrinsics, self.mount) if alpha is None else alpha
+        if alpha is None:
+            if self._alpha is None or self._alpha[0] != (intrinsics, self.mount):
+                self._alpha = ((intrinsics, self.mount), row_alpha(intrinsics, self.mount))
+            alpha = self._alpha[1]
         row = np.zeros(params.width, dtype=np.uint8)
         beacons = sorted((c for c in candidates if c.is_beacon), key=lambda c: c.range)
         placed: list[Detection] = []
