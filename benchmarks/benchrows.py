@@ -162,6 +162,8 @@ class Check:
     new: list[str] = field(default_factory=list)
     #: Ratios of the baseline the run does not have.
     missing: list[str] = field(default_factory=list)
+    #: ``label -> (baseline ratio, limit)`` of every ratio of the run the baseline holds.
+    limits: dict[str, tuple[float, float]] = field(default_factory=dict)
 
     def messages(self) -> list[str]:
         """One line per ratio behind its baseline."""
@@ -184,7 +186,9 @@ def compare(rows: Iterable[Row], baseline: Mapping[str, Any]) -> Check:
         entry = recorded.get(row.label)
         if entry is None:
             check.new.append(row.label)
-        elif not row.ratio <= entry["limit"]:  # a NaN ratio is behind too
+            continue
+        check.limits[row.label] = (float(entry["ratio"]), float(entry["limit"]))
+        if not row.ratio <= entry["limit"]:  # a NaN ratio is behind too
             check.behind.append((row.label, row.ratio, float(entry["limit"]), float(entry["ratio"])))
     check.missing.extend(label for label in recorded if label not in seen)
     return check
@@ -261,7 +265,8 @@ def markdown(
         f"- code: commit `{info.get('commit', '')[:10]}`{' with local changes' if info.get('modified') else ''}"
         f", run {info.get('date')}, {took_s / 60:.1f} min",
         "- median and p99 over the steps of a row; ratio: the median against the in-run reference named "
-        "beside it (same run, same machine state), what `benchmarks/baseline.json` holds it to",
+        "beside it (same run, same machine state); baseline: that ratio in `benchmarks/baseline.json` "
+        "and the limit above which `make bench` fails",
         "",
     ]
     if check is None:
@@ -272,24 +277,26 @@ def markdown(
         lines.append("")
     else:
         lines += [f"Every ratio within its baseline limit ({TOLERANCE}x the highest baseline run).", ""]
-    limits = {}
-    if check is not None:
-        limits = {label: limit for label, _, limit, _ in check.behind}
+    behind = set() if check is None else {label for label, *_ in check.behind}
+    limits = {} if check is None else check.limits
     for name, rows in sections.items():
         lines += [
             f"## {name}",
             "",
-            "| row | median | p99 | ratio | against | goal | note |",
-            "|---|---|---|---|---|---|---|",
+            "| row | median | p99 | ratio | against | baseline (limit) | goal | note |",
+            "|---|---|---|---|---|---|---|---|",
         ]
         for row in rows:
             ratio = _figure(row.ratio, "x")
+            if row.label in behind:
+                ratio = f"**{ratio} behind**"
+            base = ""
             if row.label in limits:
-                ratio = f"**{ratio}** (limit {limits[row.label]:.3g}x)"
+                base = f"{limits[row.label][0]:.3g}x ({limits[row.label][1]:.3g}x)"
             goals = "; ".join(_goal_text(goal, row) for goal in row.goals)
             lines.append(
                 f"| {row.label} | {_figure(row.median, row.unit)} | {_figure(row.p99, row.unit)} | {ratio} "
-                f"| {row.reference or ''} | {goals} | {row.note} |"
+                f"| {row.reference or ''} | {base} | {goals} | {row.note} |"
             )
         lines.append("")
     return "\n".join(lines)

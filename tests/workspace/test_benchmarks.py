@@ -133,7 +133,10 @@ def test_the_report_shows_every_row_its_goals_and_what_fell_behind():
     for part in sections.values():
         for row in part:
             assert f"| {row.label} |" in text
-    assert "| 9 ms | 12.5 ms | 0.15x | straightforward | ratio <= 0.15x (issue 31): met |" in text
+    assert (
+        "| 9 ms | 12.5 ms | 0.15x | straightforward | 0.1x (0.15x) | ratio <= 0.15x (issue 31): met |" in text
+    )
+    assert "| **2x behind** | C++ | 0.9x (1.35x) |" in text
     assert "1 ratio(s) more than 1.5x behind" in text
     assert "- mcl best N=500 tracking step+estimate, paired: ratio 2.000" in text
     # the JSON holds every row and reads back as the same rows
