@@ -197,13 +197,19 @@ def write_baseline(args: argparse.Namespace) -> int:
                 (args.out / name).write_text((sources[-1].parent / name).read_text())
         loaded = [json.loads(path.read_text()) for path in sources]
         runs = [all_rows(rows_from_json(data)) for data in loaded]
-        commits = {data["machine"].get("commit", "") for data in loaded}
-        if len(commits) > 1:
-            print(f"the runs are of different commits: {sorted(commits)}", file=sys.stderr)
-            return 1
+        commits = [data["machine"].get("commit", "") for data in loaded]
+        if len(set(commits)) > 1:  # another change landed between the runs: say so, keep every commit
+            print(
+                f"note: the runs are of different commits: {', '.join(c[:10] for c in commits)}",
+                file=sys.stderr,
+            )
         baseline = baseline_from_runs(runs, loaded[-1]["machine"])
         baseline["sources"] = [
-            {key: data["machine"].get(key) for key in ("date", "load_average", "took_s")} for data in loaded
+            {
+                key: data["machine"].get(key)
+                for key in ("commit", "modified", "date", "load_average", "took_s")
+            }
+            for data in loaded
         ]
     args.baseline.write_text(json.dumps(baseline, indent=1) + "\n")
     print(
