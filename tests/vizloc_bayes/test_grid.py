@@ -589,3 +589,17 @@ def test_reconfigure_keeps_the_belief_unless_the_cells_change() -> None:
     assert not grid.reconfigure(replace(BEST, angle_resolution_deg=2.0))
     assert grid.shape == (180, grid.nx, grid.ny) and grid.logodds.shape == grid.shape
     assert float(np.ptp(grid.logodds)) == 0.0  # position unknown
+
+
+def test_the_spl_field_at_the_papers_resolution_is_a_cube_of_7_776_000_cells() -> None:
+    """180 x 120 x 360 (the cube's shape from the map and the cells, without its sensor cache: a stand-in
+    of that size; one of another size is refused)."""
+    from types import SimpleNamespace
+
+    field = load_map("spl")
+    cells = SimpleNamespace(size=7_776_000, penalty=PAPER.sensor.penalty)
+    grid = BayesGrid(field, Camera(L=6.0), PAPER, observation=cells)  # type: ignore[arg-type]
+    assert grid.shape == (360, 180, 120)
+    assert grid.size == 7_776_000
+    with pytest.raises(ParameterError, match="the cube has 7776000"):
+        BayesGrid(field, Camera(L=6.0), PAPER, observation=SimpleNamespace(size=7_776_001, penalty=80.0))  # type: ignore[arg-type]
