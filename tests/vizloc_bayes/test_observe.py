@@ -184,3 +184,15 @@ def test_a_best_preset_run_is_the_numpy_one_bit_for_bit(monkeypatch: pytest.Monk
         np.testing.assert_array_equal(a.pose, b.pose)
         np.testing.assert_array_equal(a.cov, b.cov)
     assert fast.metrics()["best_log_p"] == slow.metrics()["best_log_p"]
+
+
+@compiled
+def test_warm_up_compiles_what_a_step_runs() -> None:
+    """After the cube is built, a step compiles nothing more (no step pays for numba)."""
+    field = load_map("robocup")
+    grid = BayesGrid(field, Camera(), replace(BEST, resolution=0.2, angle_resolution_deg=10.0))
+    loops = (observe._observe, observe._normalise)
+    before = [len(loop.signatures) for loop in loops]  # type: ignore[attr-defined]
+    assert all(before)
+    grid.step(np.array([0.1, 0.0, 0.2]), ideal_image(field, (1.0, 1.0, 0.5), grid.camera))
+    assert [len(loop.signatures) for loop in loops] == before  # type: ignore[attr-defined]
