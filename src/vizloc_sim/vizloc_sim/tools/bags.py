@@ -22,9 +22,9 @@ given, a shipped map's bare name or a path, so ``localize_bag`` can load it),
 :class:`Frames`) and ``generator``. The messages depend only on the steps and the frames, so
 the same run gives the same bytes.
 
-A world is plugged in as a function giving its run's messages in bag order
-(:func:`cone_world_messages` for the paper's cone camera) and :func:`write_run_bag`, which
-writes any such sequence; the MuJoCo world writes its bags the same way.
+A world's run is a sequence of messages in bag order, ``(topic, log time, message)``
+(:func:`cone_world_messages` for the paper's cone camera); :func:`write_run_bag` writes any
+such sequence with its topics and metadata, so a second world needs only its own sequence.
 """
 
 from __future__ import annotations
