@@ -219,8 +219,10 @@ def read_raw(path: str | Path, topics: Iterable[str] | None = None) -> Iterator[
         connections = [c for c in reader.connections if wanted is None or c.topic in wanted]
         if not connections:
             return
+        count = 0
         try:
             for connection, stamp, data in reader.messages(connections=connections):
+                count += 1
                 yield BagMessage(connection.topic, stamp, connection.msgtype, data=bytes(data))
         except BagError:
             raise
@@ -228,6 +230,12 @@ def read_raw(path: str | Path, topics: Iterable[str] | None = None) -> Iterator[
             raise BagError(
                 f"{path}: bag is truncated or corrupted: {_first_line(error)}{_RECOVER_HINT}"
             ) from None
+        # MCAP chunks written without CRCs: a damaged one can end the walk early without an error
+        expected = sum(c.msgcount for c in connections)
+        if count < expected:
+            raise BagError(
+                f"{path}: bag is truncated or corrupted: read {count} of its {expected} messages{_RECOVER_HINT}"
+            )
     finally:
         reader.close()
 

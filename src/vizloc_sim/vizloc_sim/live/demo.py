@@ -58,7 +58,15 @@ LOCALIZERS = {
 #: The one localizer of the four that publishes ``map -> odom`` on ``/tf`` (four would make RViz's
 #: robot jump between them): the best MCL, ``mcl_node``'s own default.
 TF_FROM = "best/mcl"
-SIM_TOPICS = ("/odom", "/camera/image", "/camera/image_color", "/ground_truth", "/field_markers")
+SIM_TOPICS = (
+    "/odom",
+    "/camera/image",
+    "/camera/image_color",
+    "/ground_truth",
+    "/field_markers",
+    "/tf",
+    "/tf_static",
+)
 _OUTPUTS = ("pose", "particles", "metrics", "belief")
 
 
