@@ -15,7 +15,8 @@ from vizloc_mcl.condensation import make_condensation
 from vizloc_mcl.params import BEST
 from vizloc_msgs_py.camera import Camera
 from vizloc_msgs_py.driver import DriverParams
-from vizloc_msgs_py.ros.localizer_node import LifecycleParams, LocalizerNode
+from vizloc_msgs_py.ros.localizer_node import LocalizerNode
+from vizloc_msgs_py.ros.managed_node import LifecycleParams
 from vizloc_msgs_py.ros.node import run_node
 from vizloc_msgs_py.ros.outputs import TfParams
 

@@ -41,16 +41,13 @@ whether it did (logged); a core without one is rebuilt. The node's own parameter
 from __future__ import annotations
 
 import time
-import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
-from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
+from rclpy.lifecycle import LifecycleState, TransitionCallbackReturn
 from rclpy.parameter import Parameter
 from std_srvs.srv import Empty
 
@@ -67,8 +64,9 @@ from vizloc_msgs_py.driver import (
 from vizloc_msgs_py.errors import VizlocError
 from vizloc_msgs_py.localizer import Localizer
 from vizloc_msgs_py.map_model import FieldMap, load_map
-from vizloc_msgs_py.params import param, updated
+from vizloc_msgs_py.params import updated
 from vizloc_msgs_py.ros import messages
+from vizloc_msgs_py.ros.managed_node import ManagedNode
 from vizloc_msgs_py.ros.node import (
     LATCHED_QOS,
     POSE_QOS,
@@ -79,27 +77,13 @@ from vizloc_msgs_py.ros.node import (
 )
 from vizloc_msgs_py.ros.outputs import Outputs, OutputTopic, TfParams
 
-__all__ = ["LifecycleParams", "LocalizerNode"]
+__all__ = ["LocalizerNode"]
 
 #: Covariance used for an ``/initialpose`` that gives none: 10 cm, 10 degrees.
 _DEFAULT_INITIAL_COV = np.diag([0.1**2, 0.1**2, np.radians(10.0) ** 2])
 _ODOM_HISTORY = 200
 #: Seconds between two summary lines of one kind of defect while such messages keep coming.
 _THROTTLE_S = 10.0
-_SUCCESS, _FAILURE, _ERROR = (
-    TransitionCallbackReturn.SUCCESS,
-    TransitionCallbackReturn.FAILURE,
-    TransitionCallbackReturn.ERROR,
-)
-
-
-@dataclass(frozen=True)
-class LifecycleParams:
-    """How the managed node starts."""
-
-    autostart: bool = param(
-        True, "Configure and activate at start-up (false: wait unconfigured for a lifecycle manager)."
-    )
 
 
 @dataclass(frozen=True)
@@ -129,7 +113,7 @@ class Setup:
         return setup
 
 
-class LocalizerNode(LifecycleNode):
+class LocalizerNode(ManagedNode):
     """A managed localizer node around any :class:`~vizloc_msgs_py.localizer.Localizer` core.
 
     Its subscriptions, publishers (lifecycle publishers: silent unless active), service and timer
@@ -152,13 +136,9 @@ class LocalizerNode(LifecycleNode):
         (``context``, ``parameter_overrides``). With ``autostart`` the node is active on return;
         a core that cannot be built raises its error."""
         super().__init__(node_name or f"{method}_node", **node_options)
-        self._refuse_invalid_transitions()
         self.method = method
         self.make_core = make_core
         self.belief = belief
-        lifecycle = declare_params(
-            self, LifecycleParams, read_only={"autostart": "it acts at start-up only."}
-        )
         map_name = self.declare_parameter(
             "map",
             "robocup",
@@ -185,8 +165,6 @@ class LocalizerNode(LifecycleNode):
         self.active = False
         self._waiting: list[tuple[int, np.ndarray, float]] = []
         self._next_setup: Setup | None = None
-        self._failure: BaseException | None = None
-        self._exit_requested = False
         #: The serialized-message handlers of the inputs, by topic (the subscriptions call them).
         self.inputs: dict[str, Callable[[bytes], None]] = {}
         #: What the last processed image gave (None before the first).
@@ -205,52 +183,12 @@ class LocalizerNode(LifecycleNode):
         self.create_service(Empty, f"{method}/global_localization", self._on_global_localization)
         self.create_timer(0.05, self._on_timer)
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        if lifecycle.autostart:
-            for trigger in (self.trigger_configure, self.trigger_activate):
-                if trigger() != _SUCCESS:
-                    raise self._failure or VizlocError(f"{self.get_name()}: start-up transition failed")
+        self.start()
 
     def _publisher(self, topic: OutputTopic, qos: Any = None) -> Any:
         if qos is None:
             qos = (POSE_QOS if topic is self.outputs.pose else LATCHED_QOS) if topic.latched else SENSOR_QOS
         return self.create_lifecycle_publisher(message_class(topic.msgtype), topic.name, qos)
-
-    def _refuse_invalid_transitions(self) -> None:
-        """Answer ``success: false`` to a transition the current state does not have (rclpy 7.1's
-        change_state service raises on one, which ends the executor's spin)."""
-        service = getattr(self, "_service_change_state", None)  # rclpy's, when it has the services
-        if service is None:
-            return
-        answer = service.callback
-
-        def guarded(request: Any, response: Any) -> Any:
-            try:
-                return answer(request, response)
-            except _rclpy.RCLError:
-                self.get_logger().warning(
-                    f"transition {request.transition.label or request.transition.id} refused in state "
-                    f"{self._state_machine.current_state[1]}"
-                )
-                response.success = False
-                return response
-
-        service.callback = guarded
-
-    # -- lifecycle --------------------------------------------------------------------------
-    def _transition(self, name: str, action: Callable[[], None]) -> TransitionCallbackReturn:
-        """Run one transition's ``action``: a VizlocError fails it (logged, the state stays), any other
-        error is logged with its traceback and ends in rclpy's error processing."""
-        try:
-            action()
-        except VizlocError as error:
-            self._failure = error
-            self.get_logger().error(f"{name} failed: {error}")
-            return _FAILURE
-        except Exception as error:
-            self._failure = error
-            self.get_logger().error(f"{name} failed:\n{traceback.format_exc()}")
-            return _ERROR
-        return _SUCCESS
 
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         """Build the core from the parameters (those set while unconfigured included)."""
@@ -269,7 +207,7 @@ class LocalizerNode(LifecycleNode):
                 f"ready in {time.perf_counter() - started:.2f} s"
             )
 
-        return self._transition("configure", configure)
+        return self.transition("configure", configure)
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         """Process images and publish."""
@@ -284,33 +222,14 @@ class LocalizerNode(LifecycleNode):
         self.get_logger().info(f"{self.method}: inactive (belief kept)")
         return super().on_deactivate(state)
 
-    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
-        """Free the core."""
-        self._free()
-        return super().on_cleanup(state)
-
-    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
-        """Free the core; the context shuts down at the next timer tick, after this answer went out."""
-        self._free()
-        self._exit_requested = True
-        return super().on_shutdown(state)
-
-    def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
-        """After a transition raised: free the core and go back to unconfigured."""
-        self._free()
-        return _SUCCESS
-
-    def _free(self) -> None:
+    def free(self) -> None:
         self.active = False
         self._waiting.clear()
         self.core = self.driver = self.last_record = None
 
     def _on_timer(self) -> None:
-        if self._exit_requested:
-            self._exit_requested = False
-            rclpy.try_shutdown(context=self.context)
-            return
-        self._flush_waiting()
+        if not self.exit_if_requested():
+            self._flush_waiting()
 
     # -- parameters at runtime -------------------------------------------------------------
     @property
