@@ -6,7 +6,8 @@ One image:
 1. **illumination**: the gains that bring the carpet to its colour (:mod:`vizloc_vision.illumination`);
 2. **colour classes**: each pixel's colour id through the colour model's table (:mod:`vizloc_vision.classify`);
 3. **connected components** of each colour present (``cv2.connectedComponentsWithStats``, 8-connected),
-   those at least ``min_blob_height`` rows tall and ``min_blob_area`` pixels large are candidates;
+   those at least ``min_blob_height`` rows tall, ``min_blob_width`` columns wide and ``min_blob_area``
+   pixels large are candidates;
 4. **the beacon model check** of each candidate, which also gives its bearing and range
    (:mod:`vizloc_vision.beacon_model`);
 5. **the row**: a beacon at range ``r < L`` and bearing ``|b| <= alpha / 2`` takes the pixel
@@ -200,7 +201,7 @@ class Detector:
             n, components, stats, _ = cv2.connectedComponentsWithStats(mask.view(np.uint8), connectivity=8)
             for i in range(1, n):
                 x, y, w, h, area = (int(v) for v in stats[i])
-                if h < params.min_blob_height or area < params.min_blob_area:
+                if h < params.min_blob_height or w < params.min_blob_width or area < params.min_blob_area:
                     continue
                 sub = components[y : y + h, x : x + w] == i
                 if has_wild:  # a blob's colour is its own pixels': most of it, or it is another colour's

@@ -5,7 +5,8 @@ pixel by about the same factor (von Kries). The field's carpet fills the lower i
 observed colour gives those factors: ``gain_c = carpet_c / observed_c``. The carpet is observed
 as the per-channel median of a sparse grid of pixels in the floor band (the lowest third of the
 rows below the horizon), taken again over the pixels that the first gains classify as carpet
-(beacons and lines in the band do not bias it). An image updates the gains only when at least
+(beacons and lines in the band do not bias it; a band that is 90 % carpet at the first estimate is
+taken as it is). An image updates the gains only when at least
 ``min_carpet_fraction`` of its band is carpet (a robot facing a wall keeps its gains), blended
 geometrically with the previous gains by ``adapt_rate``. No file is needed; a colour file's
 carpet RGB only sets the colour the gains aim at.
@@ -24,6 +25,7 @@ CarpetTest = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 _STRIDE = 4  # sample every 4th pixel of the band, in both directions
 _MAX_GAIN = 8.0
+_SURE = 0.9  # a band this much carpet at the first estimate needs no second one
 
 
 def floor_band(height: int, horizon_row: float) -> slice:
@@ -62,7 +64,7 @@ class CarpetGains:
             return self.gains
         candidate = self._gains(np.median(sample, axis=0))
         carpet = is_carpet(sample, candidate)
-        if np.count_nonzero(carpet) >= 8:
+        if _SURE * sample.shape[0] > np.count_nonzero(carpet) >= 8:  # not all carpet: again without the rest
             candidate = self._gains(np.median(sample[carpet], axis=0))
             carpet = is_carpet(sample, candidate)
         if np.count_nonzero(carpet) < self.min_fraction * sample.shape[0]:

@@ -46,6 +46,13 @@ class DetectorParams:
     )
     width: int = param(80, "Row width in pixels (the paper's 80).", 1, 4096)
     min_blob_height: int = param(4, "Fewest pixel rows a blob must span to be a beacon candidate.", 1, 10_000)
+    min_blob_width: int = param(
+        3,
+        "Fewest pixel columns a blob must span to be a beacon candidate (a beacon at 4 m is 7 columns "
+        "of a 320-pixel, 60-degree image).",
+        1,
+        10_000,
+    )
     min_blob_area: int = param(8, "Fewest pixels a blob must hold to be a beacon candidate.", 1, 1_000_000)
     height_tolerance: float = param(
         0.3,
