@@ -89,31 +89,19 @@ def beacon_pixels(
         pts = np.array([(x, y, z * beacon.height) for z in _HEIGHTS for x, y in zip(px, py, strict=True)])
         rel = pts - np.array([pose[0], pose[1], 0.0])
         body = np.column_stack([c * rel[:, 0] + s * rel[:, 1], -s * rel[:, 0] + c * rel[:, 1], rel[:, 2]])
-        optical = body_to_optical(body, mount.height, mount.pitch, mount.forward, mount.left, mount.yaw)
+        foot = body[:1] * [1.0, 1.0, 0.0]  # the first point's column at the floor and at the top
+        optical = body_to_optical(
+            np.concatenate([body, foot, np.add(foot, [0.0, 0.0, beacon.height])]),
+            mount.height,
+            mount.pitch,
+            mount.forward,
+            mount.left,
+            mount.yaw,
+        )
         if np.any(optical[:, 2] <= 0.05):
             continue
-        uv = project(optical, K, D, intrinsics.model)
-        top = project(
-            body_to_optical(
-                body[:1] * [1, 1, 0] + [0, 0, beacon.height],
-                mount.height,
-                mount.pitch,
-                mount.forward,
-                mount.left,
-                mount.yaw,
-            ),
-            K,
-            D,
-            intrinsics.model,
-        )
-        bottom = project(
-            body_to_optical(
-                body[:1] * [1, 1, 0], mount.height, mount.pitch, mount.forward, mount.left, mount.yaw
-            ),
-            K,
-            D,
-            intrinsics.model,
-        )
+        projected = project(optical, K, D, intrinsics.model)
+        uv, bottom, top = projected[:-2], projected[-2:-1], projected[-1:]
         if abs(float(bottom[0, 1] - top[0, 1])) < min_height_px:
             continue
         iu, iv = np.rint(uv[:, 0]).astype(int), np.rint(uv[:, 1]).astype(int)
