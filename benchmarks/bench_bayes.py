@@ -2,7 +2,8 @@
 
 ``run()`` returns :class:`benchrows.Row` values: the median (and p99) ms per step of the fast core on
 robocup (58 x 48 x 360) and large (116 x 96 x 360), each with its ratio to a straightforward numpy step
-on robocup timed in the same run, a block of its steps right after the row (:class:`_Reference`) (``distances_to_image`` on the pixel representation of every cell,
+on robocup timed in the same run: the row's steps in rounds of :data:`ROUND`, each round followed by a
+block of the reference's steps, the ratio the median of the rounds' ratios (:class:`benchrows.Pacer`) (``distances_to_image`` on the pixel representation of every cell,
 then the same log-odds update and a per-slice ``np.roll`` shift: the in-run reference that
 ``benchmarks/baseline.json`` holds the ratios to), start-up seconds and peak memory. Inputs: a 30%
 motion-noise random walk from the simulator, with image noise. Run alone:
@@ -59,7 +60,7 @@ from vizloc_sim.maps import build_map  # noqa: E402
 from vizloc_sim.simulator import SimParams, simulate  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from benchrows import Goal, Row, rows_from_json, rows_to_json, slowed_as_asked, timed  # noqa: E402
+from benchrows import Goal, Pacer, Row, rows_from_json, rows_to_json, slowed_as_asked, timed  # noqa: E402
 
 Inputs = list[tuple[np.ndarray, np.ndarray]]
 
@@ -85,15 +86,19 @@ def _inputs(
     return out, run[0].truth
 
 
-def _timed(core: Localizer | _NumpyStep, inputs: Inputs) -> tuple[list[float], float]:
+def _timed(
+    core: Localizer | _NumpyStep, inputs: Inputs, pacer: Pacer | None = None
+) -> tuple[list[float], float]:
     """The ms of each step, and (a grid's) median count of heading slices whose peak is within the
-    best preset's ``motion_threshold`` of the cube's (0 for another core)."""
+    best preset's ``motion_threshold`` of the cube's (0 for another core); ``pacer`` ticked after each."""
     times, held = [], []
     log_threshold = np.float32(math.log(BEST.motion_threshold))
     for increment, image in inputs:
         started = time.perf_counter()
         core.step(increment, image)
         times.append(1000.0 * (time.perf_counter() - started))
+        if pacer is not None:
+            pacer.tick()
         if isinstance(core, BayesGrid):
             peaks = slice_peaks(core.logodds)
             held.append(int(np.count_nonzero(peaks >= peaks.max() + log_threshold)))
@@ -138,6 +143,8 @@ def _peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
+#: Steps of a grid row per round: each round is closed by a block of the reference's steps.
+ROUND = 10
 #: The in-run reference of every grid row's ratio.
 REFERENCE = "straightforward numpy update, robocup 1M"
 #: The camera of the SPL field (``config/maps/spl.yaml``: scope L = 6 m, the camera parameter).
@@ -204,8 +211,8 @@ def spl_rows_in_subprocess(map_spec: str = "spl", steps: int = 50) -> list[Row]:
 
 class _Reference:
     """The straightforward update on robocup (:class:`_NumpyStep`), timed ``block`` steps at a time right
-    after each row it is the reference of: each ratio pairs a row with the reference on the same machine
-    state (the machine's speed here changes for seconds at a time)."""
+    after each round of a row it is the reference of: each ratio pairs a row with the reference on the
+    same machine state (the machine's speed here changes for seconds at a time)."""
 
     def __init__(self, steps: int, block: int = 5) -> None:
         field = load_map("robocup")
@@ -227,6 +234,10 @@ class _Reference:
         """``row`` with its ratio to the reference's ``block`` (timed right after it)."""
         return replace(row, ratio=row.median / float(np.median(block)), reference=REFERENCE)
 
+    def median_ms(self) -> float:
+        """The median of a block timed now (a :class:`Pacer`'s reference)."""
+        return float(np.median(self.block()))
+
 
 def run(
     steps: int = 40,
@@ -239,21 +250,27 @@ def run(
     """The benchmark rows over ``steps`` simulated steps per cube of ``maps``, and the SPL rows of
     ``spl`` (a map spec; None: none) over ``spl_steps`` images.
 
-    ``reference``: also time the straightforward numpy step on robocup (slow), ``block`` steps right
-    after each step row, and give the row its ratio to that block.
+    ``reference``: also time the straightforward numpy step on robocup (slow), ``block`` steps after
+    each round of :data:`ROUND` steps of a step row, and give the row its ratio to them.
     """
     rows: list[Row] = []
     camera = Camera()
     first: dict[str, float] | None = None  # the first map's step times, by the kind of step
     straightforward = _Reference(steps, block) if reference else None
 
-    def paired(times_ms: list[float]) -> tuple[list[float], list[float] | None]:
-        return times_ms, None if straightforward is None else straightforward.block()
+    def pacer() -> Pacer:
+        return Pacer(None if straightforward is None else straightforward.median_ms, ROUND).start()
 
-    def row(label: str, pair: tuple[list[float], list[float] | None], goals: tuple[Goal, ...] = ()) -> Row:
-        times_ms, block = pair
-        out = timed(label, times_ms, goals=goals)
-        return out if straightforward is None or block is None else straightforward.ratio(out, block)
+    def paced(core: Localizer, inputs: Inputs) -> tuple[tuple[list[float], Pacer], float]:
+        """The step times of ``core`` over ``inputs`` in rounds, each closed by a reference block."""
+        rounds = pacer()
+        times, held = _timed(core, inputs, rounds)
+        rounds.finish()
+        return (times, rounds), held
+
+    def row(label: str, pair: tuple[list[float], Pacer], goals: tuple[Goal, ...] = ()) -> Row:
+        times_ms, rounds = pair
+        return rounds.paired(timed(label, times_ms, goals=goals), times_ms, REFERENCE)
 
     issue13, issue31 = "issue 13", "issue 31"
     for position, name in enumerate(maps):
@@ -262,26 +279,24 @@ def run(
         grid = BayesGrid(field, camera, PAPER)
         startup = time.perf_counter() - started
         inputs, start = _inputs(field, steps)
-        paper = paired(_timed(grid, inputs)[0])
+        paper, _ = paced(grid, inputs)
         label = f"{name} {grid.nx}x{grid.ny}x{grid.nt} ({grid.size:,} cells)"
         paper_goals = (Goal("ratio", 0.15, issue31),) if name == "robocup" else ()
         rows.append(row(f"grid paper preset step, {label}", paper, paper_goals))
         robust = BayesGrid(field, camera, ROBUST, observation=grid.observation)
-        rows.append(row(f"grid robust preset step (blur on), {name}", paired(_timed(robust, inputs)[0])))
+        rows.append(row(f"grid robust preset step (blur on), {name}", paced(robust, inputs)[0]))
         nt = grid.nt
         del robust, grid
         best = BayesGrid(field, camera, BEST)  # its own cache: the per-beacon sensor model
-        best_ms, held = _timed(best, inputs)
-        lost = paired(best_ms)
+        lost, held = paced(best, inputs)
         best.initialize(start, TRACKING_COV)
-        tracking_ms, tracking_held = _timed(best, inputs)
-        tracking = paired(tracking_ms)
+        tracking, tracking_held = paced(best, inputs)
         best_observation = best.observation
         del best
         dense_grid = BayesGrid(
             field, camera, replace(BEST, motion_threshold=0.0), observation=best_observation
         )
-        dense = paired(_timed(dense_grid, inputs)[0])
+        dense, _ = paced(dense_grid, inputs)
         del dense_grid, best_observation
         medians = {
             kind: float(np.median(pair[0]))
@@ -336,7 +351,7 @@ def run(
             timed(
                 "grid straightforward numpy update (the reference), robocup",
                 straightforward.times,
-                note=f"{len(straightforward.times)} steps in blocks of {block}, one block after each row it is the reference of",
+                note=f"{len(straightforward.times)} steps in blocks of {block}, one after each round of {ROUND} steps of a row",
             )
         )
     return rows

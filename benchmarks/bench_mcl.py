@@ -81,7 +81,9 @@ from vizloc_sim.maps import build_map  # noqa: E402
 from vizloc_sim.simulator import simulate  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from benchrows import Goal, Row, timed  # noqa: E402
+from benchrows import Goal, Pacer, Row, paired_ratio, timed  # noqa: E402
+
+__all__ = ["Reference", "paired_ratio", "run", "walk_times"]
 
 #: Timed steps per row (the default of :func:`run`).
 REPEATS = 25
@@ -92,14 +94,18 @@ WALKS = 5
 #: Paired rounds of the C++ comparison, and the steps each side times per round (defaults of :func:`run`).
 ROUNDS = 15
 BLOCK = 5
+#: Images per walk of the ``walk`` rows.
+WALK_STEPS = 50
 
 
-def _times_ms(fn: Callable[[], object], repeats: int = REPEATS) -> list[float]:
+def _times_ms(fn: Callable[[], object], repeats: int = REPEATS, pacer: Pacer | None = None) -> list[float]:
     times = []
     for _ in range(repeats):
         started = time.perf_counter()
         fn()
         times.append(1000.0 * (time.perf_counter() - started))
+        if pacer is not None:
+            pacer.tick()
     return times
 
 
@@ -115,6 +121,7 @@ def _tracking_times(
     image: NDArray[np.uint8],
     count: int,
     untimed: int = 0,
+    pacer: Pacer | None = None,
 ) -> list[float]:
     """The ms of ``count`` tracking steps with their estimate: each from a set concentrated around
     ``truth`` (outside the timing), moved by ``increment``, weighted by ``image``; ``untimed`` more
@@ -126,6 +133,8 @@ def _tracking_times(
         core.step(increment, image)
         core.estimate()
         times.append(1000.0 * (time.perf_counter() - started))
+        if pacer is not None and len(times) > untimed:
+            pacer.tick()
     return times[untimed:]
 
 
@@ -156,9 +165,10 @@ def walk_times(
     steps: int = 50,
     map_spec: str = "robocup",
     camera_scope: float | None = None,
+    pacer: Pacer | None = None,
 ) -> Walks:
     """``step`` + ``estimate`` at every image of ``walks`` simulated walks (seeds 0, 1, ...) of ``steps``
-    images on ``map_spec``, 30 % motion and image noise, a kidnap half-way."""
+    images on ``map_spec``, 30 % motion and image noise, a kidnap half-way (``pacer`` ticked after each)."""
     condition = Condition(
         "walk",
         "",
@@ -186,6 +196,8 @@ def walk_times(
             core.step(increment, step.image)
             estimate = core.estimate()
             times.append(time.perf_counter() - started)
+            if pacer is not None:
+                pacer.tick()
             counts.append(core.samples.shape[0])
             estimates.append(estimate.pose)
             truths.append(step.truth)
@@ -264,18 +276,6 @@ class Reference:
         if self._process.stdout is not None:
             self._process.stdout.close()
         self._tmp.cleanup()
-
-
-def paired_ratio(ours_ms: list[float], reference_ms: list[float]) -> float:
-    """The median over rounds of ``ours / reference``, each pair timed one right after the other.
-
-    The machine's speed here changes from one second to the next (the C++ step alone takes 0.24 or
-    0.38-0.42 ms for seconds at a time at N = 500, on either core), so a ratio of medians taken a minute
-    apart measures the machine as much as the code; the pairs see the same machine.
-    """
-    if len(ours_ms) != len(reference_ms) or not ours_ms:
-        raise ValueError("paired_ratio needs as many rounds of each, and at least one")
-    return float(np.median(np.asarray(ours_ms) / np.asarray(reference_ms)))
 
 
 #: The SPL field (``config/maps/spl.yaml``) and its camera scope (metres) for the SPL rows.
@@ -362,8 +362,16 @@ def _rows(
     """:func:`run`'s rows into ``rows``, each row at an N with its ratio to a block of ``reference``'s
     steps at that N timed right after it (where there is a reference)."""
 
-    def parts(fn: Callable[[], object]) -> list[float]:
-        return _times_ms(fn, repeats)
+    def pacer(n: int, every: int = block) -> Pacer:
+        """Rounds of ``every`` timed steps, each closed by a block of the reference's at ``n``."""
+        measure = None if reference is None else (lambda: reference.median_ms(n, block))
+        return Pacer(measure, every).start()
+
+    def part(label: str, fn: Callable[[], object], n: int) -> None:
+        paced = pacer(n)
+        times = _times_ms(fn, repeats, paced)
+        paced.finish()
+        rows.append(paced.paired(timed(label, times), times, REFERENCE))
 
     field = load_map("robocup")
     camera = Camera()
@@ -372,11 +380,6 @@ def _rows(
     increment = np.array([0.1, 0.0, math.radians(10.0)])
     moved = ideal_image(field, tuple(compose(np.array(truth), increment)), camera)  # after the motion
 
-    def add(row: Row, n: int | None = None) -> None:
-        if n is not None and reference is not None:
-            row = replace(row, ratio=row.median / reference.median_ms(n, block), reference=REFERENCE)
-        rows.append(row)
-
     best_tracking: dict[int, float] = {}
     for name, base in (("paper", PAPER), ("robust", ROBUST), ("best", BEST)):
         for n in sizes:
@@ -384,6 +387,7 @@ def _rows(
                 core = Condensation(field, camera, replace(base, n_samples=n), np.random.default_rng(0))
 
                 step, with_estimate, around = [], [], []
+                paced = pacer(n)
                 for _ in range(repeats):
                     if phase == "tracking":  # set up outside the timing, before each step
                         _converged(core, truth)
@@ -401,15 +405,19 @@ def _rows(
                     step.append(1000.0 * (stepped - started))
                     with_estimate.append(1000.0 * (estimated - started))
                     around.append(1000.0 * (done - stepped))
+                    paced.tick()
+                paced.finish()
                 label = f"mcl {name} N={n} {phase}"
-                add(timed(f"{label} step", step), n)
-                add(timed(f"{label} step+estimate", with_estimate), n)
+                rows.append(paced.paired(timed(f"{label} step", step), step, REFERENCE))
+                rows.append(
+                    paced.paired(timed(f"{label} step+estimate", with_estimate), with_estimate, REFERENCE)
+                )
                 goals = (
                     (Goal("median", 0.5, "issue 13"),)
                     if (name, n, phase) == ("best", 5_000, "tracking")
                     else ()
                 )
-                add(timed(f"{label} estimate+particles+metrics", around, goals=goals))
+                rows.append(timed(f"{label} estimate+particles+metrics", around, goals=goals))
                 if name == "best" and phase == "tracking":
                     best_tracking[n] = float(np.median(with_estimate))
             if name == "paper":
@@ -418,64 +426,63 @@ def _rows(
                 samples = core.samples.copy()
                 pixels = ideal_pixels(field.beacon_xy, samples, camera)
                 beacons = ROBUST.sensor.beacons
-                add(timed(f"mcl paper, part: predict N={n}", parts(lambda c=core: c.predict(increment))), n)
-                add(
-                    timed(
-                        f"mcl paper, part: ideal_pixels N={n}",
-                        parts(lambda s=samples: ideal_pixels(field.beacon_xy, s, camera)),
+                part(f"mcl paper, part: predict N={n}", lambda c=core: c.predict(increment), n)
+                part(
+                    f"mcl paper, part: ideal_pixels N={n}",
+                    lambda s=samples: ideal_pixels(field.beacon_xy, s, camera),
+                    n,
+                )
+                part(
+                    f"mcl paper, part: distances_to_image N={n}",
+                    lambda p=pixels: distances_to_image(p, field.beacon_colour_ids, image),
+                    n,
+                )
+                part(
+                    f"mcl paper, part: log_likelihoods_to_image N={n}",
+                    lambda p=pixels, b=beacons: log_likelihoods_to_image(
+                        p, field.beacon_colour_ids, image, b
                     ),
                     n,
                 )
-                add(
-                    timed(
-                        f"mcl paper, part: distances_to_image N={n}",
-                        parts(lambda p=pixels: distances_to_image(p, field.beacon_colour_ids, image)),
-                    ),
-                    n,
-                )
-                add(
-                    timed(
-                        f"mcl paper, part: log_likelihoods_to_image N={n}",
-                        parts(
-                            lambda p=pixels, b=beacons: log_likelihoods_to_image(
-                                p, field.beacon_colour_ids, image, b
-                            )
-                        ),
-                    ),
-                    n,
-                )
-                add(timed(f"mcl paper, part: resample N={n}", parts(core.resample)), n)
+                part(f"mcl paper, part: resample N={n}", core.resample, n)
         if walks > 0:
-            walked = walk_times(base, walks)
+            paced = pacer(base.n_samples, every=WALK_STEPS)  # a round per walk
+            walked = walk_times(base, walks, pacer=paced)
+            paced.finish()
             label = f"mcl {name} N={base.n_samples} walk step+estimate"
             goals = (Goal("p99", 15.0, "issue 13"),) if name == "best" else ()
-            note = f"{walks} kidnap walks of 50 images; {walked.inside.mean():.2f} of the images inside"
-            add(timed(label, walked.ms.tolist(), goals=goals, note=note), base.n_samples)
-            add(Row(f"{label} max", float(walked.ms.max()), "ms"), base.n_samples)
+            note = f"{walks} kidnap walks of {WALK_STEPS} images; {walked.inside.mean():.2f} of the images inside"
+            times = walked.ms.tolist()
+            rows.append(paced.paired(timed(label, times, goals=goals, note=note), times, REFERENCE))
+            rows.append(Row(f"{label} max", float(walked.ms.max()), "ms"))
     if spl is not None and walks > 0:
 
         def spl_pair(row: Row, n: int) -> Row:
             if spl_reference is None:
                 return row
-            ms = spl_reference.median_ms(n, block)
-            return replace(row, ratio=row.median / ms, reference=f"C++ particle filter on {spl[0]}, same N")
+            ms = float(np.median([spl_reference.median_ms(n, block) for _ in range(rounds)]))
+            reference = f"C++ particle filter on {spl[0]}, same N, {rounds} blocks after the walks"
+            return replace(row, ratio=row.median / ms, reference=reference)
 
         rows += spl_rows(walks, spl=spl, pair=spl_pair)
     # the best preset's cost per step that does not grow with N: one sample
     core = Condensation(field, camera, replace(BEST, n_samples=1), np.random.default_rng(0))
     fixed = _tracking_times(core, truth, increment, moved, max(repeats, 25))
-    add(
+    rows.append(
         timed("mcl best N=1 tracking step+estimate (the fixed cost)", fixed)
-    )  # no ratio: the C++ N=1 is noise
+    )  # no ratio: C++ N=1 is noise
     if jit.AVAILABLE:  # the same tracking step+estimate with the compiled loops switched off
         jit.AVAILABLE = False
         try:
             for n in sizes:
                 core = Condensation(field, camera, replace(BEST, n_samples=n), np.random.default_rng(0))
-                numpy_ms = _tracking_times(core, truth, increment, moved, repeats)
-                add(timed(f"mcl best N={n} tracking step+estimate, numpy only", numpy_ms), n)
+                paced = pacer(n)
+                numpy_ms = _tracking_times(core, truth, increment, moved, repeats, pacer=paced)
+                paced.finish()
+                row = timed(f"mcl best N={n} tracking step+estimate, numpy only", numpy_ms)
+                rows.append(paced.paired(row, numpy_ms, REFERENCE))
                 gain = float(np.median(numpy_ms)) / best_tracking[n]
-                add(Row(f"mcl best numpy only / compiled N={n} tracking step+estimate", gain, "x"))
+                rows.append(Row(f"mcl best numpy only / compiled N={n} tracking step+estimate", gain, "x"))
         finally:
             jit.AVAILABLE = True
     if reference is not None:  # rounds of one block each, ours then the reference's, at each N

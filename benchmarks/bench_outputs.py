@@ -13,7 +13,8 @@ N = 5,000) over a simulated 30% motion-noise walk with image noise:
 
 Rows per configuration: the core step (``core.step`` alone) and the whole path, each median and 99th
 percentile (the whole path's p99 is what the soak's image-to-pose p99 starts from), and ``around`` =
-whole - step (medians), in ms and as its ratio to the step (the in-run reference). Targets (issue 14): around <= 30% of
+whole - step per image, in ms (median, p99) and as its ratio to the image's step (the in-run reference;
+the median of the images' ratios). Targets (issue 14): around <= 30% of
 the step for the grid's paper preset on the million-cell cube, and <= 0.5 ms for MCL at N = 5,000.
 ``run(images=3, sizes=(300,))`` is the tiny form a test runs.
 """
@@ -73,20 +74,22 @@ GOALS = {"bayes paper": Goal("ratio", 0.30, "issue 14"), "mcl best N=5000": Goal
 
 
 def _rows(label: str, where: str, step: list[float], whole: list[float]) -> list[Row]:
-    """The core step, the whole path (median, p99) and the work around the step, with its ratio to
-    the step (the in-run reference)."""
-    s, w = float(np.median(step)), float(np.median(whole))
+    """The core step, the whole path (median, p99) and the work around the step, image by image (the
+    whole path less its step), with its ratio to the step (the in-run reference): the median of the
+    images' ratios, each image's two times taken together."""
+    s, w = np.asarray(step), np.asarray(whole)
     goal = GOALS.get(label)
     return [
         timed(f"outputs {where} {label}: core step", step),
         timed(f"outputs {where} {label}: whole path per image", whole),
         Row(
             f"outputs {where} {label}: around the step",
-            w - s,
-            ratio=(w - s) / s,
-            reference="the core step (medians)",
+            float(np.median(w - s)),
+            p99=float(np.percentile(w - s, 99)),
+            ratio=float(np.median((w - s) / s)),
+            reference="the image's own core step",
             goals=() if goal is None else (goal,),
-            note="whole path median - core step median",
+            note="per image: whole path - core step",
         ),
     ]
 

@@ -20,9 +20,9 @@ import math
 import os
 import platform
 import subprocess
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from contextlib import ExitStack, contextmanager
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from importlib import import_module
 from pathlib import Path
 from typing import Any
@@ -90,6 +90,73 @@ def timed(
         raise ValueError(f"{label}: no times")
     tail = float(np.percentile(times, 99)) if p99 else None
     return Row(label, float(np.median(times)), "ms", tail, goals=goals, note=note)
+
+
+def paired_ratio(ours_ms: Sequence[float], reference_ms: Sequence[float]) -> float:
+    """The median over rounds of ``ours / reference``, each pair timed one right after the other.
+
+    The machine's speed here changes from one second to the next (the C++ step alone takes 0.24 or
+    0.38-0.42 ms for seconds at a time at N = 500, on either core), so a ratio of medians taken a minute
+    apart measures the machine as much as the code; the pairs see the same machine.
+    """
+    if len(ours_ms) != len(reference_ms) or not ours_ms:
+        raise ValueError("paired_ratio needs as many rounds of each, and at least one")
+    return float(np.median(np.asarray(ours_ms) / np.asarray(reference_ms)))
+
+
+class Pacer:
+    """Rounds of a timed loop, each closed by a block of the in-run reference timed right after it.
+
+    A loop calls :meth:`tick` after each timed step (outside its timing); every ``every`` ticks, and at
+    :meth:`finish` for a part-round, the pacer times the reference (``reference()``: its median ms over a
+    block, timed now). :meth:`ratio` is then the :func:`paired_ratio` of the rounds' medians of a series
+    of the loop's times against the reference's: a burst of load that slows one round slows its
+    reference block too, or is one round of several.
+    """
+
+    def __init__(self, reference: Callable[[], float] | None, every: int) -> None:
+        if every < 1:
+            raise ValueError(f"Pacer: every must be at least 1, got {every}")
+        self._reference = reference
+        self._every = every
+        self._ticks = 0
+        self._rounds: list[tuple[int, int, float]] = []  # (first tick, end tick, reference ms)
+
+    def start(self) -> Pacer:
+        """Begin a loop (its ticks count from 0 again)."""
+        self._ticks = 0
+        self._rounds = []
+        return self
+
+    def tick(self) -> None:
+        """One timed step done: close the round where it is full."""
+        self._ticks += 1
+        if self._ticks % self._every == 0:
+            self._close()
+
+    def finish(self) -> None:
+        """The loop is done: close a part-round."""
+        if self._ticks % self._every:
+            self._close()
+
+    def _close(self) -> None:
+        if self._reference is not None:
+            first = self._rounds[-1][1] if self._rounds else 0
+            self._rounds.append((first, self._ticks, self._reference()))
+
+    def ratio(self, times: Sequence[float]) -> float | None:
+        """The paired ratio of ``times`` (one per tick) to the reference; None without a reference."""
+        if not self._rounds:
+            return None
+        if len(times) != self._ticks:
+            raise ValueError(f"Pacer.ratio: {len(times)} times for {self._ticks} ticks")
+        ours = [float(np.median(times[first:end])) for first, end, _ in self._rounds]
+        return paired_ratio(ours, [ms for _, _, ms in self._rounds])
+
+    def paired(self, row: Row, times: Sequence[float], reference: str) -> Row:
+        """``row`` with its ratio to the reference (:meth:`ratio` of ``times``), where there is one."""
+        ratio = self.ratio(times)
+        return row if ratio is None else replace(row, ratio=ratio, reference=reference)
 
 
 # ---------------------------------------------------------------------------------------------- machine

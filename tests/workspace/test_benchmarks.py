@@ -45,15 +45,15 @@ def test_bench_outputs_tiny_run():
     assert len(rows) == 4 * 2 * 3  # 4 configurations x offline/live x 3 rows
     for label, row in rows.items():
         assert math.isfinite(row.median), label
+        assert row.p99 is not None and row.p99 >= row.median, label
         if "around" not in label:
-            assert row.median > 0.0 and row.p99 is not None and row.p99 >= row.median, label
+            assert row.median > 0.0, label
     step = rows["outputs offline bayes paper: core step"].median
     whole = rows["outputs offline bayes paper: whole path per image"].median
     assert whole >= step
     around = rows["outputs offline bayes paper: around the step"]
-    assert around.median == pytest.approx(whole - step) and around.ratio == pytest.approx(
-        (whole - step) / step
-    )
+    assert 0.0 <= around.median <= around.p99  # per image: whole path less its step
+    assert 0.0 <= around.ratio < whole / step
     assert [g.source for g in around.goals] == ["issue 14"]
 
 
@@ -249,3 +249,24 @@ def test_run_py_fails_on_a_slowed_step_and_names_its_ratio(tmp_path, monkeypatch
         "- fake step: ratio" in report
         and "fakecore:step x3" in (tmp_path / "slow" / "latest.json").read_text()
     )
+
+
+def test_pacer_ratio_is_the_median_of_its_rounds_ratios():
+    """Rounds of three steps, each closed by one reference block; the second round is a burst of load
+    that slows both the steps and their reference; the ratio stays that of the calm rounds."""
+    rows = _load("benchrows")
+    references = iter([10.0, 40.0, 10.0, 10.0])
+    pacer = rows.Pacer(lambda: next(references), every=3).start()
+    times = [1.0, 1.0, 1.0, 4.0, 4.0, 4.0, 1.0, 1.0, 1.0, 2.0]
+    for _ in times:
+        pacer.tick()
+    pacer.finish()  # the tenth step: a part-round with its own reference block
+    assert pacer.ratio(times) == pytest.approx(0.1)  # rounds: 0.1, 0.1, 0.1, 0.2
+    row = pacer.paired(rows.Row("step", 1.0), times, "ref")
+    assert row.ratio == pytest.approx(0.1) and row.reference == "ref"
+    with pytest.raises(ValueError, match="9 times for 10 ticks"):
+        pacer.ratio(times[:-1])
+    unpaced = rows.Pacer(None, every=3).start()  # no reference: no ratio, the row unchanged
+    unpaced.tick()
+    unpaced.finish()
+    assert unpaced.ratio([1.0]) is None and unpaced.paired(rows.Row("step", 1.0), [1.0], "ref").ratio is None
