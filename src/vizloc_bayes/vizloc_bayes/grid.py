@@ -59,7 +59,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from vizloc_bayes import drive, estimation, motion, observe
+from vizloc_bayes import drive, estimation, motion, observe, window
 from vizloc_bayes.params import BEST, BayesParams
 from vizloc_msgs_py import jit
 from vizloc_msgs_py.camera import Camera, grid_pixels
@@ -187,6 +187,19 @@ class BayesGrid:
         if p.normalised and p.sensor.model == "beacons" and jit.AVAILABLE:
             self._codes = observe.codes_of(observation)
             observe.warm_up()
+        #: The observation window (:mod:`vizloc_bayes.window`): its colour codes (for the image's tables),
+        #: or None where the rule does not apply (off, a smaller cube, not normalised or not per beacon).
+        self._window_codes: observe.ColourCodes | None = None
+        if (
+            p.window_margin >= 0
+            and p.normalised
+            and p.sensor.model == "beacons"
+            and self.size >= p.window_min_cells
+        ):
+            self._window_codes = observe.codes_of(observation)
+            window.warm_up()
+        #: Whether the last observation under the window rule went over the whole cube (its fallback).
+        self.observed_whole = True
         self._buffer = np.empty(self.size, dtype=np.float32)  # log p of the update, then metrics() scratch
         self._best_log_p = float("nan")
         #: The slices' maxima (:func:`estimation.slice_peaks`) of the cube as it is, kept from the
@@ -422,6 +435,9 @@ class BayesGrid:
         if self.params.normalised:  # log bel = memory log bel + log p, then the maximum to 0 and the floor
             if self.params.memory < 1.0:
                 self.logodds *= np.float32(self.params.memory)
+            if self._window_codes is not None:
+                self._update_window(image, self._window_codes)
+                return
             if self._codes is not None:  # the same sum and slice maxima in one compiled pass
                 peaks = np.empty(self.nt, dtype=np.float32)
                 self._best_log_p = observe.observe(
@@ -455,6 +471,51 @@ class BayesGrid:
             increment -= np.float32(self.log_r_apriori)
         self._add_logical(increment)
         np.clip(self.logodds, self.l_min, self.l_max, out=self.logodds)
+
+    def _update_window(self, image: NDArray[np.uint8], codes: observe.ColourCodes) -> None:
+        """The normalised observation under the window rule (:mod:`vizloc_bayes.window`): compiled where
+        numba is installed (:func:`vizloc_bayes.observe.observe_boxes`), else from the grid cache's
+        log-likelihoods of every cell, masked (the reference: the same bits)."""
+        p = self.params
+        cube = self.logodds
+        boxes, before, lows = window.support_boxes(
+            cube, np.float32(math.log(p.window_level)), p.window_margin
+        )
+        t = observe.tables(codes, image, self.sensor.beacons)
+        wanted = window.attainable(t, self._bounds) - p.window_gap
+        top_before = float(before.max())
+        if self._codes is not None:
+            peaks = np.empty(self.nt, dtype=np.float32)
+            best = observe.observe_boxes(codes, t, cube, self.motion.offset, self._bounds, boxes, True, peaks)
+            whole = not float(peaks.max()) - top_before >= wanted
+            if whole:
+                rest = observe.observe_boxes(
+                    codes, t, cube, self.motion.offset, self._bounds, boxes, False, peaks
+                )
+                best = max(best, rest)
+        else:
+            log_p = self.sensor.grid_log_likelihoods(self.observation, image, out=self._buffer)
+            raw = np.roll(log_p.reshape(self.shape), -self.motion.offset, axis=0)  # physical order
+            clamped = self.sensor.clamp(raw.copy())
+            mask = window.window_mask(boxes, self.nx, self.ny)
+            cube[mask] += clamped[mask]
+            inside = np.where(mask, cube, np.float32(-np.inf)).reshape(self.nt, -1)
+            peaks = inside.max(axis=1)
+            best = float(raw[mask].max()) if mask.any() else -math.inf
+            whole = not float(peaks.max()) - top_before >= wanted
+            if whole:
+                cube[~mask] += clamped[~mask]
+                peaks = estimation.slice_peaks(cube)
+                best = float(raw.max())
+        self._best_log_p = best
+        top = peaks.max()
+        if whole:
+            observe.normalise(cube, top, self.log_floor)
+        else:
+            window.normalise_outside(cube, boxes, before, lows, top, self.log_floor)
+        peaks -= top
+        self._peaks = np.clip(peaks, self.log_floor, np.float32(0.0), out=peaks)
+        self.observed_whole = whole
 
     def _add_logical(self, values: NDArray[np.float32]) -> None:
         """Add ``values : (N,)`` in logical cell order to the (physically rolled) cube."""

@@ -41,6 +41,7 @@ __all__ = [
     "log_likelihoods",
     "normalise",
     "observe",
+    "observe_boxes",
     "tables",
     "warm_up",
 ]
@@ -207,6 +208,58 @@ def _observe(
 
 
 @jit.jit
+def _observe_boxes(
+    n_ideal: NDArray[np.uint8],
+    codes: NDArray[np.integer],
+    baseline: NDArray[np.float32],
+    which: NDArray[np.int64],
+    corrections: NDArray[np.float32],
+    lo: np.float32,
+    hi: np.float32,
+    cube: NDArray[np.float32],
+    offset: int,
+    boxes: NDArray[np.int64],
+    inside: bool,
+    peaks: NDArray[np.float32],
+) -> float:
+    """The loop of :func:`observe_boxes`, cell by cell, over the cells inside the windows ``boxes`` (or,
+    not ``inside``, outside them); each cell's sum in the order of :func:`_observe` (the same bits)."""
+    nt, nx, ny = cube.shape
+    per = nx * ny
+    best = np.float32(-np.inf)
+    for h in range(nt):
+        k = (h - offset) % nt
+        i0, i1, j0, j1 = boxes[k, 0], boxes[k, 1], boxes[k, 2], boxes[k, 3]
+        if inside and i0 >= i1:
+            peaks[k] = -np.inf
+            continue
+        peak = np.float32(-np.inf) if inside else peaks[k]
+        first = h * per
+        for i in range(nx):
+            if inside:
+                if i < i0 or i >= i1:
+                    continue
+                segments = ((j0, j1), (0, 0))
+            elif i < i0 or i >= i1:
+                segments = ((0, ny), (0, 0))
+            else:
+                segments = ((0, j0), (j1, ny))
+            line = cube[k, i]
+            for a, b in segments:
+                for j in range(a, b):
+                    c = first + i * ny + j
+                    total = baseline[n_ideal[c]]
+                    for r in range(len(which)):
+                        total += corrections[r, codes[which[r], c]]
+                    best = max(best, total)
+                    value = line[j] + min(max(total, lo), hi)
+                    line[j] = value
+                    peak = max(peak, value)
+        peaks[k] = peak
+    return float(best)
+
+
+@jit.jit
 def _normalise(cube: NDArray[np.float32], top: np.float32, floor: np.float32) -> None:
     """``cube = clip(cube - top, floor, 0)`` in one pass, ``cube : (NT, M) float32``."""
     nt, per = cube.shape
@@ -247,6 +300,21 @@ def warm_up() -> None:
         peaks,
     )
     _normalise(cube, np.float32(0.0), np.float32(-1.0))
+    for inside in (True, False):
+        _observe_boxes(
+            np.zeros(2, dtype=np.uint8),
+            codes,
+            np.zeros(1, dtype=np.float32),
+            np.zeros(1, dtype=np.int64),
+            np.zeros((1, 1), dtype=np.float32),
+            np.float32(-1.0),
+            np.float32(0.0),
+            cube.reshape(2, 1, 1),
+            0,
+            np.zeros((2, 4), dtype=np.int64),
+            inside,
+            peaks,
+        )
 
 
 def observe(
@@ -280,6 +348,48 @@ def observe(
             np.float32(hi),
             cube.reshape(nt, -1),
             int(offset) % nt,
+            peaks,
+        )
+    )
+
+
+def observe_boxes(
+    codes: ColourCodes,
+    t: Tables,
+    cube: NDArray[np.float32],
+    offset: int,
+    bounds: tuple[np.float32, np.float32],
+    boxes: NDArray[np.int64],
+    inside: bool,
+    peaks: NDArray[np.float32],
+) -> float:
+    """:func:`observe` (with the image's :func:`tables` ``t``) on the cells of ``cube : (NT, NX, NY)``
+    inside the windows ``boxes : (NT, 4) int64`` (physical slices, ``[i0, i1, j0, j1)``;
+    :mod:`vizloc_bayes.window`), each slice's maximum over them into ``peaks`` (-inf for a slice without
+    a window); or, not ``inside``, on the other cells, each slice's maximum raised into ``peaks`` (the
+    inside pass's), so that both passes are :func:`observe` bit for bit. Returns the largest unclamped
+    ``log p`` of the cells visited. Compiled (needs :data:`vizloc_msgs_py.jit.AVAILABLE`)."""
+    if not jit.AVAILABLE:
+        raise RuntimeError("observe_boxes is the compiled form: without numba use GridCache.log_likelihood")
+    nt = cube.shape[0]
+    if cube.size != codes.size or peaks.shape != (nt,) or boxes.shape != (nt, 4):
+        raise ValueError(
+            f"cube of {cube.size} cells, {peaks.shape} peaks, {boxes.shape} boxes for {codes.size} cells"
+        )
+    lo, hi = bounds
+    return float(
+        _observe_boxes(
+            codes.n_ideal,
+            codes.codes,
+            t.baseline,
+            t.which,
+            t.corrections,
+            np.float32(lo),
+            np.float32(hi),
+            cube,
+            int(offset) % nt,
+            boxes,
+            bool(inside),
             peaks,
         )
     )

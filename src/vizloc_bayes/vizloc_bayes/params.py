@@ -100,6 +100,30 @@ class BayesParams:
         0.0,
         1.0,
     )
+    window_margin: int = param(
+        -1,
+        "Normalised mode, per-beacon sensor: the observation only in each slice's box around its cells above "
+        "window_level, grown by this many cells, the others held at the floor (-1 = every cell; "
+        "vizloc_bayes.window).",
+        -1,
+        1000,
+    )
+    window_min_cells: int = param(
+        0, "The observation window only on cubes of at least this many cells.", 0, 1_000_000_000
+    )
+    window_level: float = param(
+        1e-9,
+        "Window: the support, cells above this belief relative to the last observation's maximum.",
+        1e-30,
+        0.5,
+    )
+    window_gap: float = param(
+        12.0,
+        "Window: the whole cube is observed when the window's best log-likelihood is more than this below "
+        "the image's attainable one.",
+        0.0,
+        1e6,
+    )
     estimate_window_cells: int = param(
         2, "Half-width in x and y, cells, of the window around the mode that refines the estimate.", 0, 50
     )
@@ -192,6 +216,12 @@ def preset(name: str) -> BayesParams:
 #:   seeds 1000-1039 no worse than 90 on any world and better on the large map (inside after 0.665
 #:   against 0.606 at 10% motion), and the wide kernels of a large turn on a spread belief cost less.
 #:
+#: - on cubes of 5,000,000 cells or more (the SPL field's 7,776,000; not robocup's 1,002,240 nor the
+#:   large map's 4,008,960), the observation window (:mod:`vizloc_bayes.window`): the observation only
+#:   in each heading slice's box around its cells above 1e-9 of the maximum, grown by 2 cells, the
+#:   others held at the floor, the whole cube where the window's best log-likelihood is 12 below the
+#:   image's attainable one (issue 31: the SPL step's observation 20-70 ms -> 7-16 ms).
+#:
 #: Chosen on seeds 1000-1039 (:mod:`vizloc_sim.experiments.studies.bayes`, the ``i13`` settings on
 #: ``h30``, ``h10``, ``kidnap10``, ``few10``, ``large10``); the reporting seeds are 0-19.
 BEST = replace(
@@ -208,4 +238,6 @@ BEST = replace(
     blur_max_cells=10,
     blur_max_heading_cells=45,
     motion_threshold=1e-4,
+    window_margin=2,
+    window_min_cells=5_000_000,
 )
