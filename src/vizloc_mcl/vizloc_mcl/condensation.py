@@ -12,8 +12,8 @@ piece of its own module:
    ``lateral_ratio`` of the forward one. Samples that leave the field are put back on its border.
    With ``adaptive_low > 0`` (*self-tuning prediction noise*, beyond the paper) each sample carries
    one of two random movements, ``adaptive_low`` or ``random_movement``, and keeps it through
-   resampling (a resampled sample takes the other with probability ``adaptive_switch``; fresh ones
-   either with equal odds): the samples whose noise fits the robot's motion fit the images better
+   resampling (a resampled sample takes the other with probability ``adaptive_switch`` from the low
+   noise, ``adaptive_return`` to it; fresh ones either with equal odds): the samples whose noise fits the robot's motion fit the images better
    and multiply, so the set is as wide as the motion noise it meets, not as the largest it allows.
    The set is kept with the low-noise samples first (:attr:`Condensation.low_count` of them).
 2. **observation update**: ``omega_i *= p(v | phi_i)``, the sensor model ``params.sensor``
@@ -36,7 +36,7 @@ Beyond the paper, each switched by a parameter (the ``PAPER`` preset has all off
   ``injection_budget``) by their fit to the image. A step that injects always resamples;
 - the *kidnap test* (:func:`vizloc_mcl.recovery.kidnap_probability`): at each image, the mean
   likelihood of the image under the predicted set against its mean over ``kidnap_candidates``
-  uniform candidates, with a prior ``kidnap_prior``, gives the posterior probability ``q`` that the
+  uniform candidates (at least ``kidnap_density`` per square metre of the field), with a prior ``kidnap_prior``, gives the posterior probability ``q`` that the
   robot was carried away; from ``q >= kidnap_threshold`` on, a fraction ``q`` of the new samples is
   injected by sensor resetting (the larger of this and augmented MCL's fraction), so a kidnap
   replaces the set at its first image;
@@ -388,7 +388,7 @@ class Condensation:
             if p.injection:
                 self._averages = recovery.update_averages(self._averages, w_avg, p.alpha_slow, p.alpha_fast)
             if p.kidnap_test:  # its candidates are the first ones an injection draws from
-                candidates, fit = self._candidates(image, 0, p.kidnap_candidates)
+                candidates, fit = self._candidates(image, 0, self._kidnap_count())
                 self._clamp(fit)
                 self._tested = (candidates, fit)
                 w_uniform = float(fit.sum()) / fit.shape[0]  # fit.mean(), without its wrapper's cost
@@ -451,7 +451,8 @@ class Condensation:
         else:
             parents = resample_indices(p.resampling, self.weights, n_out - n_random, self.rng)
         if p.adaptive_low > 0.0:  # each keeps its parent's noise, or takes the other one
-            low = (parents < self._low) ^ (self.rng.random(parents.shape[0]) < p.adaptive_switch)
+            u = self.rng.random(parents.shape[0])
+            low = np.where(parents < self._low, u >= p.adaptive_switch, u < p.adaptive_return)
             parents = self._arranged(parents, low)
         new = np.take(self.samples, parents, axis=0)
         if n_random:
@@ -487,18 +488,27 @@ class Condensation:
             extra, extra_fit = self._candidates(image, first, max(0, count - first))
             candidates = np.concatenate([tested[0], extra])
             fit = np.concatenate([tested[1], self._clamp(extra_fit)])
-        return recovery.sensor_resetting(candidates, fit, n, self.rng)
+        drawn = recovery.sensor_resetting(candidates, fit, n, self.rng)
+        if self.params.injection_jitter > 0.0:
+            self._jittered(drawn, candidates.shape[0], self.params.injection_jitter)
+        return drawn
 
     # -- helpers ---------------------------------------------------------------------------
 
     def _jitter(self, k: int) -> None:
         """Move each sample by a Gaussian of ``start_jitter`` times the spacing of ``k`` uniform
         candidates per axis (width, height, the circle over ``k ** (1/3)``); kept on the field."""
+        self._jittered(self.samples, k, self.params.start_jitter)
+        self._version += 1  # moved in place
+
+    def _jittered(self, poses: NDArray[np.float64], k: int, jitter: float) -> None:
+        """Move ``poses : (n, 3)`` in place by a Gaussian of ``jitter`` times the spacing of ``k``
+        uniform candidates per axis (:meth:`_jitter`); kept on the field."""
         per_axis = k ** (1.0 / 3.0)
         spacing = np.array([self.field.width, self.field.height, 2.0 * math.pi]) / per_axis
-        self.samples += self.rng.standard_normal(self.samples.shape) * (self.params.start_jitter * spacing)
-        self.samples[:, 2] = wrap_angle(self.samples[:, 2])
-        motion.clip_to_field(self.samples, self.field.width, self.field.height)
+        poses += self.rng.standard_normal(poses.shape) * (jitter * spacing)
+        poses[:, 2] = wrap_angle(poses[:, 2])
+        motion.clip_to_field(poses, self.field.width, self.field.height)
 
     def _candidates(
         self, image: NDArray[np.uint8], first: int, count: int
@@ -543,7 +553,13 @@ class Condensation:
     def _pool_size(self) -> int:
         """The pool the parameters need: the start's, the kidnap test's and an injection's candidates."""
         p = self.params
-        return max(p.start_candidates, p.kidnap_candidates, p.injection_budget or self._initial_count())
+        return max(p.start_candidates, self._kidnap_count(), p.injection_budget or self._initial_count())
+
+    def _kidnap_count(self) -> int:
+        """The kidnap test's candidates: ``kidnap_candidates``, or ``kidnap_density`` per square metre
+        of the field where that is more (the same density of candidates on a larger field)."""
+        p = self.params
+        return max(p.kidnap_candidates, math.ceil(p.kidnap_density * self.field.width * self.field.height))
 
     def _clamp(self, likelihoods: NDArray[np.float64]) -> NDArray[np.float64]:
         """``likelihoods : (P,)`` clamped in place to ``[sensor.p_min, sensor.p_max]`` (``numpy.clip``'s

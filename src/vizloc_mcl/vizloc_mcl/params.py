@@ -80,6 +80,12 @@ class McParams:
         0,
         10_000_000,
     )
+    kidnap_density: float = param(
+        0.0,
+        "Kidnap test: at least this many candidates per square metre of the field (0: kidnap_candidates alone).",
+        0.0,
+        1e6,
+    )
     kidnap_threshold: float = param(
         0.1,
         "Kidnap test: from this posterior probability of a kidnap on, that fraction of the set is drawn by "
@@ -102,6 +108,13 @@ class McParams:
         0.0,
         10.0,
     )
+    injection_jitter: float = param(
+        0.0,
+        "Sensor resetting: each injected sample is moved by a Gaussian of this fraction of its candidates' "
+        "spacing (as start_jitter); 0 keeps copies of the candidates.",
+        0.0,
+        10.0,
+    )
     candidate_pool: bool = param(
         False,
         "Draw the uniform candidates (start, kidnap test, sensor resetting) once, keeping their ideal pixels; "
@@ -116,7 +129,13 @@ class McParams:
     )
     adaptive_switch: float = param(
         0.05,
-        "Self-tuning prediction noise: probability that a resampled sample takes the other random movement.",
+        "Self-tuning prediction noise: probability that a resampled low-noise sample takes random_movement.",
+        0.0,
+        1.0,
+    )
+    adaptive_return: float = param(
+        0.05,
+        "Self-tuning prediction noise: probability that a resampled sample of random_movement takes adaptive_low.",
         0.0,
         1.0,
     )
@@ -235,16 +254,42 @@ ROBUST = replace(
 #:   6-beacon and large maps at 10 %), the lateral part a fifth of the forward one (the simulator's
 #:   is 0; 0.2 keeps the set wide enough on the 6-beacon and large maps), the simulator's
 #:   rotation-noise floor (0.5 degrees), and a beacon's pixel deviation of 0.8 pixels (1 before;
-#:   0.7 and 0.9 did worse).
+#:   0.7 and 0.9 did worse, before the self-tuning noise below);
+#: - (issue 31, the larger fields) self-tuning prediction noise: each sample carries a random
+#:   movement of 0.27 or 0.10 and keeps it through resampling (a low-noise one takes 0.27 with
+#:   probability 0.2, the reverse 0.02: ``adaptive_low``, ``adaptive_switch``, ``adaptive_return``),
+#:   so the set is as wide as the motion noise it meets, and where the images cannot tell (no
+#:   beacon in scope) it drifts to the wide noise. The fixed 0.27 left the published covariance
+#:   over-cautious at 10 % motion noise (median 2-D NEES 0.37 on robocup, 0.48 on the 6-beacon
+#:   map, 0.49 on the SPL field, reporting seeds; 0.6-2.5 asked), and no fixed value serves both
+#:   noises (0.15: NEES 0.67 at 10 %, but inside after 0.78 against 0.87 at 30 %). With it, NEES
+#:   0.72-0.92 at 10 % on the four maps (seeds 1000-1015). Symmetric switching (0.05 or 0.2 both
+#:   ways) kept too many low-noise samples through blind stretches: over-confident on the large map
+#:   at 30 % (NEES 2.64 on the reporting seeds) and 0.03-0.06 lower inside after there;
+#: - a beacon's pixel deviation of 0.7 (0.8 before): the sharper model tracks better at 30 % with
+#:   the self-tuning noise (the SPL field 0.900 against 0.865 at 0.8, seeds 1040-1071);
+#: - the kidnap test's candidates at least 287 per square metre (``kidnap_density``: robocup's 2,000,
+#:   the large map 7,991, the SPL field 15,498) and the injected samples jittered by their
+#:   candidates' spacing, as the start's (``injection_jitter`` 1): on the SPL field recovery after a
+#:   kidnap in a median of 5 images instead of 10.5 (seeds 1000-1019; 2,000 candidates there are too
+#:   few to find the new pose, and copies of 100,000 candidates too far apart to be within at once).
 #:
 #: Chosen on seeds 1000-1119 of :mod:`vizloc_sim.experiments.studies.mcl` (the ``tune*`` groups and
-#: ``CANDIDATES``: the steps from ``ROBUST`` here, and what failed); the reporting seeds are 0-19.
+#: ``CANDIDATES``: the steps from ``ROBUST`` here, and what failed; issue 31's ``tune_fields`` and
+#: ``FIELD_CANDIDATES`` on seeds 1000-1071); the reporting seeds are 0-19. One preset for every
+#: map; the one map-dependent choice is the kidnap test's density rule. N stays 10,000 (the SPL
+#: field's step meets its real-time goal at it).
 BEST = replace(
     ROBUST,
     n_samples=10_000,
     random_movement=0.27,
+    adaptive_low=0.10,
+    adaptive_switch=0.2,
+    adaptive_return=0.02,
+    kidnap_density=287.0,
+    injection_jitter=1.0,
     min_sigma_theta=math.radians(0.5),
-    sensor=replace(ROBUST.sensor, sigma=0.8),
+    sensor=replace(ROBUST.sensor, sigma=0.7),
     alpha_slow=0.0,
     alpha_fast=0.0,
     kidnap_prior=0.01,

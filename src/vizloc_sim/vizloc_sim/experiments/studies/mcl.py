@@ -26,7 +26,7 @@ from vizloc_mcl.params import BEST, PAPER, ROBUST, McParams
 from vizloc_msgs_py.errors import VizlocError
 from vizloc_sim.experiments.conditions import Condition, Method
 
-__all__ = ["CANDIDATES", "GROUPS", "group"]
+__all__ = ["BEST_13", "CANDIDATES", "FIELD_CANDIDATES", "GROUPS", "group"]
 
 _NOISY = {"p_offset": 0.2, "p_mutation": 0.001}
 _M10: dict[str, Any] = {"motion_noise": 0.10, **_NOISY}
@@ -137,9 +137,80 @@ def _estimate_variants() -> dict[str, McParams | None]:
     }
 
 
+def _tuned(low: float = 0.10, switch: float = 0.05, sigma: float = 0.8, **more: Any) -> McParams:
+    """The issue-13 best with self-tuning prediction noise (``adaptive_low``), a switch rate and a
+    beacon pixel deviation (switching both ways at that rate unless ``adaptive_return`` is given)."""
+    more.setdefault("adaptive_return", switch)
+    return replace(
+        BEST_13, adaptive_low=low, adaptive_switch=switch, sensor=replace(BEST_13.sensor, sigma=sigma), **more
+    )
+
+
+#: The issue-13 best configuration (before the self-tuning prediction noise).
+BEST_13 = replace(
+    BEST,
+    adaptive_low=0.0,
+    adaptive_switch=0.05,
+    adaptive_return=0.05,
+    kidnap_density=0.0,
+    injection_jitter=0.0,
+    sensor=replace(BEST.sensor, sigma=0.8),
+)
+
+#: Issue 31, the larger fields (``tune_fields``): the issue-13 best against what was tried, in the
+#: order tried (seeds 1000-1015 at 10 % and on the SPL field, 1016-1039 on robocup, the 6-beacon and
+#: the large map at 30 %). A fixed random movement cannot serve both noises (0.15 gives an honest
+#: NEES at 10 % but tracks far worse at 30 %); the self-tuning noise does; a sharper beacon model
+#: (0.6-0.7 pixels) tracks better at 30 %, most on the SPL field; KLD sampling of 10k-40k samples
+#: locates sooner on the large map but tracks worse on the 6-beacon one, for 5x the step.
+FIELD_CANDIDATES: dict[str, McParams] = {
+    "best of issue 13": BEST_13,
+    "random movement 0.20": replace(BEST_13, random_movement=0.20),
+    "random movement 0.15": replace(BEST_13, random_movement=0.15),
+    "random movement 0.10": replace(BEST_13, random_movement=0.10),
+    "sigma 0.6": replace(BEST_13, sensor=replace(BEST_13.sensor, sigma=0.6)),
+    "self-tuning 0.10": _tuned(),
+    "self-tuning 0.10, switch 0.02": _tuned(switch=0.02),
+    "self-tuning 0.10, sigma 0.6": _tuned(sigma=0.6),
+    "self-tuning 0.12, switch 0.1, sigma 0.6": _tuned(low=0.12, switch=0.1, sigma=0.6),
+    "self-tuning 0.08, sigma 0.6": _tuned(low=0.08, sigma=0.6),
+    "self-tuning 0.10, sigma 0.7": _tuned(sigma=0.7),
+    "self-tuning 0.10, switch 0.2, sigma 0.6": _tuned(switch=0.2, sigma=0.6),
+    "self-tuning 0.10, switch 0.2, sigma 0.7": _tuned(switch=0.2, sigma=0.7),
+    "self-tuning 0.10, switch 0.1, sigma 0.7": _tuned(switch=0.1, sigma=0.7),
+    "self-tuning 0.10, switch 0.1, sigma 0.6": _tuned(switch=0.1, sigma=0.6),
+    "self-tuning 0.10, switch 0.2, sigma 0.65": _tuned(switch=0.2, sigma=0.65),
+    "self-tuning 0.10, switch 0.2, sigma 0.7, KLD 10k-40k": _tuned(
+        switch=0.2, sigma=0.7, kld=True, kld_min=10_000, kld_max=40_000
+    ),
+    "self-tuning 0.10, up 0.2, down 0.02, sigma 0.7": _tuned(switch=0.2, sigma=0.7, adaptive_return=0.02),
+    "self-tuning 0.10, up 0.1, down 0.01, sigma 0.7": _tuned(switch=0.1, sigma=0.7, adaptive_return=0.01),
+    "self-tuning 0.15, sigma 0.8": _tuned(low=0.15),
+    "self-tuning 0.15, sigma 0.7": _tuned(low=0.15, sigma=0.7),
+    "best": BEST,
+}
+
+
+def _fields() -> list[Condition]:
+    """``tune_fields``: FIELD_CANDIDATES and the near-optimal filter on the four maps at 10 % and 30 %."""
+    methods: dict[str, McParams | None] = {**FIELD_CANDIDATES, "optimal": None}
+    maps: dict[str, dict[str, Any]] = {
+        "robocup": {},
+        "few": {"map_spec": "robocup_few"},
+        "large": {"map_spec": "large"},
+        "spl": {"map_spec": "spl", "camera_scope": 6.0},
+    }
+    return [
+        _world(f"fields_{name}{level}", f"{name}, {level}% motion + image noise", methods, **where, **noise)
+        for name, where in maps.items()
+        for level, noise in ((10, _M10), (30, _M30))
+    ]
+
+
 def _tuning() -> dict[str, list[Condition]]:
     variants = _best_variants()
     return {
+        "tune_fields": _fields(),
         "tune_start": [
             _world("tune_start30", "30% motion + image noise", _start_variants(), **_M30),
             _world("tune_start10", "10% motion + image noise", _start_variants(), **_M10),
