@@ -56,8 +56,10 @@ CARPET = "carpet"
 PALETTE_SIGMA = (0.035, 0.035, 0.3)
 _BACKGROUND_SIGMA = {CARPET: (0.03, 0.03, 0.15), "white": (0.025, 0.025, 0.3)}
 _BACKGROUND_RGB = {CARPET: DEFAULT_CARPET_RGB, "white": (210, 210, 210)}
-# Floor of a fitted class's spread (a class learnt from few pixels, or of a flat colour).
-_MIN_SIGMA = (0.008, 0.008, 0.03)
+# Floor of a fitted class's spread (a class learnt from few pixels, or of a flat colour): learnt from
+# one MuJoCo walk (seed 1000, 26 images) the classes without it were too tight for light x1.5 on
+# seeds 1001-1004 (recall 0.955; 1.000 with this floor).
+_MIN_SIGMA = (0.02, 0.02, 0.12)
 
 
 def features(rgb: np.ndarray) -> np.ndarray:
