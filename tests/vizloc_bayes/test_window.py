@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 from tests.vizloc_bayes.test_observe import MODEL, cache_of, images_of, same_bits
-from vizloc_bayes import observe, window
+from vizloc_bayes import drive, observe, window
 from vizloc_bayes.grid import BayesGrid
+from vizloc_bayes.motion import MotionState
 from vizloc_bayes.params import BEST
 from vizloc_msgs_py import jit
 from vizloc_msgs_py.camera import Camera
@@ -158,3 +159,73 @@ def test_the_best_preset_windows_only_large_cubes() -> None:
         assert (cells >= BEST.window_min_cells) == applies, name
     grid = BayesGrid(load_map("robocup"), Camera(), replace(BEST, resolution=0.2, angle_resolution_deg=10.0))
     assert grid._window_codes is None
+
+
+@pytest.mark.parametrize("turn", [0.0, 0.3, 2.0])
+def test_the_motions_scratch_needs_no_zeros_but_skew(turn: float) -> None:
+    """drive.predict with its uninitialised buffers full of NaN gives the zeroed buffers' cube bit for bit."""
+    rng = np.random.default_rng(int(10 * turn))
+    shape = (36, 14, 11)
+    logbel = np.full(shape, np.float32(math.log(1e-12)), dtype=np.float32)
+    logbel[3:9, 4:9, 2:7] = rng.uniform(-8.0, 0.0, size=(6, 5, 5)).astype(np.float32)
+    logbel[20, 6, 5] = 0.0
+    results = []
+    for poisoned in (False, True):
+        scratch = drive.Scratch.for_shape(shape)
+        if poisoned:
+            for buffer in (scratch.product, scratch.plain, scratch.values, scratch.moved):
+                buffer.fill(np.nan)
+        else:
+            for buffer in (scratch.product, scratch.plain, scratch.values, scratch.moved):
+                buffer.fill(0.0)
+        cube = logbel.copy()
+        drive.predict(
+            cube,
+            MotionState.zeros(shape[0]),
+            (0.13, 0.02, turn),
+            resolution=0.05,
+            dtheta=math.radians(10.0),
+            sigma_xy=0.8,
+            sigma_t=0.6,
+            max_cells=4,
+            max_heading_cells=6,
+            belief_floor=1e-12,
+            threshold=1e-4,
+            scratch=scratch,
+        )
+        results.append(cube)
+    assert not np.isnan(results[1]).any()
+    assert same_bits(results[0], results[1])
+
+
+def test_the_region_motion_is_the_whole_cubes_to_the_floor() -> None:
+    """Once the belief is found, the window rule moves only the region round it (every other cell is at the
+    floor); the belief after each motion is the one of the motion over the whole cube to within the floor's
+    weight (relative to the maximum before the motion: the cells outside the region are the floor, not the
+    floor of the moved belief, and bring nothing in) and float32 rounding (the products' shapes differ), and the
+    estimate the same to a micrometre."""
+    field = load_map("spl")
+    camera = Camera(L=6.0)
+    region = BayesGrid(field, camera, COARSE)
+    whole = BayesGrid(field, camera, COARSE, observation=region.observation)
+    regions = 0
+    for increment, image in walk(field, camera, 3, 16):
+        regions += region._region is not None and region._region != (0, region.nx, 0, region.ny)
+        whole.logodds[...] = region.logodds  # the same belief, moved over the whole cube
+        whole._peaks = None if region._peaks is None else region._peaks.copy()
+        whole._region = None
+        whole.motion = MotionState(
+            region.motion.offset, region.motion.residual_xy.copy(), region.motion.residual_theta
+        )
+        region.predict(increment)
+        whole.predict(increment)
+        # the maximum before the motion is 1; float32 products over another shape: their rounding
+        np.testing.assert_allclose(
+            np.exp(region.logodds.astype(np.float64)),
+            np.exp(whole.logodds.astype(np.float64)),
+            rtol=1e-5,
+            atol=2 * COARSE.belief_floor,
+        )
+        np.testing.assert_allclose(region.estimate().pose, whole.estimate().pose, atol=1e-6)
+        region.update(image)
+    assert regions >= 5

@@ -65,14 +65,15 @@ class Scratch:
 
     @classmethod
     def for_shape(cls, shape: tuple[int, int, int]) -> Scratch:
-        """Zeroed buffers for a cube of ``shape``."""
+        """Buffers for a cube of ``shape``: ``skew`` zeroed, the others uninitialised (each is written
+        before it is read)."""
         nt, nx, ny = shape
         return cls(
             np.zeros((nt, nx + ny - 1, ny), dtype=np.float32),
-            np.zeros((nt, nx + ny - 1, ny), dtype=np.float32),
-            np.zeros(shape, dtype=np.float32),
-            np.zeros(shape, dtype=np.float32),
-            np.zeros(shape, dtype=np.float32),
+            np.empty((nt, nx + ny - 1, ny), dtype=np.float32),
+            np.empty(shape, dtype=np.float32),
+            np.empty(shape, dtype=np.float32),
+            np.empty(shape, dtype=np.float32),
         )
 
 

@@ -47,7 +47,8 @@ the sensor clamp's floor only (:func:`floored_log_odds_of`). In the normalised m
 sensor model, where numba is installed, the observation is one compiled pass over the cube from each
 cell's colour codes (:mod:`vizloc_bayes.observe`: the cache's log-likelihoods, clamped, summed into the
 cube with each slice's maximum, bit for bit the numpy update). Headings are rolled by moving an index offset, not data;
-equal translations of consecutive slices are applied as one block copy.
+equal translations of consecutive slices are applied as one block copy. On large cubes the best preset
+observes and moves only the region round the belief (:mod:`vizloc_bayes.window`).
 
 Presets: :mod:`vizloc_bayes.params`.
 """
@@ -208,6 +209,9 @@ class BayesGrid:
         self._peaks: NDArray[np.float32] | None = None
         self._blur_buffer: NDArray[np.float32] | None = None
         self._drive: drive.Scratch | None = None
+        #: The window rule's region ``(i0, i1, j0, j1)``: every cell of the cube outside it (in x and y, in
+        #: every slice) is exactly at the belief floor; None when not known (the whole cube).
+        self._region: tuple[int, int, int, int] | None = None
 
     @staticmethod
     def observation_key(field: FieldMap, camera: Camera, params: BayesParams) -> ObservationKey:
@@ -234,6 +238,7 @@ class BayesGrid:
         """
         old = self.params
         self._peaks = None
+        self._region = None
         cells = ("resolution", "angle_resolution_deg", "normalised")
         if any(getattr(old, name) != getattr(params, name) for name in cells):
             self._configure(params, None)
@@ -252,6 +257,7 @@ class BayesGrid:
         self.motion.reset()
         self._best_log_p = float("nan")
         self._peaks = None
+        self._region = None
 
     def initialize(self, pose: NDArray[np.float64], cov: NDArray[np.float64]) -> None:
         """Concentrate the cube around ``pose (3,)``: log-odds ``l_max - m^2 / 2`` (``m`` the
@@ -274,6 +280,7 @@ class BayesGrid:
         )
         self.logodds[:] = np.clip(self.l_max - 0.5 * m2, self.l_min, self.l_max)
         self._peaks = None
+        self._region = None
 
     def step(self, increment: NDArray[np.float64], image: NDArray[np.uint8]) -> None:
         """Motion ``increment (forward, lateral, rotation)`` then the observation ``image (W,) uint8``."""
@@ -397,10 +404,26 @@ class BayesGrid:
             floor_heading_cells=p.blur_floor_deg / p.angle_resolution_deg,
         )
         if heading:  # the heading motion model (vizloc_bayes.drive): moves and spreads in one
-            if self._drive is None:
-                self._drive = drive.Scratch.for_shape(self.shape)
+            cube, scratch = self.logodds, self._drive
+            region, self._region = self._region, None
+            if region is not None:  # the window rule: only the region, grown by what the motion reaches
+                reach = math.ceil(math.hypot(forward, lateral) / self.resolution) + p.blur_max_cells + 2
+                i0, i1, j0, j1 = region
+                region = (
+                    max(0, i0 - reach),
+                    min(self.nx, i1 + reach),
+                    max(0, j0 - reach),
+                    min(self.ny, j1 + reach),
+                )
+                if region == (0, self.nx, 0, self.ny):
+                    region = None
+                else:
+                    cube = cube[:, region[0] : region[1], region[2] : region[3]]
+                    scratch = drive.Scratch.for_shape(cube.shape)
+            if scratch is None:
+                scratch = self._drive = drive.Scratch.for_shape(self.shape)
             drive.predict(
-                self.logodds,
+                cube,
                 self.motion,
                 (forward, lateral, rotation),
                 resolution=self.resolution,
@@ -411,9 +434,10 @@ class BayesGrid:
                 max_heading_cells=p.blur_max_heading_cells,
                 belief_floor=p.belief_floor,
                 threshold=p.motion_threshold,
-                scratch=self._drive,
+                scratch=scratch,
                 peaks=peaks,
             )
+            self._region = region
             return
         motion.shift(
             self.logodds,
@@ -432,11 +456,12 @@ class BayesGrid:
         if image.dtype != np.uint8:
             raise ImageError(f"image must be uint8 colour ids, got {image.dtype}")
         self._peaks = None
+        region, self._region = self._region, None
         if self.params.normalised:  # log bel = memory log bel + log p, then the maximum to 0 and the floor
             if self.params.memory < 1.0:
                 self.logodds *= np.float32(self.params.memory)
             if self._window_codes is not None:
-                self._update_window(image, self._window_codes)
+                self._update_window(image, self._window_codes, region if self.params.memory == 1.0 else None)
                 return
             if self._codes is not None:  # the same sum and slice maxima in one compiled pass
                 peaks = np.empty(self.nt, dtype=np.float32)
@@ -472,18 +497,28 @@ class BayesGrid:
         self._add_logical(increment)
         np.clip(self.logodds, self.l_min, self.l_max, out=self.logodds)
 
-    def _update_window(self, image: NDArray[np.uint8], codes: observe.ColourCodes) -> None:
+    def _update_window(
+        self, image: NDArray[np.uint8], codes: observe.ColourCodes, region: tuple[int, int, int, int] | None
+    ) -> None:
         """The normalised observation under the window rule (:mod:`vizloc_bayes.window`): compiled where
         numba is installed (:func:`vizloc_bayes.observe.observe_boxes`), else from the grid cache's
-        log-likelihoods of every cell, masked (the reference: the same bits)."""
+        log-likelihoods of every cell, masked (the reference: the same bits). ``region``: where the cells
+        off the floor are (``self._region``; None: anywhere); after a windowed update, the windows' union."""
         p = self.params
         cube = self.logodds
-        boxes, before, lows = window.support_boxes(
-            cube, np.float32(math.log(p.window_level)), p.window_margin
+        i0, i1, j0, j1 = (0, self.nx, 0, self.ny) if region is None else region
+        part = cube[:, i0:i1, j0:j1]
+        local, before, lows = window.support_boxes(
+            part, np.float32(math.log(p.window_level)), p.window_margin
         )
+        boxes = local.copy()
+        held = boxes[:, 0] < boxes[:, 1]
+        boxes[held] += np.array([i0, i0, j0, j0])
+        # the slices' maxima over the cube: the cells outside the region are at the floor
+        before_all = before if region is None else np.maximum(before, self.log_floor)
         t = observe.tables(codes, image, self.sensor.beacons)
         wanted = window.attainable(t, self._bounds) - p.window_gap
-        top_before = float(before.max())
+        top_before = float(before_all.max())
         if self._codes is not None:
             peaks = np.empty(self.nt, dtype=np.float32)
             best = observe.observe_boxes(codes, t, cube, self.motion.offset, self._bounds, boxes, True, peaks)
@@ -512,7 +547,14 @@ class BayesGrid:
         if whole:
             observe.normalise(cube, top, self.log_floor)
         else:
-            window.normalise_outside(cube, boxes, before, lows, top, self.log_floor)
+            window.normalise_outside(part, local, before, lows, top, self.log_floor)
+            if held.any():
+                self._region = (
+                    int(boxes[held, 0].min()),
+                    int(boxes[held, 1].max()),
+                    int(boxes[held, 2].min()),
+                    int(boxes[held, 3].max()),
+                )
         peaks -= top
         self._peaks = np.clip(peaks, self.log_floor, np.float32(0.0), out=peaks)
         self.observed_whole = whole
@@ -530,6 +572,7 @@ class BayesGrid:
         """Convolve the belief with a Gaussian of sigma ``sigma_xy`` cells in x and y and
         ``sigma_t`` cells in heading (:func:`vizloc_bayes.motion.blur`)."""
         self._peaks = None
+        self._region = None
         if self._blur_buffer is None:
             self._blur_buffer = np.empty_like(self.logodds)
         p = self.params

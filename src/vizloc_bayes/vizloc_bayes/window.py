@@ -18,6 +18,14 @@ an image with beacons), yet the observation is a pass over every cell. The windo
   update is the whole-cube one, bit for bit (a kidnapped or wrongly found robot is looked for
   everywhere, as without the window).
 
+After a windowed observation every cell outside the windows' union (the *region*, in x and y) is at
+the floor, so the heading motion (:func:`vizloc_bayes.drive.predict`) moves only the region grown by what
+the motion reaches (the distance, the kernel's radius and 2 cells), and the next observation looks for the
+support in it: what the cells outside would bring in is the floor's weight (its belief relative to the
+maximum before the motion), and the products run over a smaller array (float32 rounding, 1e-6 relative).
+Once found on the SPL field the region is a few percent of the field, and a tracking step 8-20 ms at
+load 4-7 (against 55-70 ms).
+
 Cells outside the windows below ``window_level`` are set to the floor: they are at most ``window_level``
 of the maximum (1e-9 in the best preset against the floor's 1e-12), and the filter's estimate, its
 particles (the 500 most probable cells) and its covariance do not see them. The numpy forms
@@ -197,5 +205,6 @@ def warm_up() -> None:
     boxes = np.zeros((2, 4), dtype=np.int64)
     peaks = np.zeros(2, dtype=np.float32)
     lows = np.zeros(2, dtype=np.float32)
-    _support_boxes(cube, np.float32(-1.0), 1, boxes, peaks, lows)
-    _normalise_outside(cube, boxes, peaks, lows, np.float32(0.0), np.float32(-1.0))
+    for part in (cube, cube[:, :1, :1]):  # the whole cube and a region of it (a strided view)
+        _support_boxes(part, np.float32(-1.0), 1, boxes, peaks, lows)
+        _normalise_outside(part, boxes, peaks, lows, np.float32(0.0), np.float32(-1.0))
