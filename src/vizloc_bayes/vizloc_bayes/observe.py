@@ -208,6 +208,44 @@ def _observe(
 
 
 @jit.jit
+def _segment(
+    n_ideal: NDArray[np.uint8],
+    codes: NDArray[np.integer],
+    baseline: NDArray[np.float32],
+    which: NDArray[np.int64],
+    corrections: NDArray[np.float32],
+    lo: np.float32,
+    hi: np.float32,
+    row: NDArray[np.float32],
+    a: int,
+    b: int,
+    first: int,
+    buffer: NDArray[np.float32],
+    peak: np.float32,
+    best: np.float32,
+) -> tuple[np.float32, np.float32]:
+    """Cells ``a .. b - 1`` of one slice ``row`` (its log-likelihoods from cell ``first + a`` of the codes)
+    as :func:`_observe` sums them: the baseline, then colour by colour, then the clamped sum; returns the
+    slice's running maximum and the largest unclamped log-likelihood."""
+    n = b - a
+    c0 = first + a
+    for m in range(n):
+        buffer[m] = baseline[n_ideal[c0 + m]]
+    for r in range(len(which)):
+        table = corrections[r]
+        column = codes[which[r]]
+        for m in range(n):
+            buffer[m] += table[column[c0 + m]]
+    for m in range(n):
+        total = buffer[m]
+        best = max(best, total)
+        value = row[a + m] + min(max(total, lo), hi)
+        row[a + m] = value
+        peak = max(peak, value)
+    return peak, best
+
+
+@jit.jit
 def _observe_boxes(
     n_ideal: NDArray[np.uint8],
     codes: NDArray[np.integer],
@@ -217,44 +255,52 @@ def _observe_boxes(
     lo: np.float32,
     hi: np.float32,
     cube: NDArray[np.float32],
+    ny: int,
     offset: int,
     boxes: NDArray[np.int64],
     inside: bool,
     peaks: NDArray[np.float32],
 ) -> float:
-    """The loop of :func:`observe_boxes`, cell by cell, over the cells inside the windows ``boxes`` (or,
-    not ``inside``, outside them); each cell's sum in the order of :func:`_observe` (the same bits)."""
-    nt, nx, ny = cube.shape
-    per = nx * ny
+    """The loop of :func:`observe_boxes` on ``cube : (NT, NX * NY)``, in runs of consecutive cells (a
+    window's rows, or all of them at once where the window spans the slice's width; outside, the rest),
+    over the cells inside the windows ``boxes`` (or, not ``inside``, outside them); each cell's sum in
+    the order of :func:`_observe` (the same bits)."""
+    nt, per = cube.shape
+    nx = per // ny
     best = np.float32(-np.inf)
+    buffer = np.empty(per, dtype=np.float32)
+    args = (n_ideal, codes, baseline, which, corrections, lo, hi)
     for h in range(nt):
         k = (h - offset) % nt
         i0, i1, j0, j1 = boxes[k, 0], boxes[k, 1], boxes[k, 2], boxes[k, 3]
-        if inside and i0 >= i1:
-            peaks[k] = -np.inf
-            continue
-        peak = np.float32(-np.inf) if inside else peaks[k]
+        row = cube[k]
         first = h * per
-        for i in range(nx):
-            if inside:
-                if i < i0 or i >= i1:
-                    continue
-                segments = ((j0, j1), (0, 0))
-            elif i < i0 or i >= i1:
-                segments = ((0, ny), (0, 0))
+        if inside:
+            if i0 >= i1:
+                peaks[k] = -np.inf
+                continue
+            peak = np.float32(-np.inf)
+            if j0 == 0 and j1 == ny:
+                peak, best = _segment(*args, row, i0 * ny, i1 * ny, first, buffer, peak, best)
             else:
-                segments = ((0, j0), (j1, ny))
-            line = cube[k, i]
-            for a, b in segments:
-                for j in range(a, b):
-                    c = first + i * ny + j
-                    total = baseline[n_ideal[c]]
-                    for r in range(len(which)):
-                        total += corrections[r, codes[which[r], c]]
-                    best = max(best, total)
-                    value = line[j] + min(max(total, lo), hi)
-                    line[j] = value
-                    peak = max(peak, value)
+                for i in range(i0, i1):
+                    peak, best = _segment(*args, row, i * ny + j0, i * ny + j1, first, buffer, peak, best)
+        else:
+            peak = peaks[k]
+            if i0 >= i1:
+                peak, best = _segment(*args, row, 0, per, first, buffer, peak, best)
+            else:
+                if i0 > 0:
+                    peak, best = _segment(*args, row, 0, i0 * ny, first, buffer, peak, best)
+                for i in range(i0, i1):
+                    if j0 > 0:
+                        peak, best = _segment(*args, row, i * ny, i * ny + j0, first, buffer, peak, best)
+                    if j1 < ny:
+                        peak, best = _segment(
+                            *args, row, i * ny + j1, (i + 1) * ny, first, buffer, peak, best
+                        )
+                if i1 < nx:
+                    peak, best = _segment(*args, row, i1 * ny, per, first, buffer, peak, best)
         peaks[k] = peak
     return float(best)
 
@@ -309,7 +355,8 @@ def warm_up() -> None:
             np.zeros((1, 1), dtype=np.float32),
             np.float32(-1.0),
             np.float32(0.0),
-            cube.reshape(2, 1, 1),
+            cube,
+            1,
             0,
             np.zeros((2, 4), dtype=np.int64),
             inside,
@@ -386,7 +433,8 @@ def observe_boxes(
             t.corrections,
             np.float32(lo),
             np.float32(hi),
-            cube,
+            cube.reshape(nt, -1),
+            int(cube.shape[2]),
             int(offset) % nt,
             boxes,
             bool(inside),
