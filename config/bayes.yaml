@@ -84,7 +84,7 @@ bayes_node:
     # Normalised mode, per-beacon sensor: the observation only in each slice's box around its cells above window_level, grown by this many cells, the others held at the floor (-1 = every cell; vizloc_bayes.window).
     window_margin: 2
     # The observation window only on cubes of at least this many cells.
-    window_min_cells: 5000000
+    window_min_cells: 4000000
     # Window: the support, cells above this belief relative to the last observation's maximum.
     window_level: 1.0e-09
     # Window: the whole cube is observed when the window's best log-likelihood is more than this below the image's attainable one.

@@ -148,12 +148,12 @@ def test_a_poorly_explained_image_observes_the_whole_cube() -> None:
 
 
 def test_the_best_preset_windows_only_large_cubes() -> None:
-    """The rule's cell count: the SPL cube (7,776,000 cells) yes; robocup's and the large map's, no (their
-    updates are the ones without the window)."""
+    """The rule's cell count: the SPL cube (7,776,000 cells) and the large map's (4,008,960) yes; robocup's
+    (1,002,240) no (its update is the one without the window)."""
     assert BEST.window_margin >= 0
     for name, cells, applies in (
         ("robocup", 1_002_240, False),
-        ("large", 4_008_960, False),
+        ("large", 4_008_960, True),
         ("spl", 7_776_000, True),
     ):
         assert (cells >= BEST.window_min_cells) == applies, name

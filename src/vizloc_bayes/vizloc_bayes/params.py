@@ -216,11 +216,13 @@ def preset(name: str) -> BayesParams:
 #:   seeds 1000-1039 no worse than 90 on any world and better on the large map (inside after 0.665
 #:   against 0.606 at 10% motion), and the wide kernels of a large turn on a spread belief cost less.
 #:
-#: - on cubes of 5,000,000 cells or more (the SPL field's 7,776,000; not robocup's 1,002,240 nor the
-#:   large map's 4,008,960), the observation window (:mod:`vizloc_bayes.window`): the observation only
+#: - on cubes of 4,000,000 cells or more (the large map's 4,008,960 and the SPL field's 7,776,000; not
+#:   robocup's 1,002,240), the observation window (:mod:`vizloc_bayes.window`): the observation only
 #:   in each heading slice's box around its cells above 1e-9 of the maximum, grown by 2 cells, the
 #:   others held at the floor, the whole cube where the window's best log-likelihood is 12 below the
-#:   image's attainable one (issue 31: the SPL step's observation 20-70 ms -> 7-16 ms).
+#:   image's attainable one; the motion then only in the region round the belief. The same estimates
+#:   on the tuning seeds at 30 % motion noise (large: seeds 1000-1011, SPL: 1000-1019; first within,
+#:   inside after, RMSE and NEES unchanged) for a tracking step on the SPL field of 13 ms against 69.
 #:
 #: Chosen on seeds 1000-1039 (:mod:`vizloc_sim.experiments.studies.bayes`, the ``i13`` settings on
 #: ``h30``, ``h10``, ``kidnap10``, ``few10``, ``large10``); the reporting seeds are 0-19.
@@ -239,5 +241,5 @@ BEST = replace(
     blur_max_heading_cells=45,
     motion_threshold=1e-4,
     window_margin=2,
-    window_min_cells=5_000_000,
+    window_min_cells=4_000_000,
 )
