@@ -18,6 +18,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
+            "beacon_detector = vizloc_vision.ros.beacon_detector_node:main",
             "detect_bag = vizloc_vision.ros.detect_bag:main",
             "calibrate_colours = vizloc_vision.ros.calibrate_colours:main",
         ],
