@@ -23,8 +23,12 @@ the floor, so the heading motion (:func:`vizloc_bayes.drive.predict`) moves only
 the motion reaches (the distance, the kernel's radius and 2 cells), and the next observation looks for the
 support in it: what the cells outside would bring in is the floor's weight (its belief relative to the
 maximum before the motion), and the products run over a smaller array (float32 rounding, 1e-6 relative).
-Once found on the SPL field the region is a few percent of the field, and a tracking step 8-20 ms at
-load 4-7 (against 55-70 ms).
+Once found on the SPL field the region is a few percent of the field: ``bench_bayes.py --spl spl`` at load
+3, two runs each, the best preset's step 42-47 -> 7-8 ms median over the walk from lost and 37-39 ->
+6-8 ms tracking. Not the first images of a lost filter: there the support is the whole cube (the window
+changes nothing) and a step stays a pass over every cell for the observation (3.7 ns a cell) and the exact
+motion of every slice (p99 of the walk 100-120 ms either way); a pass over the 7.8M float32 cells costs
+2.3 ms reading (a sum) and 3.5 ms copying here.
 
 Cells outside the windows below ``window_level`` are set to the floor: they are at most ``window_level``
 of the maximum (1e-9 in the best preset against the floor's 1e-12), and the filter's estimate, its
