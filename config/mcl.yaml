@@ -46,7 +46,7 @@ mcl_node:
     # eq4: pixels taken off d first, d -> max(d - d_tolerance, 0) (0 = the paper).
     sensor.d_tolerance: 0.0
     # beacons: deviation of a beacon's pixel (camera, pose error), pixels.
-    sensor.sigma: 0.8
+    sensor.sigma: 0.7
     # beacons: probability that a beacon in view is not in the image.
     sensor.p_miss: 0.01
     # beacons: probability of a received beacon the ideal image lacks.
@@ -73,18 +73,24 @@ mcl_node:
     kidnap_prior: 0.01
     # Kidnap test: uniform candidates scored at each image; their mean likelihood is the image's anywhere.
     kidnap_candidates: 2000
+    # Kidnap test: at least this many candidates per square metre of the field (0: kidnap_candidates alone).
+    kidnap_density: 287.0
     # Kidnap test: from this posterior probability of a kidnap on, that fraction of the set is drawn by sensor resetting.
     kidnap_threshold: 0.1
     # Start by sensor resetting: the first image after a reset draws the N samples from this many uniform candidates in proportion to their likelihood; 0 weighs the N uniform samples (the paper).
     start_candidates: 100000
     # Start by sensor resetting: each drawn sample is moved by a Gaussian of this fraction of the candidates' spacing (the field's width, height and the circle over the cube root of their count); 0 keeps copies of the candidates.
     start_jitter: 1.0
+    # Sensor resetting: each injected sample is moved by a Gaussian of this fraction of its candidates' spacing (as start_jitter); 0 keeps copies of the candidates.
+    injection_jitter: 1.0
     # Draw the uniform candidates (start, kidnap test, sensor resetting) once, keeping their ideal pixels; each use scores the first ones it needs (False: fresh candidates each time).
     candidate_pool: true
     # Self-tuning prediction noise: a second, lower random movement; each sample carries one of the two and keeps it through resampling, so the images select the one that fits (0: all use random_movement).
-    adaptive_low: 0.0
-    # Self-tuning prediction noise: probability that a resampled sample takes the other random movement.
-    adaptive_switch: 0.05
+    adaptive_low: 0.1
+    # Self-tuning prediction noise: probability that a resampled low-noise sample takes random_movement.
+    adaptive_switch: 0.2
+    # Self-tuning prediction noise: probability that a resampled sample of random_movement takes adaptive_low.
+    adaptive_return: 0.02
     # Prediction: lateral noise deviation as a fraction of the forward one (1: isotropic, the paper).
     lateral_ratio: 0.2
     # KLD-adaptive sample size (Fox 2003) instead of a fixed N.
