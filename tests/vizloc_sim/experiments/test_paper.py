@@ -58,10 +58,12 @@ def test_claims_name_existing_conditions():
             assert name in keys, (claim.key, name)
     six = [m.name for m in paper.HEAD_TO_HEAD_METHODS]
     for name in paper.HEAD_TO_HEAD:  # every head-to-head condition runs all six methods on one bag
-        if table[name].map_spec == "spl":  # but the 7.8 M-cell field: no paper or robust grid
-            assert table[name].methods == paper.SPL_METHODS
-            assert {"bayes_best", "mcl_best", "optimal", "oracle"} <= {m.name for m in paper.SPL_METHODS}
-            assert table[name].camera().L == paper.SPL_CAMERA_SCOPE
+        if name in ("h2h_few30", "h2h_large30", "h2h_spl30", "h2h_spl10"):  # no paper or robust grid
+            assert table[name].methods == paper.FIELD_METHODS
+            assert {"bayes_best", "mcl_best", "optimal", "oracle"} <= {m.name for m in paper.FIELD_METHODS}
+            assert not {"bayes_paper", "bayes_robust"} & {m.name for m in paper.FIELD_METHODS}
+            if table[name].map_spec == "spl":
+                assert table[name].camera().L == paper.SPL_CAMERA_SCOPE
         else:
             assert [m.name for m in table[name].methods][:6] == six
         assert table[name].steps == 50

@@ -50,12 +50,12 @@ from vizloc_sim.experiments.stats import collect
 
 __all__ = [
     "BAYES_STEPS",
+    "FIELD_METHODS",
     "HEAD_TO_HEAD",
     "HEAD_TO_HEAD_METHODS",
     "KIDNAP_STEPS",
     "MCL_STEPS",
     "SPL_CAMERA_SCOPE",
-    "SPL_METHODS",
     "conditions_by_name",
     "main",
 ]
@@ -202,10 +202,12 @@ BEFORE_METHODS = (
 )
 
 
-#: The methods on the SPL field (7.8 M cells at the paper's resolution): the best forms of both
-#: filters, the paper's MCL, the near-optimal filter and the oracle. The paper's and the robust grid
-#: are left out there: each would add a grid run of the 7.8 M-cell cube per bag to ``make paper``.
-SPL_METHODS = tuple(m for m in HEAD_TO_HEAD_METHODS if m.name != "bayes_paper") + BEFORE_METHODS[1:]
+#: The methods on the larger fields at 30 % motion noise and on the SPL field (7.8 M cells at the
+#: paper's resolution): the best forms of both filters, the paper's and the robust MCL, the
+#: near-optimal filter and the oracle. The paper's and the robust grid are left out there: on the
+#: large map at 30 % they took 72 and 188 s of the 340 s that its three grids stepped over the 20 bags, and
+#: on the SPL field each would add a grid run of the 7.8 M-cell cube per bag to ``make paper``.
+FIELD_METHODS = tuple(m for m in HEAD_TO_HEAD_METHODS if m.name != "bayes_paper") + BEFORE_METHODS[1:]
 
 
 def _head_to_head() -> list[Condition]:
@@ -245,17 +247,24 @@ def _head_to_head() -> list[Condition]:
             map_spec="large",
             motion_noise=0.10,
         ),
-        h("h2h_few30", "6 beacons, 30% motion + image noise", map_spec="robocup_few", motion_noise=0.30),
-        h(
+        Condition(
+            "h2h_few30",
+            "6 beacons, 30% motion + image noise",
+            FIELD_METHODS,
+            map_spec="robocup_few",
+            **{**noisy, "motion_noise": 0.30},
+        ),
+        Condition(
             "h2h_large30",
             "large map (5.80 m x 4.80 m), 30% motion + image noise",
+            FIELD_METHODS,
             map_spec="large",
-            motion_noise=0.30,
+            **{**noisy, "motion_noise": 0.30},
         ),
         Condition(
             "h2h_spl30",
             "SPL field (9.00 m x 6.00 m, camera scope 6 m), 30% motion + image noise",
-            SPL_METHODS,
+            FIELD_METHODS,
             map_spec="spl",
             camera_scope=SPL_CAMERA_SCOPE,
             **{**noisy, "motion_noise": 0.30},
@@ -263,7 +272,7 @@ def _head_to_head() -> list[Condition]:
         Condition(
             "h2h_spl10",
             "SPL field (9.00 m x 6.00 m, camera scope 6 m), 10% motion + image noise",
-            SPL_METHODS,
+            FIELD_METHODS,
             map_spec="spl",
             camera_scope=SPL_CAMERA_SCOPE,
             **{**noisy, "motion_noise": 0.10},
