@@ -691,7 +691,7 @@ def _walk_low_share(motion_noise: float, seed: int) -> float:
     truth = np.array([1.4, 1.2, 0.3])
     core.initialize(truth, np.diag([1e-4, 1e-4, 1e-4]))
     shares = []
-    for k in range(25):
+    for _ in range(25):
         command = np.array([0.12, 0.0, 0.35])
         truth = compose(truth, command * (1.0 + motion_noise * rng.standard_normal(3)))
         core.step(command, ideal_image(FIELD, tuple(truth), CAMERA))
