@@ -83,8 +83,10 @@ def test_the_larger_fields_run_at_both_motion_noises_with_the_bound_beside_the_b
         assert (condition.p_offset, condition.p_mutation) == (0.2, 0.001)
         assert condition.motion_noise == (0.30 if name.endswith("30") else 0.10)
         assert {"bayes_best", "mcl_best", "optimal"} <= {m.name for m in condition.methods}
-    # the time-against-cells series reaches the SPL field's 7.8 M cells with its camera
-    assert table["bayes_size_spl"].map_spec == "spl" and table["bayes_size_spl"].camera().L == 6.0
+    # the time-against-cells series reaches the SPL field's 7.8 M cells with the others' camera
+    sizes = ("bayes_base", "bayes_size_1.5", "bayes_size_2", "bayes_size_spl")
+    assert table["bayes_size_spl"].map_spec == "spl"
+    assert {table[n].camera() for n in sizes} == {table["bayes_base"].camera()}
 
 
 def test_every_condition_runs_the_preset_its_methods_name():

@@ -134,11 +134,10 @@ def _conditions() -> list[Condition]:
             steps=TIMING_STEPS,
             max_seeds=TIMING_SEEDS,
         ),
-        b(
+        b(  # the default camera, as the other sizes: the series compares cells, not scopes
             "bayes_size_spl",
-            "Bayes (paper), SPL field 9 m x 6 m (timing)",
+            "Bayes (paper), SPL field 9 m x 6 m (timing, the default camera)",
             map_spec="spl",
-            camera_scope=SPL_CAMERA_SCOPE,
             steps=TIMING_STEPS,
             max_seeds=TIMING_SEEDS,
         ),
