@@ -36,7 +36,7 @@ TOLERANCE = 1.5
 #: What the baseline's limits mean, written into ``baseline.json``.
 HOW = (
     "Each ratio's limit is {tolerance} x the highest of its values over the {runs} runs listed under it "
-    "(python benchmarks/run.py --write-baseline --runs {runs}: each run a fresh process, one after the "
+    "(written by python benchmarks/run.py --write-baseline: each run a fresh process, one after the "
     "other, on the machine named here); a reference that swings on its own between runs (the C++ step) "
     "so has its measured spread as slack, and make bench fails naming every ratio above its limit."
 )
@@ -215,6 +215,33 @@ def baseline_from_runs(runs: Sequence[Sequence[Row]], info: Mapping[str, Any]) -
         "commit": info.get("commit", ""),
         "date": info.get("date", ""),
         "machine": {key: info.get(key) for key in ("cpu", "cores", "python", "load_average")},
+        "ratios": ratios,
+    }
+
+
+def extend_baseline(
+    baseline: Mapping[str, Any], runs: Sequence[Sequence[Row]], info: Mapping[str, Any]
+) -> dict[str, Any]:
+    """``baseline`` with the ratios of ``runs`` added to its recorded runs (more of the spread seen):
+    each ratio's median and limit again from all of its runs; a ratio not in every new run is dropped."""
+    by_run = [{row.label: row.ratio for row in run if row.ratio is not None} for run in runs]
+    ratios = {}
+    for label, entry in baseline["ratios"].items():
+        if not all(label in ratios_of_run for ratios_of_run in by_run):
+            continue
+        values = [*entry["runs"], *(ratios_of_run[label] for ratios_of_run in by_run)]
+        ratios[label] = {
+            "ratio": round(float(np.median(values)), 4),
+            "runs": [round(v, 4) for v in values],
+            "limit": round(TOLERANCE * max(values), 4),
+        }
+    count = len(next(iter(ratios.values()))["runs"]) if ratios else 0
+    return {
+        **baseline,
+        "how": HOW.format(tolerance=TOLERANCE, runs=count)
+        + f" The last {len(runs)} of them added by --write-baseline --extend --from that run's latest.json.",
+        "commit": info.get("commit", ""),
+        "date": info.get("date", ""),
         "ratios": ratios,
     }
 

@@ -8,7 +8,8 @@ the machine, the commit, the date), and compares every row's ratio to its in-run
 how they were set are in that file), or where a benchmark failed.
 
 ``--write-baseline`` (re)writes the baseline from ``--runs`` fresh runs one after the other (default 3:
-the spread of each ratio over them is its slack), or from the ``--from`` JSON files of earlier runs;
+the spread of each ratio over them is its slack), or from the ``--from`` JSON files of earlier runs
+(``--extend``: added to the baseline's recorded runs, for more of the spread);
 ``--slow module:attr=FACTOR`` runs that function FACTOR times as long (a busy wait after each call),
 to check the baseline end to end without touching the code; ``--tiny`` runs the few-second sizes.
 """
@@ -39,6 +40,7 @@ from benchrows import (  # noqa: E402
     Row,
     baseline_from_runs,
     compare,
+    extend_baseline,
     machine,
     markdown,
     read_baseline,
@@ -127,6 +129,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument(
         "--from", dest="sources", nargs="+", type=Path, help="with --write-baseline: latest.json files to use"
     )
+    parser.add_argument(
+        "--extend",
+        action="store_true",
+        help="with --write-baseline: add the runs to the baseline's recorded ones instead of replacing them",
+    )
     args = parser.parse_args(argv)
     if args.write_baseline:
         return write_baseline(args)
@@ -203,14 +210,18 @@ def write_baseline(args: argparse.Namespace) -> int:
                 f"note: the runs are of different commits: {', '.join(c[:10] for c in commits)}",
                 file=sys.stderr,
             )
-        baseline = baseline_from_runs(runs, loaded[-1]["machine"])
-        baseline["sources"] = [
-            {
-                key: data["machine"].get(key)
-                for key in ("commit", "modified", "date", "load_average", "took_s")
-            }
-            for data in loaded
-        ]
+        keys = ("commit", "modified", "date", "load_average", "took_s")
+        sources = [{key: data["machine"].get(key) for key in keys} for data in loaded]
+        recorded = read_baseline(args.baseline) if args.extend else None
+        if args.extend and recorded is None:
+            print(f"--extend: no baseline at {args.baseline}", file=sys.stderr)
+            return 1
+        if recorded is not None:
+            baseline = extend_baseline(recorded, runs, loaded[-1]["machine"])
+            baseline["sources"] = [*recorded.get("sources", []), *sources]
+        else:
+            baseline = baseline_from_runs(runs, loaded[-1]["machine"])
+            baseline["sources"] = sources
     args.baseline.write_text(json.dumps(baseline, indent=1) + "\n")
     print(
         f"wrote {args.baseline}: {len(baseline['ratios'])} ratios from {len(runs)} runs of {commits.pop()[:10]}"

@@ -85,6 +85,18 @@ def test_the_baseline_limit_is_one_and_a_half_times_the_highest_run():
     assert len(baseline["ratios"]) == 2  # rows without a ratio are not held to anything
 
 
+def test_extending_a_baseline_adds_runs_to_each_ratio():
+    rows = _load("benchrows")
+    baseline = rows.baseline_from_runs([_rows(0.10, 0.80), _rows(0.11, 0.90)], {"commit": "abc"})
+    wider = rows.extend_baseline(baseline, [_rows(0.10, 1.20)], {"commit": "def"})
+    entry = wider["ratios"]["mcl best N=500 tracking step+estimate, paired"]
+    assert entry["runs"] == [0.8, 0.9, 1.2] and entry["limit"] == pytest.approx(1.8) and entry["ratio"] == 0.9
+    assert wider["commit"] == "def" and "3 runs" in wider["how"]
+    assert (
+        rows.compare(_rows(0.10, 1.7), wider).behind == [] and rows.compare(_rows(0.10, 1.7), baseline).behind
+    )
+
+
 def test_a_ratio_twice_as_bad_fails_the_check_and_is_named():
     rows = _load("benchrows")
     baseline = rows.baseline_from_runs([_rows()], {"commit": "abc"})
