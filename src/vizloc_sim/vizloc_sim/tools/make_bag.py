@@ -25,6 +25,7 @@ from vizloc_msgs_py.map_model import FieldMap, load_map
 from vizloc_msgs_py.params import param_infos, params_from_dict
 from vizloc_sim.simulator import BUILTIN_SCENARIOS, SimParams, simulate
 from vizloc_sim.tools.bags import Frames, write_simulation_bag
+from vizloc_sim.tools.mujoco_bags import write_mujoco_run
 
 __all__ = ["WORLDS", "build_parser", "frames_from_args", "main", "params_from_args", "write_cone_run"]
 
@@ -122,6 +123,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--kidnap-step", type=int, default=None, help="kidnap: the step at which the robot is carried away."
     )
     parser.add_argument("--overwrite", action="store_true", help="Replace an existing bag at OUTPUT.")
+    parser.add_argument(
+        "--world",
+        choices=("cone", "mujoco"),
+        default="cone",
+        help="cone: the paper's cone camera (default); mujoco: the MuJoCo world (physics, rendered "
+        "/camera/image_raw and /camera/camera_info instead of the row; needs EGL).",
+    )
     group = parser.add_argument_group("simulator parameters (the sim_node parameters of the same names)")
     for option, name, _default, text in _sim_options():
         kind = int if isinstance(_default, int) and not isinstance(_default, bool) else float
@@ -186,7 +194,10 @@ def write_cone_run(args: argparse.Namespace, field_map: FieldMap, params: SimPar
 
 
 #: The worlds a bag can be simulated in: name -> the function that simulates and writes the run.
-WORLDS: dict[str, Callable[[argparse.Namespace, FieldMap, SimParams, Frames], int]] = {"cone": write_cone_run}
+WORLDS: dict[str, Callable[[argparse.Namespace, FieldMap, SimParams, Frames], int]] = {
+    "cone": write_cone_run,
+    "mujoco": write_mujoco_run,
+}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -198,7 +209,7 @@ def main(argv: list[str] | None = None) -> int:
         params = params_from_args(args)
         frames = frames_from_args(args)
         field_map = load_map(args.map)
-        n_steps = WORLDS["cone"](args, field_map, params, frames)
+        n_steps = WORLDS[args.world](args, field_map, params, frames)
     except VizlocError as error:
         print(f"make_bag: error: {error}", file=sys.stderr)
         return 1
