@@ -50,7 +50,7 @@ def test_drive_gives_simulate_exactly(scenario, seed, steps, options):
 def test_worlds_import_no_mujoco():
     """Nothing of vizloc needs MuJoCo but a MuJoCo world being built: the modules import without it."""
     code = (
-        "import sys, vizloc_sim.worlds, vizloc_sim.worlds.mujoco_world, vizloc_sim.tools.mujoco_bags, "
+        "import sys, vizloc_sim.worlds, vizloc_sim.worlds.mujoco_world, vizloc_sim.tools.mujoco_bags, vizloc_sim.tools.make_bag, "
         "vizloc_sim.simulator; print('mujoco' in sys.modules)"
     )
     done = subprocess.run(
