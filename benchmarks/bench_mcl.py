@@ -309,7 +309,9 @@ def spl_rows(
             counts = f"N = {n:,}"
         note = f"{counts}; camera L = {scope:g} m; {walked.inside.mean():.2f} of the images inside 10 cm / 10 deg"
         label = f"mcl {name} on {map_spec}, {walks} kidnap walks of {steps} images, step+estimate"
-        rows.append(pair(timed(label, walked.ms.tolist(), goals=goals, note=note), n))
+        rows.append(
+            replace(pair(timed(label, walked.ms.tolist(), goals=goals, note=note), n), checked=not params.kld)
+        )  # KLD: shown, not held
     return rows
 
 
@@ -371,7 +373,7 @@ def _rows(
         paced = pacer(n)
         times = _times_ms(fn, repeats, paced)
         paced.finish()
-        rows.append(paced.paired(timed(label, times), times, REFERENCE))
+        rows.append(replace(paced.paired(timed(label, times), times, REFERENCE), checked=False))
 
     field = load_map("robocup")
     camera = Camera()
@@ -408,9 +410,17 @@ def _rows(
                     paced.tick()
                 paced.finish()
                 label = f"mcl {name} N={n} {phase}"
-                rows.append(paced.paired(timed(f"{label} step", step), step, REFERENCE))
+                checked = name == "best"  # the other presets' rows: shown, not held to the baseline
                 rows.append(
-                    paced.paired(timed(f"{label} step+estimate", with_estimate), with_estimate, REFERENCE)
+                    replace(paced.paired(timed(f"{label} step", step), step, REFERENCE), checked=checked)
+                )
+                rows.append(
+                    replace(
+                        paced.paired(
+                            timed(f"{label} step+estimate", with_estimate), with_estimate, REFERENCE
+                        ),
+                        checked=checked,
+                    )
                 )
                 goals = (
                     (Goal("median", 0.5, "issue 13"),)
@@ -453,7 +463,8 @@ def _rows(
             goals = (Goal("p99", 15.0, "issue 13"),) if name == "best" else ()
             note = f"{walks} kidnap walks of {WALK_STEPS} images; {walked.inside.mean():.2f} of the images inside"
             times = walked.ms.tolist()
-            rows.append(paced.paired(timed(label, times, goals=goals, note=note), times, REFERENCE))
+            row = paced.paired(timed(label, times, goals=goals, note=note), times, REFERENCE)
+            rows.append(replace(row, checked=name == "best"))
             rows.append(Row(f"{label} max", float(walked.ms.max()), "ms"))
     if spl is not None and walks > 0:
 
@@ -480,7 +491,7 @@ def _rows(
                 numpy_ms = _tracking_times(core, truth, increment, moved, repeats, pacer=paced)
                 paced.finish()
                 row = timed(f"mcl best N={n} tracking step+estimate, numpy only", numpy_ms)
-                rows.append(paced.paired(row, numpy_ms, REFERENCE))
+                rows.append(replace(paced.paired(row, numpy_ms, REFERENCE), checked=False))
                 gain = float(np.median(numpy_ms)) / best_tracking[n]
                 rows.append(Row(f"mcl best numpy only / compiled N={n} tracking step+estimate", gain, "x"))
         finally:

@@ -90,6 +90,7 @@ def _rows(label: str, where: str, step: list[float], whole: list[float]) -> list
             reference="the image's own core step",
             goals=() if goal is None else (goal,),
             note="per image: whole path - core step",
+            checked="best" in label,  # the paper presets' rows: shown, not held to the baseline
         ),
     ]
 

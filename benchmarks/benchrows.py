@@ -38,7 +38,9 @@ HOW = (
     "Each ratio's limit is {tolerance} x the highest of its values over the {runs} runs listed under it "
     "(written by python benchmarks/run.py --write-baseline: each run a fresh process, one after the "
     "other, on the machine named here); a reference that swings on its own between runs (the C++ step) "
-    "so has its measured spread as slack, and make bench fails naming every ratio above its limit."
+    "so has its measured spread as slack, and make bench fails naming every ratio above its limit. "
+    "Diagnostic rows (the paper and robust MCL presets, MCL's parts, numpy-only and KLD rows, the paper "
+    "presets' work around the step) are shown with their ratios but not held to it."
 )
 
 
@@ -79,6 +81,8 @@ class Row:
     goals: tuple[Goal, ...] = ()
     #: A word on how it was measured (the N, the memory measure, ...).
     note: str = ""
+    #: Whether ``make bench`` holds the ratio to the baseline (false: a diagnostic row, shown only).
+    checked: bool = True
 
 
 def timed(
@@ -200,7 +204,7 @@ def baseline_from_runs(runs: Sequence[Sequence[Row]], info: Mapping[str, Any]) -
     """The baseline of every ratio found in all of ``runs``: its median, its runs and its limit."""
     if not runs:
         raise ValueError("a baseline needs at least one run")
-    by_run = [{row.label: row.ratio for row in run if row.ratio is not None} for run in runs]
+    by_run = [{row.label: row.ratio for row in run if row.ratio is not None and row.checked} for run in runs]
     labels = [label for label in by_run[0] if all(label in ratios for ratios in by_run)]
     ratios = {}
     for label in labels:
@@ -224,7 +228,7 @@ def extend_baseline(
 ) -> dict[str, Any]:
     """``baseline`` with the ratios of ``runs`` added to its recorded runs (more of the spread seen):
     each ratio's median and limit again from all of its runs; a ratio not in every new run is dropped."""
-    by_run = [{row.label: row.ratio for row in run if row.ratio is not None} for run in runs]
+    by_run = [{row.label: row.ratio for row in run if row.ratio is not None and row.checked} for run in runs]
     ratios = {}
     for label, entry in baseline["ratios"].items():
         if not all(label in ratios_of_run for ratios_of_run in by_run):
@@ -274,7 +278,7 @@ def compare(rows: Iterable[Row], baseline: Mapping[str, Any]) -> Check:
     check = Check()
     seen = set()
     for row in rows:
-        if row.ratio is None:
+        if row.ratio is None or not row.checked:
             continue
         seen.add(row.label)
         entry = recorded.get(row.label)
@@ -384,7 +388,7 @@ def markdown(
             ratio = _figure(row.ratio, "x")
             if row.label in behind:
                 ratio = f"**{ratio} behind**"
-            base = ""
+            base = "" if row.checked or row.ratio is None else "not checked"
             if row.label in limits:
                 base = f"{limits[row.label][0]:.3g}x ({limits[row.label][1]:.3g}x)"
             goals = "; ".join(_goal_text(goal, row) for goal in row.goals)

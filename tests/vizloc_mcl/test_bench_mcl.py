@@ -46,6 +46,10 @@ def test_bench_mcl_tiny_run() -> None:
             / by_label["mcl best N=200 tracking step+estimate"].median
         )
     assert "mcl best N=1 tracking step+estimate (the fixed cost)" in labels
+    # the best preset's rows are held to the baseline; the other presets', the parts and KLD are shown only
+    assert by_label["mcl best N=200 tracking step+estimate"].checked
+    assert not by_label["mcl paper N=200 tracking step+estimate"].checked
+    assert not by_label["mcl paper, part: predict N=200"].checked
     if with_reference:
         cpp = by_label["mcl C++ reference (the reference) N=200 tracking step+estimate"].median
         assert 0.0 < by_label["mcl best N=200 tracking step+estimate, paired"].ratio < 100.0

@@ -97,6 +97,23 @@ def test_extending_a_baseline_adds_runs_to_each_ratio():
     )
 
 
+def test_a_diagnostic_row_is_shown_but_not_held_to_the_baseline():
+    rows = _load("benchrows")
+    diagnostic = rows.Row("mcl paper, part: predict N=500", 0.03, ratio=0.1, reference="C++", checked=False)
+    baseline = rows.baseline_from_runs([[*_rows(), diagnostic]], {"commit": "abc"})
+    assert "mcl paper, part: predict N=500" not in baseline["ratios"]
+    worse = [
+        *_rows(),
+        rows.Row("mcl paper, part: predict N=500", 0.3, ratio=1.0, reference="C++", checked=False),
+    ]
+    check = rows.compare(worse, baseline)
+    assert check.behind == [] and check.new == [] and check.missing == []
+    text = rows.markdown({"bench_mcl": worse}, {"load_average": []}, check, 1.0)
+    assert "| mcl paper, part: predict N=500 | 0.3 ms |  | 1x | C++ | not checked |" in text
+        "0.3 ms", "0.03 ms"
+    )
+
+
 def test_a_ratio_twice_as_bad_fails_the_check_and_is_named():
     rows = _load("benchrows")
     baseline = rows.baseline_from_runs([_rows()], {"commit": "abc"})
