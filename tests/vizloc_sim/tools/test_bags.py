@@ -17,12 +17,15 @@ from vizloc_msgs_py.ros.bagio import bag_metadata, bag_topics, read_messages, re
 from vizloc_sim.simulator import SimParams
 from vizloc_sim.tools import make_bag
 from vizloc_sim.tools.bags import FRAME_TRUTH, SIM_TOPICS, Frames
-from vizloc_sim.tools.reference_bags import REFERENCE_BAGS
+from vizloc_sim.tools.mujoco_bags import MUJOCO_TOPICS
+from vizloc_sim.tools.reference_bags import MUJOCO_BAGS, REFERENCE_BAGS
 
 BAGS = Path(__file__).resolve().parents[3] / "bags"
 ARGS = ["--scenario", "random_walk", "--seed", "9", "--steps", "12", "--motion-noise", "0.3"]
 ARGS += ["--image-noise.p-offset", "0.2", "--image-noise.p-mutation", "0.01"]
 TF_TOPICS = {topics.TF, topics.TF_STATIC}
+#: The cone-camera world's reference bags (the MuJoCo one has its own topics: its tests below).
+CONE_BAGS = sorted(set(REFERENCE_BAGS) - MUJOCO_BAGS)
 
 #: The reference bags' messages on every topic but /tf and /tf_static, as they were before the TF
 #: topics came (the bags of commit bedb1b3): (count, SHA-256 over each message's topic, log time and
@@ -112,7 +115,7 @@ def test_make_bag_help_documents_every_parameter(capsys):
         assert "--" + f.name.replace("_", "-") in text
 
 
-@pytest.mark.parametrize("name", sorted(REFERENCE_BAGS))
+@pytest.mark.parametrize("name", CONE_BAGS)
 def test_reference_bag_holds_the_contract(name):
     bag = BAGS / name
     assert sum(p.stat().st_size for p in bag.iterdir()) < 1_000_000
@@ -149,7 +152,7 @@ def test_reference_bag_holds_the_contract(name):
     assert n == 5 * steps + 2
 
 
-@pytest.mark.parametrize("name", sorted(REFERENCE_BAGS))
+@pytest.mark.parametrize("name", CONE_BAGS)
 def test_reference_bag_topics_but_tf_are_byte_for_byte_as_before_tf(name):
     digest = hashlib.sha256()
     count = 0
@@ -222,3 +225,48 @@ def test_a_regenerated_reference_bag_equals_the_committed_one(tmp_path):
     for a, b in zip(fresh, committed, strict=True):
         assert (a.topic, a.stamp_ns, a.msgtype) == (b.topic, b.stamp_ns, b.msgtype)
         assert a.data == b.data
+
+
+def test_the_reference_bags_are_the_cone_ones_and_mujoco_walk():
+    assert sorted(BEFORE_TF) == CONE_BAGS
+    assert sorted(MUJOCO_BAGS) == ["mujoco_walk"]
+    assert sorted(p.name for p in BAGS.iterdir() if p.is_dir()) == sorted(REFERENCE_BAGS)
+
+
+def test_the_mujoco_reference_bag_holds_its_contract():
+    bag = BAGS / "mujoco_walk"
+    meta = bag_metadata(bag)
+    assert (meta["world"], meta["map"], meta["seed"], meta["steps"]) == ("mujoco", "robocup", "7", "12")
+    assert list(bag_topics(bag)) == list(MUJOCO_TOPICS)
+    counts = dict.fromkeys(MUJOCO_TOPICS, 0)
+    for message in read_messages(bag):
+        counts[message.topic] += 1
+        if message.topic == "/camera/image_raw":
+            msg = message.msg
+            assert (msg.height, msg.width, msg.encoding, msg.step) == (240, 320, "rgb8", 960)
+            assert msg.header.frame_id == "camera"
+            assert np.frombuffer(bytes(msg.data), np.uint8).std() > 10  # a rendered scene, not a blank frame
+        elif message.topic == "/camera/camera_info":
+            assert (message.msg.height, message.msg.width) == (240, 320)
+            # the principal point at the image centre, (W - 1) / 2 and (H - 1) / 2 in pixel-centre units
+            assert (message.msg.k[2], message.msg.k[5]) == pytest.approx((159.5, 119.5))
+            assert message.msg.k[0] == message.msg.k[4] > 0
+    assert counts == {t: (1 if t in (topics.FIELD_MARKERS, topics.TF_STATIC) else 12) for t in MUJOCO_TOPICS}
+
+
+def test_a_regenerated_mujoco_reference_bag_equals_the_committed_one(tmp_path):
+    """MuJoCo's physics and its EGL renders are deterministic on one machine: the same bytes (also
+    across processes: the reference bag is written by ``make bags``, in a process of its own)."""
+    from vizloc_sim.tools.mujoco_bags import write_reference_bag
+    from vizloc_sim.tools.reference_bags import main
+    from vizloc_sim.worlds.errors import NoRendererError
+
+    try:
+        write_reference_bag(tmp_path / "direct")
+    except NoRendererError as error:
+        pytest.skip(str(error))
+    assert main(["--out", str(tmp_path), "mujoco_walk"]) == 0  # what make bags runs
+    committed = [(m.topic, m.stamp_ns, m.data) for m in read_raw(BAGS / "mujoco_walk")]
+    assert len(committed) == 5 * 12 + 2
+    for fresh in (tmp_path / "direct", tmp_path / "mujoco_walk"):
+        assert [(m.topic, m.stamp_ns, m.data) for m in read_raw(fresh)] == committed

@@ -14,8 +14,9 @@ from pathlib import Path
 
 from vizloc_msgs_py.errors import VizlocError
 from vizloc_sim.tools import make_bag
+from vizloc_sim.tools.mujoco_bags import REFERENCE_ARGUMENTS
 
-__all__ = ["REFERENCE_BAGS", "command_line", "main"]
+__all__ = ["MUJOCO_BAGS", "REFERENCE_BAGS", "command_line", "main"]
 
 #: The paper's "realistic" sensor noise (section 4): P_offset = 0.2, P_mutation = 0.001.
 _IMAGE_NOISE = "--image-noise.p-offset 0.2 --image-noise.p-mutation 0.001"
@@ -64,6 +65,16 @@ REFERENCE_BAGS: dict[str, tuple[str, list[str]]] = {
         ),
     ]
 }
+REFERENCE_BAGS["mujoco_walk"] = (
+    "The MuJoCo world (physics, rendered 320 x 240 rgb8 camera images with their camera_info): a "
+    "12-step random walk on robocup; the wheel-encoder odometry and the physics' true pose",
+    list(REFERENCE_ARGUMENTS),
+)
+
+#: The reference bags of the MuJoCo world (the others are the cone-camera world's).
+MUJOCO_BAGS = frozenset(
+    name for name, (_, arguments) in REFERENCE_BAGS.items() if arguments[:2] == ["--world", "mujoco"]
+)
 
 
 def command_line(name: str, out: str | Path = "bags") -> str:
