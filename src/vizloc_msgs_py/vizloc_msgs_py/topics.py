@@ -8,8 +8,11 @@ __all__ = [
     "BAYES_METRICS",
     "BAYES_PARTICLES",
     "BAYES_POSE",
+    "CAMERA_DETECTIONS",
     "CAMERA_IMAGE",
     "CAMERA_IMAGE_COLOR",
+    "CAMERA_IMAGE_RAW",
+    "CAMERA_INFO",
     "CLOCK",
     "FIELD_MARKERS",
     "FRAME_BASE",
@@ -31,6 +34,10 @@ __all__ = [
 ODOM = "/odom"
 CAMERA_IMAGE = "/camera/image"
 CAMERA_IMAGE_COLOR = "/camera/image_color"
+#: A real (or rendered) camera's image (``rgb8``), its ``CameraInfo``, and the detector's drawing of it.
+CAMERA_IMAGE_RAW = "/camera/image_raw"
+CAMERA_INFO = "/camera/camera_info"
+CAMERA_DETECTIONS = "/camera/detections_image"
 GROUND_TRUTH = "/ground_truth"
 FIELD_MARKERS = "/field_markers"
 CLOCK = "/clock"
@@ -57,6 +64,9 @@ TOPIC_TYPES = {
     ODOM: "nav_msgs/msg/Odometry",
     CAMERA_IMAGE: "sensor_msgs/msg/Image",
     CAMERA_IMAGE_COLOR: "sensor_msgs/msg/Image",
+    CAMERA_IMAGE_RAW: "sensor_msgs/msg/Image",
+    CAMERA_INFO: "sensor_msgs/msg/CameraInfo",
+    CAMERA_DETECTIONS: "sensor_msgs/msg/Image",
     GROUND_TRUTH: "nav_msgs/msg/Odometry",
     FIELD_MARKERS: "visualization_msgs/msg/MarkerArray",
     CLOCK: "rosgraph_msgs/msg/Clock",

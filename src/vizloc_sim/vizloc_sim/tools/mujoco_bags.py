@@ -61,13 +61,9 @@ __all__ = [
     "write_reference_bag",
 ]
 
-CAMERA_IMAGE_RAW = "/camera/image_raw"
-CAMERA_INFO = "/camera/camera_info"
-_TYPES = {
-    **topics.TOPIC_TYPES,
-    CAMERA_IMAGE_RAW: "sensor_msgs/msg/Image",
-    CAMERA_INFO: "sensor_msgs/msg/CameraInfo",
-}
+CAMERA_IMAGE_RAW = topics.CAMERA_IMAGE_RAW
+CAMERA_INFO = topics.CAMERA_INFO
+_TYPES = topics.TOPIC_TYPES
 
 _FRAMES = Frames()  # the default frames
 

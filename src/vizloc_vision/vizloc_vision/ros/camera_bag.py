@@ -37,8 +37,8 @@ __all__ = [
     "mount_from_tf_static",
 ]
 
-CAMERA_IMAGE_RAW = "/camera/image_raw"
-CAMERA_INFO = "/camera/camera_info"
+CAMERA_IMAGE_RAW = topics.CAMERA_IMAGE_RAW
+CAMERA_INFO = topics.CAMERA_INFO
 
 
 def _matrix(translation: Any, rotation: Any) -> np.ndarray:

@@ -15,7 +15,7 @@ from vizloc_vision.driver import DetectorOutputs
 
 __all__ = ["DETECTIONS_IMAGE", "output_messages"]
 
-DETECTIONS_IMAGE = "/camera/detections_image"
+DETECTIONS_IMAGE = topics.CAMERA_DETECTIONS
 
 
 def output_messages(outputs: DetectorOutputs) -> list[tuple[str, Any]]:
