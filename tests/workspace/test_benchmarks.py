@@ -110,8 +110,6 @@ def test_a_diagnostic_row_is_shown_but_not_held_to_the_baseline():
     assert check.behind == [] and check.new == [] and check.missing == []
     text = rows.markdown({"bench_mcl": worse}, {"load_average": []}, check, 1.0)
     assert "| mcl paper, part: predict N=500 | 0.3 ms |  | 1x | C++ | not checked |" in text
-        "0.3 ms", "0.03 ms"
-    )
 
 
 def test_a_ratio_twice_as_bad_fails_the_check_and_is_named():
