@@ -82,6 +82,14 @@ bayes_node:
     belief_floor: 1.0e-12
     # Normalised mode: the log-belief is multiplied by this before each observation (1 = keep all evidence).
     memory: 1.0
+    # Normalised mode, per-beacon sensor: the observation only in each slice's box around its cells above window_level, grown by this many cells, the others held at the floor (-1 = every cell; vizloc_bayes.window).
+    window_margin: -1
+    # The observation window only on cubes of at least this many cells.
+    window_min_cells: 0
+    # Window: the support, cells above this belief relative to the last observation's maximum.
+    window_level: 1.0e-09
+    # Window: the whole cube is observed when the window's best log-likelihood is more than this below the image's attainable one.
+    window_gap: 12.0
     # Half-width in x and y, cells, of the window around the mode that refines the estimate.
     estimate_window_cells: 2
     # Half-width in heading, degrees, of the window around the mode that refines the estimate.

@@ -74,18 +74,24 @@ mcl_node:
     kidnap_prior: 0.0
     # Kidnap test: uniform candidates scored at each image; their mean likelihood is the image's anywhere.
     kidnap_candidates: 0
+    # Kidnap test: at least this many candidates per square metre of the field (0: kidnap_candidates alone).
+    kidnap_density: 0.0
     # Kidnap test: from this posterior probability of a kidnap on, that fraction of the set is drawn by sensor resetting.
     kidnap_threshold: 0.1
     # Start by sensor resetting: the first image after a reset draws the N samples from this many uniform candidates in proportion to their likelihood; 0 weighs the N uniform samples (the paper).
     start_candidates: 0
     # Start by sensor resetting: each drawn sample is moved by a Gaussian of this fraction of the candidates' spacing (the field's width, height and the circle over the cube root of their count); 0 keeps copies of the candidates.
     start_jitter: 0.0
+    # Sensor resetting: each injected sample is moved by a Gaussian of this fraction of its candidates' spacing (as start_jitter); 0 keeps copies of the candidates.
+    injection_jitter: 0.0
     # Draw the uniform candidates (start, kidnap test, sensor resetting) once, keeping their ideal pixels; each use scores the first ones it needs (False: fresh candidates each time).
     candidate_pool: false
     # Self-tuning prediction noise: a second, lower random movement; each sample carries one of the two and keeps it through resampling, so the images select the one that fits (0: all use random_movement).
     adaptive_low: 0.0
-    # Self-tuning prediction noise: probability that a resampled sample takes the other random movement.
+    # Self-tuning prediction noise: probability that a resampled low-noise sample takes random_movement.
     adaptive_switch: 0.05
+    # Self-tuning prediction noise: probability that a resampled sample of random_movement takes adaptive_low.
+    adaptive_return: 0.05
     # Prediction: lateral noise deviation as a fraction of the forward one (1: isotropic, the paper).
     lateral_ratio: 1.0
     # KLD-adaptive sample size (Fox 2003) instead of a fixed N.
