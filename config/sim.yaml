@@ -9,6 +9,8 @@ sim_node:
     map: robocup
     # Scenario: paper, random_walk, kidnap, or a scenario file (path or bare name).
     scenario: random_walk
+    # World: cone (the paper's cone camera, 80-pixel images) or mujoco (physics, rgb8 renders).
+    world: cone
     # Seed of every random draw of the run. Range [0, 2.14748e+09].
     seed: 0
     # Steps per run, step 0 included; 0 = the scenario's own length. Range [0, 1e+06].

@@ -8,6 +8,13 @@ as a bag from ``make_bag``), after ``/field_markers`` and ``/tf_static`` (the ca
 ``base_link -> camera``, ``camera_height`` up) once, transient-local, at start-up. The frame
 names are parameters (:class:`~vizloc_sim.tools.bags.Frames`, the localizers' names).
 
+With ``world:=mujoco`` the run is the MuJoCo world's (:mod:`vizloc_sim.worlds.mujoco_world`:
+physics, wheel-encoder odometry, rendered camera images, offscreen through EGL) and each step is
+``/odom``, ``/tf``, ``/camera/image_raw`` (``rgb8``), ``/camera/camera_info`` and ``/ground_truth``
+(the messages of a ``make_bag --world mujoco`` bag: :func:`~vizloc_sim.tools.mujoco_bags.mujoco_step_messages`),
+one step per ``period`` of the MuJoCo world (2 s); ``beacon_detector`` makes the 80-pixel rows
+of them. The cone world's simulator parameters do not apply there and are refused.
+
 Time: with ``use_sim_time:=true`` the node publishes ``/clock`` itself, advancing by
 the simulator's ``period`` per step, and stamps every message with that simulated time
 (so a 10 Hz ``rate`` with ``period`` 1 s runs simulated time ten times faster than the
@@ -25,6 +32,7 @@ their descriptions say why: the run is drawn from them at start-up.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import sys
 from collections.abc import Iterator
@@ -38,7 +46,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from vizloc_msgs_py import topics
-from vizloc_msgs_py.errors import VizlocError
+from vizloc_msgs_py.errors import ParameterError, VizlocError
 from vizloc_msgs_py.geometry import compose
 from vizloc_msgs_py.map_model import load_map
 from vizloc_msgs_py.params import check_ranges, flat_param_infos, param, updated
@@ -53,6 +61,12 @@ from vizloc_msgs_py.ros.node import (
 )
 from vizloc_sim.simulator import T0_NS, SimParams, Step, run
 from vizloc_sim.tools.bags import Frames, static_tf, step_messages
+from vizloc_sim.tools.mujoco_bags import mujoco_step_messages
+from vizloc_sim.worlds.base import WorldStep
+from vizloc_sim.worlds.mujoco_world import MujocoParams
+
+#: The worlds sim_node runs: the paper's cone camera, or the MuJoCo world (rendered images).
+WORLDS = ("cone", "mujoco")
 
 __all__ = ["SimNode", "SimNodeParams", "main"]
 
@@ -67,6 +81,9 @@ class SimNodeParams:
     scenario: str = param(
         "random_walk", "Scenario: paper, random_walk, kidnap, or a scenario file (path or bare name)."
     )
+    world: str = param(
+        "cone", "World: cone (the paper's cone camera, 80-pixel images) or mujoco (physics, rgb8 renders)."
+    )
     seed: int = param(0, "Seed of every random draw of the run.", 0, 2**31 - 1)
     steps: int = param(0, "Steps per run, step 0 included; 0 = the scenario's own length.", 0, 1_000_000)
     rate: float = param(2.0, "Steps published per second of wall-clock time, Hz.", 1e-3, 1000.0)
@@ -78,6 +95,8 @@ class SimNodeParams:
 
     def __post_init__(self) -> None:
         check_ranges(self)
+        if self.world not in WORLDS:
+            raise ParameterError(f"world: must be one of {', '.join(WORLDS)}, got {self.world!r}")
 
 
 #: Why the parameters of the run cannot change while it runs.
@@ -110,14 +129,26 @@ class SimNode(Node):
         self.frames: Frames = declare_params(self, Frames, read_only=read_only())
         self.field = load_map(self.node_params.map)
         self.sim_time = bool(self.get_parameter("use_sim_time").value)
-        self._lap_steps = self._lap(T0_NS)  # fails here, at start-up, on a bad scenario
+        self.mujoco: MujocoParams | None = None
+        per_step = (topics.ODOM, topics.CAMERA_IMAGE, topics.CAMERA_IMAGE_COLOR, topics.GROUND_TRUTH)
+        if self.node_params.world == "mujoco":
+            if self.sim_params != SimParams():
+                raise ParameterError(
+                    "world mujoco: the cone world's simulator parameters (noise, camera.*, period) do not "
+                    "apply; the MuJoCo world's motion comes from its physics"
+                )
+            model = dataclasses.replace(MujocoParams().model, camera_height=self.frames.camera_height)
+            self.mujoco = MujocoParams(model=model)
+            per_step = (topics.ODOM, topics.CAMERA_IMAGE_RAW, topics.CAMERA_INFO, topics.GROUND_TRUTH)
+        # fails here, at start-up, on a bad scenario (or, for mujoco, where it cannot render)
+        self._lap_steps = self._lap(T0_NS)
         self._lap_odom = np.zeros(3)
-        self._last: Step | None = None
+        self._last: Step | WorldStep | None = None
         self._count = 0
 
         self._outputs = {
             topic: self.create_publisher(message_class(topics.TOPIC_TYPES[topic]), topic, SENSOR_QOS)
-            for topic in (topics.ODOM, topics.CAMERA_IMAGE, topics.CAMERA_IMAGE_COLOR, topics.GROUND_TRUTH)
+            for topic in per_step
         }
         self._markers = self.create_publisher(
             message_class(topics.TOPIC_TYPES[topics.FIELD_MARKERS]), topics.FIELD_MARKERS, LATCHED_QOS
@@ -152,7 +183,7 @@ class SimNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         p = self.node_params
         self.get_logger().info(
-            f"simulating {p.scenario} on {self.field.name}, seed {p.seed}, {p.rate:g} Hz, "
+            f"simulating {p.scenario} on {self.field.name} in the {p.world} world, seed {p.seed}, {p.rate:g} Hz, "
             f"{'simulated' if self.sim_time else 'wall-clock'} time{', looping' if p.loop else ''}"
         )
 
@@ -178,18 +209,29 @@ class SimNode(Node):
             1.0 / self.node_params.rate, self._tick, clock=Clock(clock_type=ClockType.STEADY_TIME)
         )
 
-    def _lap(self, t0_ns: int) -> Iterator[Step]:
-        p = self.node_params
-        steps = list(run(self.field, p.scenario, self.sim_params, p.seed, p.steps or None, t0_ns=t0_ns))
-        return iter(steps)
+    @property
+    def period(self) -> float:
+        """Simulated seconds between two steps (the world's)."""
+        return self.sim_params.period if self.mujoco is None else self.mujoco.period
 
-    def _next_step(self) -> Step | None:
+    def _lap(self, t0_ns: int) -> Iterator[Step | WorldStep]:
+        p = self.node_params
+        if self.mujoco is None:
+            steps = list(run(self.field, p.scenario, self.sim_params, p.seed, p.steps or None, t0_ns=t0_ns))
+            return iter(steps)
+        from vizloc_sim.worlds import mujoco_world  # imports mujoco (EGL) only for this world
+
+        # rendered step by step as published; the first now, so a missing renderer fails at start-up
+        lap = mujoco_world.run(self.field, p.scenario, self.mujoco, p.seed, p.steps or None, t0_ns=t0_ns)
+        return itertools.chain([next(lap)], lap)
+
+    def _next_step(self) -> Step | WorldStep | None:
         step = next(self._lap_steps, None)
         if step is None:
             if not self.node_params.loop or self._last is None:
                 return None
             self._lap_odom = self._last.odom
-            self._lap_steps = self._lap(self._last.stamp_ns + round(self.sim_params.period * 1e9))
+            self._lap_steps = self._lap(self._last.stamp_ns + round(self.period * 1e9))
             step = next(self._lap_steps)
         if self._lap_odom.any():  # odometry continues across laps
             step = dataclasses.replace(step, odom=compose(self._lap_odom, step.odom))
@@ -206,15 +248,21 @@ class SimNode(Node):
         stamp = step.stamp_ns if self.sim_time else self.get_clock().now().nanoseconds
         if self._clock_pub is not None:
             self._clock_pub.publish(messages.serialize(messages.clock_msg(stamp)))
-        for topic, msg in step_messages(step, self.field, stamp, self.frames):
+        if isinstance(step, Step):  # the cone world's
+            published = step_messages(step, self.field, stamp, self.frames)
+            seen = f"{np.count_nonzero(step.image)} beacon pixels"
+        else:
+            assert self.mujoco is not None  # only the MuJoCo world makes WorldSteps
+            published = mujoco_step_messages(step, self.mujoco, stamp, self.frames)
+            seen = f"a {step.image.shape[1]} x {step.image.shape[0]} image"
+        for topic, msg in published:
             self._outputs[topic].publish(messages.serialize(msg))
         self._count += 1
         every = self.node_params.log_every
         if every and (self._count == 1 or self._count % every == 0):
             x, y, theta = step.truth
             self.get_logger().info(
-                f"step {self._count}: truth ({x:.2f}, {y:.2f}, {math.degrees(theta):.0f} deg), "
-                f"{np.count_nonzero(step.image)} beacon pixels"
+                f"step {self._count}: truth ({x:.2f}, {y:.2f}, {math.degrees(theta):.0f} deg), {seen}"
             )
 
 
@@ -223,7 +271,8 @@ def main(args: list[str] | None = None) -> None:
     sys.exit(
         run_node(
             SimNode,
-            "sim_node: the vizloc simulator, live (odometry, TF, 80-pixel images, ground truth, field markers).",
+            "sim_node: the vizloc simulator, live (odometry, TF, 80-pixel images or, world:=mujoco, rendered "
+            "camera images, ground truth, field markers).",
             [(SimNodeParams, ""), (SimParams, ""), (Frames, "")],
             args,
         )
