@@ -18,12 +18,13 @@ PACKAGES := vizloc_msgs_py vizloc_sim vizloc_bayes vizloc_mcl vizloc_vision
 PACKAGE_FILES := $(wildcard src/*/setup.py src/*/setup.cfg src/*/package.xml src/*/resource/*)
 DATA_FILES := $(wildcard config/*.yaml config/*.rviz config/foxglove/*.json config/maps/*.yaml config/scenarios/*.yaml src/*/launch/*.py)
 
-.PHONY: all setup test lint format demo bench bags paper soak clean help
+.PHONY: all setup test lint format demo demo-camera bench bags paper soak clean help
 
 all: setup
 
 help:
 	@echo "make demo    set up, then run the main job on the default map"
+	@echo "make demo-camera  the same live on the MuJoCo world's rendered camera (beacon_detector, best localizers)"
 	@echo "make test    set up, then lint (ruff), type-check (mypy) and run the whole test suite"
 	@echo "make bench   speed benchmarks (single-threaded, medians)"
 	@echo "make bags    regenerate the reference bags in bags/"
@@ -77,6 +78,10 @@ test: lint
 
 demo: setup
 	$(PY) -m vizloc_sim.live.demo
+
+# The camera chain live: sim_node world:=mujoco (rendered images), beacon_detector, the two best localizers.
+demo-camera: setup
+	$(PY) -m vizloc_sim.live.demo --world mujoco
 
 bench: setup
 	$(PY) benchmarks/run.py

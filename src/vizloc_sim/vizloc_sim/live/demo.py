@@ -20,6 +20,13 @@ failure, Ctrl-C or SIGTERM; it exits 1 if any node failed or a localizer publish
 Output in ``--out`` (default ``reports/tmp/demo``): ``bag/``, ``logs/<process>.log``, ``params/``,
 ``report/``.
 
+``--world mujoco`` (``make demo-camera``) runs the camera chain instead: ``sim_node world:=mujoco``
+(physics, wheel-encoder odometry, rendered 320 x 240 ``/camera/image_raw`` with ``/camera/camera_info``,
+offscreen through EGL) and ``beacon_detector``, which makes the ``/camera/image`` rows the localizers
+read; by default the two best localizers (``best/bayes``, ``best/mcl``). The cone world's noise options
+do not apply there (the motion noise is the physics'). The bag records the rows, not the rendered
+images.
+
 ``--offline`` runs the same four configurations in this process instead (no ROS): the experiment
 runner on the same simulated run, the same table.
 """
@@ -68,6 +75,19 @@ SIM_TOPICS = (
     "/tf_static",
 )
 _OUTPUTS = ("pose", "particles", "metrics", "belief")
+#: What the demo records of the MuJoCo world's camera chain (the rows, not the rendered images).
+CAMERA_TOPICS = (
+    "/odom",
+    "/camera/image",
+    "/camera/camera_info",
+    "/camera/detections_image",
+    "/ground_truth",
+    "/field_markers",
+    "/tf",
+    "/tf_static",
+)
+#: The localizers ``--world mujoco`` runs unless told: the best configurations.
+CAMERA_LOCALIZERS = ("best/bayes", "best/mcl")
 
 
 def run_offline(args: argparse.Namespace) -> int:
@@ -109,19 +129,24 @@ def _wait(graph: Graph, watcher: Probe, done, timeout: float, what: str) -> floa
 
 def sim_arguments(args: argparse.Namespace) -> list[str]:
     """sim_node's ROS parameters for the run."""
-    params = {
+    params: dict[str, object] = {
+        "world": args.world,
         "map": args.map,
         "scenario": args.scenario,
         "seed": args.seed,
         "steps": args.steps,
         "rate": args.rate,
-        "motion_noise_trans": args.motion_noise,
-        "motion_noise_rot": args.motion_noise,
-        "image_noise.p_offset": args.p_offset,
-        "image_noise.p_mutation": args.p_mutation,
-        "log_every": 10,
-        "start_delay": args.sim_delay,
     }
+    if args.world == "cone":  # the MuJoCo world's noise is its physics'
+        params.update(
+            {
+                "motion_noise_trans": args.motion_noise,
+                "motion_noise_rot": args.motion_noise,
+                "image_noise.p_offset": args.p_offset,
+                "image_noise.p_mutation": args.p_mutation,
+            }
+        )
+    params.update(log_every=10, start_delay=args.sim_delay)
     out = ["--ros-args"]
     for key, value in params.items():
         out += ["-p", f"{key}:={value}"]
@@ -154,6 +179,9 @@ def params_file(name: str, config: str, out: Path, args: argparse.Namespace) -> 
 
 def run_live(args: argparse.Namespace) -> int:
     """The live pipeline; returns the exit status."""
+    camera = args.world == "mujoco"
+    if args.localizers is None:
+        args.localizers = ",".join(CAMERA_LOCALIZERS if camera else LOCALIZERS)
     names = [n for n in args.localizers.split(",") if n]
     unknown = sorted(set(names) - set(LOCALIZERS))
     if unknown or not names:
@@ -176,20 +204,29 @@ def run_live(args: argparse.Namespace) -> int:
     watcher: Probe | None = None
     status = 1
     try:
-        exes = {name: executable(name, overrides) for name in ("record", "sim_node", "evaluate")}
+        needed = ("record", "sim_node", "evaluate", *(("beacon_detector",) if camera else ()))
+        exes = {name: executable(name, overrides) for name in needed}
         methods = sorted({n.split("/")[1] for n in names})
         exes.update({f"{m}_node": executable(f"{m}_node", overrides) for m in methods})
         out.mkdir(parents=True, exist_ok=True)
         files = {name: params_file(name, LOCALIZERS[name], out, args) for name in names}
-        recorded = [*SIM_TOPICS, *(f"/{n}/{kind}" for n in names for kind in _OUTPUTS)]
+        world = CAMERA_TOPICS if camera else SIM_TOPICS
+        recorded = [*world, *(f"/{n}/{kind}" for n in names for kind in _OUTPUTS)]
+        noise = (
+            "the MuJoCo world (physics, rendered camera, beacon_detector)"
+            if camera
+            else f"motion noise {args.motion_noise:g}, P_offset {args.p_offset:g}, P_mutation {args.p_mutation:g}"
+        )
         print(
             f"vizloc demo: {', '.join(names)} live on ROS_DOMAIN_ID {env['ROS_DOMAIN_ID']} (localhost); map "
-            f"{args.map}, {args.scenario}, {args.steps} images at {args.rate:g} Hz, seed {args.seed}, motion noise "
-            f"{args.motion_noise:g}, P_offset {args.p_offset:g}, P_mutation {args.p_mutation:g}"
+            f"{args.map}, {args.scenario}, {args.steps} images at {args.rate:g} Hz, seed {args.seed}, {noise}"
         )
         with sigterm_as_interrupt(), Graph(out / "logs", env) as graph:
             watcher = Probe("vizloc_demo_watcher", names)
             graph.start("record", [exes["record"], str(bag), *recorded, "--overwrite"])
+            if camera:
+                detector = [exes["beacon_detector"], "--ros-args", "-p", f"map:={args.map}"]
+                graph.start("beacon_detector", detector)
             for name in names:
                 namespace, method = name.split("/")
                 graph.start(
@@ -210,11 +247,14 @@ def run_live(args: argparse.Namespace) -> int:
                 lambda: (
                     watcher.subscribers("/camera/image") >= len(names)
                     and all(watcher.subscribers(f"/{n}/pose") >= 2 for n in names)
+                    and (not camera or watcher.subscribers("/camera/image_raw") >= 1)
                 ),
                 args.startup_timeout,
-                "the localizers to subscribe to /camera/image and record to their poses",
+                "the localizers to subscribe to /camera/image and record to their poses"
+                + (" and beacon_detector to /camera/image_raw" if camera else ""),
             )
-            print(f"  localizers ready after {took:.1f} s; starting sim_node")
+            ready = "localizers and beacon_detector" if camera else "localizers"
+            print(f"  {ready} ready after {took:.1f} s; starting sim_node")
             graph.start("sim_node", [exes["sim_node"], *sim_arguments(args)])
             expected = args.steps
             run_timeout = args.sim_delay + expected / args.rate + 30.0
@@ -258,7 +298,9 @@ def run_live(args: argparse.Namespace) -> int:
         )
         if result.returncode != 0:
             raise DemoError(f"evaluate failed: {result.stderr.strip()}")
-        print("\nThe four localizers on the same live run (evaluate):\n" + result.stdout.rstrip())
+        count = "four" if len(names) == 4 else str(len(names))
+        run = "live camera run" if camera else "live run"
+        print(f"\nThe {count} localizers on the same {run} (evaluate):\n" + result.stdout.rstrip())
         if result.stderr.strip():
             print(result.stderr.rstrip())
         print(
@@ -280,6 +322,13 @@ def run_live(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="demo", description=__doc__.split("\n\n")[0])
     parser.add_argument("--offline", action="store_true", help="the in-process form (no ROS processes)")
+    parser.add_argument(
+        "--world",
+        choices=("cone", "mujoco"),
+        default="cone",
+        help="cone: the paper's cone camera (default); mujoco: the MuJoCo world's rendered camera and "
+        "beacon_detector (make demo-camera)",
+    )
     parser.add_argument("--map", default="robocup", help="map name or path (default robocup)")
     parser.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
     parser.add_argument("--steps", type=int, default=40, help="images in the run (default 40)")
@@ -295,8 +344,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--p-mutation", type=float, default=0.001, help="pixel mutation probability (0.001)")
     parser.add_argument(
         "--localizers",
-        default=",".join(LOCALIZERS),
-        help=f"namespace/method to run, comma-separated (default all four: {','.join(LOCALIZERS)})",
+        default=None,
+        help=f"namespace/method to run, comma-separated (default all four: {','.join(LOCALIZERS)}; "
+        f"--world mujoco: {','.join(CAMERA_LOCALIZERS)})",
     )
     parser.add_argument(
         "--out", default="reports/tmp/demo", help="output directory (default reports/tmp/demo)"
@@ -318,6 +368,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--steps must be at least 1 and --rate positive")
     if any("=" not in pair for pair in args.executable):
         parser.error("--executable: expected NAME=PATH")
+    if args.offline and args.world != "cone":
+        parser.error("--offline: the cone world only (the MuJoCo world runs live)")
     return run_offline(args) if args.offline else run_live(args)
 
 

@@ -40,6 +40,7 @@ PACKAGES = {
     "evaluate": "vizloc_sim",
     "bayes_node": "vizloc_bayes",
     "mcl_node": "vizloc_mcl",
+    "beacon_detector": "vizloc_vision",
 }
 
 

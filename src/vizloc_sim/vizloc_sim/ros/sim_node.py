@@ -10,7 +10,7 @@ names are parameters (:class:`~vizloc_sim.tools.bags.Frames`, the localizers' na
 
 With ``world:=mujoco`` the run is the MuJoCo world's (:mod:`vizloc_sim.worlds.mujoco_world`:
 physics, wheel-encoder odometry, rendered camera images, offscreen through EGL) and each step is
-``/odom``, ``/tf``, ``/camera/image_raw`` (``rgb8``), ``/camera/camera_info`` and ``/ground_truth``
+``/camera/camera_info``, ``/odom``, ``/tf``, ``/camera/image_raw`` (``rgb8``) and ``/ground_truth``
 (the messages of a ``make_bag --world mujoco`` bag: :func:`~vizloc_sim.tools.mujoco_bags.mujoco_step_messages`),
 one step per ``period`` of the MuJoCo world (2 s); ``beacon_detector`` makes the 80-pixel rows
 of them. The cone world's simulator parameters do not apply there and are refused.
@@ -254,6 +254,9 @@ class SimNode(Node):
         else:
             assert self.mujoco is not None  # only the MuJoCo world makes WorldSteps
             published = mujoco_step_messages(step, self.mujoco, stamp, self.frames)
+            # live, the camera_info goes out before its image: a subscriber pairing each image with
+            # the latest camera_info (beacon_detector, image_transport's camera subscriber) has it
+            published.sort(key=lambda item: item[0] != topics.CAMERA_INFO)
             seen = f"a {step.image.shape[1]} x {step.image.shape[0]} image"
         for topic, msg in published:
             self._outputs[topic].publish(messages.serialize(msg))

@@ -1,0 +1,55 @@
+"""``make demo-camera`` (``demo --world mujoco``): sim_node world:=mujoco, beacon_detector and the two best
+localizers live, the demo's table. Skipped, saying why, where the MuJoCo world cannot render (no EGL)."""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+
+import pytest
+
+from vizloc_sim.live import demo
+
+
+def _params(argv: list[str]) -> dict[str, str]:
+    values = argv[1:]
+    assert argv[0] == "--ros-args" and values[::2] == ["-p"] * (len(values) // 2)
+    return dict(item.split(":=", 1) for item in values[1::2])
+
+
+def test_the_mujoco_world_gets_no_cone_noise_parameters():
+    args = argparse.Namespace(
+        world="mujoco", map="robocup", scenario="random_walk", seed=1, steps=5, rate=2.0, sim_delay=1.0
+    )
+    args.motion_noise, args.p_offset, args.p_mutation = 0.3, 0.2, 0.001
+    params = _params(demo.sim_arguments(args))
+    assert params["world"] == "mujoco" and params["steps"] == "5"
+    assert not {k for k in params if "noise" in k}  # sim_node refuses them in the MuJoCo world
+    args.world = "cone"
+    assert _params(demo.sim_arguments(args))["motion_noise_trans"] == "0.3"
+
+
+def test_offline_is_the_cone_world_only(capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        demo.main(["--offline", "--world", "mujoco"])
+    assert exit_info.value.code == 2 and "cone world only" in capsys.readouterr().err
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_the_camera_demo_runs_the_detector_and_both_best_localizers_live(tmp_path):
+    out = tmp_path / "out"
+    argv = [sys.executable, "-m", "vizloc_sim.live.demo", "--world", "mujoco", "--out", str(out)]
+    argv += ["--steps", "6", "--rate", "3", "--sim-delay", "2"]
+    result = subprocess.run(argv, capture_output=True, text=True, timeout=240, check=False)
+    if result.returncode != 0 and "MuJoCo world:" in result.stderr:  # sim_node's NoRendererError
+        pytest.skip(f"the MuJoCo world cannot render here: {result.stderr.strip()[-500:]}")
+    assert result.returncode == 0, (result.stdout[-3000:], result.stderr[-3000:])
+    rows = [line.split() for line in result.stdout.splitlines() if line.startswith(("paper/", "best/"))]
+    assert sorted(row[0] for row in rows) == ["best/bayes", "best/mcl"]
+    assert all(row[1] == "6" for row in rows)  # every image detected and estimated
+    assert "first image within the tolerance" in result.stdout
+    detector_log = (out / "logs" / "beacon_detector.log").read_text(encoding="utf-8")
+    assert "skipped" not in detector_log  # every image had its camera_info
+    assert (out / "report" / "errors.png").stat().st_size > 1000
