@@ -1,7 +1,7 @@
 """The MuJoCo world's costs and its odometry's drift: ``python benchmarks/mujoco_costs.py``.
 
-Not a ``make bench`` row (``bench_*`` modules are; this one needs EGL and takes about a minute):
-prints the render time per frame at 320 x 240 and 640 x 480, the physics step's cost, the
+The render times are also ``make bench`` rows (``benchmarks/bench_camera.py`` calls
+:func:`render_times`); this script needs EGL and takes about a minute: prints the render time per frame at 320 x 240 and 640 x 480, the physics step's cost, the
 world's step (one command, ``period`` of physics) and a bag's size per 50 images, then the drift of
 the wheel-encoder odometry on 50-step random walks on robocup (the physics' own motion noise):
 dead reckoning from the true start against the truth after 50 steps, and the per-step error of the
@@ -27,8 +27,9 @@ from vizloc_sim.worlds.mjcf import WorldModel
 from vizloc_sim.worlds.mujoco_world import MujocoParams, MujocoWorld, run
 
 
-def render_ms(width: int, height: int, frames: int) -> float:
-    """Median wall-clock ms of one offscreen render of ``width x height`` on robocup, from the centre."""
+def render_times(width: int, height: int, frames: int) -> list[float]:
+    """Wall-clock ms of each of ``frames`` offscreen renders of ``width x height`` on robocup, from the
+    centre (one untimed render first)."""
     params = MujocoParams(model=WorldModel(width=width, height=height))
     with MujocoWorld(load_map("robocup"), params) as world:
         world.reset(np.array([1.45, 1.2, 0.3]))
@@ -37,8 +38,13 @@ def render_ms(width: int, height: int, frames: int) -> float:
         for _ in range(frames):
             t = time.perf_counter()
             world.render()
-            times.append(time.perf_counter() - t)
-    return 1e3 * statistics.median(times)
+            times.append(1e3 * (time.perf_counter() - t))
+    return times
+
+
+def render_ms(width: int, height: int, frames: int) -> float:
+    """Median wall-clock ms of one offscreen render of ``width x height`` on robocup, from the centre."""
+    return statistics.median(render_times(width, height, frames))
 
 
 def physics_costs(commands: int) -> tuple[float, float]:

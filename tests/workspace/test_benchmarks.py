@@ -33,7 +33,7 @@ def _load(name: str, directory: Path = BENCHMARKS):
 def test_every_benchmark_module_is_run_by_a_test():
     """bench_bayes and bench_mcl have tests next to their cores; this file runs the others."""
     modules = {p.stem for p in BENCHMARKS.glob("bench_*.py")}
-    tested = {"bench_bayes", "bench_mcl", "bench_outputs"}
+    tested = {"bench_bayes", "bench_camera", "bench_mcl", "bench_outputs"}
     assert modules <= tested, modules - tested
     assert set(_load("run").TINY) == modules  # make bench --tiny has a tiny size for each
 
@@ -55,6 +55,28 @@ def test_bench_outputs_tiny_run():
     assert 0.0 <= around.median <= around.p99  # per image: whole path less its step
     assert 0.0 <= around.ratio < whole / step
     assert [g.source for g in around.goals] == ["issue 14"]
+
+
+def test_bench_camera_tiny_run(capsys):
+    """The detector's and the render's rows at 320 x 240 (skipped where the MuJoCo world cannot render)."""
+    os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco's first import, which reads it
+    pytest.importorskip("mujoco")
+    rows = {row.label: row for row in _load("bench_camera").run(**_load("run").TINY["bench_camera"])}
+    if not rows:
+        pytest.skip(capsys.readouterr().out.strip())
+    assert set(rows) == {
+        "detector, 320 x 240",
+        "detector driver step + drawing, 320 x 240",
+        "MuJoCo render, 320 x 240",
+    }
+    for label, row in rows.items():
+        assert row.median > 0.0 and row.p99 is not None and row.p99 >= row.median, label
+        assert not row.checked and row.ratio is None and "not held to the baseline" in row.note, label
+    (goal,) = rows["detector, 320 x 240"].goals
+    assert (goal.figure, goal.at_most, goal.source) == ("median", 2.0, "issue 30")
+    assert goal.met(rows["detector, 320 x 240"]) is (rows["detector, 320 x 240"].median <= 2.0)
+    assert "3 calls" in rows["detector, 320 x 240"].note  # 3 frames x 1 round
+    assert rows["MuJoCo render, 320 x 240"].goals == ()
 
 
 # ---------------------------------------------------------------------------------------- the check

@@ -17,7 +17,7 @@ import cv2
 import numpy as np
 import threadpoolctl
 
-__all__ = ["bench", "main"]
+__all__ = ["bench", "bench_times", "main"]
 
 
 def _frames(width: int, height: int, count: int, workdir: Path) -> list[tuple[object, object]]:
@@ -34,6 +34,15 @@ def _frames(width: int, height: int, count: int, workdir: Path) -> list[tuple[ob
 
 def bench(width: int, height: int, rounds: int = 10, count: int = 20) -> dict[str, tuple[float, float]]:
     """``{row name: (median ms, p99 ms)}`` for one image size."""
+    return {
+        name: (float(np.median(times)), float(np.percentile(times, 99)))
+        for name, times in bench_times(width, height, rounds, count).items()
+    }
+
+
+def bench_times(width: int, height: int, rounds: int = 10, count: int = 20) -> dict[str, list[float]]:
+    """``{row name: every timed call's ms}`` for one image size: ``detect`` and ``driver step +
+    drawing``, ``rounds`` passes over ``count`` frames of a MuJoCo walk (after one untimed pass)."""
     from vizloc_msgs_py.map_model import load_map
     from vizloc_vision.camera_info import intrinsics_of
     from vizloc_vision.detector import Detector
@@ -47,7 +56,7 @@ def bench(width: int, height: int, rounds: int = 10, count: int = 20) -> dict[st
     rgbs = [to_rgb(i.encoding, i.height, i.width, i.step, i.data) for i, _ in frames]  # type: ignore[attr-defined]
     intrinsics = intrinsics_of(frames[0][1])
     driver = DetectorDriver(Detector(field))
-    out: dict[str, tuple[float, float]] = {}
+    out: dict[str, list[float]] = {}
     for name, call in (
         ("detect", lambda k: detector.detect(rgbs[k], intrinsics)),
         ("driver step + drawing", lambda k: driver.step(*frames[k])),
@@ -60,7 +69,7 @@ def bench(width: int, height: int, rounds: int = 10, count: int = 20) -> dict[st
                 started = time.perf_counter()
                 call(k)
                 times.append(1000.0 * (time.perf_counter() - started))
-        out[name] = (float(np.median(times)), float(np.percentile(times, 99)))
+        out[name] = times
     return out
 
 
