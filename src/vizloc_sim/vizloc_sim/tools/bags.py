@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -51,6 +51,7 @@ __all__ = [
     "SIM_TOPICS",
     "Frames",
     "cone_world_messages",
+    "run_messages",
     "run_metadata",
     "static_tf",
     "step_messages",
@@ -140,16 +141,27 @@ def step_messages(
     ]
 
 
-def cone_world_messages(
-    steps: Sequence[Step], field_map: FieldMap, frames: Frames = Frames()
+def run_messages(
+    steps: Sequence[Any],
+    field_map: FieldMap,
+    frames: Frames,
+    messages_of: Callable[[Any], Iterable[tuple[str, object]]],
 ) -> Iterator[tuple[str, int, object]]:
-    """The messages of a cone-camera run in bag order, ``(topic, log time ns, message)``."""
+    """The messages of any world's run in bag order, ``(topic, log time ns, message)``: the field markers
+    and the camera's mounting once, then ``messages_of(step)`` for each step (each with a ``stamp_ns``)."""
     first = steps[0].stamp_ns
     yield topics.FIELD_MARKERS, first, messages.map_to_markers(field_map, first, frames.global_frame_id)
     yield topics.TF_STATIC, first, static_tf(first, frames)
     for step in steps:
-        for topic, msg in step_messages(step, field_map, frames=frames):
+        for topic, msg in messages_of(step):
             yield topic, step.stamp_ns, msg
+
+
+def cone_world_messages(
+    steps: Sequence[Step], field_map: FieldMap, frames: Frames = Frames()
+) -> Iterator[tuple[str, int, object]]:
+    """The messages of a cone-camera run in bag order, ``(topic, log time ns, message)``."""
+    return run_messages(steps, field_map, frames, lambda step: step_messages(step, field_map, frames=frames))
 
 
 def run_metadata(

@@ -30,7 +30,7 @@ import dataclasses
 import json
 import math
 import sys
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -41,7 +41,7 @@ from vizloc_msgs_py.params import flat_param_infos, params_from_dict
 from vizloc_msgs_py.ros import messages
 from vizloc_msgs_py.ros.bagio import BagWriter
 from vizloc_sim.simulator import SimParams
-from vizloc_sim.tools.bags import LATCHED_TOPICS, Frames, static_tf
+from vizloc_sim.tools.bags import LATCHED_TOPICS, Frames, run_messages
 from vizloc_sim.worlds.base import WorldStep
 from vizloc_sim.worlds.mjcf import Ball
 from vizloc_sim.worlds.mujoco_world import MujocoParams, run
@@ -99,17 +99,6 @@ def mujoco_step_messages(
         (CAMERA_INFO, messages.camera_info_msg(params.camera_matrix(), m.width, m.height, stamp, camera)),
         (topics.GROUND_TRUTH, messages.pose_to_odometry(step.truth, stamp, frames.global_frame_id, base)),
     ]
-
-
-def _bag_messages(
-    steps: Sequence[WorldStep], field_map: FieldMap, params: MujocoParams, frames: Frames
-) -> Iterator[tuple[str, int, object]]:
-    first = steps[0].stamp_ns
-    yield topics.FIELD_MARKERS, first, messages.map_to_markers(field_map, first, frames.global_frame_id)
-    yield topics.TF_STATIC, first, static_tf(first, frames)
-    for step in steps:
-        for topic, msg in mujoco_step_messages(step, params, frames=frames):
-            yield topic, step.stamp_ns, msg
 
 
 def mujoco_metadata(
@@ -182,7 +171,9 @@ def write_mujoco_bag(
     with BagWriter(path, overwrite=overwrite) as writer:
         for topic in MUJOCO_TOPICS:
             writer.add_topic(topic, _TYPES[topic], latched=topic in LATCHED_TOPICS)
-        for topic, stamp_ns, msg in _bag_messages(steps, field_map, params, frames):
+        for topic, stamp_ns, msg in run_messages(
+            steps, field_map, frames, lambda step: mujoco_step_messages(step, params, frames=frames)
+        ):
             writer.write(topic, stamp_ns, msg)
         for key, value in info.items():
             writer.set_metadata(key, value)
