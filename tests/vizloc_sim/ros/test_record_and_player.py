@@ -114,7 +114,10 @@ def test_bag_player_publishes_the_bag_in_order_with_clock():
     assert len(tf) >= len(expected) - 3
     for msg in tf:
         stamp = messages.stamp_to_ns(msg.transforms[0].header.stamp)
-        assert serialize_message(msg) == expected_tf[stamp]
+        # rclpy's serializer leaves the CDR padding bytes as they were in memory: compare the messages
+        # through rosbags' serializer, which zeroes them (every field's bytes are compared)
+        received_tf = messages.deserialize(serialize_message(msg), topics.TOPIC_TYPES[topics.TF])
+        assert messages.serialize(received_tf) == expected_tf[stamp]
     assert [(t.header.frame_id, t.child_frame_id) for m in static for t in m.transforms] == [
         ("base_link", "camera")
     ]
