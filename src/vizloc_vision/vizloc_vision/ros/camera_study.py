@@ -39,6 +39,7 @@ from vizloc_msgs_py.ros import messages
 from vizloc_msgs_py.ros.bag_contract import contract_of
 from vizloc_msgs_py.ros.bagio import BagWriter, read_raw
 from vizloc_vision.ros.camera_bag import connections
+from vizloc_vision.ros.mujoco_study import parse_seeds
 from vizloc_vision.ros.outputs import DETECTIONS_IMAGE
 
 __all__ = ["GOALS", "INPUTS", "METHODS", "ideal_bag", "main", "run_seed", "summarise"]
@@ -190,14 +191,6 @@ def markdown(table: list[dict[str, Any]], command: str) -> str:
     return "\n".join(lines)
 
 
-def _seeds(text: str) -> list[int]:
-    out: list[int] = []
-    for part in text.split(","):
-        lo, _, hi = part.partition("-")
-        out.extend(range(int(lo), int(hi or lo) + 1))
-    return out
-
-
 def main(argv: list[str] | None = None) -> int:
     """The command line; returns the exit status."""
     parser = argparse.ArgumentParser(prog="python -m vizloc_vision.ros.camera_study", description=__doc__)
@@ -209,7 +202,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
     try:
-        seeds = _seeds(args.seeds)
+        seeds = parse_seeds(args.seeds)
     except ValueError:
         print(f"error: --seeds: expected e.g. 0-19 or 0,3,5, got {args.seeds!r}", file=sys.stderr)
         return 1

@@ -19,7 +19,7 @@ from vizloc_msgs_py.errors import VizlocError
 from vizloc_vision.evaluation import DetectionScore
 from vizloc_vision.ros.score_bag import score_bag
 
-__all__ = ["CONDITIONS", "main", "run_condition"]
+__all__ = ["CONDITIONS", "main", "parse_seeds", "run_condition"]
 
 #: name -> (light scale, tint (r, g, b), orange balls on the floor)
 CONDITIONS: dict[str, tuple[float, tuple[float, float, float], int]] = {
@@ -63,7 +63,8 @@ def run_condition(
     return total
 
 
-def _seeds(text: str) -> list[int]:
+def parse_seeds(text: str) -> list[int]:
+    """Seeds from ``0-19`` or ``0,3,5`` (ValueError for anything else)."""
     out: list[int] = []
     for part in text.split(","):
         lo, _, hi = part.partition("-")
@@ -80,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--colours", help="colour file (default: the map's palette)")
     args = parser.parse_args(argv)
     cv2.setNumThreads(1)
-    seeds = _seeds(args.seeds)
+    seeds = parse_seeds(args.seeds)
     with tempfile.TemporaryDirectory(prefix="vizloc_mujoco_study_") as tmp:
         try:
             for name in args.conditions.split(","):
