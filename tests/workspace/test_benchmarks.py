@@ -262,7 +262,9 @@ def run():
 
 def test_run_py_fails_on_a_slowed_step_and_names_its_ratio(tmp_path, monkeypatch, capsys):
     """The whole path of make bench on a two-row benchmark: a run, a baseline written from it, a run
-    within it (exit 0), and a run with the step slowed 3x by ``--slow`` (exit 1, the ratio named)."""
+    within it (exit 0), and a run with the step slowed 10x by ``--slow`` (exit 1, the ratio named). The
+    factor is far past the 1.5x limit so that a burst of load on a shared machine, which can double one
+    run's ratio, cannot hide it."""
     directory = tmp_path / "benchmarks"
     directory.mkdir()
     (directory / "fakecore.py").write_text(textwrap.dedent(FAKE_CORE))
@@ -289,14 +291,14 @@ def test_run_py_fails_on_a_slowed_step_and_names_its_ratio(tmp_path, monkeypatch
     assert list(json.loads(baseline.read_text())["ratios"]) == ["fake step"]
     assert run.main(["--out", str(tmp_path / "again"), "--baseline", str(baseline)]) == 0
     capsys.readouterr()
-    slow = ["--out", str(tmp_path / "slow"), "--baseline", str(baseline), "--slow", "fakecore:step=3"]
+    slow = ["--out", str(tmp_path / "slow"), "--baseline", str(baseline), "--slow", "fakecore:step=10"]
     assert run.main(slow) == 1
     printed = capsys.readouterr().out
     assert "1 ratio(s) more than 1.5x behind" in printed and "  fake step: ratio " in printed
     report = (tmp_path / "slow" / "latest.md").read_text()
     assert (
         "- fake step: ratio" in report
-        and "fakecore:step x3" in (tmp_path / "slow" / "latest.json").read_text()
+        and "fakecore:step x10" in (tmp_path / "slow" / "latest.json").read_text()
     )
 
 

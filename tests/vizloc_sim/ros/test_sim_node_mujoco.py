@@ -51,7 +51,10 @@ def test_sim_node_in_the_mujoco_world_publishes_rgb_images_with_their_camera_inf
     assert not rows  # the 80-pixel rows are the detector's, not the MuJoCo world's
     image_stamps = [messages.stamp_to_ns(m.header.stamp) for m in images]
     info_stamps = {messages.stamp_to_ns(m.header.stamp) for m in infos}
-    assert set(image_stamps[:2]) <= info_stamps  # each image has the camera_info of its stamp
+    # each image has the camera_info of its stamp (from the first camera_info the probe heard: the two
+    # subscriptions are matched one after the other, so the first image may come before it)
+    heard = [s for s in image_stamps if s >= min(info_stamps)]
+    assert heard and set(heard[:2]) <= info_stamps
     assert all(b - a == 2_000_000_000 for a, b in itertools.pairwise(image_stamps))  # period 2 s
     assert odom[0].header.frame_id == "odom" and truth and truth[0].header.frame_id == "map"
     (_, parent1, child1, _), (_, parent2, child2, _) = messages.tf_to_transforms(tf[0])
