@@ -15,10 +15,20 @@ physics, wheel-encoder odometry, rendered camera images, offscreen through EGL) 
 one step per ``period`` of the MuJoCo world (2 s); ``beacon_detector`` makes the 80-pixel rows
 of them. The cone world's simulator parameters do not apply there and are refused.
 
+With ``camera_rate`` above 0 the MuJoCo world streams instead, in real time
+(:func:`~vizloc_sim.worlds.mujoco_world.stream`): the robot drives the scenario's commands one after
+the other, ``/odom`` and ``/tf`` go out at every control tick (100 Hz), and at ``camera_rate`` frames
+per second of simulated time ``/camera/camera_info``, ``/camera/image_raw`` and ``/ground_truth``
+with them, each event published when the wall clock reaches its time (``rate`` does not apply;
+``steps`` counts the scenario's commands, as in the stepping mode, not the frames). Where rendering
+and physics cannot keep up, events go out late, in order, and the log says by how much (every
+``log_every`` frames: the frames' lateness, median and max).
+
 Time: with ``use_sim_time:=true`` the node publishes ``/clock`` itself, advancing by
 the simulator's ``period`` per step, and stamps every message with that simulated time
 (so a 10 Hz ``rate`` with ``period`` 1 s runs simulated time ten times faster than the
-wall clock). Without it, messages carry the wall-clock time of publication.
+wall clock). Without it, messages carry the wall-clock time of publication (streaming: the
+wall-clock time the event was due, the instant the frame or tick stands for).
 
 At the scenario's end the node stops publishing and idles (the markers stay
 available), or with ``loop:=true`` runs the scenario again: simulated time and the
@@ -35,6 +45,7 @@ import dataclasses
 import itertools
 import math
 import sys
+import time
 from collections.abc import Iterator
 from typing import Any
 
@@ -61,9 +72,9 @@ from vizloc_msgs_py.ros.node import (
 )
 from vizloc_sim.simulator import T0_NS, SimParams, Step, run
 from vizloc_sim.tools.bags import Frames, static_tf, step_messages
-from vizloc_sim.tools.mujoco_bags import mujoco_step_messages
+from vizloc_sim.tools.mujoco_bags import mujoco_odometry_messages, mujoco_step_messages
 from vizloc_sim.worlds.base import WorldStep
-from vizloc_sim.worlds.mujoco_world import MujocoParams
+from vizloc_sim.worlds.mujoco_world import MujocoParams, OdometrySample, StreamParams
 
 #: The worlds sim_node runs: the paper's cone camera, or the MuJoCo world (rendered images).
 WORLDS = ("cone", "mujoco")
@@ -92,11 +103,29 @@ class SimNodeParams:
     start_delay: float = param(
         0.0, "Seconds between start-up and the first step (time for subscribers to connect).", 0.0, 3600.0
     )
+    camera_rate: float = param(
+        0.0,
+        "MuJoCo world: 0 steps (one period per rate tick, as make_bag); above 0 streams in real time, "
+        "the robot driving continuously and the camera at this many frames per second, Hz.",
+        0.0,
+        100.0,
+    )
+    render_samples: int = param(
+        0,
+        "MuJoCo stream: multisample anti-aliasing of the renders (0 is some 3x faster on a software "
+        "renderer; the stepping mode renders with 4).",
+        0,
+        16,
+    )
 
     def __post_init__(self) -> None:
         check_ranges(self)
         if self.world not in WORLDS:
             raise ParameterError(f"world: must be one of {', '.join(WORLDS)}, got {self.world!r}")
+        if self.camera_rate > 0.0 and self.world != "mujoco":
+            raise ParameterError(
+                f"camera_rate: streams the MuJoCo world only (world:=mujoco), got world {self.world!r}"
+            )
 
 
 #: Why the parameters of the run cannot change while it runs.
@@ -143,8 +172,11 @@ class SimNode(Node):
         # fails here, at start-up, on a bad scenario (or, for mujoco, where it cannot render)
         self._lap_steps = self._lap(T0_NS)
         self._lap_odom = np.zeros(3)
-        self._last: Step | WorldStep | None = None
+        self._last: Step | WorldStep | OdometrySample | None = None
         self._count = 0
+        self._pending: Step | WorldStep | OdometrySample | None = None  # streaming: the next event
+        self._wall0_ns = 0  # streaming: the steady clock when the first event was due
+        self._late_ms: list[float] = []  # streaming: how late the frames since the last log line went out
 
         self._outputs = {
             topic: self.create_publisher(message_class(topics.TOPIC_TYPES[topic]), topic, SENSOR_QOS)
@@ -182,10 +214,16 @@ class SimNode(Node):
             self._begin()
         self.add_on_set_parameters_callback(self._on_set_parameters)
         p = self.node_params
+        pace = f"streaming, camera {p.camera_rate:g} Hz" if self.streaming else f"{p.rate:g} Hz"
         self.get_logger().info(
-            f"simulating {p.scenario} on {self.field.name} in the {p.world} world, seed {p.seed}, {p.rate:g} Hz, "
+            f"simulating {p.scenario} on {self.field.name} in the {p.world} world, seed {p.seed}, {pace}, "
             f"{'simulated' if self.sim_time else 'wall-clock'} time{', looping' if p.loop else ''}"
         )
+
+    @property
+    def streaming(self) -> bool:
+        """Whether the MuJoCo world streams in real time (``camera_rate`` above 0)."""
+        return self.mujoco is not None and self.node_params.camera_rate > 0.0
 
     def _on_set_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
         """``rate``, ``loop`` and ``log_every`` apply at once (the others are read-only)."""
@@ -194,7 +232,7 @@ class SimNode(Node):
             params = updated(self.node_params, changes)
         except VizlocError as error:
             return SetParametersResult(successful=False, reason=str(error))
-        rate_changed = params.rate != self.node_params.rate
+        rate_changed = params.rate != self.node_params.rate and not self.streaming
         self.node_params = params
         if rate_changed and self._step_timer is not None and not self._step_timer.is_canceled():
             self._step_timer.cancel()
@@ -205,16 +243,22 @@ class SimNode(Node):
     def _begin(self) -> None:
         if self.node_params.start_delay > 0.0:
             self._delay_timer.cancel()
-        self._step_timer = self.create_timer(
-            1.0 / self.node_params.rate, self._tick, clock=Clock(clock_type=ClockType.STEADY_TIME)
-        )
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        if self.streaming:
+            assert self.mujoco is not None
+            self._wall0_ns = time.monotonic_ns()
+            self._wall_stamp0_ns = self.get_clock().now().nanoseconds
+            self._step_timer = self.create_timer(self.mujoco.control_period, self._stream_tick, clock=steady)
+            self._stream_tick()
+            return
+        self._step_timer = self.create_timer(1.0 / self.node_params.rate, self._tick, clock=steady)
 
     @property
     def period(self) -> float:
         """Simulated seconds between two steps (the world's)."""
         return self.sim_params.period if self.mujoco is None else self.mujoco.period
 
-    def _lap(self, t0_ns: int) -> Iterator[Step | WorldStep]:
+    def _lap(self, t0_ns: int) -> Iterator[Step | WorldStep | OdometrySample]:
         p = self.node_params
         if self.mujoco is None:
             steps = list(run(self.field, p.scenario, self.sim_params, p.seed, p.steps or None, t0_ns=t0_ns))
@@ -222,20 +266,69 @@ class SimNode(Node):
         from vizloc_sim.worlds import mujoco_world  # imports mujoco (EGL) only for this world
 
         # rendered step by step as published; the first now, so a missing renderer fails at start-up
-        lap = mujoco_world.run(self.field, p.scenario, self.mujoco, p.seed, p.steps or None, t0_ns=t0_ns)
+        lap: Iterator[WorldStep | OdometrySample]
+        if self.streaming:
+            stream_params = StreamParams(camera_rate=p.camera_rate, samples=p.render_samples)
+            lap = mujoco_world.stream(
+                self.field,
+                p.scenario,
+                self.mujoco,
+                p.seed,
+                p.steps or None,
+                stream_params=stream_params,
+                t0_ns=t0_ns,
+            )
+        else:
+            lap = mujoco_world.run(self.field, p.scenario, self.mujoco, p.seed, p.steps or None, t0_ns=t0_ns)
         return itertools.chain([next(lap)], lap)
 
-    def _next_step(self) -> Step | WorldStep | None:
+    def _next_step(self) -> Step | WorldStep | OdometrySample | None:
         step = next(self._lap_steps, None)
         if step is None:
             if not self.node_params.loop or self._last is None:
                 return None
             self._lap_odom = self._last.odom
-            self._lap_steps = self._lap(self._last.stamp_ns + round(self.period * 1e9))
+            after = self.mujoco.control_period if self.streaming and self.mujoco else self.period
+            self._lap_steps = self._lap(self._last.stamp_ns + round(after * 1e9))
             step = next(self._lap_steps)
         if self._lap_odom.any():  # odometry continues across laps
             step = dataclasses.replace(step, odom=compose(self._lap_odom, step.odom))
         return step
+
+    def _stream_tick(self) -> None:
+        """Streaming: publish every event whose time has come on the steady clock, in order."""
+        while True:
+            if self._pending is None:
+                self._pending = self._next_step()
+                if self._pending is None:
+                    self._finish()
+                    return
+                if self._last is None:
+                    self._sim0_ns = self._pending.stamp_ns
+            event = self._pending
+            due_ns = self._wall0_ns + (event.stamp_ns - self._sim0_ns)
+            now_ns = time.monotonic_ns()
+            if now_ns < due_ns:
+                return
+            self._pending = None
+            self._last = event
+            stamp = (
+                event.stamp_ns if self.sim_time else self._wall_stamp0_ns + (event.stamp_ns - self._sim0_ns)
+            )
+            if self._clock_pub is not None:
+                self._clock_pub.publish(messages.serialize(messages.clock_msg(stamp)))
+            if isinstance(event, OdometrySample):
+                for topic, msg in mujoco_odometry_messages(event.odom, event.truth, stamp, self.frames):
+                    self._outputs[topic].publish(messages.serialize(msg))
+                continue
+            assert isinstance(event, WorldStep) and self.mujoco is not None
+            self._late_ms.append((now_ns - due_ns) / 1e6)
+            self._publish_step(event, stamp)
+
+    def _finish(self) -> None:
+        if self._step_timer is not None:
+            self._step_timer.cancel()
+        self.get_logger().info(f"scenario finished after {self._count} steps; idling")
 
     def _tick(self) -> None:
         step = self._next_step()
@@ -244,10 +337,15 @@ class SimNode(Node):
                 self._step_timer.cancel()
             self.get_logger().info(f"scenario finished after {self._count} steps; idling")
             return
+        assert not isinstance(step, OdometrySample)  # the stepping modes' steps only
         self._last = step
         stamp = step.stamp_ns if self.sim_time else self.get_clock().now().nanoseconds
         if self._clock_pub is not None:
             self._clock_pub.publish(messages.serialize(messages.clock_msg(stamp)))
+        self._publish_step(step, stamp)
+
+    def _publish_step(self, step: Step | WorldStep, stamp: int) -> None:
+        """One step's (or streamed frame's) messages, and the log line every ``log_every``."""
         if isinstance(step, Step):  # the cone world's
             published = step_messages(step, self.field, stamp, self.frames)
             seen = f"{np.count_nonzero(step.image)} beacon pixels"
@@ -264,8 +362,12 @@ class SimNode(Node):
         every = self.node_params.log_every
         if every and (self._count == 1 or self._count % every == 0):
             x, y, theta = step.truth
+            late = ""
+            if self._late_ms:
+                late = f"; {len(self._late_ms)} frames late by median {np.median(self._late_ms):.1f}, max {max(self._late_ms):.1f} ms"
+                self._late_ms = []
             self.get_logger().info(
-                f"step {self._count}: truth ({x:.2f}, {y:.2f}, {math.degrees(theta):.0f} deg), {seen}"
+                f"step {self._count}: truth ({x:.2f}, {y:.2f}, {math.degrees(theta):.0f} deg), {seen}{late}"
             )
 
 

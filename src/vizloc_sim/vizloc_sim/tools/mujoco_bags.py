@@ -34,6 +34,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from vizloc_msgs_py import topics
 from vizloc_msgs_py.errors import VizlocError
 from vizloc_msgs_py.map_model import FieldMap, load_map
@@ -55,6 +57,7 @@ __all__ = [
     "main",
     "make_mujoco_bag",
     "mujoco_metadata",
+    "mujoco_odometry_messages",
     "mujoco_step_messages",
     "write_mujoco_bag",
     "write_mujoco_run",
@@ -87,18 +90,30 @@ def mujoco_step_messages(
     ``stamp_ns`` overrides the step's simulated stamp.
     """
     stamp = step.stamp_ns if stamp_ns is None else stamp_ns
-    odom, base, camera = frames.odom_frame_id, frames.base_frame_id, frames.camera_frame_id
+    camera = frames.camera_frame_id
     m = params.model
-    tf = messages.transforms_to_tf(
-        [(stamp, odom, base, step.odom), (stamp, frames.global_frame_id, frames.truth_frame_id, step.truth)]
-    )
     return [
-        (topics.ODOM, messages.pose_to_odometry(step.odom, stamp, odom, base)),
-        (topics.TF, tf),
+        *mujoco_odometry_messages(step.odom, step.truth, stamp, frames),
         (CAMERA_IMAGE_RAW, messages.rgb_to_image_raw(step.image, stamp, camera)),
         (CAMERA_INFO, messages.camera_info_msg(params.camera_matrix(), m.width, m.height, stamp, camera)),
-        (topics.GROUND_TRUTH, messages.pose_to_odometry(step.truth, stamp, frames.global_frame_id, base)),
+        (
+            topics.GROUND_TRUTH,
+            messages.pose_to_odometry(step.truth, stamp, frames.global_frame_id, frames.base_frame_id),
+        ),
     ]
+
+
+def mujoco_odometry_messages(
+    odom: np.ndarray, truth: np.ndarray, stamp_ns: int, frames: Frames = _FRAMES
+) -> list[tuple[str, object]]:
+    """``/odom`` (``odom -> base_link``) and ``/tf`` (that pose, and the true pose as ``map ->
+    base_link_truth``) at ``stamp_ns``: the first messages of a step, and all of a streamed control
+    tick without a frame (:class:`~vizloc_sim.worlds.mujoco_world.OdometrySample`)."""
+    odom_frame, base = frames.odom_frame_id, frames.base_frame_id
+    tf = messages.transforms_to_tf(
+        [(stamp_ns, odom_frame, base, odom), (stamp_ns, frames.global_frame_id, frames.truth_frame_id, truth)]
+    )
+    return [(topics.ODOM, messages.pose_to_odometry(odom, stamp_ns, odom_frame, base)), (topics.TF, tf)]
 
 
 def mujoco_metadata(

@@ -32,9 +32,13 @@ from vizloc_sim.simulator import (
     SimParams,
     _check_on_field,
     _make_policy,
+    _Policy,
 )
 
-__all__ = ["Observation", "World", "WorldStep", "drive"]
+__all__ = ["Observation", "Policy", "World", "WorldStep", "drive", "start_scenario"]
+
+#: A scenario: its start pose, then one command (or a kidnap) per step given the true pose.
+Policy = _Policy
 
 
 @dataclass(frozen=True)
@@ -79,6 +83,35 @@ class WorldStep:
     kidnapped: bool = False
 
 
+def start_scenario(
+    field_map: FieldMap,
+    scenario: str | Path,
+    seed: int,
+    steps: int | None,
+    sim_params: SimParams | None,
+    scenario_options: dict[str, Any],
+) -> tuple[Policy, np.ndarray]:
+    """The scenario's policy from ``seed`` and its start pose ``(3,)``: :func:`drive`'s set-up (its
+    checks and seeding), for a loop of another shape (the MuJoCo world's stream)."""
+    sim_params = SimParams() if sim_params is None else sim_params
+    if steps is not None and (isinstance(steps, bool) or int(steps) != steps or steps < 1):
+        raise ScenarioError(f"steps: must be a positive integer, got {steps!r}")
+    if isinstance(seed, bool) or int(seed) != seed or seed < 0:
+        raise ScenarioError(f"seed: must be a non-negative integer, got {seed!r}")
+    if 2 * sim_params.field_margin >= min(field_map.width, field_map.height):
+        raise ScenarioError(
+            f"field_margin: {sim_params.field_margin:g} m leaves no room on map {field_map.name}"
+        )
+    scenario_ss = np.random.SeedSequence(int(seed)).spawn(3)[0]
+    rng_scenario = np.random.default_rng(scenario_ss)
+    policy = _make_policy(
+        field_map, scenario, sim_params, rng_scenario, steps=steps, options=scenario_options
+    )
+    truth = np.asarray(policy.start(), dtype=np.float64)
+    _check_on_field(truth, field_map, sim_params.field_margin, f"scenario {scenario}: start pose")
+    return policy, truth
+
+
 def drive(
     world: World,
     field_map: FieldMap,
@@ -101,22 +134,8 @@ def drive(
     Raises :class:`~vizloc_sim.simulator.ScenarioError` on a bad scenario, option or start pose.
     """
     sim_params = SimParams() if sim_params is None else sim_params
-    if steps is not None and (isinstance(steps, bool) or int(steps) != steps or steps < 1):
-        raise ScenarioError(f"steps: must be a positive integer, got {steps!r}")
-    if isinstance(seed, bool) or int(seed) != seed or seed < 0:
-        raise ScenarioError(f"seed: must be a non-negative integer, got {seed!r}")
-    if 2 * sim_params.field_margin >= min(field_map.width, field_map.height):
-        raise ScenarioError(
-            f"field_margin: {sim_params.field_margin:g} m leaves no room on map {field_map.name}"
-        )
-    scenario_ss = np.random.SeedSequence(int(seed)).spawn(3)[0]
-    rng_scenario = np.random.default_rng(scenario_ss)
-    policy = _make_policy(
-        field_map, scenario, sim_params, rng_scenario, steps=steps, options=scenario_options
-    )
+    policy, truth = start_scenario(field_map, scenario, seed, steps, sim_params, scenario_options)
     period_ns = round(period * 1e9)
-    truth = np.asarray(policy.start(), dtype=np.float64)
-    _check_on_field(truth, field_map, sim_params.field_margin, f"scenario {scenario}: start pose")
     world.reset(truth, int(seed))
     index = 0
     while True:

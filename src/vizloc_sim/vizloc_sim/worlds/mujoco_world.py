@@ -18,6 +18,11 @@ pose of ``base_link`` (the robot body's frame: on the floor between the wheels).
 rendered offscreen (``MUJOCO_GL=egl`` unless set otherwise), ``(H, W, 3) uint8`` RGB, row 0 at
 the top, from the camera ``camera_height`` above ``base_link``, level, looking ahead.
 
+:func:`stream` runs a scenario continuously instead (a live camera's view): each command as soon
+as the previous one ends, its profiles at the speed limits, the odometry at every control tick and
+the camera's frames at :attr:`StreamParams.camera_rate` of simulated time while the robot moves.
+The stepping mode (:func:`run`, :meth:`MujocoWorld.step`) is unchanged by it.
+
 Determinism: MuJoCo's stepping and the renderer are deterministic on one machine and build; a
 run depends on the seed only through the scenario's draws (start pose, commands), so the same
 seed gives the same frames.
@@ -39,13 +44,23 @@ from vizloc_msgs_py.geometry import wrap_angle
 from vizloc_msgs_py.map_model import FieldMap
 from vizloc_msgs_py.params import check_ranges, param
 from vizloc_msgs_py.pinhole import intrinsics
-from vizloc_sim.simulator import T0_NS
-from vizloc_sim.worlds.base import Observation, WorldStep, drive
+from vizloc_sim.simulator import T0_NS, SimParams, _check_on_field
+from vizloc_sim.worlds.base import Observation, WorldStep, drive, start_scenario
 from vizloc_sim.worlds.errors import NoRendererError, WorldError
 from vizloc_sim.worlds.mjcf import Ball, WorldModel, build_mjcf
 from vizloc_sim.worlds.odometry import integrate_wheels
 
-__all__ = ["INSTALL_HINT", "MujocoParams", "MujocoWorld", "import_mujoco", "min_jerk", "run"]
+__all__ = [
+    "INSTALL_HINT",
+    "MujocoParams",
+    "MujocoWorld",
+    "OdometrySample",
+    "StreamParams",
+    "import_mujoco",
+    "min_jerk",
+    "run",
+    "stream",
+]
 
 #: What to install where offscreen rendering fails (the refusal's last words).
 INSTALL_HINT = (
@@ -86,6 +101,31 @@ class MujocoParams:
     def camera_matrix(self) -> np.ndarray:
         """The camera matrix ``(3, 3)`` of the rendered images (principal point at the centre)."""
         return intrinsics(self.model.width, self.model.height, self.model.fov)
+
+
+@dataclass(frozen=True)
+class StreamParams:
+    """How the MuJoCo world streams (:func:`stream`): the robot drives its commands one after the
+    other and the camera takes frames at a rate of its own while it moves."""
+
+    camera_rate: float = param(30.0, "Camera frames per second of simulated time, Hz.", 0.01, 1000.0)
+    samples: int = param(
+        0,
+        "Multisample anti-aliasing of the streamed renders (the stepping mode's model renders with 4; "
+        "0 is some 3x faster on a software renderer).",
+        0,
+        16,
+    )
+
+
+@dataclass(frozen=True)
+class OdometrySample:
+    """A control tick of a streamed run without a frame: the wheel odometry ``(3,)`` and the
+    physics' pose ``(3,)`` at ``stamp_ns``."""
+
+    stamp_ns: int
+    odom: np.ndarray
+    truth: np.ndarray
 
 
 def _one_line(error: BaseException) -> str:
@@ -137,14 +177,22 @@ class MujocoWorld:
     """
 
     def __init__(
-        self, field_map: FieldMap, params: MujocoParams = MujocoParams(), balls: Sequence[Ball] = ()
+        self,
+        field_map: FieldMap,
+        params: MujocoParams = MujocoParams(),
+        balls: Sequence[Ball] = (),
+        *,
+        samples: int | None = None,
     ) -> None:
+        """``samples``: the renderer's multisample anti-aliasing (None: the model's, 4)."""
         self.field = field_map
         self.params = params
         self.mujoco = import_mujoco()
         mj = self.mujoco
         self.xml = build_mjcf(field_map, params.model, balls=balls)
         self.model = mj.MjModel.from_xml_string(self.xml)
+        if samples is not None:
+            self.model.vis.quality.offsamples = int(samples)
         self.data = mj.MjData(self.model)
         try:
             self._renderer = mj.Renderer(self.model, params.model.height, params.model.width)
@@ -181,15 +229,26 @@ class MujocoWorld:
     def step(self, command: tuple[float, float]) -> None:
         """Execute ``(forward metres, rotation radians)``, drive then turn, in ``period`` seconds."""
         p = self.params
+        for _ in self.motion(command, p.period - p.settle, round(p.period / p.control_period)):
+            pass
+
+    def motion(
+        self, command: tuple[float, float], moving: float | None = None, ticks: int | None = None
+    ) -> Iterator[int]:
+        """Execute ``command`` one control period at a time, yielding the tick's number (1, 2, ...)
+        after each: the drive's, then the turn's minimum-jerk profile at the speed limits, sped up to
+        fit ``moving`` seconds where given, over ``ticks`` control periods (default: until both
+        profiles end, at least one). :meth:`step` is this with the step's ``period`` and ``settle``."""
+        p = self.params
         m = p.model
         forward, rotation = float(command[0]), float(command[1])
         turn_travel = rotation * m.wheel_separation / 2.0
         t_drive, t_turn = _profile_time(forward, p), _profile_time(turn_travel, p)
-        moving = p.period - p.settle
-        if t_drive + t_turn > moving:
+        if moving is not None and t_drive + t_turn > moving:
             scale = moving / (t_drive + t_turn)
             t_drive, t_turn = t_drive * scale, t_turn * scale
-        ticks = round(p.period / p.control_period)
+        if ticks is None:
+            ticks = max(1, math.ceil((t_drive + t_turn) / p.control_period - 1e-9))
         base = self._setpoint.copy()
         drive_angle = forward / m.wheel_radius
         turn_angle = turn_travel / m.wheel_radius
@@ -200,6 +259,7 @@ class MujocoWorld:
             wheel = drive_angle * s_drive
             self._setpoint = base + np.array([wheel - turn_angle * s_turn, wheel + turn_angle * s_turn])
             self._tick()
+            yield k
 
     def teleport(self, pose: np.ndarray) -> None:
         """Carry the robot to ``pose`` at rest (the kidnap); the odometry does not see it."""
@@ -286,3 +346,87 @@ def run(
             t0_ns=t0_ns,
             **scenario_options,
         )
+
+
+class _Streaming:
+    """The events of a streamed run of ``world`` (see :func:`stream`): each control tick an
+    :class:`OdometrySample`, or a frame (a :class:`WorldStep` of the frame's index) at the tick
+    nearest each ``1 / camera_rate``."""
+
+    def __init__(self, world: MujocoWorld, stream_params: StreamParams, t0_ns: int) -> None:
+        self.world = world
+        self.t0_ns = int(t0_ns)
+        self.tick_ns = round(world.params.control_period * 1e9)
+        self.ticks_per_frame = 1.0 / (stream_params.camera_rate * world.params.control_period)
+        self.tick = 0
+        self.frame = 0
+        self.kidnapped = False
+        self.command = (0.0, 0.0)
+
+    def now(self) -> OdometrySample | WorldStep:
+        """The event of the current tick: a frame where one is due, else an odometry sample."""
+        stamp = self.t0_ns + self.tick * self.tick_ns
+        odom, truth = self.world._odom.copy(), self.world.truth()
+        if self.tick < round(self.frame * self.ticks_per_frame):
+            return OdometrySample(stamp, odom, truth)
+        image = self.world.render()
+        event = WorldStep(self.frame, stamp, self.command, odom, truth, image, kidnapped=self.kidnapped)
+        self.kidnapped = False
+        self.frame += 1
+        return event
+
+    def execute(self, command: tuple[float, float]) -> Iterator[OdometrySample | WorldStep]:
+        """Drive ``command`` to its end, one event per control tick."""
+        self.command = (float(command[0]), float(command[1]))
+        for _ in self.world.motion(command):
+            self.tick += 1
+            yield self.now()
+
+
+def stream(
+    field_map: FieldMap,
+    scenario: str | Path,
+    params: MujocoParams,
+    seed: int,
+    steps: int | None = None,
+    *,
+    stream_params: StreamParams = StreamParams(),
+    balls: Sequence[Ball] = (),
+    t0_ns: int = T0_NS,
+    **scenario_options: Any,
+) -> Iterator[OdometrySample | WorldStep]:
+    """``scenario`` in the MuJoCo world, streamed: its ``steps`` (step 0 included: the start, then
+    one command or kidnap each, as :func:`run`'s; the same seeding and scenarios) driven one after the
+    other with no pause, each command taking as long as its profiles at ``max_speed`` and
+    ``max_accel`` need (no ``period``, no ``settle``), and every control tick reported as it is
+    simulated, stamped ``t0_ns + k control_period``: an :class:`OdometrySample`, or where the camera
+    takes a frame a :class:`WorldStep` (``index`` the frame's, from 0; ``command`` the one being
+    executed; ``kidnapped`` on the first frame after a kidnap) with the odometry, the truth and the
+    render of that tick. Frames are taken at the control tick nearest each ``k / camera_rate``
+    (within half a control period: at 30 Hz and 10 ms, 30 or 40 ms apart, 30 Hz on average).
+    A kidnap takes no time. The scenario's policy sees the true pose at the end of each command."""
+    if stream_params.camera_rate * params.control_period > 1.0 + 1e-9:
+        raise WorldError(
+            f"camera_rate: at most one frame per control period ({1.0 / params.control_period:g} Hz), "
+            f"got {stream_params.camera_rate:g}"
+        )
+    sim_params = SimParams()
+    policy, truth = start_scenario(field_map, scenario, seed, steps, sim_params, scenario_options)
+    with MujocoWorld(field_map, params, balls, samples=stream_params.samples) as world:
+        world.reset(truth, int(seed))
+        streaming = _Streaming(world, stream_params, t0_ns)
+        yield streaming.now()
+        index = 0
+        while True:  # drive()'s loop, each command's ticks streamed
+            policy.observed(index, truth)
+            index += 1
+            if (steps is not None and index >= steps) or (steps is None and policy.finished(index - 1)):
+                return
+            carried = policy.teleport(index, truth)
+            if carried is not None:
+                _check_on_field(carried, field_map, sim_params.field_margin, "kidnap_pose")
+                world.teleport(np.asarray(carried, dtype=np.float64))
+                streaming.kidnapped = True
+            else:
+                yield from streaming.execute(policy.command(index, truth))
+            truth = world.truth()
