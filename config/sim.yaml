@@ -23,6 +23,10 @@ sim_node:
     log_every: 10
     # Seconds between start-up and the first step (time for subscribers to connect). Range [0, 3600].
     start_delay: 0.0
+    # MuJoCo world: 0 steps (one period per rate tick, as make_bag); above 0 streams in real time, the robot driving continuously and the camera at this many frames per second, Hz. Range [0, 100].
+    camera_rate: 0.0
+    # MuJoCo stream: multisample anti-aliasing of the renders (0 is some 3x faster on a software renderer; the stepping mode renders with 4). Range [0, 16].
+    render_samples: 0
     # Std of the translation actuation noise as a fraction of the commanded distance (0.30 = the paper's 30%). Range [0, 2].
     motion_noise_trans: 0.1
     # Std of the rotation actuation noise as a fraction of the commanded rotation. Range [0, 2].

@@ -22,12 +22,15 @@ def test_the_mujoco_world_gets_no_cone_noise_parameters():
     args = argparse.Namespace(
         world="mujoco", map="robocup", scenario="random_walk", seed=1, steps=5, rate=2.0, sim_delay=1.0
     )
-    args.motion_noise, args.p_offset, args.p_mutation = 0.3, 0.2, 0.001
+    args.motion_noise, args.p_offset, args.p_mutation, args.camera_rate = 0.3, 0.2, 0.001, 30.0
     params = _params(demo.sim_arguments(args))
-    assert params["world"] == "mujoco" and params["steps"] == "5"
+    assert params["world"] == "mujoco" and params["steps"] == "5" and params["camera_rate"] == "30.0"
     assert not {k for k in params if "noise" in k}  # sim_node refuses them in the MuJoCo world
-    args.world = "cone"
-    assert _params(demo.sim_arguments(args))["motion_noise_trans"] == "0.3"
+    args.camera_rate = 0.0  # the stepping mode: no camera_rate, sim_node's default
+    assert "camera_rate" not in _params(demo.sim_arguments(args))
+    args.world, args.camera_rate = "cone", 30.0
+    params = _params(demo.sim_arguments(args))
+    assert params["motion_noise_trans"] == "0.3" and "camera_rate" not in params
 
 
 def test_offline_is_the_cone_world_only(capsys):
@@ -38,18 +41,24 @@ def test_offline_is_the_cone_world_only(capsys):
 
 @pytest.mark.ros
 @pytest.mark.slow
-def test_the_camera_demo_runs_the_detector_and_both_best_localizers_live(tmp_path):
+def test_the_camera_demo_runs_the_detector_and_both_best_localizers_live_at_30_hz(tmp_path):
     out = tmp_path / "out"
     argv = [sys.executable, "-m", "vizloc_sim.live.demo", "--world", "mujoco", "--out", str(out)]
-    argv += ["--steps", "6", "--rate", "3", "--sim-delay", "2"]
+    argv += ["--steps", "3", "--sim-delay", "2"]
     result = subprocess.run(argv, capture_output=True, text=True, timeout=240, check=False)
     if result.returncode != 0 and "MuJoCo world:" in result.stderr:  # sim_node's NoRendererError
         pytest.skip(f"the MuJoCo world cannot render here: {result.stderr.strip()[-500:]}")
     assert result.returncode == 0, (result.stdout[-3000:], result.stderr[-3000:])
-    rows = [line.split() for line in result.stdout.splitlines() if line.startswith(("paper/", "best/"))]
+    table, _, latency = result.stdout.partition("Latency of the chain image -> row -> pose")
+    rows = [line.split() for line in table.splitlines() if line.startswith(("paper/", "best/"))]
     assert sorted(row[0] for row in rows) == ["best/bayes", "best/mcl"]
-    assert all(row[1] == "6" for row in rows)  # every image detected and estimated
-    assert "first image within the tolerance" in result.stdout
+    assert all(int(row[1]) > 30 for row in rows)  # the frames of two commands streamed at 30 Hz
+    assert "first image within the tolerance" in table
+    figures = {line.split()[0]: line.split()[1:] for line in latency.splitlines()[2:5]}
+    assert sorted(figures) == ["beacon_detector", "best/bayes", "best/mcl"]
+    frames = int(figures["beacon_detector"][0])
+    assert frames > 30 and all(int(f[0]) == frames for f in figures.values())  # images sim_node sent
+    assert all(float(f[3]) > 0 for f in figures.values())  # a p50 latency each
     detector_log = (out / "logs" / "beacon_detector.log").read_text(encoding="utf-8")
     assert "skipped" not in detector_log  # every image had its camera_info
     assert (out / "report" / "errors.png").stat().st_size > 1000

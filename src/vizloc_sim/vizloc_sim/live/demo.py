@@ -25,7 +25,12 @@ Output in ``--out`` (default ``reports/tmp/demo``): ``bag/``, ``logs/<process>.l
 offscreen through EGL) and ``beacon_detector``, which makes the ``/camera/image`` rows the localizers
 read; by default the two best localizers (``best/bayes``, ``best/mcl``). The cone world's noise options
 do not apply there (the motion noise is the physics'). The bag records the rows, not the rendered
-images.
+images. The world streams in real time (``--camera-rate``, default 30 Hz: ``sim_node camera_rate:=30``,
+the robot driving its ``--steps`` commands one after the other, odometry at 100 Hz), and the demo
+prints, beside the table, the latency of the chain image -> row -> pose of each localizer and of
+the rows (as ``soak --world mujoco`` measures it: :func:`vizloc_sim.live.soak.figures_of`) and the
+frames each dropped; streaming, the bag leaves out ``/camera/detections_image`` (rgb8 at 30 Hz), so
+the detector draws none. ``--camera-rate 0`` steps instead, one image per ``--rate`` tick.
 
 ``--offline`` runs the same four configurations in this process instead (no ROS): the experiment
 runner on the same simulated run, the same table.
@@ -52,6 +57,7 @@ from vizloc_sim.live.graph import (
     sigterm_as_interrupt,
 )
 from vizloc_sim.live.probe import Probe
+from vizloc_sim.live.soak import DETECTOR, figures_of, latency_lines
 
 __all__ = ["main", "run_live", "run_offline"]
 
@@ -127,6 +133,46 @@ def _wait(graph: Graph, watcher: Probe, done, timeout: float, what: str) -> floa
     return time.monotonic() - started
 
 
+def _wait_steps(graph: Graph, watcher: Probe, args: argparse.Namespace) -> None:
+    """Until sim_node's ``--steps`` images have gone out (their ground truth received)."""
+    expected = args.steps
+    last = [-1]
+
+    def progress() -> bool:
+        if watcher.truths // 10 != last[0] // 10 or watcher.truths == expected:
+            if watcher.truths != last[0]:
+                counts = ", ".join(f"{m} {n}" for m, n in watcher.poses.items())
+                print(f"  image {watcher.truths}/{expected}: estimates {counts}")
+            last[0] = watcher.truths
+        return watcher.truths >= expected
+
+    run_timeout = args.sim_delay + expected / args.rate + 30.0
+    _wait(graph, watcher, progress, run_timeout, f"{expected} ground-truth messages from sim_node")
+
+
+#: Seconds without a new frame after which a streamed run has ended.
+_STREAM_END_S = 3.0
+
+
+def _wait_stream(graph: Graph, watcher: Probe, args: argparse.Namespace) -> None:
+    """Until the streamed run has ended (no new frame for :data:`_STREAM_END_S`), a progress line
+    every 10 seconds."""
+    seen = [0, time.monotonic(), time.monotonic()]  # frames, when the count last grew, last line
+
+    def progress() -> bool:
+        now = time.monotonic()
+        if watcher.truths != seen[0]:
+            seen[0], seen[1] = watcher.truths, now
+        if now - seen[2] >= 10.0 and watcher.truths:
+            counts = ", ".join(f"{m} {n}" for m, n in watcher.poses.items())
+            print(f"  frame {watcher.truths}: estimates {counts}")
+            seen[2] = now
+        return watcher.truths > 0 and now - seen[1] > _STREAM_END_S
+
+    run_timeout = args.sim_delay + 4.0 * args.steps + 60.0  # a command takes 1-2 s of simulated time
+    _wait(graph, watcher, progress, run_timeout, f"the {args.steps} streamed steps of sim_node")
+
+
 def sim_arguments(args: argparse.Namespace) -> list[str]:
     """sim_node's ROS parameters for the run."""
     params: dict[str, object] = {
@@ -146,7 +192,9 @@ def sim_arguments(args: argparse.Namespace) -> list[str]:
                 "image_noise.p_mutation": args.p_mutation,
             }
         )
-    params.update(log_every=10, start_delay=args.sim_delay)
+    if args.world == "mujoco" and getattr(args, "camera_rate", 0.0) > 0.0:
+        params["camera_rate"] = args.camera_rate
+    params.update(log_every=300 if "camera_rate" in params else 10, start_delay=args.sim_delay)
     out = ["--ros-args"]
     for key, value in params.items():
         out += ["-p", f"{key}:={value}"]
@@ -180,6 +228,7 @@ def params_file(name: str, config: str, out: Path, args: argparse.Namespace) -> 
 def run_live(args: argparse.Namespace) -> int:
     """The live pipeline; returns the exit status."""
     camera = args.world == "mujoco"
+    streaming = camera and args.camera_rate > 0.0
     if args.localizers is None:
         args.localizers = ",".join(CAMERA_LOCALIZERS if camera else LOCALIZERS)
     names = [n for n in args.localizers.split(",") if n]
@@ -210,19 +259,26 @@ def run_live(args: argparse.Namespace) -> int:
         exes.update({f"{m}_node": executable(f"{m}_node", overrides) for m in methods})
         out.mkdir(parents=True, exist_ok=True)
         files = {name: params_file(name, LOCALIZERS[name], out, args) for name in names}
-        world = CAMERA_TOPICS if camera else SIM_TOPICS
+        world: tuple[str, ...] = CAMERA_TOPICS if camera else SIM_TOPICS
+        if streaming:
+            world = tuple(t for t in world if t != "/camera/detections_image")
         recorded = [*world, *(f"/{n}/{kind}" for n in names for kind in _OUTPUTS)]
         noise = (
             "the MuJoCo world (physics, rendered camera, beacon_detector)"
             if camera
             else f"motion noise {args.motion_noise:g}, P_offset {args.p_offset:g}, P_mutation {args.p_mutation:g}"
         )
+        pace = (
+            f"{args.steps} steps streamed, camera at {args.camera_rate:g} Hz"
+            if streaming
+            else f"{args.steps} images at {args.rate:g} Hz"
+        )
         print(
             f"vizloc demo: {', '.join(names)} live on ROS_DOMAIN_ID {env['ROS_DOMAIN_ID']} (localhost); map "
-            f"{args.map}, {args.scenario}, {args.steps} images at {args.rate:g} Hz, seed {args.seed}, {noise}"
+            f"{args.map}, {args.scenario}, {pace}, seed {args.seed}, {noise}"
         )
         with sigterm_as_interrupt(), Graph(out / "logs", env) as graph:
-            watcher = Probe("vizloc_demo_watcher", names)
+            watcher = Probe("vizloc_demo_watcher", names, camera=streaming)
             graph.start("record", [exes["record"], str(bag), *recorded, "--overwrite"])
             if camera:
                 detector = [exes["beacon_detector"], "--ros-args", "-p", f"map:={args.map}"]
@@ -247,7 +303,7 @@ def run_live(args: argparse.Namespace) -> int:
                 lambda: (
                     watcher.subscribers("/camera/image") >= len(names)
                     and all(watcher.subscribers(f"/{n}/pose") >= 2 for n in names)
-                    and (not camera or watcher.subscribers("/camera/image_raw") >= 1)
+                    and (not camera or watcher.subscribers("/camera/image_raw") >= 1 + int(streaming))
                 ),
                 args.startup_timeout,
                 "the localizers to subscribe to /camera/image and record to their poses"
@@ -256,19 +312,10 @@ def run_live(args: argparse.Namespace) -> int:
             ready = "localizers and beacon_detector" if camera else "localizers"
             print(f"  {ready} ready after {took:.1f} s; starting sim_node")
             graph.start("sim_node", [exes["sim_node"], *sim_arguments(args)])
-            expected = args.steps
-            run_timeout = args.sim_delay + expected / args.rate + 30.0
-            last = [-1]
-
-            def progress() -> bool:
-                if watcher.truths // 10 != last[0] // 10 or watcher.truths == expected:
-                    if watcher.truths != last[0]:
-                        counts = ", ".join(f"{m} {n}" for m, n in watcher.poses.items())
-                        print(f"  image {watcher.truths}/{expected}: estimates {counts}")
-                    last[0] = watcher.truths
-                return watcher.truths >= expected
-
-            _wait(graph, watcher, progress, run_timeout, f"{expected} ground-truth messages from sim_node")
+            if streaming:
+                _wait_stream(graph, watcher, args)
+            else:
+                _wait_steps(graph, watcher, args)
             try:
                 _wait(
                     graph,
@@ -280,6 +327,10 @@ def run_live(args: argparse.Namespace) -> int:
             except DemoError as error:
                 print(f"  warning: {error}; estimates so far: {watcher.poses}")
             watcher.spin(0.3)
+            end_ns = time.monotonic_ns() + 10**10  # every frame counts: its estimates had their time
+            latency = (
+                {name: figures_of(watcher, name, end_ns) for name in [DETECTOR, *names]} if streaming else {}
+            )
             for process in list(graph.processes):
                 if process.name != "record":
                     graph.stop(process)
@@ -303,6 +354,12 @@ def run_live(args: argparse.Namespace) -> int:
         print(f"\nThe {count} localizers on the same {run} (evaluate):\n" + result.stdout.rstrip())
         if result.stderr.strip():
             print(result.stderr.rstrip())
+        if latency:
+            print(
+                "\nLatency of the chain image -> row -> pose (rendered image published by sim_node -> "
+                "row / pose received; goal p99 <= 33 ms), and the frames dropped:\n"
+                + "\n".join(latency_lines(latency))
+            )
         print(
             f"\nerror figure: {report / 'errors.png'}   report: {report / 'report.md'}   TUM: {report / 'tum'}"
         )
@@ -334,6 +391,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--steps", type=int, default=40, help="images in the run (default 40)")
     parser.add_argument("--scenario", default="random_walk", help="sim_node scenario (default random_walk)")
     parser.add_argument("--rate", type=float, default=2.0, help="simulator steps per second (default 2)")
+    parser.add_argument(
+        "--camera-rate",
+        type=float,
+        default=30.0,
+        help="--world mujoco: camera frames per second of the world streamed in real time (default 30); "
+        "0 steps it, one image per --rate tick",
+    )
     parser.add_argument(
         "--motion-noise",
         type=float,

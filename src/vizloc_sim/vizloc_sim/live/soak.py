@@ -22,6 +22,12 @@ when each ``/camera/image`` and each ``/<method>/pose`` arrives; every
   figure; and, as before, the same from the times the observer's callbacks ran (``callback``
   columns: the pose's callback minus the image's, both in this process).
 
+``--world mujoco`` soaks the camera chain instead: ``beacon_detector`` and both localizers on
+``sim_node world:=mujoco camera_rate:=<rate>`` (default 30 Hz: the MuJoCo world streamed in real
+time, the robot driving continuously). The images are then the rendered ``/camera/image_raw``
+frames, so each latency is the whole chain image -> row -> pose (goal: p99 <= 33 ms, issue 30); a
+``beacon_detector`` row gives the rows' own (image -> row) and the frames the detector dropped.
+
 ``--json`` writes the figures as JSON. Exit status 0 when the run completed (goals
 met or not, see the report; ``--strict`` makes a missed goal exit 2), 1 when a
 process failed (one that fails as it is stopped at the end still gets the report and the
@@ -56,6 +62,10 @@ __all__ = ["SoakResult", "main", "rss_kib"]
 METHODS = ("bayes", "mcl")
 GOAL_RSS_GROWTH = 0.05
 GOAL_LATENCY_MS = 25.0
+#: Issue 30's goal on the camera chain's p99, image -> row -> pose, with the camera at 30 Hz.
+GOAL_CAMERA_LATENCY_MS = 33.0
+#: The camera chain's figures of ``beacon_detector`` itself: rendered image -> row.
+DETECTOR = "beacon_detector"
 #: Images this close to the end (seconds) may still have their pose in flight: not counted.
 _TAIL_S = 1.0
 
@@ -96,6 +106,10 @@ class SoakResult:
     methods: dict[str, MethodFigures]
     #: How a process failed after the run's figures were taken (None: none failed).
     failure: str | None = None
+    #: The goal on each localizer's p99 latency, ms.
+    goal_ms: float = GOAL_LATENCY_MS
+    #: The world: cone (the rows sim_node publishes) or mujoco (the camera chain from rendered images).
+    world: str = "cone"
 
     def summary(self) -> dict[str, dict[str, Any]]:
         """Per method: rss_start_kib, rss_end_kib, rss_peak_kib, rss_growth, images, poses, dropped, p50/p99/max ms."""
@@ -131,16 +145,18 @@ class SoakResult:
         for method, s in self.summary().items():
             met[f"{method}.rss_growth<5%"] = s["rss_growth"] is not None and s["rss_growth"] < GOAL_RSS_GROWTH
             met[f"{method}.none_dropped"] = s["images"] > 0 and s["dropped"] == 0
-            met[f"{method}.p99<=25ms"] = (
-                s["latency_p99_ms"] is not None and s["latency_p99_ms"] <= GOAL_LATENCY_MS
-            )
+            if method != DETECTOR:
+                met[f"{method}.p99<={self.goal_ms:g}ms"] = (
+                    s["latency_p99_ms"] is not None and s["latency_p99_ms"] <= self.goal_ms
+                )
         return met
 
     def report(self) -> str:
         """The human-readable table."""
+        what = "camera frames (MuJoCo world, image -> row -> pose)" if self.world == "mujoco" else "images"
         lines = [
             f"soak: {self.seconds / 60:.1f} min of sim_node at {self.rate:g} Hz, warm-up {self.warmup_s:.0f} s, "
-            f"{self.images_received} images received by the observer",
+            f"{self.images_received} {what} received by the observer",
             "method  images  poses  dropped  p50 ms  p99 ms  max ms  callback p50/p99 ms  "
             "RSS warm-up -> end (peak) MiB  growth",
         ]
@@ -175,17 +191,30 @@ class SoakResult:
             "methods": self.summary(),
             "goals": self.goals(),
             "failure": self.failure,
+            "world": self.world,
+            "goal_ms": self.goal_ms,
         }
 
 
 def figures_of(observer: Probe, method: str, end_ns: int) -> MethodFigures:
     """Images, poses matched by stamp, drops (images older than the tail without a pose), latencies
-    (an image the observer has no publication time for, if any, counts in the callback ones only)."""
+    (an image the observer has no publication time for, if any, counts in the callback ones only).
+
+    The images are those sim_node published: the rows of the cone world, or with ``observer.camera``
+    the rendered ``/camera/image_raw`` frames of the MuJoCo world, so that a pose's latency is the
+    whole chain image -> row -> pose; ``method`` :data:`DETECTOR` gives the rows' own figures (a
+    frame without a row is one the detector dropped)."""
     figures = MethodFigures()
-    poses = observer.pose_arrival[method]
-    received, sent = observer.pose_received[method], observer.image_sent
+    if method == DETECTOR:
+        poses, received = observer.image_arrival, observer.image_received
+    else:
+        poses, received = observer.pose_arrival[method], observer.pose_received[method]
+    if observer.camera:
+        images, sent = observer.raw_arrival, observer.raw_sent
+    else:
+        images, sent = observer.image_arrival, observer.image_sent
     cutoff = end_ns - int(_TAIL_S * 1e9)
-    for index, (stamp, arrived) in enumerate(observer.image_arrival.items()):
+    for index, (stamp, arrived) in enumerate(images.items()):
         if arrived > cutoff:
             continue
         figures.images += 1
@@ -201,6 +230,20 @@ def figures_of(observer: Probe, method: str, end_ns: int) -> MethodFigures:
     return figures
 
 
+def latency_lines(figures: dict[str, MethodFigures]) -> list[str]:
+    """A table of the images, poses, drops and latencies of :func:`figures_of`'s figures."""
+    lines = ["node            images  poses  dropped  p50 ms  p99 ms  max ms  callback p50/p99 ms"]
+    for name, f in figures.items():
+        lat = np.array(f.latency_ms) if f.latency_ms else np.full(1, np.nan)
+        cb = np.array(f.callback_latency_ms) if f.callback_latency_ms else np.full(1, np.nan)
+        lines.append(
+            f"{name:<15} {f.images:>6}  {f.poses:>5}  {f.dropped:>7}  {np.percentile(lat, 50):6.1f}  "
+            f"{np.percentile(lat, 99):6.1f}  {lat.max():6.1f}  "
+            f"{np.percentile(cb, 50):8.1f} / {np.percentile(cb, 99):.1f}"
+        )
+    return lines
+
+
 def config_file(method: str) -> Path:
     """The method's default (best) parameter file, ``config/<method>.yaml``, as installed."""
     from vizloc_msgs_py.paths import shipped_dir
@@ -214,7 +257,9 @@ def config_file(method: str) -> Path:
 def soak(args: argparse.Namespace) -> SoakResult:
     """Run the graph for ``args.minutes``; GraphError/DemoError on a failed process."""
     methods = list(args.methods)
-    exes = {name: executable(name, {}) for name in ["sim_node", *(f"{m}_node" for m in methods)]}
+    camera = args.world == "mujoco"
+    names = ["sim_node", *(f"{m}_node" for m in methods), *([DETECTOR] if camera else [])]
+    exes = {name: executable(name, {}) for name in names}
     env = dict(os.environ)
     domain = (
         args.domain_id if args.domain_id is not None else int(env.get("ROS_DOMAIN_ID") or private_domain())
@@ -228,10 +273,14 @@ def soak(args: argparse.Namespace) -> SoakResult:
         f"logs in {args.out}",
         flush=True,
     )
-    observer = Probe("vizloc_soak_observer", methods)
+    observer = Probe("vizloc_soak_observer", methods, camera=camera)
     try:
         with sigterm_as_interrupt(), Graph(Path(args.out), env) as graph:
             nodes = {}
+            if camera:
+                nodes[DETECTOR] = graph.start(
+                    DETECTOR, [exes[DETECTOR], "--ros-args", "-p", f"map:={args.map}"]
+                )
             for method in methods:
                 extra = ["-p", f"seed:={args.seed}"] if method == "mcl" else []
                 argv = [exes[f"{method}_node"], "--ros-args", "--params-file", str(config_file(method))]
@@ -240,6 +289,7 @@ def soak(args: argparse.Namespace) -> SoakResult:
             while not (
                 observer.subscribers("/camera/image") >= 1 + len(methods)
                 and all(observer.publishers(f"/{m}/pose") >= 1 for m in methods)
+                and (not camera or observer.subscribers("/camera/image_raw") >= 2)
             ):
                 graph.check()
                 if time.monotonic() > deadline:
@@ -257,25 +307,27 @@ def soak(args: argparse.Namespace) -> SoakResult:
                 "log_every": int(60 * args.rate),
                 "start_delay": args.sim_delay,
             }
+            if camera:  # streamed in real time, the camera at --rate
+                sim_params.update(world="mujoco", camera_rate=args.rate)
             argv = [exes["sim_node"], "--ros-args"]
             for key, value in sim_params.items():
                 argv += ["-p", f"{key}:={value}"]
             graph.start("sim_node", argv)
             # the clock starts at the first image
-            while not observer.image_arrival:
+            while not (observer.raw_arrival if camera else observer.image_arrival):
                 graph.check()
                 if time.monotonic() > deadline + 60.0:
                     raise DemoError("sim_node published no image")
                 observer.spin(0.1)
             started = time.monotonic()
-            samples: dict[str, list[tuple[float, int]]] = {m: [] for m in methods}
+            samples: dict[str, list[tuple[float, int]]] = {m: [] for m in nodes}
             next_sample = started
             next_progress = started + 60.0
             while (now := time.monotonic()) - started < duration:
                 if now >= next_sample:
                     graph.check()
-                    for method in methods:
-                        kib = rss_kib(nodes[method].pid)
+                    for method, process in nodes.items():
+                        kib = rss_kib(process.pid)
                         if kib is not None:
                             samples[method].append((now - started, kib))
                     next_sample += args.sample_every
@@ -293,10 +345,14 @@ def soak(args: argparse.Namespace) -> SoakResult:
             while time.monotonic() < settle:
                 observer.spin(0.02)
             figures = {}
-            for method in methods:
+            for method in nodes:
                 figures[method] = figures_of(observer, method, end_ns)
                 figures[method].rss_samples = samples[method]
-            result = SoakResult(duration, warmup, args.rate, len(observer.image_arrival), figures)
+            received = len(observer.raw_arrival if camera else observer.image_arrival)
+            goal = GOAL_CAMERA_LATENCY_MS if camera else GOAL_LATENCY_MS
+            result = SoakResult(
+                duration, warmup, args.rate, received, figures, goal_ms=goal, world=args.world
+            )
             try:  # a process that failed as it stopped: the figures stand, the failure is reported
                 graph.check()
             except GraphError as error:
@@ -309,7 +365,11 @@ def soak(args: argparse.Namespace) -> SoakResult:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="soak", description=__doc__.split("\n\n")[0])
     parser.add_argument("--minutes", type=float, default=30.0, help="duration of the run (default 30)")
-    parser.add_argument("--rate", type=float, default=10.0, help="sim_node steps per second (default 10)")
+    parser.add_argument(
+        "--rate",
+        type=float,
+        help="sim_node steps per second (default 10); --world mujoco: camera frames per second (default 30)",
+    )
     parser.add_argument(
         "--warmup", type=float, help="seconds before the memory baseline (default 10%%, 10-120 s)"
     )
@@ -318,6 +378,13 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--lap", type=int, default=600, help="random_walk steps per lap (default 600)")
     parser.add_argument("--map", default="robocup", help="map (default robocup)")
+    parser.add_argument(
+        "--world",
+        choices=("cone", "mujoco"),
+        default="cone",
+        help="cone (default): sim_node's rows; mujoco: the MuJoCo world streamed in real time with the camera "
+        "at --rate, beacon_detector, and the latency of the chain image -> row -> pose",
+    )
     parser.add_argument("--seed", type=int, default=1, help="seed of the simulator and MCL (default 1)")
     parser.add_argument(
         "--domain-id", type=int, help="ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID or a private one)"
@@ -341,6 +408,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--strict", action="store_true", help="exit 2 when a goal is not met")
     args = parser.parse_args(argv)
+    if args.rate is None:
+        args.rate = 30.0 if args.world == "mujoco" else 10.0
     unknown = [m for m in args.methods if m not in METHODS]
     if unknown or not args.methods:
         parser.error(f"--methods: of {', '.join(METHODS)}, got {','.join(args.methods) or 'none'}")

@@ -296,7 +296,8 @@ class SimNode(Node):
         return step
 
     def _stream_tick(self) -> None:
-        """Streaming: publish every event whose time has come on the steady clock, in order."""
+        """Streaming: publish the events whose time has come on the steady clock, in order, up to and
+        including one frame (so a node that falls behind still returns to its executor)."""
         while True:
             if self._pending is None:
                 self._pending = self._next_step()
@@ -324,6 +325,7 @@ class SimNode(Node):
             assert isinstance(event, WorldStep) and self.mujoco is not None
             self._late_ms.append((now_ns - due_ns) / 1e6)
             self._publish_step(event, stamp)
+            return
 
     def _finish(self) -> None:
         if self._step_timer is not None:

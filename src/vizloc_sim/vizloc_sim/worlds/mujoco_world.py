@@ -404,7 +404,7 @@ def stream(
     executed; ``kidnapped`` on the first frame after a kidnap) with the odometry, the truth and the
     render of that tick. Frames are taken at the control tick nearest each ``k / camera_rate``
     (within half a control period: at 30 Hz and 10 ms, 30 or 40 ms apart, 30 Hz on average).
-    A kidnap takes no time. The scenario's policy sees the true pose at the end of each command."""
+    After a kidnap the robot stands still until the next frame. The scenario's policy sees the true pose at the end of each command."""
     if stream_params.camera_rate * params.control_period > 1.0 + 1e-9:
         raise WorldError(
             f"camera_rate: at most one frame per control period ({1.0 / params.control_period:g} Hz), "
@@ -427,6 +427,8 @@ def stream(
                 _check_on_field(carried, field_map, sim_params.field_margin, "kidnap_pose")
                 world.teleport(np.asarray(carried, dtype=np.float64))
                 streaming.kidnapped = True
+                while streaming.kidnapped:  # it stands still until the camera's next frame
+                    yield from streaming.execute((0.0, 0.0))
             else:
                 yield from streaming.execute(policy.command(index, truth))
             truth = world.truth()

@@ -3,7 +3,8 @@
 Thin over the ROS-free :class:`~vizloc_vision.driver.DetectorDriver` (the loop ``detect_bag`` runs):
 each ``/camera/image_raw`` is paired with the latest ``/camera/camera_info`` (as image_transport's camera
 subscriber pairs them), guarded, detected, and ``/camera/image`` (the row, ``mono8`` 1 x 80) and
-``/camera/detections_image`` (``rgb8``, for people) go out stamped as the input image. The camera's mounting
+``/camera/detections_image`` (``rgb8``, for people; drawn only while it has a subscriber) go out
+stamped as the input image. The camera's mounting
 comes from ``/tf_static`` (the chain from the image's frame to ``base_link``) where a robot publishes it,
 else from the ``mount.*`` parameters, whose defaults are the MuJoCo world's (20 cm, level).
 
@@ -165,6 +166,8 @@ class BeaconDetectorNode(ManagedNode):
             if mount is not None:
                 driver.set_mount(mount)
                 self.get_logger().info(f"camera mount from /tf_static: {mount}")
+        # the detections image only for someone who looks at it (as image_pipeline's lazy nodes)
+        driver.draw = self._drawn_pub.get_subscription_count() > 0
         outputs = driver.step(msg, self._info)
         if outputs is None:
             return
