@@ -1,6 +1,7 @@
-"""The camera study (python -m vizloc_vision.ros.camera_study) at a tiny size: 2 seeds of 6-image
-MuJoCo walks, the detector's rows and the ideal rows of the true poses through both best localizers and
-evaluate. Skipped, saying why, where the MuJoCo world cannot render offscreen (no EGL)."""
+"""The camera study (python -m vizloc_vision.ros.camera_study) and the detector study
+(python -m vizloc_vision.ros.mujoco_study) at a tiny size: 2 seeds of 6-image MuJoCo walks, the
+detector's rows and the ideal rows of the true poses through both best localizers, by make paper's
+runner and claims. Skipped, saying why, where the MuJoCo world cannot render offscreen (no EGL)."""
 
 from __future__ import annotations
 
@@ -20,28 +21,32 @@ from vizloc_msgs_py.map_model import load_map
 from vizloc_msgs_py.ros import messages
 from vizloc_msgs_py.ros.bag_contract import contract_of
 from vizloc_msgs_py.ros.bagio import read_messages, read_raw
-from vizloc_vision.ros import camera_study
+from vizloc_sim.experiments.conditions import CameraWorld
+from vizloc_vision.ros import camera_study, mujoco_study
 
 SEEDS, STEPS = (0, 1), 6
 
 
+def _renders() -> None:
+    from vizloc_sim.experiments.camera import renderer_unavailable
+
+    reason = renderer_unavailable()
+    if reason is not None:
+        pytest.skip(f"the MuJoCo world cannot render here: {reason}")
+
+
 @pytest.fixture(scope="module")
 def study(tmp_path_factory):
-    from vizloc_sim.worlds.errors import NoRendererError
-    from vizloc_sim.worlds.mujoco_world import MujocoWorld
-
-    try:
-        MujocoWorld(load_map("robocup")).close()
-    except NoRendererError as error:
-        pytest.skip(f"the MuJoCo world cannot render here: {error}")
+    _renders()
     base = tmp_path_factory.mktemp("camera_study")
     argv = ["--seeds", "0-1", "--steps", str(STEPS), "--out", str(base / "out"), "--keep", str(base / "bags")]
-    assert camera_study.main(argv) == 0
+    assert camera_study.main([*argv, "--workers", "2", "--quiet"]) == 0
     return base
 
 
 def test_the_ideal_bag_is_the_detector_bag_with_the_true_poses_ideal_rows(study):
-    rows, ideal = study / "bags" / "seed0" / "detector", study / "bags" / "seed0" / "ideal"
+    seed0 = study / "bags" / CameraWorld().bag_name("robocup", 0, STEPS)
+    rows, ideal = seed0 / "detector", seed0 / "ideal"
     camera = contract_of(rows).camera
     assert contract_of(ideal).camera == camera and camera.width == 80
     field = load_map("robocup")
@@ -62,25 +67,54 @@ def test_the_ideal_bag_is_the_detector_bag_with_the_true_poses_ideal_rows(study)
     assert "/camera/detections_image" not in topics_of_ideal and "/camera/image_raw" in topics_of_ideal
 
 
-def test_the_table_has_every_input_and_method_with_medians_over_the_seeds(study):
+def test_the_study_gives_make_papers_camera_claims_on_its_runs(study):
     data = json.loads((study / "out" / "camera_study.json").read_text())
     assert data["command"] == "python -m vizloc_vision.ros.camera_study --seeds 0-1 --steps 6"
-    assert sorted(data["runs"]) == [str(s) for s in SEEDS]
-    table = data["table"]
-    assert [(row["input"], row["method"]) for row in table] == [
-        (name, method) for name in camera_study.INPUTS for method in camera_study.METHODS
-    ]
-    for row in table:
-        assert row["seeds"] == len(SEEDS) and 0 <= row["runs within"] <= len(SEEDS)
-        per_seed = [data["runs"][str(s)][row["input"]][row["method"]] for s in SEEDS]
-        inside = [s["inside_after"] for s in per_seed if s["inside_after"] is not None]
-        if inside and all(not math.isnan(v) for v in inside):
-            assert row["inside after"] == pytest.approx(float(np.median(inside)))
-        assert row["met"]["every run within"] == (row["runs within"] == len(SEEDS))
-        assert row["met"]["inside after"] == (row["inside after"] >= 0.90)
-        assert all(s["steps"] == STEPS for s in per_seed)
+    assert data["seeds"] == list(SEEDS)
+    keys = [c["key"] for c in data["claims"]]
+    assert keys == ["detector_default", "camera_bayes_best", "camera_mcl_best"]
+    for claim in data["claims"]:
+        assert claim["verdict"] in ("holds", "partly", "does not hold")
+    runs = data["runs"]
+    expected = [f"{c}/{m}" for c in camera_study.CONDITIONS for m in ("bayes_best", "mcl_best")]
+    assert sorted(runs) == sorted([*expected, "camera_detector/detector"])
+    for key in ("camera_detector/mcl_best", "camera_ideal/bayes_best"):
+        assert sorted(runs[key]) == [str(s) for s in SEEDS]
+    mcl = next(c for c in data["claims"] if c["key"] == "camera_mcl_best")
+    inside = [runs["camera_detector/mcl_best"][str(s)]["inside_after"] for s in SEEDS]
+    inside = [v for v in inside if not math.isnan(v)]
+    if inside:
+        assert f"inside after {float(np.median(inside)):.3f}" in mcl["measured"]
+    assert all(runs["camera_detector/detector"][str(s)]["images"] == STEPS for s in SEEDS)
     text = (study / "out" / "camera_study.md").read_text()
-    assert "| detector | mcl |" in text and "| ideal | bayes |" in text and "| goal | | <= 5 |" in text
+    assert "| detector | MCL (best) | 0-1 |" in text and "| ideal | Bayes (best) | 0-1 |" in text
+    assert "| default light | 6 | 0-1 | 12 |" in text
+
+
+@pytest.mark.slow
+def test_the_detector_study_scores_each_lighting(capsys):
+    _renders()
+    argv = [
+        "--seeds",
+        "0-1",
+        "--steps",
+        "3",
+        "--conditions",
+        "default,orange balls",
+        "--workers",
+        "1",
+        "--quiet",
+    ]
+    assert mujoco_study.main(argv) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert [line.split(" (")[0] for line in lines] == ["default", "orange balls"]
+    assert all("6 images:" in line and "; goals " in line for line in lines)
+
+
+def test_the_detector_study_refuses_an_unknown_lighting_in_one_line(capsys):
+    assert mujoco_study.main(["--conditions", "moonlight"]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: unknown condition 'moonlight'") and "\n" not in err
 
 
 def test_the_ideal_bag_refuses_a_bag_without_ground_truth(tmp_path):

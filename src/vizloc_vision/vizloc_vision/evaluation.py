@@ -43,16 +43,34 @@ class DetectionScore:
         self.false += other.false
         self.errors_deg.extend(other.errors_deg)
 
+    @property
+    def median_error_deg(self) -> float:
+        """The median |bearing error| of the beacons found, degrees (NaN for none)."""
+        errors = np.abs(np.asarray(self.errors_deg))
+        return float(np.median(errors)) if errors.size else math.nan
+
+    @property
+    def p95_error_deg(self) -> float:
+        """The 95th percentile of the |bearing error|, degrees (NaN for none)."""
+        errors = np.abs(np.asarray(self.errors_deg))
+        return float(np.percentile(errors, 95)) if errors.size else math.nan
+
+    @property
+    def recall(self) -> float:
+        """The fraction of the beacons in view that were found (NaN for none in view)."""
+        return self.found / self.in_view if self.in_view else math.nan
+
+    @property
+    def false_per_100(self) -> float:
+        """False beacons per 100 images."""
+        return 100.0 * self.false / max(self.images, 1)
+
     def line(self) -> str:
         """One line: median |bearing error|, recall, false beacons per 100 images."""
-        errors = np.abs(np.asarray(self.errors_deg))
-        median = float(np.median(errors)) if errors.size else math.nan
-        p95 = float(np.percentile(errors, 95)) if errors.size else math.nan
-        recall = self.found / self.in_view if self.in_view else math.nan
         return (
-            f"{self.images} images: {self.in_view} beacons in view, recall {recall:.4f}, median |bearing error| "
-            f"{median:.3f} deg (p95 {p95:.3f}), {self.false} false beacons "
-            f"({100.0 * self.false / max(self.images, 1):.2f} per 100 images)"
+            f"{self.images} images: {self.in_view} beacons in view, recall {self.recall:.4f}, median |bearing "
+            f"error| {self.median_error_deg:.3f} deg (p95 {self.p95_error_deg:.3f}), {self.false} false beacons "
+            f"({self.false_per_100:.2f} per 100 images)"
         )
 
 

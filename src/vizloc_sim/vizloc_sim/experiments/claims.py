@@ -23,8 +23,19 @@ from vizloc_sim.maps import build_map
 __all__ = [
     "BEACON_COUNTS",
     "BOUND_CONDITIONS",
+    "CAMERA",
+    "CAMERA_IDEAL",
+    "CAMERA_METHODS",
     "CLAIMS",
+    "DETECTOR_CONDITIONS",
     "FAILS",
+    "GOAL_CAMERA_FIRST_WITHIN",
+    "GOAL_CAMERA_INSIDE_AFTER",
+    "GOAL_CAMERA_RMSE_AFTER",
+    "GOAL_DETECTOR_ERROR_DEG",
+    "GOAL_DETECTOR_FALSE_PER_100",
+    "GOAL_DETECTOR_RECALL",
+    "GOAL_NEES",
     "GROWTH_CONDITIONS",
     "HOLDS",
     "MCL_COS_CLAIM",
@@ -38,12 +49,14 @@ __all__ = [
     "Claim",
     "Verdict",
     "cm_text",
+    "detector_goal",
     "evaluate_claims",
     "exponential_prediction",
     "growth_exponent",
     "images_text",
     "minimum_sufficient",
     "range_verdict",
+    "seeds_text",
     "sweep_name",
 ]
 
@@ -670,6 +683,115 @@ def _nees_goal(
     return rule
 
 
+#: Issue 30's goals from camera images. The detector on the MuJoCo bags of each lighting condition,
+#: against the true bearings: median |bearing error|, recall of the beacons in view (at least 6
+#: pixels tall), false beacons per 100 images.
+GOAL_DETECTOR_ERROR_DEG = 0.25
+GOAL_DETECTOR_RECALL = 0.97
+GOAL_DETECTOR_FALSE_PER_100 = 1.0
+#: Both best presets on the detector's rows of the MuJoCo walks (and GOAL_NEES, every run within).
+GOAL_CAMERA_FIRST_WITHIN = 5
+GOAL_CAMERA_INSIDE_AFTER = 0.90
+GOAL_CAMERA_RMSE_AFTER = 0.06
+#: The camera conditions: the detector's rows (the localizers and the detector at the default
+#: light), the ideal rows of the same bags' true poses, and the detector's other lighting conditions.
+CAMERA = "camera_detector"
+CAMERA_IDEAL = "camera_ideal"
+CAMERA_METHODS = ("bayes_best", "mcl_best")
+#: The detector's claims by lighting condition (the names of vizloc_sim.experiments.camera.LIGHTING):
+#: (claim key, the results it reads: a condition of the detector alone, or the detector of CAMERA, words).
+DETECTOR_CONDITIONS = {
+    "default": ("detector_default", f"{CAMERA}/detector", "the default light"),
+    "light x0.5": ("detector_dark", "camera_dark", "light x0.5"),
+    "light x1.5": ("detector_bright", "camera_bright", "light x1.5"),
+    "warm tint": ("detector_warm", "camera_warm", "a warm tint"),
+    "orange balls": ("detector_balls", "camera_balls", "three orange balls on the floor"),
+}
+
+
+def detector_goal(key: str) -> Callable[[dict[str, Stats]], Verdict]:
+    """The rule of the detector's goals on the detector results ``key``."""
+
+    def rule(s: dict[str, Stats]) -> Verdict:
+        r = s[key]
+        score = r.detection
+        if score is None:
+            return Verdict("—", NOT_RUN, f"{key} holds no detector scores")
+        checks = [
+            (
+                f"median |bearing error| {score.median_error_deg:.3f}°",
+                score.median_error_deg <= GOAL_DETECTOR_ERROR_DEG,
+            ),
+            (
+                f"recall {score.recall:.4f} ({score.found} of {score.in_view} beacons in view)",
+                score.recall >= GOAL_DETECTOR_RECALL,
+            ),
+            (
+                f"{score.false_per_100:.2f} false beacons per 100 images ({score.false} in {score.images})",
+                score.false_per_100 <= GOAL_DETECTOR_FALSE_PER_100,
+            ),
+        ]
+        verdict = _goal_verdict(
+            checks,
+            f"median |bearing error| <= {GOAL_DETECTOR_ERROR_DEG}°, recall >= {GOAL_DETECTOR_RECALL} of the "
+            f"beacons in view and >= 6 px tall, <= {GOAL_DETECTOR_FALSE_PER_100:g} false beacon per 100 images; "
+            "partly if most",
+        )
+        seeds = f"seeds {seeds_text(r.seeds)}"
+        extra = f"; p95 |bearing error| {score.p95_error_deg:.3f}°; {seeds}"
+        return dataclasses.replace(verdict, measured=verdict.measured + extra)
+
+    return rule
+
+
+def seeds_text(seeds: np.ndarray | Sequence[int]) -> str:
+    """``0-19`` for a run of consecutive seeds, else the list."""
+    values = [int(v) for v in seeds]
+    if values and values == list(range(values[0], values[0] + len(values))):
+        return f"{values[0]}-{values[-1]}" if len(values) > 1 else str(values[0])
+    return ", ".join(map(str, values))
+
+
+def _camera_figures(r: Stats) -> tuple[float, float, float, float, int]:
+    """Median first within, inside after, RMSE after and NEES over the runs, and the runs ever within."""
+    return (
+        r.median_first_within,
+        r.nanmedian("inside_after"),
+        r.nanmedian("rmse_after"),
+        r.nanmedian("nees"),
+        int(np.isfinite(r.first_within).sum()),
+    )
+
+
+def _camera_goal(method: str) -> Callable[[dict[str, Stats]], Verdict]:
+    def rule(s: dict[str, Stats]) -> Verdict:
+        r = s[f"{CAMERA}/{method}"]
+        first, inside, rmse, nees, ever = _camera_figures(r)
+        checks = [
+            (f"first within {images_text(first)}", first <= GOAL_CAMERA_FIRST_WITHIN),
+            (f"inside after {inside:.3f}", inside >= GOAL_CAMERA_INSIDE_AFTER),
+            (f"RMSE after {100 * rmse:.1f} cm", rmse <= GOAL_CAMERA_RMSE_AFTER),
+            (f"NEES {nees:.2f}", GOAL_NEES[0] <= nees <= GOAL_NEES[1]),
+            (f"within at some image {ever}/{r.runs}", ever == r.runs),
+        ]
+        verdict = _goal_verdict(
+            checks,
+            f"on the detector's rows: median first within <= {GOAL_CAMERA_FIRST_WITHIN}, inside after >= "
+            f"{GOAL_CAMERA_INSIDE_AFTER}, RMSE after <= {100 * GOAL_CAMERA_RMSE_AFTER:g} cm, NEES in "
+            f"[{GOAL_NEES[0]}, {GOAL_NEES[1]}], every run within at some image; partly if most",
+        )
+        ideal = s[f"{CAMERA_IDEAL}/{method}"]
+        i_first, i_inside, i_rmse, i_nees, i_ever = _camera_figures(ideal)
+        beside = (
+            f" (the ideal rows of the true poses, same bags: first within {images_text(i_first)}, inside after "
+            f"{i_inside:.3f}, RMSE after {100 * i_rmse:.1f} cm, NEES {i_nees:.2f}, within {i_ever}/{ideal.runs}); "
+            f"seeds {seeds_text(r.seeds)}"
+        )
+        return dataclasses.replace(verdict, measured=verdict.measured + beside)
+
+    return rule
+
+
 def _kidnap_rule(name: str) -> Callable[[dict[str, Stats]], Verdict]:
     def rule(s: dict[str, Stats]) -> Verdict:
         r = s[name]
@@ -691,6 +813,7 @@ _BAYES = "Bayes (Sec. 4)"
 _MCL = "Monte Carlo (Sec. 4)"
 _BOTH = "Both methods (Sec. 4-5)"
 _BEYOND = "Beyond the paper"
+_CAMERA = "From camera images (MuJoCo world, beacon detector; issue 30)"
 
 CLAIMS: tuple[Claim, ...] = (
     Claim(
@@ -970,13 +1093,43 @@ CLAIMS: tuple[Claim, ...] = (
 )
 
 
-def evaluate_claims(stats: dict[str, Stats], claims: Sequence[Claim] = CLAIMS) -> list[tuple[Claim, Verdict]]:
-    """Each claim's verdict; ``not run`` naming the missing conditions when some were not run."""
+CLAIMS += tuple(
+    Claim(
+        claim_key,
+        _CAMERA,
+        f"The beacon detector on rendered MuJoCo images, {words}: bearings, recall, false beacons",
+        "— (goal)",
+        (key,),
+        detector_goal(key),
+    )
+    for claim_key, key, words in DETECTOR_CONDITIONS.values()
+) + tuple(
+    Claim(
+        f"camera_{method}",
+        _CAMERA,
+        f"{'Bayes' if method.startswith('bayes') else 'MCL'} (best) localizes from the detector's rows of "
+        "50-image MuJoCo walks (the physics' own motion noise)",
+        "— (goal)",
+        (f"{CAMERA}/{method}", f"{CAMERA_IDEAL}/{method}"),
+        _camera_goal(method),
+    )
+    for method in CAMERA_METHODS
+)
+
+
+def evaluate_claims(
+    stats: dict[str, Stats], claims: Sequence[Claim] = CLAIMS, not_run: dict[str, str] | None = None
+) -> list[tuple[Claim, Verdict]]:
+    """Each claim's verdict; ``not run`` naming the missing conditions when some were not run, with
+    the reason ``not_run`` gives for a condition (by name) that could not run here."""
+    reasons = not_run or {}
     out = []
     for claim in claims:
         missing = [c for c in claim.conditions if c not in stats]
         if missing:
-            out.append((claim, Verdict("—", NOT_RUN, "condition(s) not run: " + ", ".join(missing))))
+            why = [reasons[c.split("/")[0]] for c in missing if c.split("/")[0] in reasons]
+            text = f"not run here: {why[0]}" if why else "condition(s) not run: " + ", ".join(missing)
+            out.append((claim, Verdict("—", NOT_RUN, text)))
         else:
             out.append((claim, claim.rule(stats)))
     return out

@@ -18,7 +18,12 @@ Run seed ``s`` (a non-negative integer):
   uses no randomness.
 
 A condition over a recorded bag (:attr:`Condition.bag`) has one set of images; the seed then
-drives the methods only. Kidnaps are scored as :mod:`vizloc_sim.evaluation.metrics` says: from the
+drives the methods only. A camera condition (:attr:`Condition.camera_world`, a
+:class:`CameraWorld`) records its bags per seed, as ``make_bag --world mujoco --seed s`` does (the
+MuJoCo world's scenario stream; the physics adds the motion noise), with its orange balls, if
+any, placed by ``numpy.random.default_rng(s + 7919)``; the detector's rows and the ideal rows of
+the true poses are made from that bag, and the methods get their generators as above
+(:mod:`vizloc_sim.experiments.camera`). Kidnaps are scored as :mod:`vizloc_sim.evaluation.metrics` says: from the
 first image after the robot was carried away.
 """
 
@@ -34,10 +39,14 @@ from vizloc_msgs_py.errors import VizlocError
 from vizloc_msgs_py.noise import ImageNoise
 from vizloc_sim.simulator import SimParams
 
-__all__ = ["KINDS", "Condition", "Method", "method_rng"]
+__all__ = ["KINDS", "ROWS", "CameraWorld", "Condition", "Method", "method_rng"]
 
-#: The kinds of method: the two filters, the near-optimal particle filter and the exact-noise oracle.
-KINDS = ("bayes", "mcl", "optimal", "oracle")
+#: The kinds of method: the two filters, the near-optimal particle filter, the exact-noise oracle,
+#: and the beacon detector scored against the true bearings (camera conditions only).
+KINDS = ("bayes", "mcl", "optimal", "oracle", "detector")
+
+#: The rows a camera condition's localizers read: the detector's, or the ideal rows of the true poses.
+ROWS = ("detector", "ideal")
 
 
 def method_rng(seed: int) -> np.random.Generator:
@@ -51,7 +60,9 @@ class Method:
 
     kind : ``bayes`` (params: ``BayesParams``), ``mcl`` (``McParams``), ``optimal`` (the near-optimal
         particle filter: many samples and the simulator's own noise models, built for the condition;
-        params: None) or ``oracle`` (the exact-noise oracle, it knows the previous true pose)
+        params: None), ``oracle`` (the exact-noise oracle, it knows the previous true pose) or
+        ``detector`` (the beacon detector on a camera condition's images, scored against the true
+        bearings; params: a colour file from ``calibrate_colours``, None for the map's palette)
     """
 
     name: str
@@ -77,12 +88,49 @@ class Method:
 
 
 @dataclass(frozen=True)
+class CameraWorld:
+    """The MuJoCo world seen through its rendered camera: the lighting, the distractors, and the rows
+    the condition's localizers read (:data:`ROWS`). Worlds that differ only in ``rows`` share their bags."""
+
+    #: Scale of the lights' brightness (1 = the default lighting).
+    light: float = 1.0
+    #: The lights' colour factors (r, g, b); (1, 1, 1) is white light.
+    tint: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    #: Orange balls (a beacon colour, not beacon-shaped) on the floor.
+    balls: int = 0
+    #: ``detector`` (the detector's rows of the images) or ``ideal`` (the true poses' ideal rows).
+    rows: str = "detector"
+
+    def __post_init__(self) -> None:
+        if self.rows not in ROWS:
+            raise VizlocError(f"camera world: rows must be one of {', '.join(ROWS)}, got {self.rows!r}")
+
+    def describe(self) -> str:
+        """The lighting and distractors in words."""
+        parts = []
+        if self.light != 1.0:
+            parts.append(f"light x{self.light:g}")
+        if self.tint != (1.0, 1.0, 1.0):
+            parts.append("tint (" + ", ".join(f"{t:g}" for t in self.tint) + ")")
+        if self.balls:
+            parts.append(f"{self.balls} orange ball{'s' if self.balls > 1 else ''}")
+        return ", ".join(parts) or "default light"
+
+    def bag_name(self, map_spec: str, seed: int, steps: int) -> str:
+        """The name of a seed's recorded bags in the work directory (the same for both rows)."""
+        tint = "-".join(f"{t:g}" for t in self.tint)
+        return f"{map_spec}_light{self.light:g}_tint{tint}_balls{self.balls}_seed{seed}_steps{steps}"
+
+
+@dataclass(frozen=True)
 class Condition:
     """One world (simulated, or a recorded bag) and the methods run on it, over many seeds.
 
     steps : images per run; kidnap_step : for ``scenario = "kidnap"``, the step the robot is carried
     away (None: half-way); noise_floors : keep the simulator's absolute motion-noise floors (False:
-    exact motion); max_seeds : run at most this many seeds (timing-only conditions), None = all
+    exact motion); max_seeds : run at most this many seeds (timing-only conditions), None = all;
+    camera_world : a MuJoCo world seen through its camera (then the motion and image noise are the
+    physics' and the renderer's, and the camera the detector's rows obey is the recorded bag's)
     """
 
     name: str
@@ -99,11 +147,21 @@ class Condition:
     bag: str | None = None
     max_seeds: int | None = None
     camera_scope: float | None = None
+    camera_world: CameraWorld | None = None
 
     def __post_init__(self) -> None:
         names = [m.name for m in self.methods]
         if not names or len(set(names)) != len(names):
             raise VizlocError(f"condition {self.name}: needs methods with distinct names, got {names}")
+        for method in self.methods:
+            if method.kind == "detector" and self.camera_world is None:
+                raise VizlocError(
+                    f"condition {self.name}: method {method.name} (detector) needs a camera world"
+                )
+            if method.kind in ("optimal", "oracle") and self.camera_world is not None:
+                raise VizlocError(
+                    f"condition {self.name}: method {method.name} ({method.kind}) needs the simulated world"
+                )
 
     def camera(self) -> Camera:
         """The camera of this world: the default one, with :attr:`camera_scope` where given."""
@@ -137,6 +195,13 @@ class Condition:
         """Map, scenario and noise in words."""
         if self.bag is not None:
             return f"bag {self.bag}"
+        if self.camera_world is not None:
+            world = self.camera_world
+            rows = "the detector's rows" if world.rows == "detector" else "the ideal rows of the true poses"
+            return (
+                f"MuJoCo {self.map_spec}, {self.scenario} x {self.steps}, the physics' motion noise, "
+                f"{world.describe()}, {rows}"
+            )
         if self.noise_floors or self.motion_noise:
             noise = f"{self.motion_noise:.0%} motion"
         else:
@@ -148,9 +213,13 @@ class Condition:
 
     def cost(self, method: Method) -> float:
         """A rough relative cost of one run, to schedule the costliest first."""
-        per_image = {"bayes": 50.0, "mcl": 1.0, "optimal": 20.0, "oracle": 30.0}[method.kind]
+        per_image = {"bayes": 50.0, "mcl": 1.0, "optimal": 20.0, "oracle": 30.0, "detector": 20.0}[
+            method.kind
+        ]
         if method.kind == "mcl" and method.params is not None:
             per_image *= max(1.0, getattr(method.params, "n_samples", 1000) / 1000.0) ** 0.7
+        if self.camera_world is not None:
+            per_image += 100.0  # the render, where this job is the first of its seed
         size = (
             8.0
             if "spl" in self.map_spec

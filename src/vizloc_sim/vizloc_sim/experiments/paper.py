@@ -1,7 +1,7 @@
 """``make paper``: every claim of the paper's section 4, re-measured over many seeds.
 
 ``python -m vizloc_sim.experiments.paper --out DIR [--seeds N] [--workers W] [--executor E]
-[--only CONDITION ...]`` runs the condition table below (:func:`conditions_by_name`) with the one
+[--only CONDITION ...] [--camera-bags DIR]`` runs the condition table below (:func:`conditions_by_name`) with the one
 runner (:mod:`vizloc_sim.experiments.runner`; its seeding rule in
 :mod:`vizloc_sim.experiments.conditions`), judges the claims of
 :mod:`vizloc_sim.experiments.claims` and writes ``DIR/report.md`` (the table ``claim | paper's
@@ -13,6 +13,12 @@ on the worlds of its claims (Bayes on 30-image random walks, MCL on 50-image one
 images carried away half-way), the MCL parameter sweeps, and the presets beyond the paper on the
 hardest condition and the kidnap. Maps: the shipped ones by name, and derived ones
 (:func:`vizloc_sim.maps.build_map`: ``robocup:beacons=N``, ``robocup:scale=F``).
+
+The camera conditions (:func:`camera_conditions`, :mod:`vizloc_sim.experiments.camera`): MuJoCo
+walks through the rendered camera, both best presets on the detector's rows and on the ideal rows
+of the same bags' true poses, and the detector scored against the true bearings under each lighting
+condition of its goals. Where this machine cannot render offscreen (no EGL) they are left out, the
+report says why in one line, and their claims are ``not run`` with that reason.
 """
 
 from __future__ import annotations
@@ -35,28 +41,39 @@ from vizloc_mcl.params import PAPER as MCL_PAPER
 from vizloc_mcl.params import ROBUST as MCL_ROBUST
 from vizloc_mcl.params import McParams
 from vizloc_msgs_py.errors import VizlocError
+from vizloc_sim.experiments.camera import LIGHTING, renderer_unavailable
 from vizloc_sim.experiments.claims import (
     BEACON_COUNTS,
+    CAMERA,
+    CAMERA_IDEAL,
+    CAMERA_METHODS,
     CLAIMS,
+    DETECTOR_CONDITIONS,
     RANDOM_MOVEMENTS,
     SAMPLE_COUNTS,
     SENSOR_SCALES,
     evaluate_claims,
 )
-from vizloc_sim.experiments.conditions import Condition, Method
+from vizloc_sim.experiments.conditions import CameraWorld, Condition, Method
 from vizloc_sim.experiments.report import code_version, write_report
 from vizloc_sim.experiments.runner import executor_for, run
 from vizloc_sim.experiments.stats import collect
 
 __all__ = [
     "BAYES_STEPS",
+    "CAMERA_CONDITIONS",
+    "CAMERA_STEPS",
+    "DETECTOR_STEPS",
     "FIELD_METHODS",
+    "GROUPS",
     "HEAD_TO_HEAD",
     "HEAD_TO_HEAD_METHODS",
     "KIDNAP_STEPS",
     "MCL_STEPS",
     "SPL_CAMERA_SCOPE",
+    "camera_conditions",
     "conditions_by_name",
+    "detector_condition",
     "main",
 ]
 
@@ -75,6 +92,11 @@ TIMING_STEPS = 15
 
 #: The SPL field's camera scope ``L``, metres (``config/maps/spl.yaml``: the camera that sees across it).
 SPL_CAMERA_SCOPE = 6.0
+
+#: Images per MuJoCo walk of the camera conditions: the localizers' walks (the detector at the
+#: default light scored on the same bags), and the detector's other lighting conditions.
+CAMERA_STEPS = 50
+DETECTOR_STEPS = 20
 
 #: The paper's "combined noise" (images).
 COMBINED_IMAGE = {"p_offset": 0.2, "p_mutation": 0.001}
@@ -279,14 +301,76 @@ def _head_to_head() -> list[Condition]:
     ]
 
 
+def detector_condition(
+    lighting: str, name: str | None = None, steps: int = DETECTOR_STEPS, colours: str | None = None
+) -> Condition:
+    """The detector alone on MuJoCo walks under ``lighting`` (a name of
+    :data:`vizloc_sim.experiments.camera.LIGHTING`), with the map's palette or a ``colours`` file;
+    ``name`` defaults to the condition its claim reads (``camera_dark`` ...), else ``camera_default``."""
+    if lighting not in LIGHTING:
+        raise VizlocError(f"unknown lighting {lighting!r}; known: {', '.join(LIGHTING)}")
+    _, key, words = DETECTOR_CONDITIONS[lighting]
+    if name is None:
+        name = key if "/" not in key else f"{CAMERA}_default"
+    return Condition(
+        name,
+        f"the beacon detector, {words}",
+        (Method("detector", "detector", colours, "beacon detector"),),
+        steps=steps,
+        motion_noise=0.0,
+        camera_world=LIGHTING[lighting],
+    )
+
+
+def camera_conditions() -> list[Condition]:
+    """The camera conditions: both best presets and the detector on the detector's rows of MuJoCo
+    walks (``camera``), the same presets on the ideal rows of the same bags (``camera_ideal``), and
+    the detector alone under each other lighting condition of its goals (``camera_dark`` ...)."""
+    best = {"bayes_best": ("bayes", BAYES_BEST, "Bayes (best)"), "mcl_best": ("mcl", MCL_BEST, "MCL (best)")}
+    localizers = tuple(Method(name, *best[name]) for name in CAMERA_METHODS)
+    detector = Method("detector", "detector", None, "beacon detector")
+    out = [
+        Condition(
+            CAMERA,
+            "MuJoCo walks, the detector's rows",
+            (*localizers, detector),
+            steps=CAMERA_STEPS,
+            motion_noise=0.0,
+            camera_world=CameraWorld(rows="detector"),
+        ),
+        Condition(
+            CAMERA_IDEAL,
+            "MuJoCo walks, the ideal rows of the true poses",
+            localizers,
+            steps=CAMERA_STEPS,
+            motion_noise=0.0,
+            camera_world=CameraWorld(rows="ideal"),
+        ),
+    ]
+    out += [
+        detector_condition(lighting)
+        for lighting, (_, key, _) in DETECTOR_CONDITIONS.items()
+        if "/" not in key
+    ]
+    return out
+
+
+#: The camera conditions' names, in report order.
+CAMERA_CONDITIONS = tuple(c.name for c in camera_conditions())
+
+
 #: The head-to-head conditions, in report order; the first three are the motion-noise series.
 HEAD_TO_HEAD = tuple(c.name for c in _head_to_head())
+
+#: Names ``--only`` takes for a group of conditions.
+GROUPS = {"camera": CAMERA_CONDITIONS, "head_to_head": HEAD_TO_HEAD}
 
 
 @functools.cache
 def conditions_by_name() -> dict[str, Condition]:
-    """Every condition of the paper run, by name: the claims' conditions, then the head-to-head."""
-    return {c.name: c for c in [*_conditions(), *_head_to_head()]}
+    """Every condition of the paper run, by name: the claims' conditions, the head-to-head, then the
+    camera conditions."""
+    return {c.name: c for c in [*_conditions(), *_head_to_head(), *camera_conditions()]}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -308,10 +392,20 @@ def main(argv: list[str] | None = None) -> int:
         help="local (a process pool of --workers), dask (a local Dask cluster) or dask://HOST:PORT",
     )
     parser.add_argument(
-        "--only", nargs="+", metavar="CONDITION", help="run only these conditions (see --list)"
+        "--only",
+        nargs="+",
+        metavar="CONDITION",
+        help="run only these conditions, or groups of them: camera (every camera condition), head_to_head "
+        "(see --list)",
     )
     parser.add_argument(
         "--steps", type=int, help="override every condition's number of images (for quick runs)"
+    )
+    parser.add_argument(
+        "--camera-bags",
+        metavar="DIR",
+        help="keep the camera conditions' bags (walk, detector rows, ideal rows per seed) in DIR "
+        "(default: a temporary directory, removed)",
     )
     parser.add_argument("--list", action="store_true", help="list the conditions and claims, then exit")
     parser.add_argument("--quiet", action="store_true", help="no progress line")
@@ -322,6 +416,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.list:
         for c in table.values():
             print(f"{c.name:<24} {c.label} [{c.describe()}]")
+        for group, members in GROUPS.items():
+            print(f"group {group:<22} {', '.join(members)}")
         for claim in CLAIMS:
             print(f"claim {claim.key:<22} needs {', '.join(claim.conditions)}")
         return 0
@@ -333,7 +429,8 @@ def main(argv: list[str] | None = None) -> int:
     ):
         print("error: --seeds must be >= 1, --workers and --first-seed >= 0, --steps >= 2", file=sys.stderr)
         return 2
-    names = list(table) if not args.only else list(dict.fromkeys(args.only))
+    chosen = [member for name in args.only or () for member in GROUPS.get(name, (name,))]
+    names = list(table) if not args.only else list(dict.fromkeys(chosen))
     unknown = [n for n in names if n not in table]
     if unknown:
         print(
@@ -346,6 +443,13 @@ def main(argv: list[str] | None = None) -> int:
     load = os.getloadavg()[0]
     code = code_version()
     conditions = [table[n] for n in names]
+    not_run: dict[str, str] = {}
+    if any(c.camera_world is not None for c in conditions):
+        reason = renderer_unavailable()
+        if reason is not None:
+            not_run = {c.name: reason for c in conditions if c.camera_world is not None}
+            conditions = [c for c in conditions if c.camera_world is None]
+            print(f"camera conditions not run: {reason}", file=sys.stderr)
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     try:
         executor = None if args.executor == "local" else executor_for(args.executor, args.workers)
@@ -357,6 +461,7 @@ def main(argv: list[str] | None = None) -> int:
             steps=args.steps,
             progress=not args.quiet,
             name="paper",
+            workdir=args.camera_bags,
         )
     except KeyboardInterrupt:
         print("\ninterrupted: no report written", file=sys.stderr)
@@ -365,7 +470,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {error}", file=sys.stderr)
         return 1
     stats = collect(conditions, results)
-    verdicts = evaluate_claims(stats)
+    verdicts = evaluate_claims(stats, not_run=not_run)
     info = {
         "seeds": args.seeds,
         "first_seed": args.first_seed,
@@ -377,9 +482,17 @@ def main(argv: list[str] | None = None) -> int:
         "wall_s": time.monotonic() - started,
         "load": load,
         "code": code,
+        "not_run": not_run,
     }
     path = write_report(
-        Path(args.out), stats, verdicts, command, info, head_to_head=HEAD_TO_HEAD, series=HEAD_TO_HEAD[:3]
+        Path(args.out),
+        stats,
+        verdicts,
+        command,
+        info,
+        head_to_head=HEAD_TO_HEAD,
+        series=HEAD_TO_HEAD[:3],
+        camera=CAMERA_CONDITIONS,
     )
     width = max(len(c.key) for c, _ in verdicts)
     for claim, verdict in verdicts:

@@ -29,13 +29,14 @@ from vizloc_sim.experiments.claims import (
     Verdict,
     cm_text,
     images_text,
+    seeds_text,
     sweep_name,
 )
 from vizloc_sim.experiments.conditions import Condition
 from vizloc_sim.experiments.stats import Stats, median
 from vizloc_sim.maps import build_map
 
-__all__ = ["code_version", "write_report"]
+__all__ = ["camera_tables", "code_version", "write_report"]
 
 
 def _condition(s: Stats) -> Condition:
@@ -420,6 +421,57 @@ def head_to_head_table(stats: dict[str, Stats], condition: str) -> list[str]:
     return rows
 
 
+def camera_tables(stats: dict[str, Stats], camera: Sequence[str]) -> list[str]:
+    """The markdown tables of the camera conditions ``camera`` present in ``stats``: the localizers
+    on the detector's and on the ideal rows (medians over seeds), then the detector per lighting."""
+    located = [
+        (k, s)
+        for k, s in stats.items()
+        if s.condition is not None and s.condition.name in camera and s.detection is None and s.method
+    ]
+    detected = [
+        (k, s)
+        for k, s in stats.items()
+        if s.condition is not None and s.condition.name in camera and s.detection is not None
+    ]
+    lines: list[str] = []
+    if located:
+        lines += [
+            "| rows | method | seeds | runs within at some image | first within (median) | inside after | "
+            "RMSE after | final error | NEES (2-D) | NEES (heading) | ms / image |",
+            "|---|---|---|---|---|---|---|---|---|---|---|",
+        ]
+        for _, s in located:
+            c, m = _condition(s), s.method
+            assert m is not None and c.camera_world is not None
+            ever = int(np.isfinite(s.first_within).sum())
+            lines.append(
+                f"| {c.camera_world.rows} | {m.title} | {seeds_text(s.seeds)} | {ever}/{s.runs} | "
+                f"{images_text(s.median_first_within)} | {_num(s.nanmedian('inside_after'), '.3f')} | "
+                f"{_num(100 * s.nanmedian('rmse_after'), '.1f')} cm | {cm_text(s.median_final_pos)}, "
+                f"{s.median_final_head_deg:.1f}° | {_num(s.nanmedian('nees'), '.2f')} | "
+                f"{_num(s.nanmedian('nees_heading'), '.2f')} | {_num(s.median_ms, '.2f')} |"
+            )
+        lines.append("")
+    if detected:
+        lines += [
+            "| detector, lighting | images per walk | seeds | images | beacons in view | recall | "
+            "median \\|bearing error\\| (p95) | false beacons (per 100 images) |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
+        for _, s in detected:
+            c, d = _condition(s), s.detection
+            assert c.camera_world is not None
+            lines.append(
+                f"| {c.camera_world.describe()} | {round(d.images / max(s.runs, 1))} | {seeds_text(s.seeds)} | {d.images} | "
+                f"{d.in_view} | "
+                f"{_num(d.recall, '.4f')} | {_num(d.median_error_deg, '.3f')}° ({_num(d.p95_error_deg, '.3f')}°) | "
+                f"{d.false} ({d.false_per_100:.2f}) |"
+            )
+        lines.append("")
+    return lines
+
+
 def write_report(
     out: Path,
     stats: dict[str, Stats],
@@ -429,11 +481,13 @@ def write_report(
     *,
     head_to_head: Sequence[str] = (),
     series: Sequence[str] = (),
+    camera: Sequence[str] = (),
 ) -> Path:
     """``out/report.md`` + figures + ``out/results.json``; returns the report's path.
 
     head_to_head : the conditions of the head-to-head section, in order; series : those of them
-    that form the motion-noise series of its figures.
+    that form the motion-noise series of its figures; camera : the camera conditions (their section;
+    ``info["not_run"]``, condition -> reason, says why those that could not run did not).
     """
     out.mkdir(parents=True, exist_ok=True)
     for old in out.glob("*.png"):
@@ -498,7 +552,37 @@ def write_report(
             lines += [*head_to_head_table(stats, condition), ""]
         for name, caption in h2h_figures:
             lines += [f"![{caption}]({name})", "", caption, ""]
-    claims_only = {k: s for k, s in stats.items() if not any(k.startswith(f"{c}/") for c in head_to_head)}
+    not_run = dict(info.get("not_run") or {})
+    camera_present = [k for k, s in stats.items() if s.condition is not None and s.condition.name in camera]
+    if camera_present or any(c in not_run for c in camera):
+        lines += [
+            "",
+            "## From camera images: the MuJoCo world, the beacon detector and both best localizers",
+            "",
+        ]
+        reasons = sorted({r for c, r in not_run.items() if c in camera})
+        if reasons:
+            lines += [f"Camera conditions not run on this machine: {'; '.join(reasons)}", ""]
+        if camera_present:
+            lines += [
+                "Per seed s, one MuJoCo walk (`make_bag --world mujoco --map robocup --scenario random_walk "
+                "--seed s`: rendered 320 x 240 images, wheel-encoder odometry, the physics' own motion noise), "
+                "`detect_bag` of it (*detector* rows), and beside it the same bag with each row replaced by the "
+                "ideal row of the true pose (*ideal* rows, the same `/odom`), so the detector's share of the error "
+                "reads as the difference; both best presets read each (MCL seeded with s), and are scored against "
+                "the bag's `/ground_truth`. The detector is scored on the rendered images against the true "
+                "bearings of the beacons in view (whole cylinder in the image, >= 6 px tall, not hidden), on the "
+                "same walks at the default light and on shorter walks of the same seeds under the other lighting "
+                "(orange balls placed by `numpy.random.default_rng(s + 7919)`).",
+                "",
+                *camera_tables(stats, camera),
+            ]
+    claims_only = {
+        k: s
+        for k, s in stats.items()
+        if not any(k.startswith(f"{c}/") for c in head_to_head)
+        and (s.condition is None or s.condition.name not in camera)
+    }
     lines += ["", "## Conditions of the claims", "", *_condition_rows(claims_only), ""]
     lines += [
         "Settings: *paper* = `vizloc_bayes.params.PAPER` (5 cm x 5 cm x 1° cells, p = e^{-d²}, clamps 1e-6 / "
@@ -537,8 +621,11 @@ def write_report(
             {"key": c.key, "claim": c.text, "paper": c.paper, **dataclasses.asdict(v)} for c, v in verdicts
         ],
         "conditions": {
-            name: {
+            name: _detection_json(s)
+            if s.detection is not None
+            else {
                 "runs": s.runs,
+                "seeds": [int(v) for v in s.seeds],
                 "localized": s.localized,
                 "iterations": [None if not math.isfinite(i) else int(i) for i in s.iterations],
                 "first_within": [None if not math.isfinite(i) else int(i) for i in s.first_within],
@@ -555,6 +642,30 @@ def write_report(
     return path
 
 
+def _detection_json(s: Stats) -> dict[str, Any]:
+    """A detector's results: its counts over all runs and each run's (by seed)."""
+
+    def counts(d: Any) -> dict[str, Any]:
+        return {
+            "images": d.images,
+            "in_view": d.in_view,
+            "found": d.found,
+            "false": d.false,
+            "recall": None if not math.isfinite(d.recall) else round(d.recall, 6),
+            "median_error_deg": None
+            if not math.isfinite(d.median_error_deg)
+            else round(d.median_error_deg, 5),
+            "false_per_100": round(d.false_per_100, 4),
+        }
+
+    return {
+        "runs": s.runs,
+        "seeds": [int(v) for v in s.seeds],
+        "detector": counts(s.detection),
+        "per_seed": [counts(d) for d in s.detections],
+    }
+
+
 def stats_table(stats: dict[str, Stats]) -> list[str]:
     """Per key, the medians over seeds of the metrics of :mod:`vizloc_sim.evaluation.metrics`, as text.
 
@@ -569,6 +680,8 @@ def stats_table(stats: dict[str, Stats]) -> list[str]:
         f"{'fine':>6}{'NEES':>7}{'NEES th':>8}{'stays':>7}{'recov':>6}{'ms':>8}"
     ]
     for key, s in stats.items():
+        if s.detection is not None:  # a detector: no estimates (camera_tables shows it)
+            continue
         bound = s.method is not None and s.method.bound
         ever = int(np.isfinite(s.first_within).sum())
         first = "-" if bound else images_text(s.median_first_within)

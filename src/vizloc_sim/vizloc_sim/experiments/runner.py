@@ -2,26 +2,33 @@
 
 A *job* is one method on one seed of one condition (:class:`Job`): it simulates the condition's
 world with that seed (the seeding rule of :mod:`vizloc_sim.experiments.conditions`), or reads its
-bag, runs the method over the images with the same loop as ``localize_bag``
+bag, or, for a camera condition, reads the seed's bags recorded in the run's work directory
+(:func:`vizloc_sim.experiments.camera.camera_bag`: the first job of a seed records them), runs the
+method over the images with the same loop as ``localize_bag``
 (:func:`vizloc_msgs_py.driver.localize`), and scores the estimates with
-:func:`vizloc_sim.evaluation.metrics.run_metrics` into a :class:`RunResult`. :func:`run` runs
+:func:`vizloc_sim.evaluation.metrics.run_metrics` into a :class:`RunResult`; a ``detector`` job
+scores the beacon detector on the seed's camera images against the true bearings instead
+(:attr:`RunResult.detection`). :func:`run` runs
 every job of a table of conditions, the costliest first, on a local process pool (spawned,
 single-threaded numpy, ``workers`` processes, a progress bar) or on any executor handed in, such
-as a Dask ``distributed`` cluster's (:func:`executor_for`), and returns the results by key, in
-seed order. Everything but the timings is deterministic: the same seeds give the same numbers on
+as a Dask ``distributed`` cluster's (:func:`executor_for`; camera conditions need a work directory
+every worker sees), and returns the results by key, in seed order. Everything but the timings is deterministic: the same seeds give the same numbers on
 any executor and any number of workers.
 """
 
 from __future__ import annotations
 
 import concurrent.futures
+import contextlib
 import math
 import multiprocessing
 import os
 import sys
+import tempfile
 import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -30,6 +37,7 @@ from vizloc_msgs_py.camera import Camera
 from vizloc_msgs_py.driver import DriverParams, LocalizationRun, localize
 from vizloc_msgs_py.errors import VizlocError
 from vizloc_sim.evaluation.metrics import RunMetrics, pose_errors, run_metrics
+from vizloc_sim.experiments.camera import camera_bag, score_detector
 from vizloc_sim.experiments.conditions import Condition, Method, method_rng
 from vizloc_sim.experiments.methods import make_core, oracle_run
 from vizloc_sim.maps import build_map
@@ -40,12 +48,14 @@ __all__ = ["Job", "Progress", "RunResult", "executor_for", "jobs_of", "run", "ru
 
 @dataclass(frozen=True)
 class Job:
-    """One method on one seed of one condition; ``steps`` overrides the condition's images."""
+    """One method on one seed of one condition; ``steps`` overrides the condition's images;
+    ``workdir`` holds a camera condition's recorded bags (shared by the jobs of a run)."""
 
     condition: Condition
     method: Method
     seed: int
     steps: int | None = None
+    workdir: str | None = None
 
 
 @dataclass(frozen=True)
@@ -56,13 +66,15 @@ class RunResult:
     poses, covs, truth : (T, 3), (T, 3, 3), (T, 3) the estimates and the ground truth
     core_metrics : name -> (T,) the core's per-image metrics (NaN where absent)
     final_dcos : ``|cos theta_est - cos theta|`` at the last image; startup_s : the core's build time
+    detection : a ``detector`` job's score (a :class:`vizloc_vision.evaluation.DetectionScore` over
+        the run's images); then ``metrics`` is None and the arrays are empty
     """
 
     key: str
     condition: str
     method: str
     seed: int
-    metrics: RunMetrics
+    metrics: RunMetrics | None
     pos_err: np.ndarray
     head_err: np.ndarray
     compute_ms: np.ndarray
@@ -72,22 +84,46 @@ class RunResult:
     core_metrics: dict[str, np.ndarray] = field(default_factory=dict)
     final_dcos: float = float("nan")
     startup_s: float = 0.0
+    detection: Any = None
 
 
-def _inputs(condition: Condition, seed: int, steps: int | None, camera: Camera) -> tuple[Any, ...]:
+def _bag_of(job: Job) -> str | None:
+    """The recorded bag a job reads: the condition's, or its seed's camera rows (recorded on first use)."""
+    condition = job.condition
+    if condition.camera_world is None:
+        return condition.bag
+    if job.workdir is None:
+        raise VizlocError(f"{condition.name}: a camera condition needs a work directory for its bags")
+    steps = condition.steps if job.steps is None else job.steps
+    stage = "walk" if job.method.kind == "detector" else condition.camera_world.rows
+    return str(camera_bag(condition, job.seed, steps, job.workdir, stage))
+
+
+def _camera(condition: Condition, bag: str | None) -> Camera:
+    """The camera of a job's images: the one its bag recorded, else the condition's."""
+    if bag is None:
+        return condition.camera()
+    from vizloc_msgs_py.ros.bag_contract import contract_of
+
+    return contract_of(bag).camera
+
+
+def _inputs(
+    condition: Condition, seed: int, steps: int | None, camera: Camera, bag: str | None = None
+) -> tuple[Any, ...]:
     """``(odom stamps, odom poses, images, truth, kidnaps, simulated steps or None)`` of a job."""
-    if condition.bag is not None:
+    if bag is not None:
         from vizloc_msgs_py.ros import messages  # the bag readers: rosbags only
         from vizloc_msgs_py.ros.bag_contract import contract_of
         from vizloc_msgs_py.ros.bagio import read_messages
         from vizloc_msgs_py.ros.localize_bag import load_inputs
 
-        inputs = load_inputs(condition.bag, camera.width)
+        inputs = load_inputs(bag, camera.width)
         truth = {
             messages.stamp_to_ns(m.msg.header.stamp): messages.odometry_to_pose(m.msg)
-            for m in read_messages(condition.bag, ["/ground_truth"])
+            for m in read_messages(bag, ["/ground_truth"])
         }
-        kidnaps = contract_of(condition.bag).kidnaps
+        kidnaps = contract_of(bag).kidnaps
         return inputs.odom_stamps, inputs.odom_poses, inputs.images, truth, kidnaps, None
     field_map = build_map(condition.map_spec)
     count = condition.steps if steps is None else steps
@@ -108,10 +144,14 @@ def _inputs(condition: Condition, seed: int, steps: int | None, camera: Camera) 
 def run_job(job: Job) -> RunResult:
     """Run one job (see the module docstring)."""
     condition, method = job.condition, job.method
+    bag = _bag_of(job)
+    if method.kind == "detector":
+        assert bag is not None  # a detector runs on a camera condition (Condition checks it)
+        return _detector_result(job, score_detector(bag, method.params))
     field_map = build_map(condition.map_spec)
-    camera = condition.camera()
+    camera = _camera(condition, bag)
     odom_stamps, odom_poses, images, truth_by_stamp, kidnaps, steps = _inputs(
-        condition, job.seed, job.steps, camera
+        condition, job.seed, job.steps, camera, bag
     )
     if method.kind == "oracle":
         if steps is None:
@@ -150,13 +190,39 @@ def run_job(job: Job) -> RunResult:
     )
 
 
-def jobs_of(conditions: Iterable[Condition], seeds: Sequence[int], steps: int | None = None) -> list[Job]:
+def _detector_result(job: Job, score: Any) -> RunResult:
+    """A ``detector`` job's result: its score, no estimates."""
+    empty = np.zeros(0)
+    return RunResult(
+        key=job.condition.key(job.method),
+        condition=job.condition.name,
+        method=job.method.name,
+        seed=int(job.seed),
+        metrics=None,
+        pos_err=empty,
+        head_err=empty,
+        compute_ms=empty,
+        poses=np.zeros((0, 3)),
+        covs=np.zeros((0, 3, 3)),
+        truth=np.zeros((0, 3)),
+        detection=score,
+    )
+
+
+def jobs_of(
+    conditions: Iterable[Condition],
+    seeds: Sequence[int],
+    steps: int | None = None,
+    workdir: str | None = None,
+) -> list[Job]:
     """Every job of the conditions over ``seeds`` (a condition's ``max_seeds`` keeps its first ones),
     the costliest first."""
     jobs = []
     for condition in conditions:
         chosen = list(seeds) if condition.max_seeds is None else list(seeds)[: condition.max_seeds]
-        jobs += [Job(condition, method, seed, steps) for method in condition.methods for seed in chosen]
+        jobs += [
+            Job(condition, method, seed, steps, workdir) for method in condition.methods for seed in chosen
+        ]
     order = sorted(range(len(jobs)), key=lambda i: (-jobs[i].condition.cost(jobs[i].method), i))
     return [jobs[i] for i in order]
 
@@ -235,12 +301,29 @@ def run(
     steps: int | None = None,
     progress: bool = True,
     name: str = "runs",
+    workdir: str | Path | None = None,
 ) -> dict[str, list[RunResult]]:
     """Run every job of ``conditions`` over ``seeds``; results by key (:meth:`Condition.key`), in
     seed order. ``executor`` (any ``concurrent.futures.Executor``) runs the jobs; without one,
-    ``workers <= 1`` runs them in this process and more a local process pool of that size."""
+    ``workers <= 1`` runs them in this process and more a local process pool of that size.
+    ``workdir`` keeps the camera conditions' bags (default: a temporary directory, removed after)."""
     conditions = list(conditions)
-    jobs = jobs_of(conditions, seeds, steps)
+    with contextlib.ExitStack() as stack:
+        if workdir is None and any(c.camera_world is not None for c in conditions):
+            workdir = stack.enter_context(tempfile.TemporaryDirectory(prefix="vizloc_camera_bags_"))
+        jobs = jobs_of(conditions, seeds, steps, None if workdir is None else str(workdir))
+        return _run_jobs(conditions, jobs, workers, executor, progress, name)
+
+
+def _run_jobs(
+    conditions: list[Condition],
+    jobs: list[Job],
+    workers: int,
+    executor: concurrent.futures.Executor | None,
+    progress: bool,
+    name: str,
+) -> dict[str, list[RunResult]]:
+    """Run ``jobs`` (see :func:`run`); results by key, in seed order."""
     bar = Progress(len(jobs), name) if progress else None
     results: dict[str, list[RunResult]] = {key: [] for c in conditions for key in c.keys()}
 

@@ -3,7 +3,8 @@
 :class:`Stats` collects the per-run metrics of :class:`vizloc_sim.evaluation.metrics.RunMetrics`
 into arrays ``(R,)`` (one value per seed; ``inf`` for an image count that never happened, so a
 median over runs counts such a run as "never"), the per-image curves ``(R, T)`` and the core's
-metrics. Quantiles over runs are nearest-rank (no interpolation between "4" and "never"); medians are
+metrics; for a ``detector`` method, the detector's scores (:attr:`Stats.detection`, the runs' counts
+added, and :attr:`Stats.detections`, one per run). Quantiles over runs are nearest-rank (no interpolation between "4" and "never"); medians are
 numpy's (a run that never got there counts as infinitely many images).
 """
 
@@ -12,6 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -91,6 +93,9 @@ class Stats:
     metric_means, metric_final : name -> (R,) mean over the run's images / last value of a core metric
     curves : name -> (R, T) per image (``pos_err``, ``head_err`` and the core's metrics)
     start : the image (0-based) the counts start from (the kidnap, else 0)
+    detection : a detector's score over every run's images (a ``vizloc_vision.evaluation.DetectionScore``:
+        its counts and their median bearing error, recall and false beacons per 100 images), None for a
+        localizer; detections : the score of each run (the localization arrays are then empty)
     """
 
     iterations: np.ndarray
@@ -113,12 +118,16 @@ class Stats:
     seeds: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     condition: Condition | None = None
     method: Method | None = None
+    detection: Any = None
+    detections: tuple[Any, ...] = ()
 
     @classmethod
     def from_runs(
         cls, runs: Sequence[RunResult], condition: Condition | None = None, method: Method | None = None
     ) -> Stats:
         """Collect the runs of ``method`` on ``condition``."""
+        if any(r.detection is not None for r in runs):
+            return cls.from_detections(runs, condition, method)
         keys = sorted({k for r in runs for k in r.core_metrics})
         length = min(len(r.pos_err) for r in runs)
         curves = {
@@ -127,7 +136,9 @@ class Stats:
         }
         for k in keys:
             curves[k] = np.array([r.core_metrics.get(k, np.full(length, np.nan))[:length] for r in runs])
-        m = [r.metrics for r in runs]
+        m = [r.metrics for r in runs if r.metrics is not None]
+        if len(m) != len(runs):
+            raise ValueError("Stats.from_runs: runs without metrics (a detector's) among a localizer's")
         with np.errstate(all="ignore"):
             means = {
                 k: np.array(
@@ -161,9 +172,31 @@ class Stats:
             method=method,
         )
 
+    @classmethod
+    def from_detections(
+        cls, runs: Sequence[RunResult], condition: Condition | None = None, method: Method | None = None
+    ) -> Stats:
+        """Collect the scores of a detector's runs (their counts added with the score's own ``add``)."""
+        scores = tuple(r.detection for r in runs)
+        if any(s is None for s in scores):
+            raise ValueError("Stats.from_detections: a run without a detector's score")
+        total = type(scores[0])()
+        for score in scores:
+            total.add(score)
+        empty = np.zeros(0)
+        return cls(
+            iterations=empty,
+            final_pos=empty,
+            seeds=np.array([r.seed for r in runs], dtype=np.int64),
+            condition=condition,
+            method=method,
+            detection=total,
+            detections=scores,
+        )
+
     @property
     def runs(self) -> int:
-        return len(self.final_pos)
+        return len(self.detections) if self.detection is not None else len(self.final_pos)
 
     @property
     def success(self) -> float:
