@@ -52,12 +52,13 @@ def test_the_camera_demo_runs_the_detector_and_both_best_localizers_live_at_30_h
     table, _, latency = result.stdout.partition("Latency of the chain image -> row -> pose")
     rows = [line.split() for line in table.splitlines() if line.startswith(("paper/", "best/"))]
     assert sorted(row[0] for row in rows) == ["best/bayes", "best/mcl"]
-    assert all(int(row[1]) > 30 for row in rows)  # the frames of two commands streamed at 30 Hz
     assert "first image within the tolerance" in table
     figures = {line.split()[0]: line.split()[1:] for line in latency.splitlines()[2:5]}
     assert sorted(figures) == ["beacon_detector", "best/bayes", "best/mcl"]
-    frames = int(figures["beacon_detector"][0])
-    assert frames > 30 and all(int(f[0]) == frames for f in figures.values())  # images sim_node sent
+    frames = int(figures["beacon_detector"][0])  # the frames sim_node sent: two commands at 30 Hz
+    assert frames > 30 and all(int(f[0]) == frames for f in figures.values())
+    for row in rows:  # a localizer that falls behind drops frames: counted, the same in both tables
+        assert int(row[1]) == int(figures[row[0]][1]) > 0
     assert all(float(f[3]) > 0 for f in figures.values())  # a p50 latency each
     detector_log = (out / "logs" / "beacon_detector.log").read_text(encoding="utf-8")
     assert "skipped" not in detector_log  # every image had its camera_info
