@@ -73,8 +73,11 @@ format: setup
 	$(VENV)/bin/ruff format .
 	$(VENV)/bin/ruff check --fix .
 
+# The suite on every core (pytest-xdist: each test file on one worker, so a file's fixtures are made
+# once); TEST_WORKERS=0 runs it in this one process.
+TEST_WORKERS ?= auto
 test: lint
-	$(PY) -m pytest
+	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile
 
 demo: setup
 	$(PY) -m vizloc_sim.live.demo
