@@ -177,6 +177,7 @@ class SimNode(Node):
         self._pending: Step | WorldStep | OdometrySample | None = None  # streaming: the next event
         self._wall0_ns = 0  # streaming: the steady clock when the first event was due
         self._late_ms: list[float] = []  # streaming: how late the frames since the last log line went out
+        self._late_all: list[float] = []  # streaming: how late every frame of the run went out
 
         self._outputs = {
             topic: self.create_publisher(message_class(topics.TOPIC_TYPES[topic]), topic, SENSOR_QOS)
@@ -324,20 +325,27 @@ class SimNode(Node):
                 continue
             assert isinstance(event, WorldStep) and self.mujoco is not None
             self._late_ms.append((now_ns - due_ns) / 1e6)
+            self._late_all.append(self._late_ms[-1])
             self._publish_step(event, stamp)
             return
 
     def _finish(self) -> None:
         if self._step_timer is not None:
             self._step_timer.cancel()
-        self.get_logger().info(f"scenario finished after {self._count} steps; idling")
+        late = ""
+        if self._late_all:
+            ms = np.array(self._late_all)
+            late = (
+                f" (frames late by median {np.median(ms):.1f}, p99 {np.percentile(ms, 99):.1f}, max "
+                f"{ms.max():.1f} ms; {np.count_nonzero(ms > 1e3 / self.node_params.camera_rate)} later than "
+                "a frame period)"
+            )
+        self.get_logger().info(f"scenario finished after {self._count} steps{late}; idling")
 
     def _tick(self) -> None:
         step = self._next_step()
         if step is None:
-            if self._step_timer is not None:
-                self._step_timer.cancel()
-            self.get_logger().info(f"scenario finished after {self._count} steps; idling")
+            self._finish()
             return
         assert not isinstance(step, OdometrySample)  # the stepping modes' steps only
         self._last = step
