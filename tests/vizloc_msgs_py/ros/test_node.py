@@ -190,7 +190,11 @@ def test_spin_keeps_no_memory_per_callback(ros, name):
         with _spinning(node, name):
             time.sleep(0.5)
             before, first = rclpy_bytes(), ticks[0]
+            # two seconds of callbacks, longer on a loaded machine (tracemalloc slows each one)
+            deadline = time.monotonic() + 15.0
             time.sleep(2.0)
+            while ticks[0] - first < 1000 and time.monotonic() < deadline:
+                time.sleep(0.1)
             after, last = rclpy_bytes(), ticks[0]
     finally:
         tracemalloc.stop()
