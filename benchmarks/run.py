@@ -62,7 +62,7 @@ TINY: dict[str, dict[str, Any]] = {
         "spl": "spl:scale=0.25",
         "spl_steps": 3,
     },
-    "bench_camera": {"sizes": ((320, 240),), "rounds": 1, "count": 3, "frames": 2},
+    "bench_camera": {"sizes": ((320, 240),), "rounds": 1, "count": 3, "frames": 2, "stream_steps": 2},
     "bench_mcl": {"sizes": (200,), "repeats": 2, "walks": 1, "rounds": 3, "spl": ("spl:scale=0.25", 6.0)},
     "bench_outputs": {"images": 3, "sizes": (300,)},
 }

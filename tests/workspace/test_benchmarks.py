@@ -68,6 +68,9 @@ def test_bench_camera_tiny_run(capsys):
         "detector, 320 x 240",
         "detector driver step + drawing, 320 x 240",
         "MuJoCo render, 320 x 240",
+        "MuJoCo stream, 320 x 240 at 30 Hz, per frame",
+        "camera chain compute per frame, detector + best grid",
+        "camera chain compute per frame, detector + best MCL",
     }
     for label, row in rows.items():
         assert row.median > 0.0 and row.p99 is not None and row.p99 >= row.median, label
@@ -77,6 +80,9 @@ def test_bench_camera_tiny_run(capsys):
     assert goal.met(rows["detector, 320 x 240"]) is (rows["detector, 320 x 240"].median <= 2.0)
     assert "3 calls" in rows["detector, 320 x 240"].note  # 3 frames x 1 round
     assert rows["MuJoCo render, 320 x 240"].goals == ()
+    assert (
+        "frames of 2 streamed random-walk steps" in rows["MuJoCo stream, 320 x 240 at 30 Hz, per frame"].note
+    )
 
 
 # ---------------------------------------------------------------------------------------- the check
