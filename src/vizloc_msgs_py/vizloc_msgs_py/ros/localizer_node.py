@@ -2,8 +2,10 @@
 
 Subscribes ``/odom`` and ``/camera/image``; on each image it takes the odometry at the image's
 stamp (waiting up to ``odom_wait`` for it when the image arrives first) and hands both to the
-ROS-free :class:`vizloc_msgs_py.driver.Driver` (the same loop as ``localize_bag``, where the cases
-of a time jump, a duplicate image, unknown colours and an odometry jump are decided). It publishes
+ROS-free :class:`vizloc_msgs_py.live_loop.LiveLoop` (which pairs them, applies parameter changes
+between images, and steps :class:`vizloc_msgs_py.driver.Driver`, the same loop as
+``localize_bag``, where the cases of a time jump, a duplicate image, unknown colours and an
+odometry jump are decided). It publishes
 what :class:`vizloc_msgs_py.ros.outputs.Outputs` builds: ``<method>/pose`` (transient-local),
 ``/tf`` (``map -> odom`` from the estimate and the odometry pose the image was stepped with,
 future-dated by ``transform_tolerance``, as nav2_amcl), ``<method>/particles``,
@@ -40,9 +42,7 @@ whether it did (logged); a core without one is rebuilt. The node's own parameter
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -62,6 +62,7 @@ from vizloc_msgs_py.driver import (
     limit_blas_threads,
 )
 from vizloc_msgs_py.errors import VizlocError
+from vizloc_msgs_py.live_loop import LiveLoop, Setup
 from vizloc_msgs_py.localizer import Localizer
 from vizloc_msgs_py.map_model import FieldMap, load_map
 from vizloc_msgs_py.params import updated
@@ -79,38 +80,8 @@ from vizloc_msgs_py.ros.outputs import Outputs, OutputTopic, TfParams
 
 __all__ = ["LocalizerNode"]
 
-#: Covariance used for an ``/initialpose`` that gives none: 10 cm, 10 degrees.
-_DEFAULT_INITIAL_COV = np.diag([0.1**2, 0.1**2, np.radians(10.0) ** 2])
-_ODOM_HISTORY = 200
 #: Seconds between two summary lines of one kind of defect while such messages keep coming.
 _THROTTLE_S = 10.0
-
-
-@dataclass(frozen=True)
-class Setup:
-    """Everything the node's parameters set: the map (name and loaded), camera, the loop's, the frames'
-    and the core's."""
-
-    map_name: str
-    field: FieldMap
-    camera: Camera
-    driver: DriverParams
-    tf: TfParams
-    core: Any
-
-    def changed(self, changes: dict[str, Any]) -> Setup:
-        """This setup with ``changes`` (parameter name -> value), validated; ParameterError or MapError
-        (naming the parameter) when they do not make a consistent setup."""
-        setup = replace(
-            self,
-            camera=updated(self.camera, changes, "camera."),
-            driver=updated(self.driver, changes),
-            tf=updated(self.tf, changes),
-            core=updated(self.core, changes),
-        )
-        if "map" in changes and changes["map"] != self.map_name:
-            setup = replace(setup, map_name=str(changes["map"]), field=load_map(str(changes["map"])))
-        return setup
 
 
 class LocalizerNode(ManagedNode):
@@ -118,7 +89,7 @@ class LocalizerNode(ManagedNode):
 
     Its subscriptions, publishers (lifecycle publishers: silent unless active), service and timer
     exist from the start (entities are not created while the events executor spins); the
-    transitions build, guard and free the core.
+    transitions build, guard and free the core (:class:`~vizloc_msgs_py.live_loop.LiveLoop`).
     """
 
     def __init__(
@@ -137,7 +108,6 @@ class LocalizerNode(ManagedNode):
         a core that cannot be built raises its error."""
         super().__init__(node_name or f"{method}_node", **node_options)
         self.method = method
-        self.make_core = make_core
         self.belief = belief
         map_name = self.declare_parameter(
             "map",
@@ -146,25 +116,22 @@ class LocalizerNode(ManagedNode):
                 description="Map: a shipped map name or a YAML path (a new one: position unknown)."
             ),
         ).value
-        self.setup = Setup(
+        setup = Setup(
             str(map_name),
             load_map(str(map_name)),
             declare_params(self, Camera, "camera."),
             declare_params(self, DriverParams),
-            declare_params(self, TfParams),
             declare_params(self, defaults),
         )
+        self.tf: TfParams = declare_params(self, TfParams)
         self.defects = Defects(self.get_logger().warning, throttle_s=_THROTTLE_S)
-        self.outputs = Outputs(
-            method, self.setup.driver.max_particles, belief=belief, tf=self.setup.tf, defects=self.defects
+        self.loop = LiveLoop(
+            setup, make_core, self.defects, lambda line: self.get_logger().info(f"{method}: {line}")
         )
-        #: The core and the loop around it: built by configure, None while unconfigured.
-        self.core: Any = None
-        self.driver: Driver | None = None
-        self.odometry = OdometryBuffer(_ODOM_HISTORY, self.setup.driver.odom_wait, self.defects)
+        self.outputs = Outputs(
+            method, setup.driver.max_particles, belief=belief, tf=self.tf, defects=self.defects
+        )
         self.active = False
-        self._waiting: list[tuple[int, np.ndarray, float]] = []
-        self._next_setup: Setup | None = None
         #: The serialized-message handlers of the inputs, by topic (the subscriptions call them).
         self.inputs: dict[str, Callable[[bytes], None]] = {}
         #: What the last processed image gave (None before the first).
@@ -185,26 +152,54 @@ class LocalizerNode(ManagedNode):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.start()
 
+    # -- what the parameters set and the loop holds -----------------------------------------
+    @property
+    def setup(self) -> Setup:
+        return self.loop.setup
+
+    @property
+    def field(self) -> FieldMap:
+        return self.loop.setup.field
+
+    @property
+    def camera(self) -> Camera:
+        return self.loop.setup.camera
+
+    @property
+    def params(self) -> Any:
+        return self.loop.setup.core
+
+    @property
+    def core(self) -> Any:
+        """The core: built by configure, None while unconfigured."""
+        return self.loop.core
+
+    @core.setter
+    def core(self, core: Any) -> None:
+        self.loop.core = core
+
+    @property
+    def driver(self) -> Driver | None:
+        return self.loop.driver
+
+    @property
+    def odometry(self) -> OdometryBuffer:
+        return self.loop.odometry
+
     def _publisher(self, topic: OutputTopic, qos: Any = None) -> Any:
         if qos is None:
             qos = (POSE_QOS if topic is self.outputs.pose else LATCHED_QOS) if topic.latched else SENSOR_QOS
         return self.create_lifecycle_publisher(message_class(topic.msgtype), topic.name, qos)
 
+    # -- the lifecycle ----------------------------------------------------------------------
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         """Build the core from the parameters (those set while unconfigured included)."""
 
         def configure() -> None:
-            if self._next_setup is not None:
-                self.setup, self._next_setup = self._next_setup, None
-            self._apply_loop_params(self.setup)
-            started = time.perf_counter()
-            self.core = self.make_core(self.setup.field, self.setup.camera, self.setup.core)
-            self.driver = Driver(
-                self.core, self.setup.field.colour_ids, self.setup.driver.max_odom_jump, self.defects
-            )
+            self._apply_node_params(self.loop.pending or self.setup)
+            seconds = self.loop.build()
             self.get_logger().info(
-                f"{self.method}: map {self.setup.field.name} ({len(self.setup.field.beacons)} beacons), "
-                f"ready in {time.perf_counter() - started:.2f} s"
+                f"{self.method}: map {self.field.name} ({len(self.field.beacons)} beacons), ready in {seconds:.2f} s"
             )
 
         return self.transition("configure", configure)
@@ -218,84 +213,42 @@ class LocalizerNode(ManagedNode):
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
         """Stop processing and publishing; the belief is kept."""
         self.active = False
-        self._waiting.clear()
+        self.loop.waiting.clear()
         self.get_logger().info(f"{self.method}: inactive (belief kept)")
         return super().on_deactivate(state)
 
     def free(self) -> None:
         self.active = False
-        self._waiting.clear()
-        self.core = self.driver = self.last_record = None
+        self.loop.free()
+        self.last_record = None
 
     def _on_timer(self) -> None:
         if not self.exit_if_requested():
             self._flush_waiting()
 
-    # -- parameters at runtime -------------------------------------------------------------
-    @property
-    def field(self) -> FieldMap:
-        return self.setup.field
-
-    @property
-    def camera(self) -> Camera:
-        return self.setup.camera
-
-    @property
-    def params(self) -> Any:
-        return self.setup.core
-
+    # -- parameters at runtime --------------------------------------------------------------
     def _on_set_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
-        """Accept a set only if the parameters stay consistent; it applies at the next image."""
+        """Accept a set only if the parameters stay consistent; it applies at the next image (the
+        node's own parameters at once)."""
         changes = {p.name: p.value for p in parameters if p.name != "use_sim_time"}
         try:
-            base = self._next_setup or self.setup
-            upcoming = base.changed(changes)
+            tf = updated(self.tf, changes)
+            blas = (self.loop.pending or self.setup).driver.blas_threads
+            upcoming = self.loop.propose(changes)
         except VizlocError as error:
             return SetParametersResult(successful=False, reason=str(error))
-        if upcoming != base:
-            self._next_setup = upcoming
-            if upcoming.driver.blas_threads != base.driver.blas_threads:
-                limit_blas_threads(upcoming.driver.blas_threads)
-            self._apply_loop_params(upcoming, blas=False)
+        self.tf = tf
+        if upcoming.driver.blas_threads != blas:
+            limit_blas_threads(upcoming.driver.blas_threads)
+        self._apply_node_params(upcoming, blas=False)
         return SetParametersResult(successful=True)
 
-    def _apply_loop_params(self, setup: Setup, blas: bool = True) -> None:
-        """The node's own parameters (the loop's, the frames and TF): they apply at once."""
+    def _apply_node_params(self, setup: Setup, blas: bool = True) -> None:
+        """The node's own parameters (the published particles, the frames and TF): they apply at once."""
         if blas:
             limit_blas_threads(setup.driver.blas_threads)
-        if self.driver is not None:
-            self.driver.max_odom_jump = setup.driver.max_odom_jump
-        self.odometry.max_extrapolation = setup.driver.odom_wait
         self.outputs.max_particles = setup.driver.max_particles
-        self.outputs.tf = setup.tf
-
-    def _apply_setup(self) -> None:
-        """Apply the parameters set since the last image."""
-        upcoming, self._next_setup = self._next_setup, None
-        if upcoming is None:
-            return
-        old, self.setup = self.setup, upcoming
-        if (upcoming.map_name, upcoming.camera) != (old.map_name, old.camera):
-            self._rebuild(f"map {upcoming.field.name}, camera changed")
-        elif upcoming.core != old.core:
-            reconfigure = getattr(self.core, "reconfigure", None)
-            if reconfigure is None:
-                self._rebuild("new parameters")
-            elif reconfigure(upcoming.core):
-                self.get_logger().info(f"{self.method}: new parameters applied, belief kept")
-            else:
-                self.get_logger().info(f"{self.method}: new parameters applied: position unknown")
-        if upcoming.field is not old.field and self.driver is not None:
-            self.driver.colour_ids = upcoming.field.colour_ids
-
-    def _rebuild(self, why: str) -> None:
-        started = time.perf_counter()
-        self.core = self.make_core(self.setup.field, self.setup.camera, self.setup.core)
-        if self.driver is not None:
-            self.driver.core = self.core
-        self.get_logger().info(
-            f"{self.method}: {why}: core rebuilt in {time.perf_counter() - started:.2f} s, position unknown"
-        )
+        self.outputs.tf = self.tf
 
     def _subscribe(self, topic: str, callback: Callable[[Any, int], None]) -> None:
         """A subscription to the serialized bytes of ``topic``; ``callback(msg, stamp_ns)`` gets the
@@ -327,7 +280,7 @@ class LocalizerNode(ManagedNode):
                 f"/odom in frame {msg.header.frame_id!r}, earlier ones in {self.odometry.frame!r} (dropped)",
             )
             return
-        tf = self.outputs.tf
+        tf = self.tf
         if (msg.header.frame_id, msg.child_frame_id) != (tf.odom_frame_id, tf.base_frame_id):
             self.defects.note(
                 "odom frames",
@@ -345,19 +298,14 @@ class LocalizerNode(ManagedNode):
         except VizlocError as error:
             self.defects.note("bad /camera/image", stamp, f"bad /camera/image message: {error} (dropped)")
             return
-        self._waiting.append((stamp, image, time.monotonic()))
+        self.loop.add_image(stamp, image)
         self._flush_waiting()
 
     def _flush_waiting(self) -> None:
         """Process waiting images whose odometry has arrived (or waited long enough)."""
-        while self._waiting and self.active:
-            stamp, image, arrived = self._waiting[0]
-            newest = self.odometry.newest()
-            waited = time.monotonic() - arrived
-            if (newest is None or newest < stamp) and waited < self.setup.driver.odom_wait:
-                return
-            self._waiting.pop(0)
-            self._process(stamp, image)
+        if self.active:
+            for stamp, image in self.loop.ready():
+                self._process(stamp, image)
 
     def _publish(self, topic: OutputTopic, data: bytes) -> None:
         publisher = self._output_pubs.get(topic.name)
@@ -365,13 +313,10 @@ class LocalizerNode(ManagedNode):
             publisher.publish(data)
 
     def _process(self, stamp: int, image: np.ndarray) -> None:
-        assert self.driver is not None  # active: configured
-        self._apply_setup()
-        odom = self.odometry.at(stamp)  # once: the driver steps with it, the transform is made from it
-        elapsed = self.driver.step(stamp, image, odom)
-        if elapsed is None:
+        stepped = self.loop.step(stamp, image)
+        if stepped is None or self.driver is None:
             return
-        estimate = self.core.estimate()
+        estimate, elapsed, odom = stepped
         # the pose first, before the metrics, particles and belief are computed: what a user waits for
         self._publish(self.outputs.pose, self.outputs.pose_message(estimate, stamp))
         record = StepRecord(self.driver.steps - 1, stamp, estimate, elapsed, self.core.metrics(), odom)
@@ -388,7 +333,7 @@ class LocalizerNode(ManagedNode):
         if not self.active:
             self.get_logger().warning("/initialpose while not active (dropped)")
             return
-        frame = self.outputs.tf.global_frame_id
+        frame = self.tf.global_frame_id
         if msg.header.frame_id not in ("", frame):
             self.defects.note(
                 "initialpose frame",
@@ -401,22 +346,15 @@ class LocalizerNode(ManagedNode):
         except VizlocError as error:
             self.defects.note("bad /initialpose", stamp, f"bad /initialpose: {error} (dropped)")
             return
-        if not self.field.contains(pose[0], pose[1]):
-            self.defects.note(
-                "initialpose outside",
-                stamp,
-                f"/initialpose ({pose[0]:.2f}, {pose[1]:.2f}) is outside the map (dropped)",
-            )
+        refused = self.loop.initial_pose(pose, cov)
+        if refused is not None:
+            self.defects.note("initialpose outside", stamp, f"/initialpose {refused} (dropped)")
             return
-        if not np.any(np.diag(cov) > 0.0):
-            cov = _DEFAULT_INITIAL_COV
-        self.core.initialize(pose, cov)
         self.get_logger().info(f"re-initialised around ({pose[0]:.2f}, {pose[1]:.2f})")
 
     def _on_global_localization(self, request: Empty.Request, response: Empty.Response) -> Empty.Response:
-        if self.driver is None:
+        if not self.loop.reset():
             self.get_logger().warning("global localization while unconfigured: nothing to reset")
             return response
-        self.driver.reset()
         self.get_logger().info("global localization: position unknown")
         return response
