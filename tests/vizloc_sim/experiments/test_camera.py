@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import json
 import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -166,6 +168,41 @@ def test_without_rendering_the_report_says_why_in_one_line(tmp_path, monkeypatch
     assert results["info"]["not_run"]["camera_ideal"] == reason
     assert "mcl_ideal" in results["conditions"]  # the rest ran
     assert f"camera conditions not run: {reason}" in capsys.readouterr().err
+
+
+NO_RENDERER = """
+import sys
+from vizloc_sim.experiments import paper
+from vizloc_vision.ros import camera_study
+out = sys.argv[1]
+argv = ["--out", out, "--only", "camera_dark", "mcl_ideal", "--seeds", "1", "--steps", "3", "--workers", "1"]
+assert paper.main([*argv, "--quiet"]) == 0
+assert camera_study.main(["--seeds", "0", "--steps", "3"]) == 1
+"""
+
+
+def test_a_machine_whose_mujoco_cannot_render_gets_the_report_and_one_line(tmp_path):
+    """MUJOCO_GL set to a backend that does not exist: mujoco refuses to load, as without EGL."""
+    env = {**os.environ, "MUJOCO_GL": "no-such-backend"}
+    result = subprocess.run(
+        [sys.executable, "-c", NO_RENDERER, str(tmp_path / "paper")],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+        env=env,
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    errors = [line for line in result.stderr.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and "MUJOCO_GL=no-such-backend" in errors[0] and "install EGL" in errors[0]
+    text = (tmp_path / "paper" / "report.md").read_text(encoding="utf-8")
+    lines = [
+        line for line in text.splitlines() if line.startswith("Camera conditions not run on this machine")
+    ]
+    assert len(lines) == 1 and "MUJOCO_GL=no-such-backend" in lines[0]
+    row = next(line for line in text.splitlines() if "light x0.5: bearings" in line)
+    assert f"**{NOT_RUN}** (not run here: MuJoCo world: mujoco does not load" in row
+    assert "Traceback" not in result.stderr
 
 
 SEEDS, STEPS = (0, 1), 4
