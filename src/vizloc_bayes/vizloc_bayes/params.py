@@ -83,6 +83,29 @@ class BayesParams:
     rotation_blur: float = param(
         0.3, "Heading model: deviation of the heading, as a fraction of the rotation.", 0.0, 5.0
     )
+    adaptive_levels: int = param(
+        1,
+        "Heading model: levels of the self-tuning motion noise's scale (translation_blur and rotation_blur "
+        "times 1 down to adaptive_low, their posterior updated from each image's evidence; 1 = the fixed "
+        "noise; vizloc_bayes.adapt).",
+        1,
+        50,
+    )
+    adaptive_low: float = param(
+        0.01, "Self-tuning motion noise: the lowest scale of translation_blur and rotation_blur.", 1e-3, 1.0
+    )
+    adaptive_margin: float = param(
+        1.0,
+        "Self-tuning motion noise: the blur's scale is this times the estimated one, at most 1 (the preset's).",
+        1.0,
+        10.0,
+    )
+    adaptive_mixing: float = param(
+        0.02,
+        "Self-tuning motion noise: fraction of the scale's posterior moved to uniform before each image.",
+        0.0,
+        1.0,
+    )
     normalised: bool = param(
         False,
         "Normalised-posterior mode: keep log p(pose | data) with its maximum at 0, add "
