@@ -1,6 +1,6 @@
 """sim_node world:=mujoco camera_rate:=30 over DDS: the MuJoCo world streamed in real time, frames at
-the camera rate with monotone stamps, odometry at every control tick, TF and ground truth consistent
-with them. Skipped, saying why, where the MuJoCo world cannot render offscreen (no EGL)."""
+the camera rate with monotone stamps (simulated time, exact: the wall-clock stamps slip where the
+machine cannot keep up), odometry at every control tick, TF and ground truth consistent with them. Skipped, saying why, where the MuJoCo world cannot render offscreen (no EGL)."""
 
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ FRAMES = 45  # 1.5 s of camera at 30 Hz
 
 def test_sim_node_streams_the_mujoco_world_at_the_camera_rate():
     args = ["--ros-args", "-p", "world:=mujoco", "-p", "camera_rate:=30.0", "-p", "steps:=4"]
-    args += ["-p", "seed:=3", "-p", "start_delay:=1.0", "-p", "log_every:=0"]
+    args += ["-p", "seed:=3", "-p", "start_delay:=1.0", "-p", "log_every:=0", "-p", "use_sim_time:=true"]
     with probe_node("sim_stream_probe") as probe, executable("sim_node", *args) as process:
         images = _collect(probe, Image, topics.CAMERA_IMAGE_RAW, SENSOR_QOS)
         infos = _collect(probe, CameraInfo, topics.CAMERA_INFO, SENSOR_QOS)

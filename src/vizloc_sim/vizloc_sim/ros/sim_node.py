@@ -21,8 +21,10 @@ the other, ``/odom`` and ``/tf`` go out at every control tick (100 Hz), and at `
 per second of simulated time ``/camera/camera_info``, ``/camera/image_raw`` and ``/ground_truth``
 with them, each event published when the wall clock reaches its time (``rate`` does not apply;
 ``steps`` counts the scenario's commands, as in the stepping mode, not the frames). Where rendering
-and physics cannot keep up, events go out late, in order, and the log says by how much (every
-``log_every`` frames: the frames' lateness, median and max).
+and physics cannot keep up, an event later than one control tick makes simulated time slip behind the
+wall clock by as much (as a camera that misses frames sends no backlog; the wall-clock stamps slip
+with it), and the log says so: every ``log_every`` frames their lateness, at the end the slip and the
+real-time factor.
 
 Time: with ``use_sim_time:=true`` the node publishes ``/clock`` itself, advancing by
 the simulator's ``period`` per step, and stamps every message with that simulated time
@@ -176,6 +178,9 @@ class SimNode(Node):
         self._count = 0
         self._pending: Step | WorldStep | OdometrySample | None = None  # streaming: the next event
         self._wall0_ns = 0  # streaming: the steady clock when the first event was due
+        self._slip_ns = 0  # streaming: how far simulated time has fallen behind the wall clock
+        self._sim0_ns = 0  # streaming: the first event's simulated stamp
+        self._tick_ns = 0  # streaming: the control period, ns
         self._late_ms: list[float] = []  # streaming: how late the frames since the last log line went out
         self._late_all: list[float] = []  # streaming: how late every frame of the run went out
 
@@ -249,6 +254,7 @@ class SimNode(Node):
             assert self.mujoco is not None
             self._wall0_ns = time.monotonic_ns()
             self._wall_stamp0_ns = self.get_clock().now().nanoseconds
+            self._tick_ns = round(self.mujoco.control_period * 1e9)
             self._step_timer = self.create_timer(self.mujoco.control_period, self._stream_tick, clock=steady)
             self._stream_tick()
             return
@@ -308,14 +314,19 @@ class SimNode(Node):
                 if self._last is None:
                     self._sim0_ns = self._pending.stamp_ns
             event = self._pending
-            due_ns = self._wall0_ns + (event.stamp_ns - self._sim0_ns)
+            due_ns = self._wall0_ns + (event.stamp_ns - self._sim0_ns) + self._slip_ns
             now_ns = time.monotonic_ns()
             if now_ns < due_ns:
                 return
+            late_ns = now_ns - due_ns
+            if late_ns > self._tick_ns:  # behind: simulated time slips, a camera never sends a backlog
+                self._slip_ns += late_ns
             self._pending = None
             self._last = event
             stamp = (
-                event.stamp_ns if self.sim_time else self._wall_stamp0_ns + (event.stamp_ns - self._sim0_ns)
+                event.stamp_ns
+                if self.sim_time
+                else self._wall_stamp0_ns + (event.stamp_ns - self._sim0_ns) + self._slip_ns
             )
             if self._clock_pub is not None:
                 self._clock_pub.publish(messages.serialize(messages.clock_msg(stamp)))
@@ -324,7 +335,7 @@ class SimNode(Node):
                     self._outputs[topic].publish(messages.serialize(msg))
                 continue
             assert isinstance(event, WorldStep) and self.mujoco is not None
-            self._late_ms.append((now_ns - due_ns) / 1e6)
+            self._late_ms.append(late_ns / 1e6)
             self._late_all.append(self._late_ms[-1])
             self._publish_step(event, stamp)
             return
@@ -335,10 +346,12 @@ class SimNode(Node):
         late = ""
         if self._late_all:
             ms = np.array(self._late_all)
+            assert self._last is not None
+            simulated = (self._last.stamp_ns - self._sim0_ns) / 1e9
             late = (
                 f" (frames late by median {np.median(ms):.1f}, p99 {np.percentile(ms, 99):.1f}, max "
-                f"{ms.max():.1f} ms; {np.count_nonzero(ms > 1e3 / self.node_params.camera_rate)} later than "
-                "a frame period)"
+                f"{ms.max():.1f} ms; simulated time slipped {self._slip_ns / 1e9:.2f} s behind the wall "
+                f"clock over its {simulated:.1f} s: real-time factor {simulated / (simulated + self._slip_ns / 1e9):.2f})"
             )
         self.get_logger().info(f"scenario finished after {self._count} steps{late}; idling")
 
