@@ -35,6 +35,10 @@ the posterior of each cell up to a constant, kept with its maximum at 0:
 - motion: the same shift; cells entering from outside take the floor (the robot was not
   off the map); the blur convolves the probabilities ``exp(log bel)`` (not odds).
 
+With ``adaptive_levels > 1`` (the best preset) the heading model's ``translation_blur`` and
+``rotation_blur`` are scaled by a factor estimated online from each image's evidence
+(:mod:`vizloc_bayes.adapt`): the belief as wide as the motion noise the images confirm.
+
 Estimate (:mod:`vizloc_bayes.estimation`): the most probable cell, refined by the
 odds-weighted mean of the cells in a window around it (``estimate_window_cells`` in x and
 y, ``estimate_window_deg`` in heading); particles: the ``top_k`` most probable cells.
@@ -60,7 +64,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from vizloc_bayes import drive, estimation, motion, observe, window
+from vizloc_bayes import adapt, drive, estimation, motion, observe, window
 from vizloc_bayes.params import BEST, BayesParams
 from vizloc_msgs_py import jit
 from vizloc_msgs_py.camera import Camera, grid_pixels
@@ -212,6 +216,16 @@ class BayesGrid:
         #: The window rule's region ``(i0, i1, j0, j1)``: every cell of the cube outside it (in x and y, in
         #: every slice) is exactly at the belief floor; None when not known (the whole cube).
         self._region: tuple[int, int, int, int] | None = None
+        #: The self-tuning motion noise (:mod:`vizloc_bayes.adapt`), or None where it is off.
+        self.noise_scale: adapt.NoiseScale | None = None
+        if p.motion_model == "heading" and p.adaptive_levels > 1:
+            self.noise_scale = adapt.NoiseScale.geometric(
+                p.adaptive_levels, p.adaptive_low, p.adaptive_mixing
+            )
+        #: The estimate of the cube as it is (None: not known), and the last motion's Gaussian view for
+        #: the noise scale's update: ``(m_pred, covs of the levels, cov used)``.
+        self._estimate: PoseEstimate | None = None
+        self._pending: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = None
 
     @staticmethod
     def observation_key(field: FieldMap, camera: Camera, params: BayesParams) -> ObservationKey:
@@ -239,6 +253,8 @@ class BayesGrid:
         old = self.params
         self._peaks = None
         self._region = None
+        self._estimate = None
+        self._pending = None
         cells = ("resolution", "angle_resolution_deg", "normalised")
         if any(getattr(old, name) != getattr(params, name) for name in cells):
             self._configure(params, None)
@@ -258,6 +274,10 @@ class BayesGrid:
         self._best_log_p = float("nan")
         self._peaks = None
         self._region = None
+        self._estimate = None
+        self._pending = None
+        if self.noise_scale is not None:
+            self.noise_scale.reset()
 
     def initialize(self, pose: NDArray[np.float64], cov: NDArray[np.float64]) -> None:
         """Concentrate the cube around ``pose (3,)``: log-odds ``l_max - m^2 / 2`` (``m`` the
@@ -281,6 +301,8 @@ class BayesGrid:
         self.logodds[:] = np.clip(self.l_max - 0.5 * m2, self.l_min, self.l_max)
         self._peaks = None
         self._region = None
+        self._estimate = None
+        self._pending = None
 
     def step(self, increment: NDArray[np.float64], image: NDArray[np.uint8]) -> None:
         """Motion ``increment (forward, lateral, rotation)`` then the observation ``image (W,) uint8``."""
@@ -288,7 +310,14 @@ class BayesGrid:
         self.update(image)
 
     def estimate(self) -> PoseEstimate:
-        """The mode refined by the odds-weighted window around it (:mod:`vizloc_bayes.estimation`)."""
+        """The mode refined by the odds-weighted window around it (:mod:`vizloc_bayes.estimation`); kept
+        until the cube changes."""
+        if self._estimate is None:
+            self._estimate = self._window_estimate()
+        return self._estimate
+
+    def _window_estimate(self) -> PoseEstimate:
+        """:meth:`estimate`, computed."""
         p = self.params
         k, i, j = estimation.mode(self.logodds, self._slice_peaks())
         half_t = round(p.estimate_window_deg / p.angle_resolution_deg)
@@ -389,20 +418,15 @@ class BayesGrid:
         forward, lateral, rotation = (float(v) for v in np.asarray(increment, dtype=np.float64).reshape(3))
         if forward == 0.0 and lateral == 0.0 and rotation == 0.0:
             return
-        peaks, self._peaks = self._peaks, None  # what the motion is given, and then no longer true
         p = self.params
         heading = p.motion_model == "heading"
-        sigma_xy, sigma_t = motion.blur_sigmas(
-            forward,
-            lateral,
-            rotation,
-            resolution=self.resolution,
-            dtheta=self.dtheta,
-            motion_blur=p.translation_blur if heading else p.motion_blur,
-            rotation_blur=p.rotation_blur if heading else None,
-            floor_cells=p.blur_floor_cells,
-            floor_heading_cells=p.blur_floor_deg / p.angle_resolution_deg,
-        )
+        scale = 1.0
+        if self.noise_scale is not None:
+            scale = min(1.0, p.adaptive_margin * self.noise_scale.value())
+            self._pending = self._motion_view((forward, lateral, rotation), scale)
+        peaks, self._peaks = self._peaks, None  # what the motion is given, and then no longer true
+        self._estimate = None
+        sigma_xy, sigma_t = self._sigmas((forward, lateral, rotation), scale)
         if heading:  # the heading motion model (vizloc_bayes.drive): moves and spreads in one
             cube, scratch = self.logodds, self._drive
             region, self._region = self._region, None
@@ -450,11 +474,66 @@ class BayesGrid:
         if p.motion_blur > 0.0 or p.blur_floor_cells > 0.0 or p.blur_floor_deg > 0.0:
             self.blur(sigma_xy, sigma_t)
 
+    def _sigmas(self, increment: tuple[float, float, float], scale: float) -> tuple[float, float]:
+        """The motion's blur sigmas ``(sigma_xy, sigma_t)`` in cells (:func:`motion.blur_sigmas`), the
+        heading model's fractions times ``scale``."""
+        p = self.params
+        heading = p.motion_model == "heading"
+        forward, lateral, rotation = increment
+        return motion.blur_sigmas(
+            forward,
+            lateral,
+            rotation,
+            resolution=self.resolution,
+            dtheta=self.dtheta,
+            motion_blur=scale * p.translation_blur if heading else p.motion_blur,
+            rotation_blur=scale * p.rotation_blur if heading else None,
+            floor_cells=p.blur_floor_cells,
+            floor_heading_cells=p.blur_floor_deg / p.angle_resolution_deg,
+        )
+
+    def _motion_view(
+        self, increment: tuple[float, float, float], scale: float
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """The Gaussian view of one motion for the noise scale (:mod:`vizloc_bayes.adapt`): the estimate
+        moved by ``increment``, and its covariance spread by each level's noise and by ``scale``'s."""
+        assert self.noise_scale is not None
+        before = self.estimate()
+        m_pred, carried = adapt.predicted(before.pose, before.cov, increment)
+        travel = math.atan2(increment[1], increment[0])
+
+        def cov(level: float) -> NDArray[np.float64]:
+            sigma_xy, sigma_t = self._sigmas(increment, level)
+            q = adapt.motion_covariance(
+                float(before.pose[2]), travel, sigma_xy * self.resolution, sigma_t * self.dtheta
+            )
+            return carried + q
+
+        covs = np.stack([cov(float(level)) for level in self.noise_scale.levels])
+        return m_pred, covs, cov(scale)
+
+    def _adapt(self) -> None:
+        """After an observation: the noise scale's posterior weighed by the image's evidence
+        (:mod:`vizloc_bayes.adapt`), where the last motion's Gaussian view holds."""
+        pending, self._pending = self._pending, None
+        if self.noise_scale is None or pending is None:
+            return
+        m_pred, covs, used = pending
+        after = self.estimate()
+        if adapt.usable(m_pred, used, after.pose, after.cov):
+            self.noise_scale.update(adapt.log_evidence(covs, used, m_pred, after.pose, after.cov))
+
     def update(self, image: NDArray[np.uint8]) -> None:
         """Observation update (eq. 1-3) with the received ``image (W,) uint8``."""
         image = np.asarray(image)
         if image.dtype != np.uint8:
             raise ImageError(f"image must be uint8 colour ids, got {image.dtype}")
+        self._estimate = None
+        self._observe(image)
+        self._adapt()
+
+    def _observe(self, image: NDArray[np.uint8]) -> None:
+        """:meth:`update` on a checked image."""
         self._peaks = None
         region, self._region = self._region, None
         if self.params.normalised:  # log bel = memory log bel + log p, then the maximum to 0 and the floor
@@ -573,6 +652,8 @@ class BayesGrid:
         ``sigma_t`` cells in heading (:func:`vizloc_bayes.motion.blur`)."""
         self._peaks = None
         self._region = None
+        self._estimate = None
+        self._pending = None
         if self._blur_buffer is None:
             self._blur_buffer = np.empty_like(self.logodds)
         p = self.params
