@@ -76,11 +76,11 @@ bayes_node:
     # Heading model: deviation of the heading, as a fraction of the rotation.
     rotation_blur: 0.6
     # Heading model: levels of the self-tuning motion noise's scale (translation_blur and rotation_blur times 1 down to adaptive_low, their posterior updated from each image's evidence; 1 = the fixed noise; vizloc_bayes.adapt).
-    adaptive_levels: 1
+    adaptive_levels: 10
     # Self-tuning motion noise: the lowest scale of translation_blur and rotation_blur.
     adaptive_low: 0.01
     # Self-tuning motion noise: the blur's scale is this times the estimated one, at most 1 (the preset's).
-    adaptive_margin: 1.0
+    adaptive_margin: 2.5
     # Self-tuning motion noise: fraction of the scale's posterior moved to uniform before each image.
     adaptive_mixing: 0.02
     # Normalised-posterior mode: keep log p(pose | data) with its maximum at 0, add log p(image | cell), no cube clamp (false = the paper's clamped log-odds).

@@ -247,6 +247,17 @@ def preset(name: str) -> BayesParams:
 #:   on the tuning seeds at 30 % motion noise (large: seeds 1000-1011, SPL: 1000-1019; first within,
 #:   inside after, RMSE and NEES unchanged) for a tracking step on the SPL field of 13 ms against 69.
 #:
+#: - (issue 31, the honest covariance at every motion noise) the self-tuning motion noise
+#:   (:mod:`vizloc_bayes.adapt`): translation_blur and rotation_blur scaled by 2.5 times the scale the
+#:   images' evidence supports (10 levels from 1 down to 0.01, 2 % forgetting per image), at most 1.
+#:   The fixed fractions are sized for 30 % actuation noise: at 10 % the belief was about 3 times too
+#:   wide (median 2-D NEES 0.44 on robocup, 0.36 on the 6-beacon map, 0.44 on the SPL field, reporting
+#:   seeds; 0.6-2.5 asked), on the MuJoCo robot's wheel odometry (1 % drift) 0.24-0.28. Seeds
+#:   1000-1011: robocup 10 % NEES 0.41 -> 0.79, 6 beacons 10 % 0.52 -> 0.72 (inside after 0.859 ->
+#:   0.946), robocup 30 % inside after 0.879 -> 0.879, RMSE after 5.9 -> 6.1 cm; margin 2 kept 10 %
+#:   at 0.82 but 30 % at 6.4 cm, 3 lowered 10 % to 0.68; the large map at 10 % (seeds 1000-1007)
+#:   inside after 0.849 -> 0.822; the kidnap's recovery 4.5 -> 5 images;
+#:
 #: Chosen on seeds 1000-1039 (:mod:`vizloc_sim.experiments.studies.bayes`, the ``i13`` settings on
 #: ``h30``, ``h10``, ``kidnap10``, ``few10``, ``large10``); the reporting seeds are 0-19.
 BEST = replace(
@@ -265,4 +276,6 @@ BEST = replace(
     motion_threshold=1e-4,
     window_margin=2,
     window_min_cells=4_000_000,
+    adaptive_levels=10,
+    adaptive_margin=2.5,
 )
