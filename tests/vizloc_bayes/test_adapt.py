@@ -129,8 +129,12 @@ def test_the_grid_lowers_its_noise_where_the_motion_is_exact_and_keeps_it_where_
         assert low < 0.3 < high, (seed, low, high)
 
 
-def test_one_level_is_the_fixed_noise_bit_for_bit() -> None:
-    fixed, _ = _run(BEST, 0.1, 5, steps=8)
-    one, _ = _run(replace(BEST, adaptive_levels=1, adaptive_low=0.5, adaptive_margin=3.0), 0.1, 5, steps=8)
-    assert one.noise_scale is None
-    np.testing.assert_array_equal(fixed.logodds, one.logodds)
+def test_with_the_blur_held_at_the_preset_the_cube_is_the_fixed_noise_one_bit_for_bit() -> None:
+    """Levels down to 0.5 and a margin of 10: the blur's scale is always 1, so the self-tuning rule (its
+    views, evidence and cached estimates) leaves the cube exactly as the fixed noise does."""
+    fixed, _ = _run(replace(BEST, adaptive_levels=1), 0.1, 5, steps=8)
+    held, values = _run(
+        replace(BEST, adaptive_levels=4, adaptive_low=0.5, adaptive_margin=10.0), 0.1, 5, steps=8
+    )
+    assert fixed.noise_scale is None and held.noise_scale is not None and min(values) < 1.0
+    np.testing.assert_array_equal(fixed.logodds, held.logodds)
