@@ -75,7 +75,10 @@ def probe_node(name: str) -> Iterator[rclpy.node.Node]:
     try:
         yield node
     finally:
+        # the spin thread is out of the executor before the node's entities go: destroyed under a
+        # thread still building its wait set, a guard condition is None there (an AttributeError in
+        # rclpy's executor, seen on a loaded machine)
         executor.shutdown()
+        thread.join(timeout=5)
         node.destroy_node()
         rclpy.try_shutdown(context=context)
-        thread.join(timeout=5)
