@@ -42,6 +42,7 @@ def graph():
         yield node, probe
     finally:
         executor.shutdown()
+        thread.join(timeout=5)  # out of the executor before the nodes' entities go
         probe.destroy_node()
         node.destroy_node()
         rclpy.try_shutdown()
@@ -240,8 +241,9 @@ def test_the_pose_goes_out_before_the_metrics_are_computed():
     executors = [SingleThreadedExecutor(), SingleThreadedExecutor()]  # the probe listens while the node works
     executors[0].add_node(node)
     executors[1].add_node(probe)
-    for executor in executors:
-        threading.Thread(target=executor.spin, daemon=True).start()
+    threads = [threading.Thread(target=executor.spin, daemon=True) for executor in executors]
+    for thread in threads:
+        thread.start()
     try:
         arrivals: dict[str, float] = {}
         probe.create_subscription(
@@ -263,8 +265,9 @@ def test_the_pose_goes_out_before_the_metrics_are_computed():
         # published before the half-second metrics: the pose arrives while the node still computes them
         assert arrivals["metrics"] - arrivals["pose"] > 0.3
     finally:
-        for executor in executors:
+        for executor, thread in zip(executors, threads, strict=True):
             executor.shutdown()
+            thread.join(timeout=5)
         probe.destroy_node()
         node.destroy_node()
         rclpy.try_shutdown()
