@@ -22,7 +22,8 @@ The SPL rows (:func:`spl_rows`, issue 31 item 2) run in a fresh process, so that
 SPL grid's own (Python, numpy and numba included): the best preset on ``config/maps/spl.yaml``
 (180 x 120 x 360 = 7,776,000 cells, camera scope L = 6 m) over a 50-image walk that starts lost, and
 again tracking from the walk's first true pose; goals: median <= 30 ms and p99 <= 60 ms lost, median
-<= 15 ms tracking, peak memory <= 1.5 GB.
+<= 15 ms tracking, peak memory <= 1.5 GB. The lost row's note counts the images the walk ends on the coarse
+cube of a lost filter (:mod:`vizloc_bayes.lost`); its slices holding belief are the fine cube's after them.
 ``run(steps=3, maps=("robocup",), spl="spl:scale=0.25", spl_steps=3, block=2)`` is the few-second
 form a test calls.
 """
@@ -87,12 +88,15 @@ def _inputs(
 
 
 def _timed(
-    core: Localizer | _NumpyStep, inputs: Inputs, pacer: Pacer | None = None
+    core: Localizer | _NumpyStep, inputs: Inputs, pacer: Pacer | None = None, coarse: list[int] | None = None
 ) -> tuple[list[float], float]:
     """The ms of each step, and (a grid's) median count of heading slices whose peak is within the
-    best preset's ``motion_threshold`` of the cube's (0 for another core); ``pacer`` ticked after each."""
+    best preset's ``motion_threshold`` of the cube's (0 for another core), over the images it ends on the
+    fine cube; ``pacer`` ticked after each; ``coarse`` gets the number of images a grid ends on its coarse
+    cube (:mod:`vizloc_bayes.lost`)."""
     times, held = [], []
     log_threshold = np.float32(math.log(BEST.motion_threshold))
+    on_coarse = 0
     for increment, image in inputs:
         started = time.perf_counter()
         core.step(increment, image)
@@ -100,8 +104,13 @@ def _timed(
         if pacer is not None:
             pacer.tick()
         if isinstance(core, BayesGrid):
+            if core.metrics().get("coarse", 0.0):
+                on_coarse += 1
+                continue
             peaks = slice_peaks(core.logodds)
             held.append(int(np.count_nonzero(peaks >= peaks.max() + log_threshold)))
+    if coarse is not None:
+        coarse.append(on_coarse)
     return times, float(np.median(held)) if held else 0.0
 
 
@@ -162,7 +171,8 @@ def spl_rows(map_spec: str = "spl", steps: int = 50) -> list[Row]:
     grid = BayesGrid(field, SPL_CAMERA, BEST)
     startup = time.perf_counter() - started
     inputs, start = _inputs(field, steps, camera=SPL_CAMERA)
-    lost_ms, held = _timed(grid, inputs)
+    coarse: list[int] = []
+    lost_ms, held = _timed(grid, inputs, coarse=coarse)
     grid.initialize(start, TRACKING_COV)
     tracking_ms, tracking_held = _timed(grid, inputs)
     name = f"{map_spec} {grid.nx}x{grid.ny}x{grid.nt} ({grid.size:,} cells)"
@@ -173,7 +183,8 @@ def spl_rows(map_spec: str = "spl", steps: int = 50) -> list[Row]:
             f"grid best preset step, {steps}-image walk from lost, {name}",
             lost_ms,
             goals=(Goal("median", median_goal, issue), Goal("p99", p99_goal, issue)),
-            note=f"camera L = {SPL_CAMERA.L:g} m; median {held:g} of {grid.nt} slices hold belief",
+            note=f"camera L = {SPL_CAMERA.L:g} m; the first {coarse[0]} images on the coarse cube "
+            f"(vizloc_bayes.lost), then median {held:g} of {grid.nt} slices hold belief",
         ),
         timed(
             f"grid best preset step, the walk tracking from the true pose, {map_spec}",

@@ -98,6 +98,10 @@ bayes_node:
     window_level: 1.0e-09
     # Window: the whole cube is observed when the window's best log-likelihood is more than this below the image's attainable one.
     window_gap: 12.0
+    # Window rule: while lost, the belief on a cube of cells this many times as large in x, y and heading, until a fine windowed step would be small (1 = off; vizloc_bayes.lost).
+    coarse_factor: 1
+    # The coarse cube while lost only on cubes of at least this many cells.
+    coarse_min_cells: 0
     # Half-width in x and y, cells, of the window around the mode that refines the estimate.
     estimate_window_cells: 2
     # Half-width in heading, degrees, of the window around the mode that refines the estimate.

@@ -52,7 +52,8 @@ sensor model, where numba is installed, the observation is one compiled pass ove
 cell's colour codes (:mod:`vizloc_bayes.observe`: the cache's log-likelihoods, clamped, summed into the
 cube with each slice's maximum, bit for bit the numpy update). Headings are rolled by moving an index offset, not data;
 equal translations of consecutive slices are applied as one block copy. On large cubes the best preset
-observes and moves only the region round the belief (:mod:`vizloc_bayes.window`).
+observes and moves only the region round the belief (:mod:`vizloc_bayes.window`), and while lost on the
+SPL field's cube carries the belief on a coarse cube (:mod:`vizloc_bayes.lost`).
 
 Presets: :mod:`vizloc_bayes.params`.
 """
@@ -64,7 +65,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from vizloc_bayes import adapt, drive, estimation, motion, observe, window
+from vizloc_bayes import adapt, drive, estimation, lost, motion, observe, window
 from vizloc_bayes.params import BEST, BayesParams
 from vizloc_msgs_py import jit
 from vizloc_msgs_py.camera import Camera, grid_pixels
@@ -146,6 +147,8 @@ class BayesGrid:
         self._configure(BEST if params is None else params, observation)
         self.logodds = np.zeros(self.shape, dtype=np.float32)
         self.motion = motion.MotionState.zeros(self.nt)
+        if self._lost is not None:
+            self._lost.start(self)
 
     def _configure(self, params: BayesParams, observation: GridCache | None) -> None:
         """Everything that follows from ``params`` (and the map and camera), but the belief."""
@@ -216,6 +219,8 @@ class BayesGrid:
         #: The window rule's region ``(i0, i1, j0, j1)``: every cell of the cube outside it (in x and y, in
         #: every slice) is exactly at the belief floor; None when not known (the whole cube).
         self._region: tuple[int, int, int, int] | None = None
+        #: The coarse cube of a lost filter (:mod:`vizloc_bayes.lost`), or None where it does not apply.
+        self._lost = lost.LostPhase(self) if lost.applies(p, self.size) else None
         #: The self-tuning motion noise (:mod:`vizloc_bayes.adapt`), or None where it is off.
         self.noise_scale: adapt.NoiseScale | None = None
         if p.motion_model == "heading" and p.adaptive_levels > 1:
@@ -251,6 +256,8 @@ class BayesGrid:
         Otherwise the cube is built anew, position unknown (False).
         """
         old = self.params
+        if self._lost is not None and self._lost.active:
+            self._lost.settle(self)
         self._peaks = None
         self._region = None
         self._estimate = None
@@ -260,6 +267,8 @@ class BayesGrid:
             self._configure(params, None)
             self.logodds = np.zeros(self.shape, dtype=np.float32)
             self.motion = motion.MotionState.zeros(self.nt)
+            if self._lost is not None:
+                self._lost.start(self)
             return False
         same_cache = old.sensor.penalty == params.sensor.penalty
         self._configure(params, self.observation if same_cache else None)
@@ -278,11 +287,15 @@ class BayesGrid:
         self._pending = None
         if self.noise_scale is not None:
             self.noise_scale.reset()
+        if self._lost is not None:
+            self._lost.start(self)
 
     def initialize(self, pose: NDArray[np.float64], cov: NDArray[np.float64]) -> None:
         """Concentrate the cube around ``pose (3,)``: log-odds ``l_max - m^2 / 2`` (``m`` the
         Mahalanobis distance under ``cov (3, 3)`` plus the cell variance), clamped."""
         self.reset()
+        if self._lost is not None:
+            self._lost.active = False
         pose = np.asarray(pose, dtype=np.float64).reshape(3)
         cov = np.asarray(cov, dtype=np.float64).reshape(3, 3)
         cov = cov + np.diag(estimation.cell_variance(self.resolution, self.dtheta))
@@ -312,6 +325,8 @@ class BayesGrid:
     def estimate(self) -> PoseEstimate:
         """The mode refined by the odds-weighted window around it (:mod:`vizloc_bayes.estimation`); kept
         until the cube changes."""
+        if self._lost is not None and self._lost.active:
+            return self._lost.estimate()
         if self._estimate is None:
             self._estimate = self._window_estimate()
         return self._estimate
@@ -337,6 +352,8 @@ class BayesGrid:
 
     def particles(self, max_count: int) -> NDArray[np.float64]:
         """The ``min(max_count, top_k)`` most probable cells as poses ``(K, 3)``, most probable first."""
+        if self._lost is not None and self._lost.active:
+            return self._lost.particles(max_count)
         count = min(int(max_count), self.params.top_k, self.size)
         if count <= 0:
             return np.zeros((0, 3))
@@ -355,6 +372,8 @@ class BayesGrid:
         is at the floor (``l_min``: the cube's clamp, or the belief floor), so they count whole,
         each cell ``exp(l_min - max)`` in the normalised sum.
         """
+        if self._lost is not None and self._lost.active:
+            return self._lost.metrics()
         peaks = self._slice_peaks()
         top32 = peaks.max()
         top = float(top32)
@@ -417,6 +436,9 @@ class BayesGrid:
         then roll the headings by the rotation (sub-cell remainders kept), then the blur."""
         forward, lateral, rotation = (float(v) for v in np.asarray(increment, dtype=np.float64).reshape(3))
         if forward == 0.0 and lateral == 0.0 and rotation == 0.0:
+            return
+        if self._lost is not None and self._lost.active:
+            self._lost.predict(np.array([forward, lateral, rotation]))
             return
         p = self.params
         heading = p.motion_model == "heading"
@@ -528,6 +550,9 @@ class BayesGrid:
         image = np.asarray(image)
         if image.dtype != np.uint8:
             raise ImageError(f"image must be uint8 colour ids, got {image.dtype}")
+        if self._lost is not None and self._lost.active:
+            self._lost.update(self, image)
+            return
         self._estimate = None
         self._observe(image)
         self._adapt()
@@ -672,10 +697,14 @@ class BayesGrid:
     # -- views ----------------------------------------------------------------------------
     def logical_logodds(self) -> NDArray[np.float32]:
         """A copy of the cube in logical heading order, ``(NT, NX, NY) float32``."""
+        if self._lost is not None and self._lost.active:
+            return self._lost.logical()
         return np.roll(self.logodds, self.motion.offset, axis=0)
 
     def belief_slice(self, theta: float) -> NDArray[np.float64]:
         """Probabilities ``(NX, NY) float64`` of the slice at the heading nearest ``theta``."""
+        if self._lost is not None and self._lost.active:
+            return self._lost.belief_slice(theta)
         h = round(float(wrap_angle(theta)) / self.dtheta) % self.nt
         k = (h - self.motion.offset) % self.nt
         slice_: NDArray[np.float64] = 1.0 / (1.0 + np.exp(-self.logodds[k].astype(np.float64)))

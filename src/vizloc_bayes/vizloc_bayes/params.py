@@ -147,6 +147,16 @@ class BayesParams:
         0.0,
         1e6,
     )
+    coarse_factor: int = param(
+        1,
+        "Window rule: while lost, the belief on a cube of cells this many times as large in x, y and heading, "
+        "until a fine windowed step would be small (1 = off; vizloc_bayes.lost).",
+        1,
+        8,
+    )
+    coarse_min_cells: int = param(
+        0, "The coarse cube while lost only on cubes of at least this many cells.", 0, 1_000_000_000
+    )
     estimate_window_cells: int = param(
         2, "Half-width in x and y, cells, of the window around the mode that refines the estimate.", 0, 50
     )
@@ -258,6 +268,14 @@ def preset(name: str) -> BayesParams:
 #:   at 0.82 but 30 % at 6.4 cm, 3 lowered 10 % to 0.68; the large map at 10 % (seeds 1000-1007)
 #:   inside after 0.849 -> 0.822; the kidnap's recovery 4.5 -> 5 images;
 #:
+#: - on cubes of 5,000,000 cells or more (the SPL field's), a lost filter carries its belief on a coarse
+#:   cube of 10 cm x 10 cm x 2 degree cells (:mod:`vizloc_bayes.lost`) until a fine windowed step would
+#:   visit 2 % of the cube (its cells above 1e-4 of the maximum), then goes on fine: the first 2-3
+#:   images of a walk from lost cost a coarse step instead of a pass over the 7.8M cells and the motion
+#:   of hundreds of slices over the whole field. Seeds 1000-1011 (the head-to-head's bayes_best alone),
+#:   SPL at 10 % motion noise: first within 2.5 -> 2.5, inside after 0.980 -> 0.980, RMSE after
+#:   4.3 -> 4.5 cm; at 30 %: 3.5 -> 2.0, 0.857 -> 0.840, 7.0 -> 6.8 cm.
+#:
 #: Chosen on seeds 1000-1039 (:mod:`vizloc_sim.experiments.studies.bayes`, the ``i13`` settings on
 #: ``h30``, ``h10``, ``kidnap10``, ``few10``, ``large10``); the reporting seeds are 0-19.
 BEST = replace(
@@ -276,6 +294,8 @@ BEST = replace(
     motion_threshold=1e-4,
     window_margin=2,
     window_min_cells=4_000_000,
+    coarse_factor=2,
+    coarse_min_cells=5_000_000,
     adaptive_levels=10,
     adaptive_margin=2.5,
 )
