@@ -5,14 +5,14 @@ with it on against the fixed noise."""
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import asdict, replace
 
 import numpy as np
 import pytest
 
 from vizloc_bayes import adapt
 from vizloc_bayes.grid import BayesGrid
-from vizloc_bayes.params import BEST
+from vizloc_bayes.params import BEST, CAMERA
 from vizloc_msgs_py.camera import Camera
 from vizloc_msgs_py.geometry import relative_motion
 from vizloc_msgs_py.map_model import load_map
@@ -138,3 +138,9 @@ def test_with_the_blur_held_at_the_preset_the_cube_is_the_fixed_noise_one_bit_fo
     )
     assert fixed.noise_scale is None and held.noise_scale is not None and min(values) < 1.0
     np.testing.assert_array_equal(fixed.logodds, held.logodds)
+
+
+def test_the_camera_preset_is_the_best_one_without_the_slack() -> None:
+    best, camera = asdict(BEST), asdict(CAMERA)
+    assert {k for k in best if best[k] != camera[k]} == {"adaptive_margin"}
+    assert CAMERA.adaptive_margin == 1.0 < BEST.adaptive_margin

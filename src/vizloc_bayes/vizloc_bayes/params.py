@@ -12,7 +12,17 @@ from vizloc_msgs_py.errors import ParameterError
 from vizloc_msgs_py.params import check_ranges, choose, param
 from vizloc_msgs_py.sensor.model import SensorModel
 
-__all__ = ["BEST", "MOTION_MODELS", "PAPER", "PAPER_SENSOR", "PRESETS", "ROBUST", "BayesParams", "preset"]
+__all__ = [
+    "BEST",
+    "CAMERA",
+    "MOTION_MODELS",
+    "PAPER",
+    "PAPER_SENSOR",
+    "PRESETS",
+    "ROBUST",
+    "BayesParams",
+    "preset",
+]
 
 
 #: The forms of :attr:`BayesParams.motion_model`.
@@ -299,3 +309,13 @@ BEST = replace(
     adaptive_levels=10,
     adaptive_margin=2.5,
 )
+
+#: The best grid for rows from a camera through the beacon detector (``config/bayes_camera.yaml``):
+#: :data:`BEST` with ``adaptive_margin`` 1, the blur at the motion noise the images indicate. The
+#: margin of 2.5 is slack for the cone world's image noise (a fifth of its images shifted, P_offset
+#: 0.2); the detector's rows have none (MuJoCo walks, seeds 0-19: 0 false beacons in 1000 images,
+#: median bearing error 0.03 degrees), and there the slack leaves the covariance over-cautious. MuJoCo
+#: walks (camera_study bags), seeds 1000-1003: median 2-D NEES 0.56 -> 0.91 on the detector's rows,
+#: 0.79 -> 1.00 on the ideal rows (margin 1.5: 0.79, 0.88); seeds 0-19: 0.48 -> 0.66 and 0.42 -> 0.67,
+#: RMSE after 2.6 -> 2.8 cm and 2.4 -> 2.7 cm (BEST before the self-tuning noise: 0.31, 2.9 cm).
+CAMERA = replace(BEST, adaptive_margin=1.0)

@@ -54,6 +54,16 @@ CONFIGS: dict[str, ConfigFile] = {
             bayes.BEST,
         ),
         ConfigFile(
+            "bayes_camera.yaml",
+            "bayes_node",
+            (
+                "bayes_node parameters: the best grid for rows from a camera through beacon_detector / detect_bag",
+                "(config/bayes.yaml with adaptive_margin 1: no slack for image noise the detector's rows lack).",
+                "See vizloc_bayes.params.CAMERA.",
+            ),
+            bayes.CAMERA,
+        ),
+        ConfigFile(
             "bayes_paper.yaml",
             "bayes_node",
             (
