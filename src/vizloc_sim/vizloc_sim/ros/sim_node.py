@@ -307,7 +307,9 @@ class SimNode(Node):
         including one frame (so a node that falls behind still returns to its executor)."""
         while True:
             if self._pending is None:
-                self._pending = self._next_step()
+                self._pending = self._next_step()  # a render, often: Ctrl-C may shut the context meanwhile
+                if not self.context.ok():
+                    return
                 if self._pending is None:
                     self._finish()
                     return
