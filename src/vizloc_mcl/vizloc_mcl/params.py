@@ -15,7 +15,7 @@ from vizloc_msgs_py.errors import ParameterError
 from vizloc_msgs_py.params import check_ranges, choose, param
 from vizloc_msgs_py.sensor.model import SensorModel
 
-__all__ = ["BEST", "PAPER", "PAPER_SENSOR", "PRESETS", "ROBUST", "McParams", "preset"]
+__all__ = ["BEST", "CAMERA", "PAPER", "PAPER_SENSOR", "PRESETS", "ROBUST", "McParams", "preset"]
 
 
 #: The paper's sensor model for the samples (section 2.2): ``e^{-d^2/256}`` clamped to [0.30, 0.95].
@@ -309,3 +309,15 @@ def preset(name: str) -> McParams:
     """The named preset (``paper``, ``robust`` or ``best``)."""
     chosen: McParams = choose(PRESETS, name)
     return chosen
+
+
+#: The best MCL for a robot whose odometry is close to exact, as the MuJoCo robot's wheel encoders
+#: (about 1 % drift, slip only), and rows from the beacon detector (``config/mcl_camera.yaml``):
+#: :data:`BEST` with the self-tuning noise's low level at 0.01 instead of 0.10, the robot's own
+#: odometry calibration as nav2_amcl's alpha1-4 are per robot. With 0.10 the low level is still about
+#: ten times that odometry's error, and the published covariance over-cautious (median 2-D NEES 0.29 on
+#: the detector's rows of seeds 0-19). MuJoCo walks (camera_study bags), seeds 1000-1003: NEES 0.47 ->
+#: 1.38 on the detector's rows and 0.45 -> 1.27 on the ideal rows, RMSE after 2.0 -> 1.8 cm and 2.0 ->
+#: 1.7 cm (0.03: 1.13, 1.17). Not the default: on the cone world at 10 % motion noise a low level of
+#: 0.03 left robocup at NEES 0.49 and the 6-beacon map at 0.58 (0.73, 0.82 with 0.10; seeds 1000-1011).
+CAMERA = replace(BEST, adaptive_low=0.01)

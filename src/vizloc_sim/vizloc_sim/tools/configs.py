@@ -83,6 +83,16 @@ CONFIGS: dict[str, ConfigFile] = {
             mcl.BEST,
         ),
         ConfigFile(
+            "mcl_camera.yaml",
+            "mcl_node",
+            (
+                "mcl_node parameters: the best CONDENSATION for a robot with near-exact odometry and rows from",
+                "beacon_detector / detect_bag, as the MuJoCo robot (config/mcl.yaml with adaptive_low 0.01).",
+                "See vizloc_mcl.params.CAMERA.",
+            ),
+            mcl.CAMERA,
+        ),
+        ConfigFile(
             "mcl_paper.yaml",
             "mcl_node",
             (
