@@ -13,9 +13,10 @@ from tests.vizloc_bayes.test_window import walk
 from vizloc_bayes import lost
 from vizloc_bayes.grid import BayesGrid
 from vizloc_bayes.params import BEST
-from vizloc_msgs_py.camera import Camera
+from vizloc_msgs_py.camera import Camera, ideal_image
 from vizloc_msgs_py.geometry import wrap_angle
 from vizloc_msgs_py.map_model import load_map
+from vizloc_msgs_py.sensor.eq4 import image_beacons
 from vizloc_sim.simulator import SimParams, simulate
 
 #: The best preset with the coarse cube while lost on every cube, on a small SPL cube (60 x 40 x 90;
@@ -160,3 +161,29 @@ def _sim_params() -> SimParams:
     return SimParams(
         motion_noise_trans=0.3, motion_noise_rot=0.3, image_noise=ImageNoise(0.2, 4, 0.001), camera=CAMERA
     )
+
+
+@pytest.mark.parametrize("cell", [(37, 20, 11), (10, 30, 20), (20, 10, 10), (70, 30, 30)])
+def test_the_lost_estimate_is_found_in_fine_cells(spl_grid: BayesGrid, cell: tuple[int, int, int]) -> None:
+    """A belief flat on the coarse cell of a pose and its neighbours, and the ideal image of that pose (a
+    fine cell's centre, seeing 3 or 4 beacons; with 1 or 2 a single image leaves a line of poses): the estimate (in fine cells round the coarse mode)
+    within half a fine cell and one fine heading of it, where the coarse cube's own is a coarse cell's
+    centre."""
+    grid = spl_grid
+    grid.reset()
+    phase = grid._lost
+    assert phase is not None
+    coarse = phase.grid
+    h, i, j = cell
+    pose = (float(grid.xs[i]), float(grid.ys[j]), float(grid.thetas[h]))
+    image = ideal_image(grid.field, pose, CAMERA)
+    assert len(image_beacons(image)[0]) >= 3
+    coarse.logodds.fill(grid.log_floor)
+    coarse.logodds[
+        (h // 2 - 1) % coarse.nt : h // 2 + 2, i // 2 - 1 : i // 2 + 2, j // 2 - 1 : j // 2 + 2
+    ] = 0.0
+    coarse.logodds[h // 2, i // 2, j // 2] = 0.5  # the coarse mode: the pose's coarse cell
+    coarse._peaks = None
+    got = phase._refined(grid, coarse.logodds.copy(), image).pose
+    assert np.hypot(got[0] - pose[0], got[1] - pose[1]) < grid.resolution / 2
+    assert abs(float(wrap_angle(got[2] - pose[2]))) <= grid.dtheta
