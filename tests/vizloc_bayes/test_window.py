@@ -3,6 +3,7 @@ numpy forms bit for bit, the whole-cube fallback, the bound it rests on, and whe
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import replace
 
@@ -214,6 +215,8 @@ def test_the_region_motion_is_the_whole_cubes_to_the_floor() -> None:
         whole.logodds[...] = region.logodds  # the same belief, moved over the whole cube
         whole._peaks = None if region._peaks is None else region._peaks.copy()
         whole._region = None
+        whole._estimate = None  # the belief set by hand: what the grid kept of the old one goes
+        whole.noise_scale = copy.deepcopy(region.noise_scale)  # the same self-tuning motion noise
         whole.motion = MotionState(
             region.motion.offset, region.motion.residual_xy.copy(), region.motion.residual_theta
         )
