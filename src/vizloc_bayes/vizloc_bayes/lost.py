@@ -29,8 +29,9 @@ and third image of the walk from lost). While it is lost the belief is carried b
   The level is the motion's ``motion_threshold`` (1e-4), not ``window_level`` (1e-9): on the SPL walks
   the belief above 1e-9 spans most of the field for 5-7 images, above 1e-4 for 2-3, and the coarse
   cube's estimates are 10-12 cm off (its cells are 10 cm): handing over at 1e-9, seeds 1000-1011 at
-  10 % motion noise held 0.959 of their images inside after against 0.980 without the coarse cube
-  (RMSE 4.9 against 4.3 cm), at 1e-4 0.980 (4.5 cm).
+  10 % motion noise (the preset's fixed motion noise, before the self-tuning one) held 0.959 of their
+  images inside after against 0.980 without the coarse cube (RMSE 4.9 against 4.3 cm), at 1e-4 0.980
+  (4.5 cm).
 
 Cubes below :attr:`~vizloc_bayes.params.BayesParams.coarse_min_cells` (robocup's 1M) never use it: their
 estimates are as before, bit for bit.

@@ -282,9 +282,11 @@ def preset(name: str) -> BayesParams:
 #:   cube of 10 cm x 10 cm x 2 degree cells (:mod:`vizloc_bayes.lost`) until a fine windowed step would
 #:   visit 2 % of the cube (its cells above 1e-4 of the maximum), then goes on fine: the first 2-3
 #:   images of a walk from lost cost a coarse step instead of a pass over the 7.8M cells and the motion
-#:   of hundreds of slices over the whole field. Seeds 1000-1011 (the head-to-head's bayes_best alone),
-#:   SPL at 10 % motion noise: first within 2.5 -> 2.5, inside after 0.980 -> 0.980, RMSE after
-#:   4.3 -> 4.5 cm; at 30 %: 3.5 -> 2.0, 0.857 -> 0.840, 7.0 -> 6.8 cm.
+#:   of hundreds of slices over the whole field (``bench_bayes.py --spl spl``, load 5-6 on 2 cores, two
+#:   runs each: p99 of the walk from lost 149 and 263 -> 47 and 51 ms). Seeds 1000-1011 (the
+#:   head-to-head's bayes_best alone), SPL at 10 % motion noise: first within 2.5 -> 2.5, inside after
+#:   0.990 -> 0.980, RMSE after 4.3 -> 4.5 cm, NEES 0.53 -> 0.52; at 30 %: 3.5 -> 3.0, 0.845 -> 0.838,
+#:   7.1 -> 6.8 cm, 1.02 -> 0.93 (the same at a hand-over at 6 %).
 #:
 #: Chosen on seeds 1000-1039 (:mod:`vizloc_sim.experiments.studies.bayes`, the ``i13`` settings on
 #: ``h30``, ``h10``, ``kidnap10``, ``few10``, ``large10``); the reporting seeds are 0-19.
