@@ -17,6 +17,10 @@ bayes_node:
     odom_wait: 0.5
     # Odometry translation between two images beyond which the filter resets (a kidnap), m; 0 = never.
     max_odom_jump: 2.0
+    # Translational movement required before performing a filter update, m (nav2_amcl's): until the odometry since the last update moves this far or turns update_min_a, an image is not observed and its pose is that update's moved by the odometry; 0 (or update_min_a 0): every image updates.
+    update_min_d: 0.0
+    # Rotational movement required before performing a filter update, rad (nav2_amcl's): see update_min_d; 0 (or update_min_d 0): every image updates.
+    update_min_a: 0.0
     # Threads numpy's BLAS may use in this process (1: localizers sharing a machine do not contend for its cores; 0: BLAS's own default, one per core).
     blas_threads: 1
     # Frame of the map: the pose's, the particles' and the parent of the map -> odom transform.

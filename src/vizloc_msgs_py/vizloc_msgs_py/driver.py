@@ -14,7 +14,16 @@ publishes or writes). The cases decided here, the same live and offline:
   increment between poses of two frames means nothing;
 - an odometry translation between two images longer than ``max_odom_jump`` metres
   (odometry reset, wheel slip, a teleported robot): treated as a kidnap, the filter is reset
-  and the image is observed without motion.
+  and the image is observed without motion;
+- an image before the odometry has moved the robot ``update_min_d`` metres or turned it
+  ``update_min_a`` radians since the last filter update (nav2_amcl's parameters): the core is not
+  stepped; the image's estimate is the last update's moved by the odometry since it (its
+  covariance the update's: the motion below the thresholds adds less than the filter's own
+  spread), so ``map -> odom`` stays the update's. Consecutive camera frames 33 ms apart see nearly
+  the same thing; observing each as independent evidence over-counts it. The first image, an
+  image after a reset, an initial pose or a rebuilt or reconfigured core, and an image without
+  odometry always update. The test is "moved at least update_min_d or turned at least
+  update_min_a", so either at 0 (the defaults: both) updates on every image.
 
 Each defect is reported through a :class:`Defects` summary: the first of a kind at once, then
 only counted (a line per kind with the count and the first stamp, not a line per message).
@@ -33,7 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 import threadpoolctl
 
-from vizloc_msgs_py.geometry import PoseEstimate, relative_motion, wrap_angle
+from vizloc_msgs_py.geometry import PoseEstimate, compose, relative_motion, wrap_angle
 from vizloc_msgs_py.localizer import Localizer
 from vizloc_msgs_py.params import check_ranges, param
 
@@ -49,6 +58,7 @@ __all__ = [
     "is_odom_jump",
     "limit_blas_threads",
     "localize",
+    "moved_enough",
 ]
 
 
@@ -69,6 +79,21 @@ class DriverParams:
         "Odometry translation between two images beyond which the filter resets (a kidnap), m; 0 = never.",
         0.0,
         1000.0,
+    )
+    update_min_d: float = param(
+        0.0,
+        "Translational movement required before performing a filter update, m (nav2_amcl's): until the "
+        "odometry since the last update moves this far or turns update_min_a, an image is not observed and "
+        "its pose is that update's moved by the odometry; 0 (or update_min_a 0): every image updates.",
+        0.0,
+        1000.0,
+    )
+    update_min_a: float = param(
+        0.0,
+        "Rotational movement required before performing a filter update, rad (nav2_amcl's): see "
+        "update_min_d; 0 (or update_min_d 0): every image updates.",
+        0.0,
+        7.0,
     )
     blas_threads: int = param(
         1,
@@ -121,6 +146,12 @@ def guard_image(image: np.ndarray, colour_ids: np.ndarray) -> tuple[np.ndarray, 
 def is_odom_jump(increment: np.ndarray, max_jump: float) -> bool:
     """Whether a robot-frame increment ``(3,)`` moves farther than ``max_jump`` metres (0 = never)."""
     return max_jump > 0.0 and float(np.hypot(increment[0], increment[1])) > max_jump
+
+
+def moved_enough(increment: np.ndarray, min_d: float, min_a: float) -> bool:
+    """Whether a robot-frame increment ``(3,)`` moves at least ``min_d`` metres or turns at least
+    ``min_a`` radians: a filter update is due (both 0: always)."""
+    return bool(float(np.hypot(increment[0], increment[1])) >= min_d or abs(float(increment[2])) >= min_a)
 
 
 @dataclass
@@ -263,7 +294,11 @@ def interpolate_pose(p0: np.ndarray, p1: np.ndarray, t0: int, t1: int, t: int) -
 
 
 class Driver:
-    """Guards, odometry increments and timing around one core (see the module docstring)."""
+    """Guards, odometry increments and timing around one core (see the module docstring).
+
+    After :meth:`step`, :attr:`updated` tells whether the image stepped the core, :meth:`estimate`
+    gives the image's estimate and :meth:`reference` what ``map -> odom`` is made from.
+    """
 
     def __init__(
         self,
@@ -271,24 +306,66 @@ class Driver:
         colour_ids: np.ndarray | None = None,
         max_odom_jump: float = 0.0,
         defects: Defects | None = None,
+        update_min_d: float = 0.0,
+        update_min_a: float = 0.0,
     ) -> None:
         self.core = core
         self.colour_ids = colour_ids
         self.max_odom_jump = max_odom_jump
+        self.update_min_d = update_min_d
+        self.update_min_a = update_min_a
         self.defects = Defects() if defects is None else defects
         self.last_stamp: int | None = None
+        #: The odometry pose of the last filter update (the increments start there).
         self.last_odom: np.ndarray | None = None
+        #: Core steps (filter updates) and processed images (updates and dead-reckoned ones).
         self.steps = 0
+        self.images = 0
+        #: Whether the last processed image stepped the core (False: dead-reckoned).
+        self.updated = True
+        self._due = True
+        self._update_estimate: PoseEstimate | None = None
+        self._dead_reckoned: PoseEstimate | None = None
 
     def reset(self) -> None:
         """Position unknown (global localization); the odometry reference is kept."""
         self.core.reset()
+        self.update_due()
+
+    def initialize(self, pose: np.ndarray, cov: np.ndarray) -> None:
+        """The core concentrated around ``pose (3,)`` with ``cov (3, 3)``; the next image updates."""
+        self.core.initialize(pose, cov)
+        self.update_due()
+
+    def update_due(self) -> None:
+        """The next image steps the core whatever the motion (the core changed outside :meth:`step`)."""
+        self._due = True
+        self._update_estimate = None
+
+    def estimate(self) -> PoseEstimate:
+        """The estimate of the last processed image: the core's after an update, else the update's
+        moved by the odometry since it (with the update's covariance)."""
+        if not self.updated and self._dead_reckoned is not None:
+            return self._dead_reckoned
+        return self._core_estimate()
+
+    def reference(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """For a dead-reckoned image, ``(pose, odom)`` of the last update, ``(3,)`` each: the
+        ``map -> odom`` it keeps; None after an update."""
+        if self.updated or self.last_odom is None:
+            return None
+        return self._core_estimate().pose, self.last_odom
+
+    def _core_estimate(self) -> PoseEstimate:
+        if self._update_estimate is None:  # once per update, when first asked for
+            self._update_estimate = self.core.estimate()
+        return self._update_estimate
 
     def step(self, stamp: int, image: np.ndarray, odom: np.ndarray | None) -> float | None:
         """Process the image of ``stamp`` with the odometry pose of that stamp (None: none yet).
 
-        Returns the compute time of ``core.step`` in milliseconds, or None when the image was
-        skipped (a duplicate).
+        Returns the compute time of ``core.step`` (or of the dead reckoning, see the module
+        docstring) in milliseconds, or None when the image was skipped (a duplicate).
         """
         if self.last_stamp is not None and stamp == self.last_stamp:
             self.defects.note(
@@ -299,6 +376,7 @@ class Driver:
             self.defects.note("time_jump", stamp, "image stamp went backwards: time jump, filter reset")
             self.core.reset()
             self.last_odom = None
+            self._due = True
         if self.colour_ids is not None:
             image, unknown = guard_image(image, self.colour_ids)
             if unknown:
@@ -320,12 +398,26 @@ class Driver:
             )
             self.core.reset()
             increment = np.zeros(3)
+            self._due = True
+        self.last_stamp = stamp
+        self.images += 1
+        started = time.perf_counter()
+        if not (
+            self._due
+            or odom is None
+            or self.last_odom is None
+            or moved_enough(increment, self.update_min_d, self.update_min_a)
+        ):
+            last = self._core_estimate()
+            self._dead_reckoned = PoseEstimate(compose(last.pose, increment), last.cov)
+            self.updated = False
+            return 1000.0 * (time.perf_counter() - started)
         if odom is not None:
             self.last_odom = odom
-        self.last_stamp = stamp
-        started = time.perf_counter()
         self.core.step(increment, image)
         self.steps += 1
+        self.updated, self._due = True, False
+        self._update_estimate = self._dead_reckoned = None
         return 1000.0 * (time.perf_counter() - started)
 
 
@@ -333,7 +425,9 @@ class Driver:
 class StepRecord:
     """One processed image: its index in the input, stamp (ns), the estimate after it, the
     compute time of ``core.step`` (ms), the core's metrics and the odometry pose ``(3,)`` the image
-    was stepped with (None: none yet; what its ``map -> odom`` is computed from)."""
+    was stepped with (None: none yet; what its ``map -> odom`` is computed from); ``reference``:
+    for an image that did not update the filter (:class:`DriverParams` ``update_min_d``), the last
+    update's ``(pose, odom)``, the ``map -> odom`` it keeps (None: this image updated)."""
 
     index: int
     stamp: int
@@ -341,6 +435,12 @@ class StepRecord:
     compute_ms: float
     metrics: dict[str, float]
     odom: np.ndarray | None = None
+    reference: tuple[np.ndarray, np.ndarray] | None = None
+
+    @property
+    def updated(self) -> bool:
+        """Whether the image stepped the core (else its estimate is dead-reckoned)."""
+        return self.reference is None
 
 
 @dataclass
@@ -348,7 +448,8 @@ class LocalizationRun:
     """What one offline run produced, per processed image.
 
     stamps : (T,) int64 ns; poses : (T, 3); covs : (T, 3, 3); compute_ms : (T,);
-    metrics : one dict per image (the core's :meth:`~vizloc_msgs_py.localizer.Localizer.metrics`)
+    metrics : one dict per image (the core's :meth:`~vizloc_msgs_py.localizer.Localizer.metrics`,
+    as of its last update); updated : (T,) bool, whether the image stepped the core
     """
 
     stamps: np.ndarray
@@ -356,6 +457,7 @@ class LocalizationRun:
     covs: np.ndarray
     compute_ms: np.ndarray
     metrics: list[dict[str, float]] = dataclasses.field(default_factory=list)
+    updated: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, dtype=bool))
 
 
 def localize(
@@ -369,30 +471,38 @@ def localize(
     max_odom_jump: float = 0.0,
     odom_wait: float = DriverParams.odom_wait,
     defects: Defects | None = None,
+    update_min_d: float = DriverParams.update_min_d,
+    update_min_a: float = DriverParams.update_min_a,
 ) -> LocalizationRun:
     """Run ``core`` over recorded images (in stamp order) with their odometry, through a :class:`Driver`.
 
     ``on_step(record)`` is called after each processed image (a :class:`StepRecord`), before the
     next one; the writer of ``localize_bag`` uses it. Each image's odometry pose is interpolated at its
-    stamp (:class:`OdometryBuffer`, extrapolated at most ``odom_wait`` seconds past the last pose).
+    stamp (:class:`OdometryBuffer`, extrapolated at most ``odom_wait`` seconds past the last pose);
+    ``update_min_d`` and ``update_min_a`` as :class:`DriverParams`'.
     """
     defects = Defects() if defects is None else defects
     odometry = OdometryBuffer(max_extrapolation=odom_wait, defects=defects)
     for stamp, pose in zip(odom_stamps, np.asarray(odom_poses).reshape(-1, 3), strict=True):
         odometry.add(int(stamp), pose)
-    driver = Driver(core, colour_ids, max_odom_jump, defects)
-    stamps, poses, covs, times, metrics = [], [], [], [], []
+    driver = Driver(core, colour_ids, max_odom_jump, defects, update_min_d, update_min_a)
+    stamps, poses, covs, times, metrics, updated = [], [], [], [], [], []
+    last_metrics: dict[str, float] = {}
     for index, (stamp, image) in enumerate(images):
         odom = odometry.at(stamp)
         elapsed = driver.step(stamp, image, odom)
         if elapsed is None:
             continue
-        record = StepRecord(index, stamp, core.estimate(), elapsed, core.metrics(), odom)
+        estimate = driver.estimate()
+        if driver.updated:
+            last_metrics = core.metrics()
+        record = StepRecord(index, stamp, estimate, elapsed, last_metrics, odom, driver.reference())
         stamps.append(stamp)
         poses.append(record.estimate.pose)
         covs.append(record.estimate.cov)
         times.append(elapsed)
         metrics.append(record.metrics)
+        updated.append(driver.updated)
         if on_step is not None:
             on_step(record)
     return LocalizationRun(
@@ -401,4 +511,5 @@ def localize(
         np.array(covs, dtype=np.float64).reshape(-1, 3, 3),
         np.array(times, dtype=np.float64),
         metrics,
+        np.array(updated, dtype=bool),
     )

@@ -12,7 +12,8 @@ decides is decided here, so a test can drive it with arrays and a clock:
   :class:`~vizloc_msgs_py.driver.OdometryBuffer` allows).
 - **Changes at the next image**: a new map or camera rebuilds the core (position unknown); new core
   parameters go to the core's ``reconfigure`` where it has one (which keeps the belief when it can
-  and says whether it did), else the core is rebuilt. The loop's own parameters apply at once.
+  and says whether it did), else the core is rebuilt; the image after either updates the filter
+  whatever ``update_min_d`` and ``update_min_a`` say. The loop's own parameters apply at once.
 """
 
 from __future__ import annotations
@@ -103,8 +104,14 @@ class LiveLoop:
         self.apply_loop_params(self.setup)
         started = time.perf_counter()
         self.core = self.make_core(self.setup.field, self.setup.camera, self.setup.core)
+        loop = self.setup.driver
         self.driver = Driver(
-            self.core, self.setup.field.colour_ids, self.setup.driver.max_odom_jump, self.defects
+            self.core,
+            self.setup.field.colour_ids,
+            loop.max_odom_jump,
+            self.defects,
+            loop.update_min_d,
+            loop.update_min_a,
         )
         return time.perf_counter() - started
 
@@ -132,9 +139,12 @@ class LiveLoop:
         return upcoming
 
     def apply_loop_params(self, setup: Setup) -> None:
-        """The loop's own parameters (``max_odom_jump``, ``odom_wait``): they apply at once."""
+        """The loop's own parameters (``max_odom_jump``, ``odom_wait``, ``update_min_d``,
+        ``update_min_a``): they apply at once."""
         if self.driver is not None:
             self.driver.max_odom_jump = setup.driver.max_odom_jump
+            self.driver.update_min_d = setup.driver.update_min_d
+            self.driver.update_min_a = setup.driver.update_min_a
         self.odometry.max_extrapolation = setup.driver.odom_wait
 
     def _apply_pending(self) -> None:
@@ -152,6 +162,8 @@ class LiveLoop:
                 self.log("new parameters applied, belief kept")
             else:
                 self.log("new parameters applied: position unknown")
+            if self.driver is not None:
+                self.driver.update_due()
         if upcoming.field is not old.field and self.driver is not None:
             self.driver.colour_ids = upcoming.field.colour_ids
 
@@ -160,6 +172,7 @@ class LiveLoop:
         self.core = self.make_core(self.setup.field, self.setup.camera, self.setup.core)
         if self.driver is not None:
             self.driver.core = self.core
+            self.driver.update_due()
         self.log(f"{why}: core rebuilt in {time.perf_counter() - started:.2f} s, position unknown")
 
     # -- images and odometry ---------------------------------------------------------------
@@ -180,7 +193,9 @@ class LiveLoop:
 
     def step(self, stamp: int, image: np.ndarray) -> tuple[PoseEstimate, float, np.ndarray | None] | None:
         """Apply the pending setup, then step the core with the odometry at ``stamp``: the estimate,
-        the step's milliseconds and that odometry pose (None: none yet); None for a skipped image."""
+        the step's milliseconds and that odometry pose (None: none yet); None for a skipped image.
+        ``driver.updated`` and ``driver.reference()`` tell whether it was a filter update (else
+        the estimate is dead-reckoned from the last one, see :class:`~vizloc_msgs_py.driver.Driver`)."""
         if self.driver is None:
             raise VizlocError("the localizer is not configured")
         self._apply_pending()
@@ -188,7 +203,7 @@ class LiveLoop:
         elapsed = self.driver.step(stamp, image, odom)
         if elapsed is None:
             return None
-        return self.core.estimate(), elapsed, odom
+        return self.driver.estimate(), elapsed, odom
 
     def initial_pose(self, pose: np.ndarray, cov: np.ndarray) -> str | None:
         """Re-initialise around ``pose`` (a zero ``cov``: :data:`DEFAULT_INITIAL_COV`); the reason when
@@ -197,5 +212,9 @@ class LiveLoop:
             return "the localizer is not configured"
         if not self.setup.field.contains(pose[0], pose[1]):
             return f"({pose[0]:.2f}, {pose[1]:.2f}) is outside the map"
-        self.core.initialize(pose, cov if np.any(np.diag(cov) > 0.0) else DEFAULT_INITIAL_COV)
+        cov = cov if np.any(np.diag(cov) > 0.0) else DEFAULT_INITIAL_COV
+        if self.driver is None:
+            self.core.initialize(pose, cov)
+        else:
+            self.driver.initialize(pose, cov)
         return None

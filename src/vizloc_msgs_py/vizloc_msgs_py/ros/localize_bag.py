@@ -3,7 +3,9 @@
 Reads ``/odom`` and ``/camera/image`` from the input bag; for each image, takes the odometry at
 the image's stamp (interpolated between the odometry messages around it, as the node does),
 applies the motion since the previous image and the observation
-(:class:`vizloc_msgs_py.driver.Driver`, the node's loop), and writes what the node publishes
+(:class:`vizloc_msgs_py.driver.Driver`, the node's loop: with ``-p update_min_d:=...`` or
+``update_min_a``, an image before the robot has moved that far since the last update is
+dead-reckoned, as live), and writes what the node publishes
 (:class:`vizloc_msgs_py.ros.outputs.Outputs`), at the input image's stamp: ``/<method>/pose``,
 ``/tf`` (``map -> odom`` from the estimate and that odometry pose, future-dated by
 ``transform_tolerance`` as live; ``-p transform_tolerance:=0`` stamps it as the image, ``-p
@@ -215,6 +217,7 @@ def localize_bag_main(
                     print(f"\r{method}: image {record.index + 1}/{total}", end="", file=sys.stderr)
 
             times: list[float] = []
+            images = 0
             try:
                 run = localize(
                     core,
@@ -226,8 +229,11 @@ def localize_bag_main(
                     max_odom_jump=driver.max_odom_jump,
                     odom_wait=driver.odom_wait,
                     defects=defects,
+                    update_min_d=driver.update_min_d,
+                    update_min_a=driver.update_min_a,
                 )
-                times = list(run.compute_ms)
+                times = list(run.compute_ms[run.updated])
+                images = len(run.stamps)
             except KeyboardInterrupt:
                 interrupted = True
             if times:
@@ -246,8 +252,9 @@ def localize_bag_main(
     if interrupted:
         print(f"{method}: interrupted; {args.out} holds the {count} messages written so far", file=sys.stderr)
         return 130
+    updates = f" ({len(times)} filter updates)" if len(times) < images else ""
     print(
-        f"{method}: {len(times)} images, step median {np.median(times):.2f} ms, "
+        f"{method}: {images} images{updates}, step median {np.median(times):.2f} ms, "
         f"p90 {np.percentile(times, 90):.2f} ms, max {np.max(times):.2f} ms, start-up {startup:.2f} s -> {args.out}"
     )
     return 0

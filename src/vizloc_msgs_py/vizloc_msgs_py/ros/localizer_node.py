@@ -10,7 +10,9 @@ what :class:`vizloc_msgs_py.ros.outputs.Outputs` builds: ``<method>/pose`` (tran
 ``/tf`` (``map -> odom`` from the estimate and the odometry pose the image was stepped with,
 future-dated by ``transform_tolerance``, as nav2_amcl), ``<method>/particles``,
 ``<method>/metrics`` and, for the grid, ``<method>/belief``, all stamped as the image; the pose
-goes out first, as soon as the estimate is known, then the transform, then the rest.
+goes out first, as soon as the estimate is known, then the transform, then the rest. An image that
+does not update the filter (``update_min_d``, ``update_min_a``: the robot has not moved enough since
+the last update) gives its dead-reckoned pose and the last update's ``map -> odom`` only.
 
 A managed (lifecycle) node, as nav2_amcl is: ``configure`` builds the core, ``activate`` starts
 processing images and publishing, ``deactivate`` stops both (every output; images that arrive
@@ -37,7 +39,8 @@ naming the parameter. An accepted change applies at the next image: a new map or
 the core ("position unknown", logged); new core parameters go to the core's ``reconfigure``, which
 keeps the belief where the change allows it (a new ``n_samples`` resamples the current set) and says
 whether it did (logged); a core without one is rebuilt. The node's own parameters (``max_particles``,
-``odom_wait``, ``max_odom_jump``, ``blas_threads``, the frames and TF ones) apply at once.
+``odom_wait``, ``max_odom_jump``, ``update_min_d``, ``update_min_a``, ``blas_threads``, the frames and
+TF ones) apply at once.
 """
 
 from __future__ import annotations
@@ -319,11 +322,13 @@ class LocalizerNode(ManagedNode):
         estimate, elapsed, odom = stepped
         # the pose first, before the metrics, particles and belief are computed: what a user waits for
         self._publish(self.outputs.pose, self.outputs.pose_message(estimate, stamp))
-        record = StepRecord(self.driver.steps - 1, stamp, estimate, elapsed, self.core.metrics(), odom)
+        reference = self.driver.reference()
+        metrics = self.core.metrics() if reference is None else {}  # dead-reckoned: no metrics sent
+        record = StepRecord(self.driver.images - 1, stamp, estimate, elapsed, metrics, odom, reference)
         for topic, data in self.outputs.messages(self.core, record, pose=False):
             self._publish(topic, data)
         self.last_record = record
-        if self.driver.steps % 20 == 1:
+        if record.updated and self.driver.steps % 20 == 1:
             x, y, theta = record.estimate.pose
             self.get_logger().info(
                 f"{self.method}: step {self.driver.steps}, pose ({x:.3f}, {y:.3f}, {np.degrees(theta):.1f} deg)"
