@@ -21,6 +21,7 @@ from vizloc_msgs_py.map_model import load_map
 from vizloc_msgs_py.ros import messages
 from vizloc_msgs_py.ros.bag_contract import contract_of
 from vizloc_msgs_py.ros.bagio import read_messages, read_raw
+from vizloc_sim.experiments.claims import CAMERA_METHODS
 from vizloc_sim.experiments.conditions import CameraWorld
 from vizloc_vision.ros import camera_study, mujoco_study
 
@@ -72,11 +73,17 @@ def test_the_study_gives_make_papers_camera_claims_on_its_runs(study):
     assert data["command"] == "python -m vizloc_vision.ros.camera_study --seeds 0-1 --steps 6"
     assert data["seeds"] == list(SEEDS)
     keys = [c["key"] for c in data["claims"]]
-    assert keys == ["detector_default", "camera_bayes_best", "camera_mcl_best"]
+    assert keys == [
+        "detector_default",
+        "camera_bayes_best",
+        "camera_mcl_best",
+        "camera_bayes_camera",
+        "camera_mcl_camera",
+    ]
     for claim in data["claims"]:
         assert claim["verdict"] in ("holds", "partly", "does not hold")
     runs = data["runs"]
-    expected = [f"{c}/{m}" for c in camera_study.CONDITIONS for m in ("bayes_best", "mcl_best")]
+    expected = [f"{c}/{m}" for c in camera_study.CONDITIONS for m in CAMERA_METHODS]
     assert sorted(runs) == sorted([*expected, "camera_detector/detector"])
     for key in ("camera_detector/mcl_best", "camera_ideal/bayes_best"):
         assert sorted(runs[key]) == [str(s) for s in SEEDS]

@@ -137,7 +137,11 @@ def test_the_camera_conditions_and_groups():
     assert (
         detector_rows.camera_world == CameraWorld(rows="detector") and ideal_rows.camera_world.rows == "ideal"
     )
-    assert [m.name for m in ideal_rows.methods] == ["bayes_best", "mcl_best"]
+    assert [m.name for m in ideal_rows.methods] == ["bayes_best", "mcl_best", "bayes_camera", "mcl_camera"]
+    camera_presets = {m.name: m.params for m in ideal_rows.methods}
+    assert (
+        camera_presets["mcl_camera"].adaptive_low < camera_presets["mcl_best"].adaptive_low
+    )  # the calibration
     assert detector_rows.steps == paper.CAMERA_STEPS == 50
     # the two rows of a seed share their bags; lighting makes other bags
     assert detector_rows.camera_world.bag_name("robocup", 3, 50) == ideal_rows.camera_world.bag_name(

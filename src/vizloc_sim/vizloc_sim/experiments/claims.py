@@ -697,7 +697,10 @@ GOAL_CAMERA_RMSE_AFTER = 0.06
 #: light), the ideal rows of the same bags' true poses, and the detector's other lighting conditions.
 CAMERA = "camera_detector"
 CAMERA_IDEAL = "camera_ideal"
-CAMERA_METHODS = ("bayes_best", "mcl_best")
+#: The localizers on them: the best presets (the defaults), and the camera presets: the best ones with
+#: the odometry calibration of the MuJoCo robot, whose wheels drift about 1 % (config/*_camera.yaml:
+#: the grid's noise margin 1, MCL's low noise level 0.01), as nav2_amcl's alpha1-4 are set per robot.
+CAMERA_METHODS = ("bayes_best", "mcl_best", "bayes_camera", "mcl_camera")
 #: The detector's claims by lighting condition (the names of vizloc_sim.experiments.camera.LIGHTING):
 #: (claim key, the results it reads: a condition of the detector alone, or the detector of CAMERA, words).
 DETECTOR_CONDITIONS = {
@@ -1107,8 +1110,9 @@ CLAIMS += tuple(
     Claim(
         f"camera_{method}",
         _CAMERA,
-        f"{'Bayes' if method.startswith('bayes') else 'MCL'} (best) localizes from the detector's rows of "
-        "50-image MuJoCo walks (the physics' own motion noise)",
+        f"{'Bayes' if method.startswith('bayes') else 'MCL'} "
+        f"({'best' if method.endswith('best') else 'camera preset: the robot odometry calibration'}) localizes "
+        "from the detector's rows of 50-image MuJoCo walks (the physics' own motion noise)",
         "— (goal)",
         (f"{CAMERA}/{method}", f"{CAMERA_IDEAL}/{method}"),
         _camera_goal(method),

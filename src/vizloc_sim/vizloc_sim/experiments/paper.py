@@ -33,10 +33,12 @@ from pathlib import Path
 from typing import Any
 
 from vizloc_bayes.params import BEST as BAYES_BEST
+from vizloc_bayes.params import CAMERA as BAYES_CAMERA
 from vizloc_bayes.params import PAPER as BAYES_PAPER
 from vizloc_bayes.params import ROBUST as BAYES_ROBUST
 from vizloc_bayes.params import BayesParams
 from vizloc_mcl.params import BEST as MCL_BEST
+from vizloc_mcl.params import CAMERA as MCL_CAMERA
 from vizloc_mcl.params import PAPER as MCL_PAPER
 from vizloc_mcl.params import ROBUST as MCL_ROBUST
 from vizloc_mcl.params import McParams
@@ -323,11 +325,17 @@ def detector_condition(
 
 
 def camera_conditions() -> list[Condition]:
-    """The camera conditions: both best presets and the detector on the detector's rows of MuJoCo
-    walks (``camera``), the same presets on the ideal rows of the same bags (``camera_ideal``), and
-    the detector alone under each other lighting condition of its goals (``camera_dark`` ...)."""
-    best = {"bayes_best": ("bayes", BAYES_BEST, "Bayes (best)"), "mcl_best": ("mcl", MCL_BEST, "MCL (best)")}
-    localizers = tuple(Method(name, *best[name]) for name in CAMERA_METHODS)
+    """The camera conditions: both best presets, both camera presets (the best ones with the MuJoCo
+    robot's odometry calibration, ``config/*_camera.yaml``) and the detector on the detector's rows of
+    MuJoCo walks (``camera``), the same presets on the ideal rows of the same bags (``camera_ideal``),
+    and the detector alone under each other lighting condition of its goals (``camera_dark`` ...)."""
+    presets = {
+        "bayes_best": ("bayes", BAYES_BEST, "Bayes (best)"),
+        "mcl_best": ("mcl", MCL_BEST, "MCL (best)"),
+        "bayes_camera": ("bayes", BAYES_CAMERA, "Bayes (camera: config/bayes_camera.yaml)"),
+        "mcl_camera": ("mcl", MCL_CAMERA, "MCL (camera: config/mcl_camera.yaml)"),
+    }
+    localizers = tuple(Method(name, *presets[name]) for name in CAMERA_METHODS)
     detector = Method("detector", "detector", None, "beacon detector")
     out = [
         Condition(
