@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
-from typing import TYPE_CHECKING
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -51,8 +51,9 @@ from vizloc_bayes.params import BayesParams
 from vizloc_msgs_py.camera import Camera
 from vizloc_msgs_py.geometry import PoseEstimate, wrap_angle
 
-if TYPE_CHECKING:
-    from vizloc_bayes.grid import BayesGrid
+#: The fine grid a lost phase serves (:class:`vizloc_bayes.grid.BayesGrid`, which builds it): named, not
+#: imported, so that the grid's piece does not import the grid back (no import circle, even for types).
+FineGrid = Any
 
 __all__ = ["SETTLE_WORK", "LostPhase", "applies", "coarse_params", "coarse_sigma", "work"]
 
@@ -126,7 +127,7 @@ class LostPhase:
     """The coarse cube of a lost fine grid (see the module docstring); ``active`` while it carries the
     belief."""
 
-    def __init__(self, fine: BayesGrid) -> None:
+    def __init__(self, fine: FineGrid) -> None:
         self.factor = fine.params.coarse_factor
         self.grid = type(fine)(fine.field, fine.camera, coarse_params(fine.params, fine.camera))
         if self.grid.nt * self.factor != fine.nt:
@@ -136,7 +137,7 @@ class LostPhase:
         #: The estimate of the last coarse image, in fine cells (:meth:`_refined`); None: the coarse one.
         self._estimate: PoseEstimate | None = None
 
-    def start(self, fine: BayesGrid) -> None:
+    def start(self, fine: FineGrid) -> None:
         """Position unknown: the coarse cube uniform, carrying the belief; ``fine``'s cube at its floor
         (what :meth:`settle` leaves outside the region it writes)."""
         self.grid.reset()
@@ -149,7 +150,7 @@ class LostPhase:
         self.grid.predict(increment)
         self._estimate = None
 
-    def update(self, fine: BayesGrid, image: NDArray[np.uint8]) -> None:
+    def update(self, fine: FineGrid, image: NDArray[np.uint8]) -> None:
         """The observation on the coarse cube; once that leaves it concentrated, the fine cube takes the
         coarse belief from before the image on the cells it keeps (:meth:`settle`) and observes the image
         itself, under the window rule."""
@@ -164,7 +165,7 @@ class LostPhase:
             return
         self._estimate = self._refined(fine, prior, image)
 
-    def _refined(self, fine: BayesGrid, prior: NDArray[np.float32], image: NDArray[np.uint8]) -> PoseEstimate:
+    def _refined(self, fine: FineGrid, prior: NDArray[np.float32], image: NDArray[np.uint8]) -> PoseEstimate:
         """The estimate in fine cells round the coarse mode: the fine cells of the coarse mode's cell and
         its neighbours (the estimate's window further), each the coarse ``prior`` (before ``image``) of its
         coarse cell plus its own clamped log-likelihood of ``image``; the fine estimate's window round the
@@ -233,7 +234,7 @@ class LostPhase:
 
     def settle(
         self,
-        fine: BayesGrid,
+        fine: FineGrid,
         union: tuple[int, int, int, int] | None = None,
         values: NDArray[np.float32] | None = None,
     ) -> None:
