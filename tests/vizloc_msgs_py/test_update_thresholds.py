@@ -166,11 +166,15 @@ def test_localize_bag_poses_dead_reckoned_and_map_to_odom_constant_between_updat
         elif m.topic == "/dr/particles":
             particles.append(m.stamp_ns)
         elif m.topic == "/dr/metrics":
-            metrics.append(m.stamp_ns)
+            values = {kv.key: float(kv.value) for kv in m.msg.values}
+            metrics.append((m.stamp_ns, np.isfinite(values["compute_ms"]), values["images"]))
     stamps = sorted(odometry)
     assert sorted(poses) == sorted(transforms) == stamps, "a pose and a transform per image"
     updates = [stamps[i] for i in (0, 3, 6, 9)]  # 3 steps of 10 cm along the turning arc: >= 25 cm
-    assert particles == metrics == updates, "particles and metrics on updates only"
+    assert particles == updates, "particles on updates only"
+    assert [s for s, _, _ in metrics] == stamps, "metrics per image"
+    assert [s for s, finite, _ in metrics if finite] == updates, "compute_ms NaN between updates"
+    assert [images for _, _, images in metrics] == [1, 1, 1, 2, 2, 2, 3, 3, 3, 4, 4, 4]
     for stamp in stamps:
         last = max(u for u in updates if u <= stamp)
         expected = compose(poses[last], relative_motion(odometry[last], odometry[stamp]))

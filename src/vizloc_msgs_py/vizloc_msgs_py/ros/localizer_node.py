@@ -12,7 +12,8 @@ future-dated by ``transform_tolerance``, as nav2_amcl), ``<method>/particles``,
 ``<method>/metrics`` and, for the grid, ``<method>/belief``, all stamped as the image; the pose
 goes out first, as soon as the estimate is known, then the transform, then the rest. An image that
 does not update the filter (``update_min_d``, ``update_min_a``: the robot has not moved enough since
-the last update) gives its dead-reckoned pose and the last update's ``map -> odom`` only.
+the last update) gives its dead-reckoned pose, the last update's ``map -> odom`` and metrics (its
+``compute_ms`` NaN), no particles and no belief.
 
 A managed (lifecycle) node, as nav2_amcl is: ``configure`` builds the core, ``activate`` starts
 processing images and publishing, ``deactivate`` stops both (every output; images that arrive
@@ -323,7 +324,10 @@ class LocalizerNode(ManagedNode):
         # the pose first, before the metrics, particles and belief are computed: what a user waits for
         self._publish(self.outputs.pose, self.outputs.pose_message(estimate, stamp))
         reference = self.driver.reference()
-        metrics = self.core.metrics() if reference is None else {}  # dead-reckoned: no metrics sent
+        if reference is None or self.last_record is None:
+            metrics = self.core.metrics()
+        else:  # dead-reckoned: the last update's
+            metrics = self.last_record.metrics
         record = StepRecord(self.driver.images - 1, stamp, estimate, elapsed, metrics, odom, reference)
         for topic, data in self.outputs.messages(self.core, record, pose=False):
             self._publish(topic, data)

@@ -19,10 +19,11 @@ offline holds exactly what the node publishes live. Per image, stamped as the im
   a ``/tf`` consumer never sees NaN, and the quaternion is the unit one of the heading.
 
 An image that did not update the filter (``update_min_d``, ``update_min_a``; its record's
-``reference``) gives its pose (dead-reckoned) and ``/tf`` (the last update's ``map -> odom``,
-stamped for this image) only: its particles, metrics and belief would be the last update's again,
-each costly to build (the grid's reads the cube), and nav2_amcl too publishes its particle cloud on
-updates only.
+``reference``) gives its pose (dead-reckoned), ``/tf`` (the last update's ``map -> odom``, stamped
+for this image) and its metrics (the last update's, ``compute_ms`` NaN: no filter step; one per
+pose, as ``evaluate`` pairs them with the poses in order live), no particles and no belief: they
+would be the last update's again, costly to build (the grid's read the cube), and nav2_amcl too
+publishes its particle cloud on updates only.
 
 Topic names are relative (``bayes/pose``): a node started in a namespace (``__ns:=/paper``)
 publishes ``/paper/bayes/pose``; ``localize_bag --namespace paper`` writes the same names. ``/tf``
@@ -160,10 +161,12 @@ class Outputs:
         stamp, estimate = record.stamp, record.estimate
         frame = self.tf.global_frame_id
         out = [(self.pose, self.pose_message(estimate, stamp))] if pose else []
-        if record.reference is not None:  # dead-reckoned: the last update's map -> odom, nothing else
+        if record.reference is not None:  # dead-reckoned: the last update's map -> odom and metrics
             update_pose, update_odom = record.reference
             transform = self.tf_message(PoseEstimate(update_pose, estimate.cov), update_odom, stamp)
-            return out + ([(self.tf_topic, transform)] if transform is not None else [])
+            out += [(self.tf_topic, transform)] if transform is not None else []
+            status = messages.encode_status(self.method, float("nan"), record.metrics)
+            return [*out, (self.metrics, status)]
         transform = self.tf_message(estimate, record.odom, stamp)
         if transform is not None:
             out.append((self.tf_topic, transform))

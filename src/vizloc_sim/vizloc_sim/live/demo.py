@@ -30,7 +30,10 @@ the robot driving its ``--steps`` commands one after the other, odometry at 100 
 prints, beside the table, the latency of the chain image -> row -> pose of each localizer and of
 the rows (as ``soak --world mujoco`` measures it: :func:`vizloc_sim.live.soak.figures_of`) and the
 frames each dropped; streaming, the bag leaves out ``/camera/detections_image`` (rgb8 at 30 Hz), so
-the detector draws none. ``--camera-rate 0`` steps instead, one image per ``--rate`` tick.
+the detector draws none. Streaming, both localizers get :data:`STREAM_UPDATE` (``update_min_d`` 5 cm,
+``update_min_a`` 5 degrees: a filter update per 5 cm or 5 degrees of odometry, the frames between
+dead-reckoned, as nav2_amcl does with its scans). ``--camera-rate 0`` steps instead, one image per
+``--rate`` tick.
 
 ``--offline`` runs the same four configurations in this process instead (no ROS): the experiment
 runner on the same simulated run, the same table.
@@ -39,6 +42,7 @@ runner on the same simulated run, the same table.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import subprocess
 import sys
@@ -94,6 +98,12 @@ CAMERA_TOPICS = (
 )
 #: The localizers ``--world mujoco`` runs unless told: the best configurations.
 CAMERA_LOCALIZERS = ("best/bayes", "best/mcl")
+#: What every localizer of the streamed camera run gets (``DriverParams``): a filter update once the
+#: odometry has moved 5 cm or turned 5 degrees since the last one, the frames between dead-reckoned
+#: (30 Hz frames 33 ms apart are nearly one observation). Chosen on streamed 30 Hz walks of seeds
+#: 1000-1005 (20 random-walk steps, the detector's rows, both best presets): the grid's inside-after
+#: 0.77-0.99 -> 0.97-1.00 and NEES 1.8-4.3 -> 0.4-1.1, MCL's inside-after 1.00 as before.
+STREAM_UPDATE = {"update_min_d": 0.05, "update_min_a": math.radians(5.0)}
 
 
 def run_offline(args: argparse.Namespace) -> int:
@@ -204,7 +214,7 @@ def sim_arguments(args: argparse.Namespace) -> list[str]:
 def params_file(name: str, config: str, out: Path, args: argparse.Namespace) -> Path:
     """The parameter file of ``namespace/method``: ``config`` of the installed package (or the source
     tree), keyed by the node's full name so that it applies in its namespace; the map and seed of the run,
-    and ``tf_broadcast`` on for :data:`TF_FROM` only."""
+    ``tf_broadcast`` on for :data:`TF_FROM` only, and :data:`STREAM_UPDATE` for a streamed camera run."""
     from vizloc_msgs_py.params import read_params_file
     from vizloc_msgs_py.paths import shipped_dir
 
@@ -215,6 +225,8 @@ def params_file(name: str, config: str, out: Path, args: argparse.Namespace) -> 
     values = read_params_file(directory / config, f"{method}_node")
     values["map"] = args.map
     values["tf_broadcast"] = name == TF_FROM
+    if args.world == "mujoco" and getattr(args, "camera_rate", 0.0) > 0.0:
+        values.update(STREAM_UPDATE)
     if method == "mcl":
         values["seed"] = args.seed
     path = out / "params" / f"{namespace}_{method}.yaml"
