@@ -102,7 +102,7 @@ CAMERA_LOCALIZERS = ("best/bayes", "best/mcl")
 #: odometry has moved 5 cm or turned 5 degrees since the last one, the frames between dead-reckoned
 #: (30 Hz frames 33 ms apart are nearly one observation). Chosen on streamed 30 Hz walks of seeds
 #: 1000-1005 (20 random-walk steps, the detector's rows, both best presets): the grid's inside-after
-#: 0.77-0.99 -> 0.97-1.00 and NEES 1.8-4.3 -> 0.4-1.1, MCL's inside-after 1.00 as before.
+#: 0.77-0.99 -> 0.97-1.00 and NEES 1.8-4.3 -> 0.35-1.10, MCL's inside-after 1.00 as before.
 STREAM_UPDATE = {"update_min_d": 0.05, "update_min_a": math.radians(5.0)}
 
 
