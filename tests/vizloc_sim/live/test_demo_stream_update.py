@@ -23,3 +23,15 @@ def test_the_streamed_camera_run_updates_per_5_cm_or_5_degrees(tmp_path, world, 
         ((_, node),) = yaml.safe_load(path.read_text(encoding="utf-8")).items()
         values = node["ros__parameters"]
         assert (values["update_min_d"], values["update_min_a"]) == pytest.approx(expected)
+
+
+def test_the_thresholds_are_options_and_refused_below_zero(tmp_path, capsys):
+    args = argparse.Namespace(
+        world="mujoco", camera_rate=30.0, map="robocup", seed=3, update_min_d=0.0, update_min_a=0.0
+    )
+    path = demo.params_file("best/bayes", demo.LOCALIZERS["best/bayes"], tmp_path, args)
+    ((_, node),) = yaml.safe_load(path.read_text(encoding="utf-8")).items()
+    assert (node["ros__parameters"]["update_min_d"], node["ros__parameters"]["update_min_a"]) == (0.0, 0.0)
+    with pytest.raises(SystemExit) as exit_info:
+        demo.main(["--world", "mujoco", "--update-min-d", "-0.1"])
+    assert exit_info.value.code == 2 and "--update-min-d" in capsys.readouterr().err

@@ -32,8 +32,8 @@ the rows (as ``soak --world mujoco`` measures it: :func:`vizloc_sim.live.soak.fi
 frames each dropped; streaming, the bag leaves out ``/camera/detections_image`` (rgb8 at 30 Hz), so
 the detector draws none. Streaming, both localizers get :data:`STREAM_UPDATE` (``update_min_d`` 5 cm,
 ``update_min_a`` 5 degrees: a filter update per 5 cm or 5 degrees of odometry, the frames between
-dead-reckoned, as nav2_amcl does with its scans). ``--camera-rate 0`` steps instead, one image per
-``--rate`` tick.
+dead-reckoned, as nav2_amcl does with its scans; ``--update-min-d`` and ``--update-min-a`` change them, 0
+and 0 observe every frame). ``--camera-rate 0`` steps instead, one image per ``--rate`` tick.
 
 ``--offline`` runs the same four configurations in this process instead (no ROS): the experiment
 runner on the same simulated run, the same table.
@@ -226,7 +226,8 @@ def params_file(name: str, config: str, out: Path, args: argparse.Namespace) -> 
     values["map"] = args.map
     values["tf_broadcast"] = name == TF_FROM
     if args.world == "mujoco" and getattr(args, "camera_rate", 0.0) > 0.0:
-        values.update(STREAM_UPDATE)
+        values["update_min_d"] = getattr(args, "update_min_d", STREAM_UPDATE["update_min_d"])
+        values["update_min_a"] = getattr(args, "update_min_a", STREAM_UPDATE["update_min_a"])
     if method == "mcl":
         values["seed"] = args.seed
     path = out / "params" / f"{namespace}_{method}.yaml"
@@ -411,6 +412,19 @@ def main(argv: list[str] | None = None) -> int:
         "0 steps it, one image per --rate tick",
     )
     parser.add_argument(
+        "--update-min-d",
+        type=float,
+        default=STREAM_UPDATE["update_min_d"],
+        help="--world mujoco streamed: the localizers' update_min_d, m (default 0.05; 0 with "
+        "--update-min-a 0: a filter update on every frame)",
+    )
+    parser.add_argument(
+        "--update-min-a",
+        type=float,
+        default=STREAM_UPDATE["update_min_a"],
+        help="--world mujoco streamed: the localizers' update_min_a, rad (default 0.0873, 5 degrees)",
+    )
+    parser.add_argument(
         "--motion-noise",
         type=float,
         default=0.3,
@@ -442,6 +456,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.steps < 1 or args.rate <= 0:
         parser.error("--steps must be at least 1 and --rate positive")
+    if args.update_min_d < 0 or args.update_min_a < 0:
+        parser.error("--update-min-d and --update-min-a must be at least 0")
     if any("=" not in pair for pair in args.executable):
         parser.error("--executable: expected NAME=PATH")
     if args.offline and args.world != "cone":
