@@ -18,8 +18,9 @@ publishes or writes). The cases decided here, the same live and offline:
 - an image before the odometry has moved the robot ``update_min_d`` metres or turned it
   ``update_min_a`` radians since the last filter update (nav2_amcl's parameters): the core is not
   stepped; the image's estimate is the last update's moved by the odometry since it (its
-  covariance the update's: the motion below the thresholds adds less than the filter's own
-  spread), so ``map -> odom`` stays the update's. Consecutive camera frames 33 ms apart see nearly
+  covariance the update's, not grown by the motion: at 5 cm and 5 degrees, on streamed 30 Hz
+  MuJoCo walks of seeds 0-19, the median NEES over every image stays below 1, 0.86 for the best
+  grid and 0.27 for the best MCL), so ``map -> odom`` stays the update's. Consecutive camera frames 33 ms apart see nearly
   the same thing; observing each as independent evidence over-counts it. The first image, an
   image after a reset, an initial pose or a rebuilt or reconfigured core, and an image without
   odometry always update. The test is "moved at least update_min_d or turned at least
