@@ -35,3 +35,12 @@ def test_the_thresholds_are_options_and_refused_below_zero(tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_info:
         demo.main(["--world", "mujoco", "--update-min-d", "-0.1"])
     assert exit_info.value.code == 2 and "--update-min-d" in capsys.readouterr().err
+
+
+def test_the_update_study_reads_seed_ranges_and_refuses_bad_thresholds(capsys):
+    from vizloc_sim.live import update_study
+
+    assert update_study._seeds("0-2,5") == [0, 1, 2, 5]
+    with pytest.raises(SystemExit) as exit_info:
+        update_study.main(["--thresholds", "0.05"])
+    assert exit_info.value.code == 2 and "--thresholds" in capsys.readouterr().err
