@@ -42,7 +42,6 @@ runner on the same simulated run, the same table.
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import subprocess
 import sys
@@ -61,7 +60,7 @@ from vizloc_sim.live.graph import (
     sigterm_as_interrupt,
 )
 from vizloc_sim.live.probe import Probe
-from vizloc_sim.live.soak import DETECTOR, figures_of, latency_lines
+from vizloc_sim.live.soak import DETECTOR, STREAM_UPDATE, figures_of, latency_lines
 
 __all__ = ["main", "run_live", "run_offline"]
 
@@ -98,12 +97,6 @@ CAMERA_TOPICS = (
 )
 #: The localizers ``--world mujoco`` runs unless told: the best configurations.
 CAMERA_LOCALIZERS = ("best/bayes", "best/mcl")
-#: What every localizer of the streamed camera run gets (``DriverParams``): a filter update once the
-#: odometry has moved 5 cm or turned 5 degrees since the last one, the frames between dead-reckoned
-#: (30 Hz frames 33 ms apart are nearly one observation). Chosen on streamed 30 Hz walks of seeds
-#: 1000-1005 (20 random-walk steps, the detector's rows, both best presets): the grid's inside-after
-#: 0.77-0.99 -> 0.97-1.00 and NEES 1.8-4.3 -> 0.35-1.10, MCL's inside-after 1.00 as before.
-STREAM_UPDATE = {"update_min_d": 0.05, "update_min_a": math.radians(5.0)}
 
 
 def run_offline(args: argparse.Namespace) -> int:

@@ -24,7 +24,8 @@ when each ``/camera/image`` and each ``/<method>/pose`` arrives; every
 
 ``--world mujoco`` soaks the camera chain instead: ``beacon_detector`` and both localizers on
 ``sim_node world:=mujoco camera_rate:=<rate>`` (default 30 Hz: the MuJoCo world streamed in real
-time, the robot driving continuously). The images are then the rendered ``/camera/image_raw``
+time, the robot driving continuously; both localizers with :data:`STREAM_UPDATE`,
+``update_min_d`` 5 cm and ``update_min_a`` 5 degrees, as ``make demo-camera``). The images are then the rendered ``/camera/image_raw``
 frames, so each latency is the whole chain image -> row -> pose (goal: p99 <= 33 ms, issue 30); a
 ``beacon_detector`` row gives the rows' own (image -> row) and the frames the detector dropped.
 
@@ -38,6 +39,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import time
@@ -62,6 +64,13 @@ __all__ = ["SoakResult", "main", "rss_kib"]
 METHODS = ("bayes", "mcl")
 GOAL_RSS_GROWTH = 0.05
 GOAL_LATENCY_MS = 25.0
+#: What every localizer of the streamed camera run gets (``DriverParams``): a filter update once the
+#: odometry has moved 5 cm or turned 5 degrees since the last one, the frames between dead-reckoned
+#: (30 Hz frames 33 ms apart are nearly one observation). Chosen on streamed 30 Hz walks of seeds
+#: 1000-1005 (20 random-walk steps, the detector's rows, both best presets): the grid's inside-after
+#: 0.77-0.99 -> 0.97-1.00 and NEES 1.8-4.3 -> 0.35-1.10, MCL's inside-after 1.00 as before.
+STREAM_UPDATE = {"update_min_d": 0.05, "update_min_a": math.radians(5.0)}
+
 #: Issue 30's goal on the camera chain's p99, image -> row -> pose, with the camera at 30 Hz.
 GOAL_CAMERA_LATENCY_MS = 33.0
 #: The camera chain's figures of ``beacon_detector`` itself: rendered image -> row.
@@ -283,6 +292,10 @@ def soak(args: argparse.Namespace) -> SoakResult:
                 )
             for method in methods:
                 extra = ["-p", f"seed:={args.seed}"] if method == "mcl" else []
+                if camera:  # the streamed camera run's filter-update thresholds, as make demo-camera's
+                    extra += [
+                        item for key, value in STREAM_UPDATE.items() for item in ("-p", f"{key}:={value!r}")
+                    ]
                 argv = [exes[f"{method}_node"], "--ros-args", "--params-file", str(config_file(method))]
                 nodes[method] = graph.start(f"{method}_node", [*argv, "-p", f"map:={args.map}", *extra])
             deadline = time.monotonic() + args.startup_timeout
