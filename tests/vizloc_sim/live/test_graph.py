@@ -216,3 +216,18 @@ def test_the_demo_compares_the_four_localizers_live(tmp_path):
         if "tf_broadcast: true" in (tmp_path / "out" / "params" / f"{name}.yaml").read_text(encoding="utf-8")
     ]
     assert broadcasting == ["best_mcl"]  # one map -> odom on /tf, not four
+
+
+def test_the_demo_without_an_ament_prefix_refuses_in_one_line():
+    env = {k: v for k, v in os.environ.items() if k != "AMENT_PREFIX_PATH"}
+    result = subprocess.run(
+        [sys.executable, "-m", "vizloc_sim.live.demo", "--steps", "1"],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
+    assert result.returncode != 0 and "Traceback" not in result.stderr, result.stderr
+    lines = [line for line in (result.stdout + result.stderr).splitlines() if "AMENT_PREFIX_PATH" in line]
+    assert len(lines) == 1 and "make demo" in lines[0], result.stdout + result.stderr

@@ -210,6 +210,10 @@ def executable(name: str, overrides: dict[str, str]) -> str:
         path = Path(get_package_prefix(package)) / "lib" / package / name
     except PackageNotFoundError:
         raise DemoError(f"package {package} is not installed (run `make setup`)") from None
+    except OSError:  # ament_index_python: AMENT_PREFIX_PATH unset or empty
+        raise DemoError(
+            "AMENT_PREFIX_PATH is not set: run `make demo` (or source a ROS 2 setup that holds vizloc)"
+        ) from None
     if not os.access(path, os.X_OK):
         raise DemoError(f"{path}: executable not installed (run `make setup`)")
     return str(path)
