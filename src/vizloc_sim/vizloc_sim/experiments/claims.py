@@ -508,24 +508,31 @@ def _bound_text(s: dict[str, Stats], condition: str) -> str:
     return f" (same bags: {'; '.join(parts)})" if parts else ""
 
 
+def _tracking_verdict(
+    r: Stats, first_max: float, inside_min: float, rmse_max: float, where: str = ""
+) -> Verdict:
+    """The tracking goals on one method's runs: median first within, inside after and RMSE after against
+    their limits, the median NEES in GOAL_NEES, every run within at some image; partly if most."""
+    first, inside, rmse, nees, ever = _camera_figures(r)
+    checks = [
+        (f"first within {images_text(first)}", first <= first_max),
+        (f"inside after {inside:.3f}", inside >= inside_min),
+        (f"RMSE after {100 * rmse:.1f} cm", rmse <= rmse_max),
+        (f"NEES {nees:.2f}", GOAL_NEES[0] <= nees <= GOAL_NEES[1]),
+        (f"within at some image {ever}/{r.runs}", ever == r.runs),
+    ]
+    return _goal_verdict(
+        checks,
+        f"{where}median first within <= {first_max:g}, inside after >= {inside_min:g}, RMSE after <= "
+        f"{100 * rmse_max:.1f} cm, NEES in [{GOAL_NEES[0]}, {GOAL_NEES[1]}], every run within at some image; "
+        "partly if most",
+    )
+
+
 def _hardest_goal(method: str, condition: str = "h2h_noise30") -> Callable[[dict[str, Stats]], Verdict]:
     def rule(s: dict[str, Stats]) -> Verdict:
-        r = s[f"{condition}/{method}"]
-        first, inside = r.median_first_within, r.nanmedian("inside_after")
-        rmse, nees = r.nanmedian("rmse_after"), r.nanmedian("nees")
-        ever = int(np.isfinite(r.first_within).sum())
-        checks = [
-            (f"first within {images_text(first)}", first <= GOAL_FIRST_WITHIN),
-            (f"inside after {inside:.3f}", inside >= GOAL_INSIDE_AFTER),
-            (f"RMSE after {100 * rmse:.1f} cm", rmse <= GOAL_RMSE_AFTER),
-            (f"NEES {nees:.2f}", GOAL_NEES[0] <= nees <= GOAL_NEES[1]),
-            (f"within at some image {ever}/{r.runs}", ever == r.runs),
-        ]
-        verdict = _goal_verdict(
-            checks,
-            f"median first within <= {GOAL_FIRST_WITHIN}, inside after >= {GOAL_INSIDE_AFTER}, RMSE after <= "
-            f"{100 * GOAL_RMSE_AFTER:.1f} cm, NEES in [{GOAL_NEES[0]}, {GOAL_NEES[1]}], every run within at some "
-            "image; partly if most",
+        verdict = _tracking_verdict(
+            s[f"{condition}/{method}"], GOAL_FIRST_WITHIN, GOAL_INSIDE_AFTER, GOAL_RMSE_AFTER
         )
         return dataclasses.replace(verdict, measured=verdict.measured + _bound_text(s, condition))
 
@@ -769,19 +776,12 @@ def _camera_figures(r: Stats) -> tuple[float, float, float, float, int]:
 def _camera_goal(method: str) -> Callable[[dict[str, Stats]], Verdict]:
     def rule(s: dict[str, Stats]) -> Verdict:
         r = s[f"{CAMERA}/{method}"]
-        first, inside, rmse, nees, ever = _camera_figures(r)
-        checks = [
-            (f"first within {images_text(first)}", first <= GOAL_CAMERA_FIRST_WITHIN),
-            (f"inside after {inside:.3f}", inside >= GOAL_CAMERA_INSIDE_AFTER),
-            (f"RMSE after {100 * rmse:.1f} cm", rmse <= GOAL_CAMERA_RMSE_AFTER),
-            (f"NEES {nees:.2f}", GOAL_NEES[0] <= nees <= GOAL_NEES[1]),
-            (f"within at some image {ever}/{r.runs}", ever == r.runs),
-        ]
-        verdict = _goal_verdict(
-            checks,
-            f"on the detector's rows: median first within <= {GOAL_CAMERA_FIRST_WITHIN}, inside after >= "
-            f"{GOAL_CAMERA_INSIDE_AFTER}, RMSE after <= {100 * GOAL_CAMERA_RMSE_AFTER:g} cm, NEES in "
-            f"[{GOAL_NEES[0]}, {GOAL_NEES[1]}], every run within at some image; partly if most",
+        verdict = _tracking_verdict(
+            r,
+            GOAL_CAMERA_FIRST_WITHIN,
+            GOAL_CAMERA_INSIDE_AFTER,
+            GOAL_CAMERA_RMSE_AFTER,
+            "on the detector's rows: ",
         )
         ideal = s[f"{CAMERA_IDEAL}/{method}"]
         i_first, i_inside, i_rmse, i_nees, i_ever = _camera_figures(ideal)
