@@ -409,16 +409,29 @@ def head_to_head_table(stats: dict[str, Stats], condition: str) -> list[str]:
         if not key.startswith(f"{condition}/") or s.method is None:
             continue
         bound = s.method.bound
-        ever = int(np.isfinite(s.first_within).sum())
+        c = _cells(s)
         recovery = "–" if bound or not len(s.recovery) else images_text(median(s.recovery))
         rows.append(
-            f"| {s.method.title} | {ever}/{s.runs} | {'–' if bound else images_text(s.median_first_within)} | "
-            f"{_num(s.nanmedian('inside_after'), '.3f')} | {_num(100 * s.nanmedian('rmse_after'), '.1f')} cm | "
-            f"{cm_text(s.median_final_pos)}, {s.median_final_head_deg:.1f}° | {int(s.final_fine.sum())}/{s.runs} | "
-            f"{_num(s.nanmedian('nees'), '.2f')} | {_num(s.nanmedian('nees_heading'), '.2f')} | "
-            f"{'–' if bound else images_text(s.median_iterations)} | {recovery} | {_num(s.median_ms, '.2f')} |"
+            f"| {s.method.title} | {c['ever']} | {'–' if bound else c['first']} | {c['inside']} | {c['rmse']} | "
+            f"{c['final']} | {int(s.final_fine.sum())}/{s.runs} | {c['nees']} | {c['nees_heading']} | "
+            f"{'–' if bound else images_text(s.median_iterations)} | {recovery} | {c['ms']} |"
         )
     return rows
+
+
+def _cells(s: Stats) -> dict[str, str]:
+    """The medians a table row of one method's runs shows, formatted: runs ever within, first within,
+    inside after, RMSE after, final error, 2-D and heading NEES, ms per image."""
+    return {
+        "ever": f"{int(np.isfinite(s.first_within).sum())}/{s.runs}",
+        "first": images_text(s.median_first_within),
+        "inside": _num(s.nanmedian("inside_after"), ".3f"),
+        "rmse": f"{_num(100 * s.nanmedian('rmse_after'), '.1f')} cm",
+        "final": f"{cm_text(s.median_final_pos)}, {s.median_final_head_deg:.1f}°",
+        "nees": _num(s.nanmedian("nees"), ".2f"),
+        "nees_heading": _num(s.nanmedian("nees_heading"), ".2f"),
+        "ms": _num(s.median_ms, ".2f"),
+    }
 
 
 def camera_tables(stats: dict[str, Stats], camera: Sequence[str]) -> list[str]:
@@ -442,15 +455,12 @@ def camera_tables(stats: dict[str, Stats], camera: Sequence[str]) -> list[str]:
             "|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for _, s in located:
-            c, m = _condition(s), s.method
-            assert m is not None and c.camera_world is not None
-            ever = int(np.isfinite(s.first_within).sum())
+            world, m = _condition(s).camera_world, s.method
+            assert m is not None and world is not None
+            c = _cells(s)
             lines.append(
-                f"| {c.camera_world.rows} | {m.title} | {seeds_text(s.seeds)} | {ever}/{s.runs} | "
-                f"{images_text(s.median_first_within)} | {_num(s.nanmedian('inside_after'), '.3f')} | "
-                f"{_num(100 * s.nanmedian('rmse_after'), '.1f')} cm | {cm_text(s.median_final_pos)}, "
-                f"{s.median_final_head_deg:.1f}° | {_num(s.nanmedian('nees'), '.2f')} | "
-                f"{_num(s.nanmedian('nees_heading'), '.2f')} | {_num(s.median_ms, '.2f')} |"
+                f"| {world.rows} | {m.title} | {seeds_text(s.seeds)} | {c['ever']} | {c['first']} | {c['inside']} | "
+                f"{c['rmse']} | {c['final']} | {c['nees']} | {c['nees_heading']} | {c['ms']} |"
             )
         lines.append("")
     if detected:
@@ -460,10 +470,10 @@ def camera_tables(stats: dict[str, Stats], camera: Sequence[str]) -> list[str]:
             "|---|---|---|---|---|---|---|---|",
         ]
         for _, s in detected:
-            c, d = _condition(s), s.detection
-            assert c.camera_world is not None
+            world, d = _condition(s).camera_world, s.detection
+            assert world is not None
             lines.append(
-                f"| {c.camera_world.describe()} | {round(d.images / max(s.runs, 1))} | {seeds_text(s.seeds)} | {d.images} | "
+                f"| {world.describe()} | {round(d.images / max(s.runs, 1))} | {seeds_text(s.seeds)} | {d.images} | "
                 f"{d.in_view} | "
                 f"{_num(d.recall, '.4f')} | {_num(d.median_error_deg, '.3f')}° ({_num(d.p95_error_deg, '.3f')}°) | "
                 f"{d.false} ({d.false_per_100:.2f}) |"
