@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from vizloc_msgs_py.camera import Camera
-from vizloc_msgs_py.driver import Defects, Driver, DriverParams, OdometryBuffer
+from vizloc_msgs_py.driver import Defects, Driver, DriverParams, OdometryBuffer, StepRecord
 from vizloc_msgs_py.errors import VizlocError
 from vizloc_msgs_py.geometry import PoseEstimate
 from vizloc_msgs_py.localizer import Localizer
@@ -95,6 +95,8 @@ class LiveLoop:
         self.waiting: list[tuple[int, np.ndarray, float]] = []
         #: A setup accepted since the last image, applied at the next one.
         self.pending: Setup | None = None
+        #: The metrics of the last filter update (dead-reckoned images repeat them).
+        self._metrics: dict[str, float] | None = None
 
     # -- the core's life ------------------------------------------------------------------
     def build(self) -> float:
@@ -118,7 +120,7 @@ class LiveLoop:
     def free(self) -> None:
         """Drop the core (and the images waiting); the odometry is kept."""
         self.waiting.clear()
-        self.core = self.driver = None
+        self.core = self.driver = self._metrics = None
 
     def reset(self) -> bool:
         """Position unknown; False when there is no core to reset."""
@@ -204,6 +206,20 @@ class LiveLoop:
         if elapsed is None:
             return None
         return self.driver.estimate(), elapsed, odom
+
+    def record(
+        self, stamp: int, estimate: PoseEstimate, elapsed: float, odom: np.ndarray | None
+    ) -> StepRecord:
+        """The record of the image :meth:`step` just gave ``estimate`` for: the core's metrics after a
+        filter update, the last update's for a dead-reckoned image (as :func:`~vizloc_msgs_py.driver.localize`
+        records them)."""
+        if self.driver is None:
+            raise VizlocError("the localizer is not configured")
+        if self.driver.updated or self._metrics is None:
+            self._metrics = self.core.metrics()
+        return StepRecord(
+            self.driver.images - 1, stamp, estimate, elapsed, self._metrics, odom, self.driver.reference()
+        )
 
     def initial_pose(self, pose: np.ndarray, cov: np.ndarray) -> str | None:
         """Re-initialise around ``pose`` (a zero ``cov``: :data:`DEFAULT_INITIAL_COV`); the reason when

@@ -323,12 +323,7 @@ class LocalizerNode(ManagedNode):
         estimate, elapsed, odom = stepped
         # the pose first, before the metrics, particles and belief are computed: what a user waits for
         self._publish(self.outputs.pose, self.outputs.pose_message(estimate, stamp))
-        reference = self.driver.reference()
-        if reference is None or self.last_record is None:
-            metrics = self.core.metrics()
-        else:  # dead-reckoned: the last update's
-            metrics = self.last_record.metrics
-        record = StepRecord(self.driver.images - 1, stamp, estimate, elapsed, metrics, odom, reference)
+        record = self.loop.record(stamp, estimate, elapsed, odom)
         for topic, data in self.outputs.messages(self.core, record, pose=False):
             self._publish(topic, data)
         self.last_record = record
