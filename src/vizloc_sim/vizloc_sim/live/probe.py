@@ -24,7 +24,6 @@ import rclpy
 from geometry_msgs.msg import PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.qos import QoSProfile
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import Image
 
@@ -32,16 +31,6 @@ from vizloc_msgs_py.ros.messages import stamp_to_ns
 from vizloc_msgs_py.ros.node import SENSOR_QOS
 
 __all__ = ["Probe"]
-
-#: The probe's subscriptions: reliable as the publishers, with a history deep enough (some 3 s at
-#: 30 Hz) that an observer sharing a busy machine does not lose the messages it counts (depth 10 lost
-#: 3 of 54 poses of a camera demo under load, and its latency table disagreed with the recording).
-OBSERVER_QOS = QoSProfile(
-    history=SENSOR_QOS.history,
-    depth=100,
-    reliability=SENSOR_QOS.reliability,
-    durability=SENSOR_QOS.durability,
-)
 
 
 class Probe:
@@ -101,7 +90,7 @@ class Probe:
             if received is not None:
                 received.setdefault(stamp, int(info["received_timestamp"]))
 
-        self.node.create_subscription(kind, topic, on_message, OBSERVER_QOS)
+        self.node.create_subscription(kind, topic, on_message, SENSOR_QOS)
 
     def _listen_raw(self, topic: str, arrivals: dict[int, int], sent: dict[int, int]) -> None:
         """As :meth:`_listen` (the publication time) for an ``Image`` taken as serialized bytes: the
@@ -114,7 +103,7 @@ class Probe:
             arrivals.setdefault(stamp, time.monotonic_ns())
             sent.setdefault(stamp, int(info["source_timestamp"]))
 
-        self.node.create_subscription(Image, topic, on_bytes, OBSERVER_QOS, raw=True)
+        self.node.create_subscription(Image, topic, on_bytes, SENSOR_QOS, raw=True)
 
     @property
     def truths(self) -> int:
