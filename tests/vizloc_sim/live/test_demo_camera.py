@@ -58,9 +58,9 @@ def test_the_camera_demo_runs_the_detector_and_both_best_localizers_live_at_30_h
     frames = int(figures["beacon_detector"][0])  # the frames sim_node sent: two commands at 30 Hz
     assert frames > 30 and all(int(f[0]) == frames for f in figures.values())
     for row in rows:  # a localizer that falls behind drops frames; the watcher counts what it heard of them
-        # evaluate's count is the recording's; the watcher (same process as the demo's report) has been
-        # seen to miss up to 4 of 54 poses the recorder got on a fresh clone, cause not yet found
-        assert 0.9 * int(row[1]) <= int(figures[row[0]][1]) <= int(row[1])
+        # evaluate's count is the recording's: the recorder and the watcher hear every pose published (the
+        # publishers keep 100 for a subscriber stalled on a loaded machine; 10 lost 1-13 of 54 there)
+        assert int(figures[row[0]][1]) == int(row[1])
     assert all(float(f[3]) > 0 for f in figures.values())  # a p50 latency each
     detector_log = (out / "logs" / "beacon_detector.log").read_text(encoding="utf-8")
     assert "skipped" not in detector_log  # every image had its camera_info

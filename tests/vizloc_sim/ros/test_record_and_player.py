@@ -17,11 +17,11 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image
 from tf2_msgs.msg import TFMessage
 
-from tests.rostools import executable, probe_node, wait_for
+from tests.rostools import executable, probe_node, ros_msg, wait_for
 from vizloc_msgs_py import topics
 from vizloc_msgs_py.ros import messages
 from vizloc_msgs_py.ros.bagio import BagWriter, bag_topics, read_messages, read_raw
-from vizloc_msgs_py.ros.node import LATCHED_QOS, SENSOR_QOS, TF_QOS
+from vizloc_msgs_py.ros.node import LATCHED_QOS, SENSOR_PUB_QOS, SENSOR_QOS, TF_QOS
 from vizloc_sim.ros import bag_player_node as bag_player
 from vizloc_sim.ros.bag_player_node import topic_classes
 
@@ -76,6 +76,32 @@ def test_record_survives_sigint_with_a_readable_bag(tmp_path):
     (mcap_file,) = out.glob("*.mcap")
     with mcap_file.open("rb") as stream:
         assert sum(1 for _ in make_reader(stream, validate_crcs=True).iter_messages()) == sum(counts.values())
+
+
+def test_a_recorder_stalled_for_a_second_and_a_half_loses_no_message(tmp_path):
+    """A reliable publisher of SENSOR_PUB_QOS holds 100 messages for a reader that has not taken them: a
+    recorder stopped (SIGSTOP) for 1.5 s of a 50 Hz stream records every one (10 deep it lost most)."""
+    out = tmp_path / "stalled"
+    with probe_node("stall_publisher") as node, executable("record", str(out), topics.ODOM) as recorder:
+        publisher = node.create_publisher(Odometry, topics.ODOM, SENSOR_PUB_QOS)
+        lines = _lines(recorder)
+        assert wait_for(lambda: any("recording /odom" in line for line in lines), 20.0), lines
+        assert wait_for(lambda: publisher.get_subscription_count() >= 1, 10.0)
+        sent = []
+        for i in range(150):  # 3 s at 50 Hz; the recorder stands still from 0.6 s to 2.1 s
+            if i == 30:
+                recorder.send_signal(signal.SIGSTOP)
+            if i == 105:
+                recorder.send_signal(signal.SIGCONT)
+            stamp = 1_000_000_000 + i * 20_000_000
+            publisher.publish(ros_msg(messages.pose_to_odometry(np.zeros(3), stamp)))
+            sent.append(stamp)
+            time.sleep(0.02)
+        time.sleep(1.0)
+        recorder.send_signal(signal.SIGINT)
+        assert recorder.wait(timeout=15) == 0
+    recorded = [messages.stamp_to_ns(m.msg.header.stamp) for m in read_messages(out, [topics.ODOM])]
+    assert recorded == sent
 
 
 def test_bag_player_publishes_the_bag_in_order_with_clock():

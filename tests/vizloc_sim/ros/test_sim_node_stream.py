@@ -16,7 +16,7 @@ from tf2_msgs.msg import TFMessage
 from tests.rostools import executable, probe_node, wait_for
 from vizloc_msgs_py import topics
 from vizloc_msgs_py.ros import messages
-from vizloc_msgs_py.ros.node import SENSOR_QOS, TF_QOS
+from vizloc_msgs_py.ros.node import SENSOR_PUB_QOS, TF_QOS
 from vizloc_sim.tools.bags import FRAME_TRUTH
 
 from .test_sim_node import _collect
@@ -30,10 +30,12 @@ def test_sim_node_streams_the_mujoco_world_at_the_camera_rate():
     args = ["--ros-args", "-p", "world:=mujoco", "-p", "camera_rate:=30.0", "-p", "steps:=4"]
     args += ["-p", "seed:=3", "-p", "start_delay:=1.0", "-p", "log_every:=0", "-p", "use_sim_time:=true"]
     with probe_node("sim_stream_probe") as probe, executable("sim_node", *args) as process:
-        images = _collect(probe, Image, topics.CAMERA_IMAGE_RAW, SENSOR_QOS)
-        infos = _collect(probe, CameraInfo, topics.CAMERA_INFO, SENSOR_QOS)
-        odom = _collect(probe, Odometry, topics.ODOM, SENSOR_QOS)
-        truth = _collect(probe, Odometry, topics.GROUND_TRUTH, SENSOR_QOS)
+        # subscribed as deep as sim_node publishes: odometry comes at 100 Hz, and a probe 10 deep on a busy
+        # machine lost ticks
+        images = _collect(probe, Image, topics.CAMERA_IMAGE_RAW, SENSOR_PUB_QOS)
+        infos = _collect(probe, CameraInfo, topics.CAMERA_INFO, SENSOR_PUB_QOS)
+        odom = _collect(probe, Odometry, topics.ODOM, SENSOR_PUB_QOS)
+        truth = _collect(probe, Odometry, topics.GROUND_TRUTH, SENSOR_PUB_QOS)
         tf = _collect(probe, TFMessage, topics.TF, TF_QOS)
         wait_for(lambda: process.poll() is not None or bool(images), 30.0)
         started = time.monotonic()

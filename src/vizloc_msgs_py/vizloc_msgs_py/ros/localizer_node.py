@@ -75,6 +75,7 @@ from vizloc_msgs_py.ros.managed_node import ManagedNode
 from vizloc_msgs_py.ros.node import (
     LATCHED_QOS,
     POSE_QOS,
+    SENSOR_PUB_QOS,
     SENSOR_QOS,
     TF_QOS,
     declare_params,
@@ -192,7 +193,9 @@ class LocalizerNode(ManagedNode):
 
     def _publisher(self, topic: OutputTopic, qos: Any = None) -> Any:
         if qos is None:
-            qos = (POSE_QOS if topic is self.outputs.pose else LATCHED_QOS) if topic.latched else SENSOR_QOS
+            qos = (
+                (POSE_QOS if topic is self.outputs.pose else LATCHED_QOS) if topic.latched else SENSOR_PUB_QOS
+            )
         return self.create_lifecycle_publisher(message_class(topic.msgtype), topic.name, qos)
 
     # -- the lifecycle ----------------------------------------------------------------------

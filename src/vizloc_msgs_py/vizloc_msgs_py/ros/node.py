@@ -1,6 +1,7 @@
 """What every vizloc node shares (rclpy): QoS profiles, parameters from dataclasses, ``main()``.
 
-The QoS profiles of the vizloc topics (:data:`SENSOR_QOS`, :data:`LATCHED_QOS`, :data:`POSE_QOS`);
+The QoS profiles of the vizloc topics (:data:`SENSOR_QOS`, :data:`SENSOR_PUB_QOS`, :data:`LATCHED_QOS`,
+:data:`POSE_QOS`);
 :func:`message_class`, the rclpy class of a type name (to create publishers and subscriptions
 that carry the serialized bytes of :mod:`vizloc_msgs_py.ros.messages`).
 
@@ -44,6 +45,7 @@ __all__ = [
     "EXECUTOR_ENV",
     "LATCHED_QOS",
     "POSE_QOS",
+    "SENSOR_PUB_QOS",
     "SENSOR_QOS",
     "TF_QOS",
     "declare_params",
@@ -59,10 +61,22 @@ _EXECUTORS = ("events", "single")
 #: Seconds one wait of :func:`spin` lasts at most (it returns at once on shutdown).
 _SPIN_SLICE_S = 60.0
 
-#: Odometry, images and ground truth: reliable, so a localizer sees every image.
+#: Odometry, images and ground truth, as subscribed: reliable, so a localizer sees every image, and 10
+#: deep, so one that falls behind drops old images rather than queueing them.
 SENSOR_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
     depth=10,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+
+#: The same topics as published: 100 deep, as ``ros2 bag play`` publishes. A reliable writer resends
+#: only what its history still holds, so this depth is what a subscriber stalled for a while (a recorder
+#: on a busy machine) can catch up on: 3.3 s at 30 Hz. With 10 (0.33 s), a recorder stopped for 2 s
+#: lost a third of a demo's ground truth and poses.
+SENSOR_PUB_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=100,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
@@ -76,11 +90,11 @@ LATCHED_QOS = QoSProfile(
 )
 
 #: Pose estimates: transient-local like AMCL's ``amcl_pose``, so a late subscriber gets the
-#: latest estimates; kept 10 deep so a reliable subscriber that falls briefly behind (a
-#: recorder, an evaluator under load) still receives every estimate.
+#: latest estimates; kept 100 deep (as :data:`SENSOR_PUB_QOS`) so a reliable subscriber that falls
+#: behind for a while (a recorder, an evaluator under load) still receives every estimate.
 POSE_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
-    depth=10,
+    depth=100,
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )

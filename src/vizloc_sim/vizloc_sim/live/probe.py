@@ -28,9 +28,13 @@ from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import Image
 
 from vizloc_msgs_py.ros.messages import stamp_to_ns
-from vizloc_msgs_py.ros.node import SENSOR_QOS
+from vizloc_msgs_py.ros.node import SENSOR_PUB_QOS
 
 __all__ = ["Probe"]
+
+#: The probe's subscriptions: reliable and 100 deep, the publishers' own depth (``SENSOR_PUB_QOS``), so a
+#: probe whose process stalls for a while (its tool busy on a loaded machine) still counts every message.
+_QOS = SENSOR_PUB_QOS
 
 
 class Probe:
@@ -47,6 +51,7 @@ class Probe:
         self.image_sent: dict[int, int] = {}
         self.pose_received: dict[str, dict[int, int]] = {n: {} for n in localizers}
         self.camera = camera
+        self._heard = 0  # callbacks run
         self.image_received: dict[int, int] = {}
         self.raw_arrival: dict[int, int] = {}
         self.raw_sent: dict[int, int] = {}
@@ -83,6 +88,7 @@ class Probe:
         time in ``middleware`` and its ``received_timestamp`` in ``received``."""
 
         def on_message(msg: Any, info: Any) -> None:
+            self._heard += 1
             stamp = stamp_to_ns(msg.header.stamp)
             arrivals.setdefault(stamp, time.monotonic_ns())
             if middleware is not None:
@@ -90,7 +96,7 @@ class Probe:
             if received is not None:
                 received.setdefault(stamp, int(info["received_timestamp"]))
 
-        self.node.create_subscription(kind, topic, on_message, SENSOR_QOS)
+        self.node.create_subscription(kind, topic, on_message, _QOS)
 
     def _listen_raw(self, topic: str, arrivals: dict[int, int], sent: dict[int, int]) -> None:
         """As :meth:`_listen` (the publication time) for an ``Image`` taken as serialized bytes: the
@@ -98,12 +104,13 @@ class Probe:
         little-endian)."""
 
         def on_bytes(data: bytes, info: Any) -> None:
+            self._heard += 1
             sec, nanosec = struct.unpack_from("<iI", data, 4)
             stamp = sec * 1_000_000_000 + nanosec
             arrivals.setdefault(stamp, time.monotonic_ns())
             sent.setdefault(stamp, int(info["source_timestamp"]))
 
-        self.node.create_subscription(Image, topic, on_bytes, SENSOR_QOS, raw=True)
+        self.node.create_subscription(Image, topic, on_bytes, _QOS, raw=True)
 
     @property
     def truths(self) -> int:
@@ -116,8 +123,14 @@ class Probe:
         return {name: len(arrivals) for name, arrivals in self.pose_arrival.items()}
 
     def spin(self, seconds: float) -> None:
-        """Run the callbacks that are ready, waiting at most ``seconds`` for the first."""
+        """Run the callbacks that are ready, waiting at most ``seconds`` for the first, then every one
+        that is ready after it (rclpy's ``spin_once`` runs one), so the probe keeps up with a busy graph."""
         self._executor.spin_once(timeout_sec=seconds)
+        for _ in range(10_000):
+            heard = self._heard
+            self._executor.spin_once(timeout_sec=0.0)
+            if self._heard == heard:
+                return
 
     def subscribers(self, topic: str) -> int:
         return int(self.node.count_subscribers(topic))

@@ -66,7 +66,7 @@ from vizloc_msgs_py.params import check_ranges, flat_param_infos, param, updated
 from vizloc_msgs_py.ros import messages
 from vizloc_msgs_py.ros.node import (
     LATCHED_QOS,
-    SENSOR_QOS,
+    SENSOR_PUB_QOS,
     TF_QOS,
     declare_params,
     message_class,
@@ -185,7 +185,7 @@ class SimNode(Node):
         self._late_all: list[float] = []  # streaming: how late every frame of the run went out
 
         self._outputs = {
-            topic: self.create_publisher(message_class(topics.TOPIC_TYPES[topic]), topic, SENSOR_QOS)
+            topic: self.create_publisher(message_class(topics.TOPIC_TYPES[topic]), topic, SENSOR_PUB_QOS)
             for topic in per_step
         }
         self._markers = self.create_publisher(

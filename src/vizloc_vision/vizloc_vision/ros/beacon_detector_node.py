@@ -32,7 +32,7 @@ from vizloc_msgs_py.map_model import load_map
 from vizloc_msgs_py.params import updated
 from vizloc_msgs_py.ros import messages
 from vizloc_msgs_py.ros.managed_node import LifecycleParams, ManagedNode
-from vizloc_msgs_py.ros.node import LATCHED_QOS, SENSOR_QOS, declare_params, message_class, run_node
+from vizloc_msgs_py.ros.node import LATCHED_QOS, SENSOR_PUB_QOS, declare_params, message_class, run_node
 from vizloc_vision.colours import load_colours
 from vizloc_vision.detector import Detector
 from vizloc_vision.driver import DetectorDriver
@@ -71,9 +71,11 @@ class BeaconDetectorNode(ManagedNode):
         self._tf_static: list[Any] = []
         self._mount_frame: str | None = None
         self._row_pub = self.create_lifecycle_publisher(
-            message_class(_IMAGE), topics.CAMERA_IMAGE, SENSOR_QOS
+            message_class(_IMAGE), topics.CAMERA_IMAGE, SENSOR_PUB_QOS
         )
-        self._drawn_pub = self.create_lifecycle_publisher(message_class(_IMAGE), DETECTIONS_IMAGE, SENSOR_QOS)
+        self._drawn_pub = self.create_lifecycle_publisher(
+            message_class(_IMAGE), DETECTIONS_IMAGE, SENSOR_PUB_QOS
+        )
         self._subscribe(CAMERA_INFO, _INFO, self._on_info, qos_profile_sensor_data)
         self._subscribe(CAMERA_IMAGE_RAW, _IMAGE, self._on_image, qos_profile_sensor_data)
         try:
