@@ -92,9 +92,11 @@ mcl_node:
     candidate_pool: false
     # Self-tuning prediction noise: a second, lower random movement; each sample carries one of the two and keeps it through resampling, so the images select the one that fits (0: all use random_movement).
     adaptive_low: 0.0
-    # Self-tuning prediction noise: probability that a resampled low-noise sample takes random_movement.
+    # Self-tuning prediction noise: a third random movement below adaptive_low, for odometry close to exact; the three form a ladder a resampled sample climbs or descends a level at a time (0: two levels; unused when adaptive_low is 0).
+    adaptive_lowest: 0.0
+    # Self-tuning prediction noise: probability that a resampled low-noise sample takes the next level up (random_movement with two levels).
     adaptive_switch: 0.05
-    # Self-tuning prediction noise: probability that a resampled sample of random_movement takes adaptive_low.
+    # Self-tuning prediction noise: probability that a resampled sample above the lowest level takes the next level down (adaptive_low from random_movement).
     adaptive_return: 0.05
     # Prediction: lateral noise deviation as a fraction of the forward one (1: isotropic, the paper).
     lateral_ratio: 1.0

@@ -129,6 +129,19 @@ def test_the_grid_lowers_its_noise_where_the_motion_is_exact_and_keeps_it_where_
         assert low < 0.3 < high, (seed, low, high)
 
 
+def test_the_blur_s_margin_shrinks_below_the_knee_to_none_at_zero() -> None:
+    assert adapt.blur_scale(0.2, 2.5) == pytest.approx(0.5) and adapt.blur_scale(0.6, 2.5) == 1.0
+    assert adapt.blur_scale(0.03, 2.5) == pytest.approx(0.075)  # no knee: the margin at every scale
+    assert adapt.blur_scale(0.3, 2.5, knee=0.15) == pytest.approx(0.75)  # above the knee: as without
+    assert adapt.blur_scale(0.15, 2.5, knee=0.15) == pytest.approx(0.375)  # continuous at it
+    assert adapt.blur_scale(0.03, 2.5, knee=0.15) == pytest.approx(
+        0.03 * 1.3
+    )  # a fifth of the way: margin 1.3
+    assert adapt.blur_scale(1e-6, 2.5, knee=0.15) == pytest.approx(1e-6, rel=1e-4)
+    scales = np.linspace(0.0, 1.0, 201)
+    assert np.all(np.diff([adapt.blur_scale(s, 2.5, knee=0.15) for s in scales]) >= 0.0)  # monotone
+
+
 def test_with_the_blur_held_at_the_preset_the_cube_is_the_fixed_noise_one_bit_for_bit() -> None:
     """Levels down to 0.5 and a margin of 10: the blur's scale is always 1, so the self-tuning rule (its
     views, evidence and cached estimates) leaves the cube exactly as the fixed noise does."""

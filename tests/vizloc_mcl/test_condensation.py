@@ -682,10 +682,70 @@ def test_self_tuning_noise_keeps_each_sample_s_noise_through_resampling() -> Non
     assert core.low_count == 0
 
 
-def _walk_low_share(motion_noise: float, seed: int) -> float:
-    """The mean share of low-noise samples over images 11-25 of a walk round a circle of 0.34 m
-    with that much motion noise (odometry errs by it), started at the true pose."""
-    params = replace(BEST, n_samples=3000, adaptive_low=0.10, kidnap_prior=0.0, start_candidates=0)
+LADDER = replace(
+    PAPER,
+    n_samples=3000,
+    random_movement=0.30,
+    adaptive_low=0.10,
+    adaptive_lowest=0.02,
+    min_sigma_xy=0.0,
+    min_sigma_theta=0.0,
+    resampling="systematic",  # equal weights: every parent drawn once
+)
+
+
+def test_a_ladder_of_three_noise_levels_moves_each_third_with_its_own() -> None:
+    core = make(LADDER)
+    assert core.noise_levels == (0.02, 0.10, 0.30) and core.level_counts == (1000, 1000, 1000)
+    assert core.low_count == 2000
+    core.samples = np.tile([1.0, 1.0, 0.0], (3000, 1))
+    core.predict(np.array([0.5, 0.0, 0.0]))
+    spreads = [np.std(core.samples[a : a + 1000, 0]) for a in (0, 1000, 2000)]
+    assert spreads == pytest.approx([0.01, 0.05, 0.15], rel=0.1)  # 2, 10 and 30 % of 0.5 m
+
+
+@pytest.mark.parametrize(
+    ("switch", "back", "counts"),
+    [(1.0, 0.0, (0, 1000, 2000)), (0.0, 1.0, (2000, 1000, 0)), (0.0, 0.0, (1000, 1000, 1000))],
+)
+def test_the_ladder_climbs_and_descends_one_level_per_resampling(switch, back, counts) -> None:
+    core = make(replace(LADDER, adaptive_switch=switch, adaptive_return=back))
+    core.samples = np.column_stack([np.linspace(0.1, 2.8, 3000), np.full(3000, 1.0), np.zeros(3000)])
+    core.weights = np.full(3000, 1.0 / 3000)
+    levels_before = np.repeat([0, 1, 2], 1000)
+    x_level = dict(zip(core.samples[:, 0].tolist(), levels_before.tolist(), strict=True))
+    core.resample()
+    assert core.level_counts == counts
+    # each new sample is its parent's copy, one level up (climbing), down (descending) or on it
+    step = 1 if switch else (-1 if back else 0)
+    after = np.repeat([0, 1, 2], counts)
+    for x, level in zip(core.samples[:, 0].tolist(), after.tolist(), strict=True):
+        assert level == min(2, max(0, x_level[x] + step))
+
+
+def test_injected_samples_join_every_level_of_the_ladder() -> None:
+    core = make(replace(LADDER, adaptive_switch=0.0, adaptive_return=0.0))
+    core._injection_probability = lambda: 0.3  # a fixed fraction injected, whatever the averages
+    core.resample()
+    assert sum(core.level_counts) == core.samples.shape[0] == 3000
+    assert min(core.level_counts) >= 0.3 * 3000 / 3 * 0.5  # each level got its share
+
+
+def test_a_lowest_level_must_lie_below_the_low_one() -> None:
+    with pytest.raises(ParameterError, match="adaptive_lowest"):
+        replace(LADDER, adaptive_lowest=0.10)
+    with pytest.raises(ParameterError, match="adaptive_switch"):
+        replace(LADDER, adaptive_switch=0.6, adaptive_return=0.6)
+    assert make(replace(LADDER, adaptive_low=0.0, adaptive_lowest=0.0)).noise_levels == (0.30,)
+
+
+def _walk_low_share(motion_noise: float, seed: int, level: int | None = None) -> float:
+    """The mean share of low-noise samples (or of those on ``level`` of the ladder) over images 11-25
+    of a walk round a circle of 0.34 m with that much motion noise (odometry errs by it), started at
+    the true pose; the two levels 0.27 and 0.10 (with ``level``, BEST's ladder)."""
+    params = replace(BEST, n_samples=3000, kidnap_prior=0.0, start_candidates=0)
+    if level is None:
+        params = replace(params, adaptive_lowest=0.0, adaptive_switch=0.2)
     core = make(params, seed)
     rng = np.random.default_rng(seed + 100)
     truth = np.array([1.4, 1.2, 0.3])
@@ -695,7 +755,8 @@ def _walk_low_share(motion_noise: float, seed: int) -> float:
         command = np.array([0.12, 0.0, 0.35])
         truth = compose(truth, command * (1.0 + motion_noise * rng.standard_normal(3)))
         core.step(command, ideal_image(FIELD, tuple(truth), CAMERA))
-        shares.append(core.low_count / core.samples.shape[0])
+        count = core.low_count if level is None else core.level_counts[level]
+        shares.append(count / core.samples.shape[0])
     return float(np.mean(shares[10:]))
 
 
@@ -703,6 +764,12 @@ def test_self_tuning_noise_follows_the_motion_noise_it_meets() -> None:
     exact = np.mean([_walk_low_share(0.0, s) for s in range(3)])
     noisy = np.mean([_walk_low_share(0.5, s) for s in range(3)])
     assert exact > 0.6 and noisy < 0.15, (exact, noisy)  # 0.70 and 0.03 (up 0.2, down 0.02)
+
+
+def test_the_ladder_s_lowest_level_takes_over_on_exact_odometry_and_not_on_noisy() -> None:
+    exact = np.mean([_walk_low_share(0.0, s, level=0) for s in range(3)])
+    noisy = np.mean([_walk_low_share(0.1, s, level=0) for s in range(3)])
+    assert exact > 0.4 and noisy < 0.15, (exact, noisy)
 
 
 def test_injection_jitter_moves_the_injected_copies_by_their_candidates_spacing() -> None:

@@ -26,7 +26,10 @@ No pass over the cube: a few batched 3 x 3 products per image. The grid blurs wi
 ``min(1, adaptive_margin s)``: the images support a noise about half the preset's at the simulator's
 30 % (the preset's ``rotation_blur`` is twice that noise) and the grid tracks worse there with it
 (robocup, seeds 1000-1011: RMSE after 6.4 cm against 5.9 at margin 2, 6.1 at 2.5), so the blur keeps
-that slack over the noise the images indicate. Between images the posterior forgets a
+that slack over the noise the images indicate. Below ``adaptive_knee`` the slack shrinks in
+proportion (:func:`blur_scale`), to none at 0: on the MuJoCo robot's wheel odometry (about 1 % drift) the
+images indicate a scale near 0.02 (the cone world at 10 %: 0.14, at 30 %: 0.52; medians, seeds
+1000-1003), and the full margin there left the covariance over-cautious. Between images the posterior forgets a
 little (``mixing`` towards uniform), so the scale follows a change of conditions. Where the view
 does not hold (the robot not yet found: a wide estimate, or the mode jumping between hypotheses)
 the image is not used (:func:`usable`); the posterior starts on the top level (the preset's own
@@ -41,12 +44,21 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["NoiseScale", "log_evidence", "motion_covariance", "predicted", "usable"]
+__all__ = ["NoiseScale", "blur_scale", "log_evidence", "motion_covariance", "predicted", "usable"]
 
 #: Images are used only while the estimate's position deviation (metres, the larger axis) is below this.
 MAX_DEVIATION = 0.15
 #: ... and the estimate moved from the prediction by at most this Mahalanobis distance (squared).
 MAX_JUMP = 25.0
+
+
+def blur_scale(scale: float, margin: float, knee: float = 0.0) -> float:
+    """The blur's scale for an estimated noise ``scale``: ``margin`` times it, at most 1; with ``knee``
+    above 0 the margin shrinks below ``scale = knee`` in proportion, ``1 + (margin - 1) scale / knee``,
+    to none at 0 (a robot whose odometry is close to exact gets the blur its images indicate)."""
+    if knee > 0.0 and scale < knee:
+        margin = 1.0 + (margin - 1.0) * scale / knee
+    return min(1.0, margin * scale)
 
 
 @dataclass

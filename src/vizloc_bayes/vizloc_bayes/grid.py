@@ -444,7 +444,7 @@ class BayesGrid:
         heading = p.motion_model == "heading"
         scale = 1.0
         if self.noise_scale is not None:
-            scale = min(1.0, p.adaptive_margin * self.noise_scale.value())
+            scale = adapt.blur_scale(self.noise_scale.value(), p.adaptive_margin, p.adaptive_knee)
             self._pending = self._motion_view((forward, lateral, rotation), scale)
         peaks, self._peaks = self._peaks, None  # what the motion is given, and then no longer true
         self._estimate = None

@@ -110,6 +110,13 @@ class BayesParams:
         1.0,
         10.0,
     )
+    adaptive_knee: float = param(
+        0.0,
+        "Self-tuning motion noise: below this estimated scale the margin shrinks in proportion, to none at 0 "
+        "(for odometry close to exact); 0: adaptive_margin at every scale.",
+        0.0,
+        1.0,
+    )
     adaptive_mixing: float = param(
         0.02,
         "Self-tuning motion noise: fraction of the scale's posterior moved to uniform before each image.",
@@ -288,6 +295,14 @@ def preset(name: str) -> BayesParams:
 #:   0.990 -> 0.980, RMSE after 4.3 -> 4.5 cm, NEES 0.53 -> 0.52; at 30 %: 3.5 -> 3.0, 0.845 -> 0.838,
 #:   7.1 -> 6.8 cm, 1.02 -> 0.93 (the same at a hand-over at 6 %).
 #:
+#: - (issue 30, the MuJoCo robot's wheel odometry, about 1 % drift) the margin of 2.5 shrinks below an
+#:   estimated scale of 0.15 (``adaptive_knee``), to none at 0: the images indicate a scale near 0.02
+#:   there, and the full margin left the published covariance over-cautious on the detector's rows of
+#:   MuJoCo walks (median 2-D NEES 0.48, seeds 0-19). Seeds 1000-1011: NEES there 0.48 -> 0.68 (knee 0.3:
+#:   0.70, 0.5: 0.72); the cone world unchanged at 30 % (inside after 0.879, RMSE after 6.1 cm; knee 0.5:
+#:   6.4 cm), at 10 % NEES 0.79 -> 0.75, and on the larger fields within a few hundredths (large map at 10 %:
+#:   inside after 0.834 -> 0.855; at 30 %: 0.366 -> 0.341; SPL field unchanged);
+#:
 #: Chosen on seeds 1000-1039 (:mod:`vizloc_sim.experiments.studies.bayes`, the ``i13`` settings on
 #: ``h30``, ``h10``, ``kidnap10``, ``few10``, ``large10``); the reporting seeds are 0-19.
 BEST = replace(
@@ -310,6 +325,7 @@ BEST = replace(
     coarse_min_cells=5_000_000,
     adaptive_levels=10,
     adaptive_margin=2.5,
+    adaptive_knee=0.15,
 )
 
 #: The best grid for rows from a camera through the beacon detector (``config/bayes_camera.yaml``):

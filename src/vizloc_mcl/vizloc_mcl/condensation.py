@@ -15,7 +15,11 @@ piece of its own module:
    resampling (a resampled sample takes the other with probability ``adaptive_switch`` from the low
    noise, ``adaptive_return`` to it; fresh ones either with equal odds): the samples whose noise fits the robot's motion fit the images better
    and multiply, so the set is as wide as the motion noise it meets, not as the largest it allows.
-   The set is kept with the low-noise samples first (:attr:`Condensation.low_count` of them).
+   With ``adaptive_lowest > 0`` too, a third level below ``adaptive_low`` (for odometry close to
+   exact, as wheel encoders): the levels form a ladder, a resampled sample steps one level up with
+   probability ``adaptive_switch`` and one down with ``adaptive_return`` (fresh ones on each level
+   with equal odds). The set is kept ordered by level, the lowest first
+   (:attr:`Condensation.level_counts`; :attr:`Condensation.low_count` below the top).
 2. **observation update**: ``omega_i *= p(v | phi_i)``, the sensor model ``params.sensor``
    (a :class:`vizloc_msgs_py.sensor.model.SensorModel` value, handed in: the loop does not
    know which form it is) of the sample's ideal image (:func:`vizloc_msgs_py.camera.ideal_pixels`)
@@ -166,7 +170,7 @@ class Condensation:
         self._unknown = True  # position unknown: the next image may start by sensor resetting
         self._scorer: tuple[tuple[SensorModel, bytes], Scorer] | None = None
         self._pool: tuple[NDArray[np.float64], NDArray[np.intp], Views] | None = None  # the candidate pool
-        self._low = 0  # self-tuning prediction noise: the first _low samples carry adaptive_low
+        self._counts = [0]  # self-tuning prediction noise: the samples on each level, lowest first
         if params.candidate_pool:
             self._pool_of(self._pool_size())
         self.reset()
@@ -182,9 +186,30 @@ class Condensation:
         self._version += 1
 
     @property
+    def noise_levels(self) -> tuple[float, ...]:
+        """The random movements of the self-tuning prediction noise, lowest first (``random_movement``
+        alone without it)."""
+        p = self.params
+        if p.adaptive_low <= 0.0:
+            return (p.random_movement,)
+        if p.adaptive_lowest <= 0.0:
+            return (p.adaptive_low, p.random_movement)
+        return (p.adaptive_lowest, p.adaptive_low, p.random_movement)
+
+    @property
+    def level_counts(self) -> tuple[int, ...]:
+        """Self-tuning prediction noise: how many samples carry each of :attr:`noise_levels`, in the
+        set's order (the first ``level_counts[0]`` samples the lowest)."""
+        count, n = len(self.noise_levels), self.samples.shape[0]
+        if count == 1 or len(self._counts) != count:  # one level, or the levels changed since the last draw
+            return (0,) * (count - 1) + (n,)
+        return tuple(self._counts)
+
+    @property
     def low_count(self) -> int:
-        """Self-tuning prediction noise: how many samples (the first ones) carry ``adaptive_low``."""
-        return self._low if self.params.adaptive_low > 0.0 else 0
+        """Self-tuning prediction noise: how many samples (the first ones) carry a level below
+        ``random_movement``."""
+        return sum(self.level_counts[:-1])
 
     @property
     def weights(self) -> NDArray[np.float64]:
@@ -255,7 +280,7 @@ class Condensation:
         target = min(max(n, params.kld_min), params.kld_max) if params.kld else params.n_samples
         if target != n:
             parents = resample_indices(params.resampling, self.weights, target, self.rng)
-            self.samples = np.take(self.samples, self._arranged(parents, parents < self._low), axis=0)
+            self.samples = np.take(self.samples, self._arranged(parents, self._level_of(parents)), axis=0)
             self.weights = np.full(target, 1.0 / target)
             self._ess = float(target)
         return True
@@ -321,10 +346,11 @@ class Condensation:
         p = self.params
         a = motion.as_increment(increment)
         self._version += 1  # moved in place
-        low = self.low_count
-        parts = [(self.samples, p.random_movement)]
-        if p.adaptive_low > 0.0:
-            parts = [(self.samples[:low], p.adaptive_low), (self.samples[low:], p.random_movement)]
+        bounds = np.cumsum((0, *self.level_counts))
+        parts = [
+            (self.samples[a:b], level)
+            for a, b, level in zip(bounds[:-1], bounds[1:], self.noise_levels, strict=True)
+        ]
         for samples, random_movement in parts:
             sigma_xy, sigma_theta = motion.sigmas(a, random_movement, p.min_sigma_xy, p.min_sigma_theta)
             motion.predict(
@@ -429,7 +455,9 @@ class Condensation:
         if p.start_jitter > 0.0:
             self._jitter(k)
         self.weights = np.full(n, 1.0 / n)
-        self._low = n // 2  # the candidates are uniform: the set's order is independent of the poses
+        self._counts = self._even(
+            n
+        )  # the candidates are uniform: the set's order is independent of the poses
         self._likely = int(np.count_nonzero(likely[parents]))
         self._ess = total * total / float(omega @ omega) * (n / k)
         self._injected = 0
@@ -450,19 +478,23 @@ class Condensation:
             parents = candidates[: n_out - n_random]
         else:
             parents = resample_indices(p.resampling, self.weights, n_out - n_random, self.rng)
-        if p.adaptive_low > 0.0:  # each keeps its parent's noise, or takes the other one
+        top = len(self.noise_levels) - 1
+        if top:  # each keeps its parent's noise, or steps to the next level up or down
             u = self.rng.random(parents.shape[0])
-            low = np.where(parents < self._low, u >= p.adaptive_switch, u < p.adaptive_return)
-            parents = self._arranged(parents, low)
+            level = self._level_of(parents)
+            up = (level < top) & (u < p.adaptive_switch)
+            down = np.where(level == top, u < p.adaptive_return, (level > 0) & (u >= 1.0 - p.adaptive_return))
+            parents = self._arranged(parents, level + up - down)
         new = np.take(self.samples, parents, axis=0)
         if n_random:
             injected = self.injected_samples(n_random)
-            if p.adaptive_low > 0.0:  # either noise with equal odds: the injected ones' low first
-                inject_low = n_random // 2
-                new = np.concatenate(
-                    [new[: self._low], injected[:inject_low], new[self._low :], injected[inject_low:]]
-                )
-                self._low += inject_low
+            if top:  # each noise with equal odds: the injected ones after the drawn ones of each level
+                at = np.cumsum((0, *self._counts))
+                inject = np.cumsum((0, *self._even(n_random)))
+                pieces = [new[at[k] : at[k + 1]] for k in range(top + 1)]
+                shares = [injected[inject[k] : inject[k + 1]] for k in range(top + 1)]
+                new = np.concatenate([piece for pair in zip(pieces, shares, strict=True) for piece in pair])
+                self._counts = [a + b for a, b in zip(self._counts, self._even(n_random), strict=True)]
             else:
                 new = np.concatenate([new, injected])
         self.samples = new
@@ -542,13 +574,24 @@ class Condensation:
             pool = self._pool = (poses, pixels, views(pixels))
         return pool[0], pool[1]
 
-    def _arranged(self, parents: NDArray[np.intp], low: NDArray[np.bool_]) -> NDArray[np.intp]:
-        """Self-tuning prediction noise: ``parents`` with those whose new sample carries
-        ``adaptive_low`` (``low``) first, in their order, and :attr:`low_count` set to their number."""
-        if self.params.adaptive_low <= 0.0:
+    def _level_of(self, indices: NDArray[np.intp]) -> NDArray[np.intp]:
+        """Self-tuning prediction noise: the level (0 the lowest) of the samples at ``indices``."""
+        return np.searchsorted(np.cumsum(self.level_counts), indices, side="right")
+
+    def _arranged(self, parents: NDArray[np.intp], levels: NDArray[np.intp]) -> NDArray[np.intp]:
+        """Self-tuning prediction noise: ``parents`` ordered by the level of their new samples
+        (``levels``), the lowest first, each level in their order, and :attr:`level_counts` set."""
+        count = len(self.noise_levels)
+        if count == 1:
+            self._counts = [parents.shape[0]]
             return parents
-        self._low = int(np.count_nonzero(low))
-        return np.concatenate([parents[low], parents[~low]])
+        self._counts = np.bincount(levels, minlength=count).tolist()
+        return parents[np.argsort(levels, kind="stable")]
+
+    def _even(self, n: int) -> list[int]:
+        """``n`` samples shared between the noise levels with equal odds (the rest on the top level)."""
+        count = len(self.noise_levels)
+        return [n // count] * (count - 1) + [n - (count - 1) * (n // count)]
 
     def _pool_size(self) -> int:
         """The pool the parameters need: the start's, the kidnap test's and an injection's candidates."""
@@ -573,7 +616,7 @@ class Condensation:
 
     def _reset_state(self) -> None:
         n = self.samples.shape[0]
-        self._low = n // 2  # a fresh set: its order is independent of the poses
+        self._counts = self._even(n)  # a fresh set: its order is independent of the poses
         self.weights = np.full(n, 1.0 / n)
         self._averages = None
         self._likely = 0

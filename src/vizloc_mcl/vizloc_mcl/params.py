@@ -127,15 +127,25 @@ class McParams:
         0.0,
         10.0,
     )
+    adaptive_lowest: float = param(
+        0.0,
+        "Self-tuning prediction noise: a third random movement below adaptive_low, for odometry close to "
+        "exact; the three form a ladder a resampled sample climbs or descends a level at a time (0: two levels; "
+        "unused when adaptive_low is 0).",
+        0.0,
+        10.0,
+    )
     adaptive_switch: float = param(
         0.05,
-        "Self-tuning prediction noise: probability that a resampled low-noise sample takes random_movement.",
+        "Self-tuning prediction noise: probability that a resampled low-noise sample takes the next level up "
+        "(random_movement with two levels).",
         0.0,
         1.0,
     )
     adaptive_return: float = param(
         0.05,
-        "Self-tuning prediction noise: probability that a resampled sample of random_movement takes adaptive_low.",
+        "Self-tuning prediction noise: probability that a resampled sample above the lowest level takes the "
+        "next level down (adaptive_low from random_movement).",
         0.0,
         1.0,
     )
@@ -188,6 +198,16 @@ class McParams:
             )
         if self.kld_min > self.kld_max:
             raise ParameterError(f"kld_min: must not exceed kld_max ({self.kld_max}), got {self.kld_min}")
+        ladder = self.adaptive_low > 0.0 and self.adaptive_lowest > 0.0  # adaptive_low 0: no self-tuning
+        if ladder and self.adaptive_lowest >= self.adaptive_low:
+            raise ParameterError(
+                f"adaptive_lowest: must lie below adaptive_low ({self.adaptive_low:g}), got {self.adaptive_lowest:g}"
+            )
+        if ladder and self.adaptive_switch + self.adaptive_return > 1.0:
+            raise ParameterError(
+                "adaptive_switch + adaptive_return: at most 1 with three levels (the middle one steps up or "
+                f"down), got {self.adaptive_switch + self.adaptive_return:g}"
+            )
 
     @property
     def injection(self) -> bool:
@@ -268,6 +288,15 @@ ROBUST = replace(
 #:   at 30 % (NEES 2.64 on the reporting seeds) and 0.03-0.06 lower inside after there;
 #: - a beacon's pixel deviation of 0.7 (0.8 before): the sharper model tracks better at 30 % with
 #:   the self-tuning noise (the SPL field 0.900 against 0.865 at 0.8, seeds 1040-1071);
+#: - (issue 30, the MuJoCo robot's wheel odometry, about 1 % drift) a third level of the self-tuning
+#:   noise, 0.02 (``adaptive_lowest``), the three a ladder a resampled sample climbs with probability
+#:   0.15 and descends with 0.02: with the two levels of 0.27 and 0.10 the low one is still ten times
+#:   that odometry's error, and the published covariance was over-cautious on the detector's rows of
+#:   MuJoCo walks (median 2-D NEES 0.29, seeds 0-19). Seeds 1000-1035: NEES there 0.33 -> 0.73, the
+#:   cone world's 10 % 0.60 -> 0.66 and 30 % 0.98 -> 1.01, inside after at 30 % 0.915 -> 0.915 (a lowest
+#:   level of 0.01: 1.03, 0.61, 0.917; of 0.015: 0.82, 0.68, 0.902; with the climb at 0.2, 0.01 left the
+#:   10 % at 0.65 and the 6-beacon and large maps at 0.66 and 0.65, seeds 1000-1011; a descent of 0.05
+#:   cost 0.05 of inside after at 30 %);
 #: - the kidnap test's candidates at least 287 per square metre (``kidnap_density``: robocup's 2,000,
 #:   the large map 7,991, the SPL field 15,498) and the injected samples jittered by their
 #:   candidates' spacing, as the start's (``injection_jitter`` 1): on the SPL field recovery after a
@@ -284,7 +313,8 @@ BEST = replace(
     n_samples=10_000,
     random_movement=0.27,
     adaptive_low=0.10,
-    adaptive_switch=0.2,
+    adaptive_lowest=0.02,
+    adaptive_switch=0.15,
     adaptive_return=0.02,
     kidnap_density=287.0,
     injection_jitter=1.0,
@@ -312,12 +342,13 @@ def preset(name: str) -> McParams:
 
 
 #: The best MCL for a robot whose odometry is close to exact, as the MuJoCo robot's wheel encoders
-#: (about 1 % drift, slip only), and rows from the beacon detector (``config/mcl_camera.yaml``):
-#: :data:`BEST` with the self-tuning noise's low level at 0.01 instead of 0.10, the robot's own
-#: odometry calibration as nav2_amcl's alpha1-4 are per robot. With 0.10 the low level is still about
-#: ten times that odometry's error, and the published covariance over-cautious (median 2-D NEES 0.29 on
-#: the detector's rows of seeds 0-19). MuJoCo walks (camera_study bags), seeds 1000-1003: NEES 0.47 ->
-#: 1.38 on the detector's rows and 0.45 -> 1.27 on the ideal rows, RMSE after 2.0 -> 1.8 cm and 2.0 ->
-#: 1.7 cm (0.03: 1.13, 1.17). Not the default: on the cone world at 10 % motion noise a low level of
-#: 0.03 left robocup at NEES 0.49 and the 6-beacon map at 0.58 (0.73, 0.82 with 0.10; seeds 1000-1011).
-CAMERA = replace(BEST, adaptive_low=0.01)
+#: (about 1 % drift, slip only), and rows from the beacon detector (``config/mcl_camera.yaml``): the
+#: self-tuning noise on two levels, 0.27 and 0.01, the robot's own odometry calibration as nav2_amcl's
+#: alpha1-4 are per robot, where :data:`BEST` keeps a ladder of three (0.27, 0.10, 0.02) for any robot.
+#: Before the ladder, with 0.10 as the low level, the published covariance was over-cautious there
+#: (median 2-D NEES 0.29 on the detector's rows of seeds 0-19; this preset 1.01). MuJoCo walks
+#: (camera_study bags), seeds 1000-1003: NEES 0.47 -> 1.38 on the detector's rows and 0.45 -> 1.27 on
+#: the ideal rows, RMSE after 2.0 -> 1.8 cm and 2.0 -> 1.7 cm (0.03: 1.13, 1.17). Not for the cone
+#: world: at 10 % motion noise a low level of 0.03 left robocup at NEES 0.49 and the 6-beacon map at
+#: 0.58 (0.73, 0.82 with 0.10; seeds 1000-1011).
+CAMERA = replace(BEST, adaptive_low=0.01, adaptive_lowest=0.0, adaptive_switch=0.2)

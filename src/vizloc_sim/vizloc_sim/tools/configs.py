@@ -87,7 +87,8 @@ CONFIGS: dict[str, ConfigFile] = {
             "mcl_node",
             (
                 "mcl_node parameters: the best CONDENSATION for a robot with near-exact odometry and rows from",
-                "beacon_detector / detect_bag, as the MuJoCo robot (config/mcl.yaml with adaptive_low 0.01).",
+                "beacon_detector / detect_bag, as the MuJoCo robot (config/mcl.yaml with two noise levels, 0.27 and",
+                "0.01, for its ladder of three).",
                 "See vizloc_mcl.params.CAMERA.",
             ),
             mcl.CAMERA,
