@@ -134,9 +134,7 @@ def test_the_blur_s_margin_shrinks_below_the_knee_to_none_at_zero() -> None:
     assert adapt.blur_scale(0.03, 2.5) == pytest.approx(0.075)  # no knee: the margin at every scale
     assert adapt.blur_scale(0.3, 2.5, knee=0.15) == pytest.approx(0.75)  # above the knee: as without
     assert adapt.blur_scale(0.15, 2.5, knee=0.15) == pytest.approx(0.375)  # continuous at it
-    assert adapt.blur_scale(0.03, 2.5, knee=0.15) == pytest.approx(
-        0.03 * 1.3
-    )  # a fifth of the way: margin 1.3
+    assert adapt.blur_scale(0.03, 2.5, knee=0.15) == pytest.approx(0.03 * 1.06)  # a fifth: 1 + 1.5 / 25
     assert adapt.blur_scale(1e-6, 2.5, knee=0.15) == pytest.approx(1e-6, rel=1e-4)
     scales = np.linspace(0.0, 1.0, 201)
     assert np.all(np.diff([adapt.blur_scale(s, 2.5, knee=0.15) for s in scales]) >= 0.0)  # monotone

@@ -26,8 +26,8 @@ No pass over the cube: a few batched 3 x 3 products per image. The grid blurs wi
 ``min(1, adaptive_margin s)``: the images support a noise about half the preset's at the simulator's
 30 % (the preset's ``rotation_blur`` is twice that noise) and the grid tracks worse there with it
 (robocup, seeds 1000-1011: RMSE after 6.4 cm against 5.9 at margin 2, 6.1 at 2.5), so the blur keeps
-that slack over the noise the images indicate. Below ``adaptive_knee`` the slack shrinks in
-proportion (:func:`blur_scale`), to none at 0: on the MuJoCo robot's wheel odometry (about 1 % drift) the
+that slack over the noise the images indicate. Below ``adaptive_knee`` the slack shrinks with
+the square of the scale (:func:`blur_scale`), to none at 0: on the MuJoCo robot's wheel odometry (about 1 % drift) the
 images indicate a scale near 0.02 (the cone world at 10 %: 0.14, at 30 %: 0.52; medians, seeds
 1000-1003), and the full margin there left the covariance over-cautious. Between images the posterior forgets a
 little (``mixing`` towards uniform), so the scale follows a change of conditions. Where the view
@@ -54,10 +54,11 @@ MAX_JUMP = 25.0
 
 def blur_scale(scale: float, margin: float, knee: float = 0.0) -> float:
     """The blur's scale for an estimated noise ``scale``: ``margin`` times it, at most 1; with ``knee``
-    above 0 the margin shrinks below ``scale = knee`` in proportion, ``1 + (margin - 1) scale / knee``,
-    to none at 0 (a robot whose odometry is close to exact gets the blur its images indicate)."""
+    above 0 the margin shrinks below ``scale = knee`` as the square of their ratio,
+    ``1 + (margin - 1) (scale / knee)^2``, to none at 0 (a robot whose odometry is close to exact gets
+    the blur its images indicate, one a little noisier nearly all the margin)."""
     if knee > 0.0 and scale < knee:
-        margin = 1.0 + (margin - 1.0) * scale / knee
+        margin = 1.0 + (margin - 1.0) * (scale / knee) ** 2
     return min(1.0, margin * scale)
 
 

@@ -112,7 +112,7 @@ class BayesParams:
     )
     adaptive_knee: float = param(
         0.0,
-        "Self-tuning motion noise: below this estimated scale the margin shrinks in proportion, to none at 0 "
+        "Self-tuning motion noise: below this estimated scale the margin shrinks with the square of the scale, to none at 0 "
         "(for odometry close to exact); 0: adaptive_margin at every scale.",
         0.0,
         1.0,
@@ -296,12 +296,14 @@ def preset(name: str) -> BayesParams:
 #:   7.1 -> 6.8 cm, 1.02 -> 0.93 (the same at a hand-over at 6 %).
 #:
 #: - (issue 30, the MuJoCo robot's wheel odometry, about 1 % drift) the margin of 2.5 shrinks below an
-#:   estimated scale of 0.15 (``adaptive_knee``), to none at 0: the images indicate a scale near 0.02
-#:   there, and the full margin left the published covariance over-cautious on the detector's rows of
-#:   MuJoCo walks (median 2-D NEES 0.48, seeds 0-19). Seeds 1000-1011: NEES there 0.48 -> 0.68 (knee 0.3:
-#:   0.70, 0.5: 0.72); the cone world unchanged at 30 % (inside after 0.879, RMSE after 6.1 cm; knee 0.5:
-#:   6.4 cm), at 10 % NEES 0.79 -> 0.75, and on the larger fields within a few hundredths (large map at 10 %:
-#:   inside after 0.834 -> 0.855; at 30 %: 0.366 -> 0.341; SPL field unchanged);
+#:   estimated scale of 0.15 (``adaptive_knee``) with the square of the scale, to none at 0: the images
+#:   indicate a scale near 0.02 there, and the full margin left the published covariance over-cautious
+#:   on the detector's rows of MuJoCo walks (median 2-D NEES 0.48, seeds 0-19). Seeds 1000-1039: NEES
+#:   there 0.69, as with no margin at all (0.71, the camera preset; the cell's own spread, the estimate's
+#:   floor, keeps both below 1); seeds 1000-1011, the cone world: at 30 % unchanged (inside after 0.879,
+#:   RMSE after 6.1 cm), at 10 % NEES 0.79 -> 0.79, the 6-beacon map's inside after 0.946 -> 0.940; a knee of
+#:   0.25: 6.2 cm at 30 %, the 6-beacon map 0.889; the margin shrinking in proportion instead (knee 0.15)
+#:   left the detector's rows at 0.68 and the large map and the SPL field within 0.03 of before;
 #:
 #: Chosen on seeds 1000-1039 (:mod:`vizloc_sim.experiments.studies.bayes`, the ``i13`` settings on
 #: ``h30``, ``h10``, ``kidnap10``, ``few10``, ``large10``); the reporting seeds are 0-19.
