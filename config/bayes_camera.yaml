@@ -87,7 +87,7 @@ bayes_node:
     # Self-tuning motion noise: the blur's scale is this times the estimated one, at most 1 (the preset's).
     adaptive_margin: 1.0
     # Self-tuning motion noise: below this estimated scale the margin shrinks with the square of the scale, to none at 0 (for odometry close to exact); 0: adaptive_margin at every scale.
-    adaptive_knee: 0.15
+    adaptive_knee: 0.25
     # Self-tuning motion noise: fraction of the scale's posterior moved to uniform before each image.
     adaptive_mixing: 0.02
     # Normalised-posterior mode: keep log p(pose | data) with its maximum at 0, add log p(image | cell), no cube clamp (false = the paper's clamped log-odds).

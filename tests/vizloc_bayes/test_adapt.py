@@ -140,6 +140,18 @@ def test_the_blur_s_margin_shrinks_below_the_knee_to_none_at_zero() -> None:
     assert np.all(np.diff([adapt.blur_scale(s, 2.5, knee=0.15) for s in scales]) >= 0.0)  # monotone
 
 
+def test_the_knee_reads_the_posterior_s_upper_quantile_so_a_spread_posterior_keeps_the_margin() -> None:
+    scale = adapt.NoiseScale.geometric(10, 0.01, 0.02)
+    assert scale.upper(0.75) == 1.0  # all the weight on the top level
+    scale.log_w = np.log(np.r_[np.full(8, 1e-12), 0.5, 0.5])  # sure of a low noise
+    assert scale.upper(0.75) == pytest.approx(scale.levels[8])
+    scale.log_w = np.log(np.r_[0.3, np.full(7, 1e-12), 0.35, 0.35])  # a low mean, but open
+    assert scale.value() < 0.1 and scale.upper(0.75) == 1.0
+    low = scale.value()
+    assert adapt.blur_scale(low, 2.5, 0.25, upper=1.0) == pytest.approx(2.5 * low)  # the full margin
+    assert adapt.blur_scale(low, 2.5, 0.25) < 1.1 * low  # by the mean alone, nearly none
+
+
 def test_with_the_blur_held_at_the_preset_the_cube_is_the_fixed_noise_one_bit_for_bit() -> None:
     """Levels down to 0.5 and a margin of 10: the blur's scale is always 1, so the self-tuning rule (its
     views, evidence and cached estimates) leaves the cube exactly as the fixed noise does."""

@@ -27,7 +27,8 @@ No pass over the cube: a few batched 3 x 3 products per image. The grid blurs wi
 30 % (the preset's ``rotation_blur`` is twice that noise) and the grid tracks worse there with it
 (robocup, seeds 1000-1011: RMSE after 6.4 cm against 5.9 at margin 2, 6.1 at 2.5), so the blur keeps
 that slack over the noise the images indicate. Below ``adaptive_knee`` the slack shrinks with
-the square of the scale (:func:`blur_scale`), to none at 0: on the MuJoCo robot's wheel odometry (about 1 % drift) the
+the square of the scale (:func:`blur_scale`; the scale there is the posterior's upper quartile,
+:data:`KNEE_QUANTILE`), to none at 0: on the MuJoCo robot's wheel odometry (about 1 % drift) the
 images indicate a scale near 0.02 (the cone world at 10 %: 0.14, at 30 %: 0.52; medians, seeds
 1000-1003), and the full margin there left the covariance over-cautious. Between images the posterior forgets a
 little (``mixing`` towards uniform), so the scale follows a change of conditions. Where the view
@@ -44,21 +45,36 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["NoiseScale", "blur_scale", "log_evidence", "motion_covariance", "predicted", "usable"]
+__all__ = [
+    "KNEE_QUANTILE",
+    "NoiseScale",
+    "blur_scale",
+    "log_evidence",
+    "motion_covariance",
+    "predicted",
+    "usable",
+]
 
+#: The margin shrinks below the knee by the posterior's upper quantile of the scale, this one: only
+#: where the images make a low noise likely, not where the posterior is merely spread (the large map at
+#: 30 %, its blind stretches: by the mean scale, inside after 0.366 -> 0.220 on seeds 1000-1011; by this
+#: quantile 0.414).
+KNEE_QUANTILE = 0.75
 #: Images are used only while the estimate's position deviation (metres, the larger axis) is below this.
 MAX_DEVIATION = 0.15
 #: ... and the estimate moved from the prediction by at most this Mahalanobis distance (squared).
 MAX_JUMP = 25.0
 
 
-def blur_scale(scale: float, margin: float, knee: float = 0.0) -> float:
+def blur_scale(scale: float, margin: float, knee: float = 0.0, upper: float | None = None) -> float:
     """The blur's scale for an estimated noise ``scale``: ``margin`` times it, at most 1; with ``knee``
-    above 0 the margin shrinks below ``scale = knee`` as the square of their ratio,
-    ``1 + (margin - 1) (scale / knee)^2``, to none at 0 (a robot whose odometry is close to exact gets
-    the blur its images indicate, one a little noisier nearly all the margin)."""
-    if knee > 0.0 and scale < knee:
-        margin = 1.0 + (margin - 1.0) * (scale / knee) ** 2
+    above 0 the margin shrinks below ``knee`` as the square of the ratio, ``1 + (margin - 1) (s / knee)^2``
+    with ``s`` the posterior's ``upper`` quantile of the scale (``scale`` without it), to none at 0: a
+    robot whose odometry is close to exact gets the blur its images indicate, one a little noisier or
+    whose noise the images leave open nearly all the margin."""
+    sure = scale if upper is None else upper
+    if knee > 0.0 and sure < knee:
+        margin = 1.0 + (margin - 1.0) * (sure / knee) ** 2
     return min(1.0, margin * scale)
 
 
@@ -97,6 +113,12 @@ class NoiseScale:
     def value(self) -> float:
         """The estimated scale: ``exp(sum w_l log s_l)``, the posterior mean of the log-scale."""
         return float(math.exp(float(self.weights @ np.log(self.levels))))
+
+    def upper(self, q: float = 0.9) -> float:
+        """The posterior's ``q`` quantile of the scale: the lowest level with at most ``1 - q`` of the
+        weight above it."""
+        above = np.cumsum(self.weights)  # levels descending: the weight on this level and those above
+        return float(self.levels[int(np.searchsorted(above, 1.0 - q, side="right"))])
 
     def update(self, log_likelihoods: NDArray[np.float64]) -> None:
         """Forget ``mixing`` towards uniform, then weigh each level by ``exp(log_likelihoods (M,))``."""

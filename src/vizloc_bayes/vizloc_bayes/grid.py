@@ -444,7 +444,12 @@ class BayesGrid:
         heading = p.motion_model == "heading"
         scale = 1.0
         if self.noise_scale is not None:
-            scale = adapt.blur_scale(self.noise_scale.value(), p.adaptive_margin, p.adaptive_knee)
+            scale = adapt.blur_scale(
+                self.noise_scale.value(),
+                p.adaptive_margin,
+                p.adaptive_knee,
+                self.noise_scale.upper(adapt.KNEE_QUANTILE),
+            )
             self._pending = self._motion_view((forward, lateral, rotation), scale)
         peaks, self._peaks = self._peaks, None  # what the motion is given, and then no longer true
         self._estimate = None

@@ -295,15 +295,17 @@ def preset(name: str) -> BayesParams:
 #:   0.990 -> 0.980, RMSE after 4.3 -> 4.5 cm, NEES 0.53 -> 0.52; at 30 %: 3.5 -> 3.0, 0.845 -> 0.838,
 #:   7.1 -> 6.8 cm, 1.02 -> 0.93 (the same at a hand-over at 6 %).
 #:
-#: - (issue 30, the MuJoCo robot's wheel odometry, about 1 % drift) the margin of 2.5 shrinks below an
-#:   estimated scale of 0.15 (``adaptive_knee``) with the square of the scale, to none at 0: the images
-#:   indicate a scale near 0.02 there, and the full margin left the published covariance over-cautious
-#:   on the detector's rows of MuJoCo walks (median 2-D NEES 0.48, seeds 0-19). Seeds 1000-1039: NEES
-#:   there 0.69, as with no margin at all (0.71, the camera preset; the cell's own spread, the estimate's
-#:   floor, keeps both below 1); seeds 1000-1011, the cone world: at 30 % unchanged (inside after 0.879,
-#:   RMSE after 6.1 cm), at 10 % NEES 0.79 -> 0.79, the 6-beacon map's inside after 0.946 -> 0.940; a knee of
-#:   0.25: 6.2 cm at 30 %, the 6-beacon map 0.889; the margin shrinking in proportion instead (knee 0.15)
-#:   left the detector's rows at 0.68 and the large map and the SPL field within 0.03 of before;
+#: - (issue 30, the MuJoCo robot's wheel odometry, about 1 % drift) the margin of 2.5 shrinks below a
+#:   scale of 0.25 (``adaptive_knee``) with the square of the scale, to none at 0, the scale there the
+#:   posterior's upper quartile (:data:`vizloc_bayes.adapt.KNEE_QUANTILE`): the images indicate a scale
+#:   near 0.02 there, and the full margin left the published covariance over-cautious on the detector's
+#:   rows of MuJoCo walks (median 2-D NEES 0.48, seeds 0-19). Seeds 1000-1011: NEES there 0.48 -> 0.72
+#:   (no margin at all, the camera preset: 0.73; the cell's own spread, the estimate's floor, keeps both
+#:   below 1); the cone world within 0.01 of before on robocup at 10 % and 30 % (inside after at 30 %
+#:   0.879, RMSE after 6.1 cm), the 6-beacon, large and SPL maps within 0.025 of inside after, the large
+#:   map at 30 % 0.366 -> 0.414 (NEES 3.41 -> 1.94). The posterior's mean scale in place of the quartile
+#:   (knee 0.15) gave the detector's rows 0.71 but the large map at 30 % 0.220 (NEES 6.34); the margin
+#:   shrinking in proportion instead, 0.68 and 0.341;
 #:
 #: Chosen on seeds 1000-1039 (:mod:`vizloc_sim.experiments.studies.bayes`, the ``i13`` settings on
 #: ``h30``, ``h10``, ``kidnap10``, ``few10``, ``large10``); the reporting seeds are 0-19.
@@ -327,7 +329,7 @@ BEST = replace(
     coarse_min_cells=5_000_000,
     adaptive_levels=10,
     adaptive_margin=2.5,
-    adaptive_knee=0.15,
+    adaptive_knee=0.25,
 )
 
 #: The best grid for rows from a camera through the beacon detector (``config/bayes_camera.yaml``):
