@@ -72,6 +72,40 @@ def test_prediction_is_the_numpy_one_bit_for_bit(monkeypatch: pytest.MonkeyPatch
         assert after_a == after_b
 
 
+def predicted_groups(seed: int) -> tuple[np.ndarray, float]:
+    """As :func:`predicted`, through :func:`motion.predict_groups` with 1-4 groups of their own deviations
+    (empty ones among them)."""
+    r = np.random.default_rng(2000 + seed)
+    n = int(r.integers(1, 2000))
+    ends = [*np.sort(r.integers(0, n + 1, int(r.integers(0, 4)))).tolist(), n]
+    groups = [(end, float(abs(r.normal(0, 0.05))), float(abs(r.normal(0, 0.1)))) for end in ends]
+    increment = (float(r.normal(0, 0.2)), float(r.normal(0, 0.05)), float(r.normal(0, 0.5)))
+    rng = np.random.default_rng(seed)
+    samples = np.column_stack([rng.uniform(0, 6, n), rng.uniform(0, 4, n), rng.uniform(-3, 3, n)])
+    motion.predict_groups(
+        samples, increment, groups, lateral_ratio=float(r.uniform(0, 1)), rng=rng, bounds=(6.0, 4.0)
+    )
+    return samples, float(rng.random())
+
+
+def test_grouped_prediction_is_the_numpy_one_bit_for_bit(monkeypatch: pytest.MonkeyPatch) -> None:
+    for seed in range(40):
+        (a, after_a), (b, after_b) = both(monkeypatch, functools.partial(predicted_groups, seed))
+        assert np.array_equal(a, b)
+        assert after_a == after_b
+
+
+def test_one_group_is_the_plain_prediction() -> None:
+    for seed in range(5):
+        rng_a, rng_b = np.random.default_rng(seed), np.random.default_rng(seed)
+        a = np.column_stack([rng_a.uniform(0, 6, 300), rng_a.uniform(0, 4, 300), rng_a.uniform(-3, 3, 300)])
+        b = np.column_stack([rng_b.uniform(0, 6, 300), rng_b.uniform(0, 4, 300), rng_b.uniform(-3, 3, 300)])
+        increment = (0.1, 0.01, 0.2)
+        motion.predict(a, increment, sigma_xy=0.02, sigma_theta=0.03, lateral_ratio=0.2, rng=rng_a)
+        motion.predict_groups(b, increment, [(300, 0.02, 0.03)], lateral_ratio=0.2, rng=rng_b)
+        assert np.array_equal(a, b)
+
+
 def test_a_nan_increment_gives_the_numpy_samples(monkeypatch: pytest.MonkeyPatch) -> None:
     """NaN odometry (which the driver refuses before it reaches a core) moves the samples to NaN in
     both forms alike: the clip keeps a NaN, as ``numpy.clip`` does."""

@@ -342,26 +342,23 @@ class Condensation:
 
     def predict(self, increment: ArrayLike) -> None:
         """Move every sample by ``increment = (forward, lateral, rotation)`` in its own frame, plus noise
-        (:func:`vizloc_mcl.motion.predict`), and keep it on the field."""
+        (:func:`vizloc_mcl.motion.predict_groups`: each noise level its own deviations), and keep it on the field."""
         p = self.params
         a = motion.as_increment(increment)
         self._version += 1  # moved in place
-        bounds = np.cumsum((0, *self.level_counts))
-        parts = [
-            (self.samples[a:b], level)
-            for a, b, level in zip(bounds[:-1], bounds[1:], self.noise_levels, strict=True)
+        ends = np.cumsum(self.level_counts).tolist()
+        groups = [
+            (end, *motion.sigmas(a, level, p.min_sigma_xy, p.min_sigma_theta))
+            for end, level in zip(ends, self.noise_levels, strict=True)
         ]
-        for samples, random_movement in parts:
-            sigma_xy, sigma_theta = motion.sigmas(a, random_movement, p.min_sigma_xy, p.min_sigma_theta)
-            motion.predict(
-                samples,
-                a,
-                sigma_xy=sigma_xy,
-                sigma_theta=sigma_theta,
-                lateral_ratio=p.lateral_ratio,
-                rng=self.rng,
-                bounds=(self.field.width, self.field.height),
-            )
+        motion.predict_groups(
+            self.samples,
+            a,
+            groups,
+            lateral_ratio=p.lateral_ratio,
+            rng=self.rng,
+            bounds=(self.field.width, self.field.height),
+        )
 
     def likelihood(
         self, image: NDArray[np.uint8], poses: NDArray[np.float64] | None = None

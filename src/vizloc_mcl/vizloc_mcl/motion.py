@@ -21,11 +21,15 @@ With numba (:mod:`vizloc_msgs_py.jit`) the arithmetic after the draws and the tr
 functions (float32 ``log``, ``cos``, ``sin``, left to numpy, whose results the compiled code might
 not reproduce to the last bit) is one compiled loop, :func:`_move`: the same operations in the same
 precisions, so the same samples bit for bit, with some twenty numpy calls fewer per step.
+
+:func:`predict_groups` moves consecutive groups of the samples with deviations of their own (the
+self-tuning noise's levels) in one draw and one pass: the cost of a single group.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -33,7 +37,15 @@ from numpy.typing import ArrayLike, NDArray
 from vizloc_msgs_py import jit
 from vizloc_msgs_py.geometry import wrap_angle, wrap_near
 
-__all__ = ["Increment", "as_increment", "clip_to_field", "predict", "sigmas", "standard_normals"]
+__all__ = [
+    "Increment",
+    "as_increment",
+    "clip_to_field",
+    "predict",
+    "predict_groups",
+    "sigmas",
+    "standard_normals",
+]
 
 _TWO_PI = 2.0 * math.pi
 
@@ -104,14 +116,16 @@ def _move(
     cos_v: NDArray[np.float32],
     sin_v: NDArray[np.float32],
     noise: NDArray[np.float32],
+    ends: NDArray[np.int64],
     width: float,
     height: float,
 ) -> bool:
-    """:func:`predict`'s arithmetic after the draws, in place and in its precisions.
+    """:func:`predict_groups`' arithmetic after the draws, in place and in its precisions.
 
     The noise block is :func:`standard_normals`' (``k < h``: ``cos_v[k] r[k]``, else
     ``sin_v[k - h] r[k - h]``, ``r = sqrt(-2 log_u)``); component ``j`` (forward, lateral, rotation)
-    of sample ``i`` is its normal ``j N + i`` times ``noise[0, j]`` plus ``noise[1, j]``. Positions are
+    of sample ``i`` of group ``g`` (``ends[g - 1] <= i < ends[g]``) is its normal ``j N + i`` times
+    ``noise[g, 0, j]`` plus ``noise[g, 1, j]``. Positions are
     clipped to ``[0, width] x [0, height]`` when ``width >= 0``. Returns False, with the
     headings left unwrapped, when one lies outside ``(-3 pi, 3 pi]`` (the caller wraps them then).
     """
@@ -123,10 +137,13 @@ def _move(
         normals[k] = cos_v[k] * radius
         normals[h + k] = sin_v[k] * radius
     near = True
+    g = 0
     for i in range(n):
-        df = normals[i] * noise[0, 0] + noise[1, 0]
-        dl = normals[n + i] * noise[0, 1] + noise[1, 1]
-        dr = normals[2 * n + i] * noise[0, 2] + noise[1, 2]
+        while i >= ends[g]:
+            g += 1
+        df = normals[i] * noise[g, 0, 0] + noise[g, 1, 0]
+        dl = normals[n + i] * noise[g, 0, 1] + noise[g, 1, 1]
+        dr = normals[2 * n + i] * noise[g, 0, 2] + noise[g, 1, 2]
         samples[i, 0] += np.float64(c[i] * df - si[i] * dl)
         samples[i, 1] += np.float64(si[i] * df + c[i] * dl)
         theta = samples[i, 2] + np.float64(dr)
@@ -169,27 +186,55 @@ def predict(
     positions are clipped to ``[0, width] x [0, height]`` for ``bounds = (width, height)``
     (:func:`clip_to_field`), and left as they are without.
     """
+    groups = [(samples.shape[0], sigma_xy, sigma_theta)]
+    predict_groups(samples, increment, groups, lateral_ratio=lateral_ratio, rng=rng, bounds=bounds)
+
+
+def predict_groups(
+    samples: NDArray[np.float64],
+    increment: Increment,
+    groups: Sequence[tuple[int, float, float]],
+    *,
+    lateral_ratio: float,
+    rng: np.random.Generator,
+    bounds: tuple[float, float] | None = None,
+) -> None:
+    """:func:`predict` with consecutive groups of the samples each on deviations of its own: ``groups``
+    holds ``(end, sigma_xy, sigma_theta)`` per group, the ends ascending to ``N`` (a group may be
+    empty). One draw of ``3 N`` normals for all; with every deviation 0, the exact motion."""
     forward, lateral, rotation = float(increment[0]), float(increment[1]), float(increment[2])
     s = samples
     n = s.shape[0]
     theta = s[:, 2]
-    if sigma_xy > 0.0 or sigma_theta > 0.0:
+    if any(sxy > 0.0 or st > 0.0 for _, sxy, st in groups):
         theta32 = theta.astype(np.float32)
         c, si = np.cos(theta32), np.sin(theta32)
+        motion = (forward, lateral, rotation)
         if jit.AVAILABLE and n:
             noise = np.array(
-                [(sigma_xy, sigma_xy * lateral_ratio, sigma_theta), (forward, lateral, rotation)],
-                dtype=np.float32,
+                [[(sxy, sxy * lateral_ratio, st), motion] for _, sxy, st in groups], dtype=np.float32
             )
+            ends = np.array([end for end, _, _ in groups], dtype=np.int64)
             limits = (-1.0, -1.0) if bounds is None else bounds
-            if not _move(s, c, si, *_box_muller_parts(rng, 3 * n), noise, *limits):
+            if not _move(s, c, si, *_box_muller_parts(rng, 3 * n), noise, ends, *limits):
                 s[:, 2] = wrap_angle(s[:, 2])
             return
         noise = standard_normals(rng, 3 * n).reshape(3, n)
         df, dl, dr = noise
+        if len(groups) == 1:
+            (_, sigma_xy, sigma_theta), sizes = groups[0], None
+        else:  # each sample's deviations, float32 as the compiled loop's
+            sizes = np.diff([0, *(end for end, _, _ in groups)])
+            sigma_xy = np.repeat(np.array([g[1] for g in groups], dtype=np.float32), sizes)
+            sigma_theta = np.repeat(np.array([g[2] for g in groups], dtype=np.float32), sizes)
+        lateral_sigma = (
+            sigma_xy * lateral_ratio
+            if sizes is None
+            else np.repeat(np.array([g[1] * lateral_ratio for g in groups], dtype=np.float32), sizes)
+        )
         df *= sigma_xy
         df += forward
-        dl *= sigma_xy * lateral_ratio
+        dl *= lateral_sigma
         dl += lateral
         dr *= sigma_theta
         dr += rotation
