@@ -296,7 +296,10 @@ ROBUST = replace(
 #:   cone world's 10 % 0.60 -> 0.66 and 30 % 0.98 -> 1.01, inside after at 30 % 0.915 -> 0.915 (a lowest
 #:   level of 0.01: 1.03, 0.61, 0.917; of 0.015: 0.82, 0.68, 0.902; with the climb at 0.2, 0.01 left the
 #:   10 % at 0.65 and the 6-beacon and large maps at 0.66 and 0.65, seeds 1000-1011; a descent of 0.05
-#:   cost 0.05 of inside after at 30 %);
+#:   cost 0.05 of inside after at 30 %). On seeds 1000-1099 the ladder costs a little tracking at 30 %
+#:   (inside after 0.935 -> 0.920, RMSE after 5.3 -> 5.6 cm) and gains at 10 % (NEES 0.53 -> 0.61; the
+#:   6-beacon map's inside after 0.962 -> 0.976, first within 10 -> 8.5); with the climb at 0.2 it kept
+#:   0.932 at 30 % but the 10 % NEES at 0.59 and the 6-beacon map at 0.959;
 #: - the kidnap test's candidates at least 287 per square metre (``kidnap_density``: robocup's 2,000,
 #:   the large map 7,991, the SPL field 15,498) and the injected samples jittered by their
 #:   candidates' spacing, as the start's (``injection_jitter`` 1): on the SPL field recovery after a
