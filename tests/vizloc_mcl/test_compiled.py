@@ -13,7 +13,7 @@ from typing import TypeVar
 import numpy as np
 import pytest
 
-from vizloc_mcl import estimation, motion, resampling
+from vizloc_mcl import condensation, estimation, motion, resampling
 from vizloc_mcl.condensation import Condensation, warm_up
 from vizloc_mcl.params import BEST, PAPER, ROBUST, McParams
 from vizloc_msgs_py import jit
@@ -93,6 +93,22 @@ def test_grouped_prediction_is_the_numpy_one_bit_for_bit(monkeypatch: pytest.Mon
         (a, after_a), (b, after_b) = both(monkeypatch, functools.partial(predicted_groups, seed))
         assert np.array_equal(a, b)
         assert after_a == after_b
+
+
+def test_the_compiled_ladder_is_the_numpy_one() -> None:
+    """The levels stepped and the parents ordered by them: the counting sort against numpy's stable one."""
+    rng = np.random.default_rng(5)
+    for top in (1, 2):
+        params = replace(BEST, adaptive_lowest=0.02 if top == 2 else 0.0)
+        core = Condensation(load_map("robocup"), Camera(), replace(params, n_samples=900), rng)
+        for _ in range(20):
+            ends = [*np.sort(rng.integers(0, 901, top)).tolist(), 900]
+            parents = rng.integers(0, 900, 900).astype(np.intp)
+            u = rng.random(900)
+            compiled, counts = condensation._climbed(parents, np.array(ends), u, 0.15, 0.02)
+            level = np.searchsorted(np.array(ends), parents, side="right")
+            expected = core._arranged(parents, level + condensation._steps(level, u, top, core.params))
+            assert np.array_equal(compiled, expected) and counts.tolist() == core._counts
 
 
 def test_one_group_is_the_plain_prediction() -> None:
@@ -246,6 +262,7 @@ def test_warm_up_compiles_what_a_step_runs() -> None:
         "score_poses": compiled._score_poses,
         "score_views": compiled._score_views,
         "move": motion._move,
+        "climbed": condensation._climbed,
         "systematic": resampling._systematic,
         "concentrated": estimation._concentrated,
     }

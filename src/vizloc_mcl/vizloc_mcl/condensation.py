@@ -139,6 +139,50 @@ def warm_up() -> None:
     core.estimate()
 
 
+def _steps(level: NDArray[np.intp], u: NDArray[np.float64], top: int, p: McParams) -> NDArray[np.intp]:
+    """The self-tuning noise's ladder: ``+1`` (a level up: ``u < adaptive_switch`` below the top), ``-1``
+    (down: ``u < adaptive_return`` on the top, ``u >= 1 - adaptive_return`` between) or 0 per sample."""
+    up = (level < top) & (u < p.adaptive_switch)
+    down = np.where(level == top, u < p.adaptive_return, (level > 0) & (u >= 1.0 - p.adaptive_return))
+    return up.astype(np.intp) - down
+
+
+@jit.jit
+def _climbed(
+    parents: NDArray[np.intp], ends: NDArray[np.int64], u: NDArray[np.float64], switch: float, back: float
+) -> tuple[NDArray[np.intp], NDArray[np.int64]]:
+    """The compiled form of :func:`_steps` and :meth:`Condensation._arranged`: the parents' levels (by
+    the set's ``ends``), each stepped on the ladder by its ``u``, and the parents ordered by their new
+    level, the lowest first, each level in their order (a counting sort); returns them and the count
+    on each level."""
+    count = ends.shape[0]
+    top = count - 1
+    n = parents.shape[0]
+    levels = np.empty(n, dtype=np.int64)
+    counts = np.zeros(count, dtype=np.int64)
+    for i in range(n):
+        level = 0
+        while parents[i] >= ends[level]:
+            level += 1
+        if level == top:
+            if u[i] < back:
+                level -= 1
+        elif u[i] < switch:
+            level += 1
+        elif level > 0 and u[i] >= 1.0 - back:
+            level -= 1
+        levels[i] = level
+        counts[level] += 1
+    starts = np.zeros(count, dtype=np.int64)
+    for level in range(1, count):
+        starts[level] = starts[level - 1] + counts[level - 1]
+    out = np.empty(n, dtype=parents.dtype)
+    for i in range(n):
+        out[starts[levels[i]]] = parents[i]
+        starts[levels[i]] += 1
+    return out, counts
+
+
 class Condensation:
     """The CONDENSATION localizer; implements the vizloc Localizer protocol.
 
@@ -478,10 +522,13 @@ class Condensation:
         top = len(self.noise_levels) - 1
         if top:  # each keeps its parent's noise, or steps to the next level up or down
             u = self.rng.random(parents.shape[0])
-            level = self._level_of(parents)
-            up = (level < top) & (u < p.adaptive_switch)
-            down = np.where(level == top, u < p.adaptive_return, (level > 0) & (u >= 1.0 - p.adaptive_return))
-            parents = self._arranged(parents, level + up - down)
+            ends = np.cumsum(self.level_counts)
+            if jit.AVAILABLE:
+                parents, counts = _climbed(parents, ends, u, p.adaptive_switch, p.adaptive_return)
+                self._counts = counts.tolist()
+            else:
+                level = np.searchsorted(ends, parents, side="right")
+                parents = self._arranged(parents, level + _steps(level, u, top, p))
         new = np.take(self.samples, parents, axis=0)
         if n_random:
             injected = self.injected_samples(n_random)
