@@ -521,14 +521,14 @@ class Condensation:
             parents = resample_indices(p.resampling, self.weights, n_out - n_random, self.rng)
         top = len(self.noise_levels) - 1
         if top:  # each keeps its parent's noise, or steps to the next level up or down
-            u = self.rng.random(parents.shape[0])
+            u: NDArray[np.float64] = np.asarray(self.rng.random(parents.shape[0]))
             ends = np.cumsum(self.level_counts)
             if jit.AVAILABLE:
                 parents, counts = _climbed(parents, ends, u, p.adaptive_switch, p.adaptive_return)
                 self._counts = counts.tolist()
             else:
-                level = np.searchsorted(ends, parents, side="right")
-                parents = self._arranged(parents, level + _steps(level, u, top, p))
+                level = np.searchsorted(ends, parents, side="right").astype(np.intp)
+                parents = self._arranged(parents, np.add(level, _steps(level, u, top, p)))
         new = np.take(self.samples, parents, axis=0)
         if n_random:
             injected = self.injected_samples(n_random)

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -221,17 +222,19 @@ def predict_groups(
             return
         noise = standard_normals(rng, 3 * n).reshape(3, n)
         df, dl, dr = noise
+        sigma_xy: Any  # a float for one group, else each sample's, float32 as the compiled loop's
+        sigma_theta: Any
+        lateral_sigma: Any
         if len(groups) == 1:
-            (_, sigma_xy, sigma_theta), sizes = groups[0], None
-        else:  # each sample's deviations, float32 as the compiled loop's
+            _, sigma_xy, sigma_theta = groups[0]
+            lateral_sigma = sigma_xy * lateral_ratio
+        else:
             sizes = np.diff([0, *(end for end, _, _ in groups)])
             sigma_xy = np.repeat(np.array([g[1] for g in groups], dtype=np.float32), sizes)
             sigma_theta = np.repeat(np.array([g[2] for g in groups], dtype=np.float32), sizes)
-        lateral_sigma = (
-            sigma_xy * lateral_ratio
-            if sizes is None
-            else np.repeat(np.array([g[1] * lateral_ratio for g in groups], dtype=np.float32), sizes)
-        )
+            lateral_sigma = np.repeat(
+                np.array([g[1] * lateral_ratio for g in groups], dtype=np.float32), sizes
+            )
         df *= sigma_xy
         df += forward
         dl *= lateral_sigma
