@@ -99,5 +99,34 @@ def test_the_node_publishes_the_row_of_each_image_and_follows_its_lifecycle():
     assert "camera mount from /tf_static" in output
 
 
+def test_an_image_before_any_camera_info_waits_for_it():
+    """The first image of a stream may arrive before its camera_info (best-effort topics, published
+    together): it is detected when the camera_info comes, not skipped. Without camera_info, no row."""
+    with (
+        executable("beacon_detector", package="vizloc_vision") as process,
+        probe_node("detector_race_probe") as probe,
+    ):
+        rows: list[Image] = []
+        probe.create_subscription(Image, "/camera/image", rows.append, SENSOR_QOS)
+        image_pub = probe.create_publisher(Image, "/camera/image_raw", qos_profile_sensor_data)
+        info_pub = probe.create_publisher(CameraInfo, "/camera/camera_info", qos_profile_sensor_data)
+        assert wait_for(
+            lambda: image_pub.get_subscription_count() > 0 and info_pub.get_subscription_count() > 0, 30.0
+        )
+        assert wait_for(lambda: lifecycle_state(probe, "/beacon_detector") == "active", 20.0)
+        stamp, image, info = _messages(0)
+        for _ in range(3):  # best effort: a few copies, the camera_info held back
+            image_pub.publish(ros_msg(image))
+            assert not wait_for(lambda: bool(rows), 0.2)
+        assert wait_for(
+            lambda: (
+                info_pub.publish(ros_msg(info)) is None
+                and any(messages.stamp_to_ns(r.header.stamp) == stamp for r in rows)
+            ),
+            20.0,
+        ), "the image that came first never got its row"
+        assert process.poll() is None
+
+
 def test_a_bad_parameter_is_refused_in_one_line():
     check_bad_parameter("vizloc_vision", "beacon_detector", "mount.height:=-1.0")

@@ -2,7 +2,8 @@
 
 Thin over the ROS-free :class:`~vizloc_vision.driver.DetectorDriver` (the loop ``detect_bag`` runs):
 each ``/camera/image_raw`` is paired with the latest ``/camera/camera_info`` (as image_transport's camera
-subscriber pairs them), guarded, detected, and ``/camera/image`` (the row, ``mono8`` 1 x 80) and
+subscriber pairs them; the latest image that comes before any camera_info, as the first of a stream
+may, waits for the first one instead of being skipped), guarded, detected, and ``/camera/image`` (the row, ``mono8`` 1 x 80) and
 ``/camera/detections_image`` (``rgb8``, for people; drawn only while it has a subscriber) go out
 stamped as the input image. The camera's mounting
 comes from ``/tf_static`` (the chain from the image's frame to ``base_link``) where a robot publishes it,
@@ -68,6 +69,7 @@ class BeaconDetectorNode(ManagedNode):
         self.active = False
         self._rebuild = False
         self._info: Any = None
+        self._held: Any = None  # an image that came before any camera_info, waiting for one
         self._tf_static: list[Any] = []
         self._mount_frame: str | None = None
         self._row_pub = self.create_lifecycle_publisher(
@@ -142,7 +144,10 @@ class BeaconDetectorNode(ManagedNode):
 
     # -- callbacks ------------------------------------------------------------------------------
     def _on_info(self, msg: Any) -> None:
-        self._info = msg
+        first, self._info = self._info is None, msg
+        held, self._held = self._held, None
+        if first and held is not None:  # the image that came before it (a start-up race): detected now
+            self._on_image(held)
 
     def _on_tf_static(self, msg: Any) -> None:
         self._tf_static.append(msg)
@@ -151,6 +156,10 @@ class BeaconDetectorNode(ManagedNode):
     def _on_image(self, msg: Any) -> None:
         if not self.active or self.driver is None:
             return
+        if self._info is None:  # image and camera_info race at start-up: the latest image waits for it
+            msg, self._held = self._held, msg
+            if msg is None:
+                return  # an older one, if any, goes on to be reported skipped
         if self._rebuild:
             self._rebuild = False
             if self.transition("parameters", self._build) != TransitionCallbackReturn.SUCCESS:
