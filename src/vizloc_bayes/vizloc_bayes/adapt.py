@@ -114,7 +114,7 @@ class NoiseScale:
         """The estimated scale: ``exp(sum w_l log s_l)``, the posterior mean of the log-scale."""
         return float(math.exp(float(self.weights @ np.log(self.levels))))
 
-    def upper(self, q: float = 0.9) -> float:
+    def upper(self, q: float) -> float:
         """The posterior's ``q`` quantile of the scale: the lowest level with at most ``1 - q`` of the
         weight above it."""
         above = np.cumsum(self.weights)  # levels descending: the weight on this level and those above

@@ -448,7 +448,7 @@ class BayesGrid:
                 self.noise_scale.value(),
                 p.adaptive_margin,
                 p.adaptive_knee,
-                self.noise_scale.upper(adapt.KNEE_QUANTILE),
+                self.noise_scale.upper(adapt.KNEE_QUANTILE) if p.adaptive_knee > 0.0 else None,
             )
             self._pending = self._motion_view((forward, lateral, rotation), scale)
         peaks, self._peaks = self._peaks, None  # what the motion is given, and then no longer true

@@ -496,9 +496,8 @@ class Condensation:
         if p.start_jitter > 0.0:
             self._jitter(k)
         self.weights = np.full(n, 1.0 / n)
-        self._counts = self._even(
-            n
-        )  # the candidates are uniform: the set's order is independent of the poses
+        # the candidates are uniform: the set's order is independent of the poses
+        self._counts = self._even(n)
         self._likely = int(np.count_nonzero(likely[parents]))
         self._ess = total * total / float(omega @ omega) * (n / k)
         self._injected = 0
@@ -522,23 +521,23 @@ class Condensation:
         top = len(self.noise_levels) - 1
         if top:  # each keeps its parent's noise, or steps to the next level up or down
             u: NDArray[np.float64] = np.asarray(self.rng.random(parents.shape[0]))
-            ends = np.cumsum(self.level_counts)
             if jit.AVAILABLE:
+                ends = np.cumsum(self.level_counts)
                 parents, counts = _climbed(parents, ends, u, p.adaptive_switch, p.adaptive_return)
                 self._counts = counts.tolist()
             else:
-                level = np.searchsorted(ends, parents, side="right").astype(np.intp)
+                level = self._level_of(parents)
                 parents = self._arranged(parents, np.add(level, _steps(level, u, top, p)))
         new = np.take(self.samples, parents, axis=0)
         if n_random:
             injected = self.injected_samples(n_random)
             if top:  # each noise with equal odds: the injected ones after the drawn ones of each level
-                at = np.cumsum((0, *self._counts))
-                inject = np.cumsum((0, *self._even(n_random)))
+                at, shares = np.cumsum((0, *self._counts)), self._even(n_random)
+                inject = np.cumsum((0, *shares))
                 pieces = [new[at[k] : at[k + 1]] for k in range(top + 1)]
-                shares = [injected[inject[k] : inject[k + 1]] for k in range(top + 1)]
-                new = np.concatenate([piece for pair in zip(pieces, shares, strict=True) for piece in pair])
-                self._counts = [a + b for a, b in zip(self._counts, self._even(n_random), strict=True)]
+                added = [injected[inject[k] : inject[k + 1]] for k in range(top + 1)]
+                new = np.concatenate([piece for pair in zip(pieces, added, strict=True) for piece in pair])
+                self._counts = [a + b for a, b in zip(self._counts, shares, strict=True)]
             else:
                 new = np.concatenate([new, injected])
         self.samples = new
@@ -620,7 +619,7 @@ class Condensation:
 
     def _level_of(self, indices: NDArray[np.intp]) -> NDArray[np.intp]:
         """Self-tuning prediction noise: the level (0 the lowest) of the samples at ``indices``."""
-        return np.searchsorted(np.cumsum(self.level_counts), indices, side="right")
+        return np.searchsorted(np.cumsum(self.level_counts), indices, side="right").astype(np.intp)
 
     def _arranged(self, parents: NDArray[np.intp], levels: NDArray[np.intp]) -> NDArray[np.intp]:
         """Self-tuning prediction noise: ``parents`` ordered by the level of their new samples

@@ -32,9 +32,8 @@ from vizloc_msgs_py.ros.node import SENSOR_PUB_QOS
 
 __all__ = ["Probe"]
 
-#: The probe's subscriptions: reliable and 100 deep, the publishers' own depth (``SENSOR_PUB_QOS``), so a
+#: The probe subscribes reliable and 100 deep, the publishers' own depth (``SENSOR_PUB_QOS``), so a
 #: probe whose process stalls for a while (its tool busy on a loaded machine) still counts every message.
-_QOS = SENSOR_PUB_QOS
 
 
 class Probe:
@@ -96,7 +95,7 @@ class Probe:
             if received is not None:
                 received.setdefault(stamp, int(info["received_timestamp"]))
 
-        self.node.create_subscription(kind, topic, on_message, _QOS)
+        self.node.create_subscription(kind, topic, on_message, SENSOR_PUB_QOS)
 
     def _listen_raw(self, topic: str, arrivals: dict[int, int], sent: dict[int, int]) -> None:
         """As :meth:`_listen` (the publication time) for an ``Image`` taken as serialized bytes: the
@@ -110,7 +109,7 @@ class Probe:
             arrivals.setdefault(stamp, time.monotonic_ns())
             sent.setdefault(stamp, int(info["source_timestamp"]))
 
-        self.node.create_subscription(Image, topic, on_bytes, _QOS, raw=True)
+        self.node.create_subscription(Image, topic, on_bytes, SENSOR_PUB_QOS, raw=True)
 
     @property
     def truths(self) -> int:

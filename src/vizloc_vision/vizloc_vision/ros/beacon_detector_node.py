@@ -144,9 +144,9 @@ class BeaconDetectorNode(ManagedNode):
 
     # -- callbacks ------------------------------------------------------------------------------
     def _on_info(self, msg: Any) -> None:
-        first, self._info = self._info is None, msg
+        self._info = msg
         held, self._held = self._held, None
-        if first and held is not None:  # the image that came before it (a start-up race): detected now
+        if held is not None:  # the image that came before the first one (a start-up race): detected now
             self._on_image(held)
 
     def _on_tf_static(self, msg: Any) -> None:
