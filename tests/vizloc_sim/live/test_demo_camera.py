@@ -33,6 +33,19 @@ def test_the_mujoco_world_gets_no_cone_noise_parameters():
     assert params["motion_noise_trans"] == "0.3" and "camera_rate" not in params
 
 
+def test_the_demo_reads_what_record_wrote_from_its_summary_line(tmp_path):
+    log = tmp_path / "record.log"
+    log.write_text(
+        "[INFO] recording /odom\nrecord: wrote /tmp/b: /ground_truth 54, /best/mcl/pose 41, /tf 232\n",
+        encoding="utf-8",
+    )
+    assert demo.recorded_counts(log) == {"/ground_truth": 54, "/best/mcl/pose": 41, "/tf": 232}
+    assert demo.recorded_counts(tmp_path / "none.log") == {}
+    watcher = argparse.Namespace(truths=54, poses={"best/mcl": 54, "best/bayes": 54})
+    short = demo.shortfall(watcher, demo.recorded_counts(log))
+    assert short == "/best/mcl/pose 41 of 54, /best/bayes/pose 0 of 54"
+
+
 def test_offline_is_the_cone_world_only(capsys):
     with pytest.raises(SystemExit) as exit_info:
         demo.main(["--offline", "--world", "mujoco"])
@@ -59,8 +72,10 @@ def test_the_camera_demo_runs_the_detector_and_both_best_localizers_live_at_30_h
     assert frames > 30 and all(int(f[0]) == frames for f in figures.values())
     for row in rows:  # a localizer that falls behind drops frames; the watcher counts what it heard of them
         # evaluate's count is the recording's: the recorder and the watcher hear every pose published (the
-        # publishers keep 100 for a subscriber stalled on a loaded machine; 10 lost 1-13 of 54 there)
-        assert int(figures[row[0]][1]) == int(row[1])
+        # publishers keep 100 for a subscriber stalled on a loaded machine; 10 lost 1-13 of 54 there), and
+        # the recorder writes what was delivered before SIGINT (ending at the signal lost 13 of 54 in CI)
+        assert int(figures[row[0]][1]) == int(row[1]), result.stdout[-2500:]
+    assert "the recording holds fewer" not in result.stdout, result.stdout[-2500:]
     assert all(float(f[3]) > 0 for f in figures.values())  # a p50 latency each
     detector_log = (out / "logs" / "beacon_detector.log").read_text(encoding="utf-8")
     assert "skipped" not in detector_log  # every image had its camera_info

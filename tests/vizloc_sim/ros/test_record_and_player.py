@@ -104,6 +104,32 @@ def test_a_recorder_stalled_for_a_second_and_a_half_loses_no_message(tmp_path):
     assert recorded == sent
 
 
+def test_a_recorder_behind_at_sigint_still_writes_what_was_delivered(tmp_path):
+    """SIGINT finalizes the bag with everything received: a recorder that had not yet taken the messages
+    DDS delivered to it (stopped while 60 arrive, then SIGINT and SIGCONT at once) writes all of them;
+    ending at the signal wrote none."""
+    out = tmp_path / "behind"
+    with probe_node("behind_publisher") as node, executable("record", str(out), topics.ODOM) as recorder:
+        publisher = node.create_publisher(Odometry, topics.ODOM, SENSOR_PUB_QOS)
+        lines = _lines(recorder)
+        assert wait_for(lambda: any("recording /odom" in line for line in lines), 20.0), lines
+        assert wait_for(lambda: publisher.get_subscription_count() >= 1, 10.0)
+        time.sleep(0.3)
+        recorder.send_signal(signal.SIGSTOP)
+        sent = []
+        for i in range(60):
+            stamp = 1_000_000_000 + i * 20_000_000
+            publisher.publish(ros_msg(messages.pose_to_odometry(np.zeros(3), stamp)))
+            sent.append(stamp)
+            time.sleep(0.005)
+        time.sleep(0.3)
+        recorder.send_signal(signal.SIGINT)
+        recorder.send_signal(signal.SIGCONT)
+        assert recorder.wait(timeout=15) == 0
+    recorded = [messages.stamp_to_ns(m.msg.header.stamp) for m in read_messages(out, [topics.ODOM])]
+    assert recorded == sent
+
+
 def test_bag_player_publishes_the_bag_in_order_with_clock():
     """Also with use_sim_time (its pacing is its own, on the monotonic clock); /tf_static transient-local."""
     bag = BAGS / "fig2"

@@ -176,6 +176,29 @@ def _wait_stream(graph: Graph, watcher: Probe, args: argparse.Namespace) -> None
     _wait(graph, watcher, progress, run_timeout, f"the {args.steps} streamed steps of sim_node")
 
 
+def recorded_counts(log_path: Path) -> dict[str, int]:
+    """The messages per topic that ``record`` wrote, from the summary line it prints as it ends
+    (``record: wrote BAG: /topic N, ...``); empty if it printed none."""
+    text = log_path.read_text(encoding="utf-8", errors="replace") if log_path.exists() else ""
+    lines = [line for line in text.splitlines() if line.startswith("record: wrote ")]
+    if not lines:
+        return {}
+    counts = {}
+    for item in lines[-1].rpartition(": ")[2].split(", "):
+        topic, _, count = item.rpartition(" ")
+        if topic.startswith("/") and count.isdigit():
+            counts[topic] = int(count)
+    return counts
+
+
+def shortfall(watcher: Probe, counts: dict[str, int]) -> str:
+    """The topics the recording holds fewer messages of than the watcher heard, as ``topic N of M``."""
+    heard = {"/ground_truth": watcher.truths, **{f"/{n}/pose": k for n, k in watcher.poses.items()}}
+    return ", ".join(
+        f"{topic} {counts.get(topic, 0)} of {n}" for topic, n in heard.items() if counts.get(topic, 0) < n
+    )
+
+
 def sim_arguments(args: argparse.Namespace) -> list[str]:
     """sim_node's ROS parameters for the run."""
     params: dict[str, object] = {
@@ -309,10 +332,11 @@ def run_live(args: argparse.Namespace) -> int:
                 lambda: (
                     watcher.subscribers("/camera/image") >= len(names)
                     and all(watcher.subscribers(f"/{n}/pose") >= 2 for n in names)
+                    and watcher.subscribers("/ground_truth") >= 2  # record's, before sim_node's first
                     and (not camera or watcher.subscribers("/camera/image_raw") >= 1 + int(streaming))
                 ),
                 args.startup_timeout,
-                "the localizers to subscribe to /camera/image and record to their poses"
+                "the localizers to subscribe to /camera/image and record to their poses and /ground_truth"
                 + (" and beacon_detector to /camera/image_raw" if camera else ""),
             )
             ready = "localizers and beacon_detector" if camera else "localizers"
@@ -343,6 +367,9 @@ def run_live(args: argparse.Namespace) -> int:
             graph.stop(graph.get("record"))
             graph.check()
         print(f"  graph stopped after {time.monotonic() - started:.0f} s; recorded {bag}")
+        short = shortfall(watcher, recorded_counts(out / "logs" / "record.log"))
+        if short:
+            print(f"  warning: the recording holds fewer messages than the watcher heard: {short}")
         missing = [m for m, n in watcher.poses.items() if n == 0]
         if missing:
             raise DemoError(f"no estimate arrived from {', '.join(missing)}")

@@ -8,7 +8,9 @@ yet is picked up as soon as one appears. A topic published transient-local (``/f
 ``/tf_static``, the localizers' poses) is subscribed transient-local, so its last message is
 recorded even if it was sent before ``record`` started. SIGINT (Ctrl-C) or SIGTERM finalizes the
 bag with everything received; so does ``--duration`` (wall-clock seconds, also with
-``use_sim_time``). Messages reach the disk at least once a second, so after a SIGKILL
+``use_sim_time``). Everything received means also what DDS delivered but ``record`` had not yet
+written when the signal came (a recorder that fell behind on a loaded machine): it writes on until
+no message has come for :data:`_DRAIN_QUIET_S`, for at most :data:`_DRAIN_MAX_S`. Messages reach the disk at least once a second, so after a SIGKILL
 ``python -m vizloc_msgs_py.ros.bagio recover BAG`` rebuilds a readable bag from all but the last
 second.
 """
@@ -16,15 +18,19 @@ second.
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import threading
+import time
 from pathlib import Path
 from typing import Any
 
 import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 
 from vizloc_msgs_py.errors import VizlocError
 from vizloc_msgs_py.ros.bagio import BagWriter
@@ -36,18 +42,30 @@ _DISCOVERY_PERIOD = 0.2
 #: Seconds between writes of the pending MCAP chunk to disk: at most this much is lost to
 #: a SIGKILL (then ``python -m vizloc_msgs_py.ros.bagio recover`` reads the rest).
 _FLUSH_PERIOD = 1.0
+#: After the stop signal: the messages already delivered are written until none has come for this long
+#: (seconds), for at most :data:`_DRAIN_MAX_S` (a recorder 13 messages behind lost them at SIGINT).
+_DRAIN_QUIET_S = 0.25
+_DRAIN_MAX_S = 5.0
 
 
 class Recorder(Node):
     """Subscribes (serialized) to the requested topics as they appear and writes a bag."""
 
-    def __init__(self, writer: BagWriter, wanted: list[str], duration: float | None = None) -> None:
+    def __init__(
+        self,
+        writer: BagWriter,
+        wanted: list[str],
+        duration: float | None = None,
+        stopping: threading.Event | None = None,
+    ) -> None:
         super().__init__("vizloc_record")
         self.writer = writer
         self.wanted = [topic if topic.startswith("/") else "/" + topic for topic in wanted]
         self.counts: dict[str, int] = {}
         self._subs: dict[str, Any] = {}
         self._skipped: set[str] = set()
+        # set by a signal or --duration: write what was delivered, then end
+        self.stopping = stopping if stopping is not None else threading.Event()
         # discovery, flushing and --duration are the process's business: on the steady clock, so they
         # run the same with use_sim_time (whose ROS clock stands still until /clock arrives)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -94,7 +112,29 @@ class Recorder(Node):
         self.counts[topic] += 1
 
     def _stop(self) -> None:
-        raise ExternalShutdownException
+        self.stopping.set()
+
+    @property
+    def written(self) -> int:
+        """Messages written so far, every topic."""
+        return sum(self.counts.values())
+
+
+def _record(node: Recorder) -> None:
+    """Spin until a stop signal or ``--duration``, then write what DDS had already delivered."""
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    try:
+        while not node.stopping.is_set():
+            executor.spin_once(timeout_sec=0.1)  # a signal handler runs between two waits
+        end = time.monotonic() + _DRAIN_MAX_S
+        quiet_since, written = time.monotonic(), node.written
+        while time.monotonic() < end and time.monotonic() - quiet_since < _DRAIN_QUIET_S:
+            executor.spin_once(timeout_sec=0.05)
+            if node.written != written:
+                quiet_since, written = time.monotonic(), node.written
+    finally:
+        executor.remove_node(node)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -135,13 +175,15 @@ def main(argv: list[str] | None = None) -> int:
     except VizlocError as error:
         print(f"record: error: {error}", file=sys.stderr)
         return 1
-    rclpy.init(args=["record", *argv])
+    # rclpy's own handlers would shut the context down at the signal, before the drain
+    rclpy.init(args=["record", *argv], signal_handler_options=SignalHandlerOptions.NO)
+    stopping = threading.Event()
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: stopping.set())
     node = None
     try:
-        node = Recorder(writer, args.topics, args.duration)
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        node = Recorder(writer, args.topics, args.duration, stopping)
+        _record(node)
     finally:
         writer.close()
         counts = dict(node.counts) if node is not None else {}
