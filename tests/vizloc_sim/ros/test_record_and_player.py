@@ -130,6 +130,35 @@ def test_a_recorder_behind_at_sigint_still_writes_what_was_delivered(tmp_path):
     assert recorded == sent
 
 
+def test_sigint_ends_a_recording_of_a_stream_that_goes_on(tmp_path):
+    """The writing on after the signal is bounded: a 100 Hz stream that never pauses still ends it."""
+    out = tmp_path / "stream"
+    with probe_node("stream_publisher") as node, executable("record", str(out), topics.ODOM) as recorder:
+        publisher = node.create_publisher(Odometry, topics.ODOM, SENSOR_PUB_QOS)
+        lines = _lines(recorder)
+        assert wait_for(lambda: any("recording /odom" in line for line in lines), 20.0), lines
+        going = threading.Event()
+        going.set()
+
+        def stream() -> None:
+            i = 0
+            while going.is_set():
+                publisher.publish(ros_msg(messages.pose_to_odometry(np.zeros(3), 1_000_000_000 + i)))
+                i += 1
+                time.sleep(0.01)
+
+        thread = threading.Thread(target=stream, daemon=True)
+        thread.start()
+        try:
+            time.sleep(0.5)
+            recorder.send_signal(signal.SIGINT)
+            assert recorder.wait(timeout=10) == 0  # (the SIGTERM and SIGKILL of a launcher come after 5 s)
+        finally:
+            going.clear()
+            thread.join()
+    assert sum(1 for _ in read_messages(out, [topics.ODOM])) > 20
+
+
 def test_bag_player_publishes_the_bag_in_order_with_clock():
     """Also with use_sim_time (its pacing is its own, on the monotonic clock); /tf_static transient-local."""
     bag = BAGS / "fig2"

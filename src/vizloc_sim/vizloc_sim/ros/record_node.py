@@ -10,9 +10,9 @@ recorded even if it was sent before ``record`` started. SIGINT (Ctrl-C) or SIGTE
 bag with everything received; so does ``--duration`` (wall-clock seconds, also with
 ``use_sim_time``). Everything received means also what DDS delivered but ``record`` had not yet
 written when the signal came (a recorder that fell behind on a loaded machine): it writes on until
-no message has come for :data:`_DRAIN_QUIET_S`, for at most :data:`_DRAIN_MAX_S`. Messages reach the disk at least once a second, so after a SIGKILL
-``python -m vizloc_msgs_py.ros.bagio recover BAG`` rebuilds a readable bag from all but the last
-second.
+no message has come for 0.2 s, for at most 2 s. Messages reach the disk at least once a second, so
+after a SIGKILL ``python -m vizloc_msgs_py.ros.bagio recover BAG`` rebuilds a readable bag from all
+but the last second.
 """
 
 from __future__ import annotations
@@ -43,9 +43,10 @@ _DISCOVERY_PERIOD = 0.2
 #: a SIGKILL (then ``python -m vizloc_msgs_py.ros.bagio recover`` reads the rest).
 _FLUSH_PERIOD = 1.0
 #: After the stop signal: the messages already delivered are written until none has come for this long
-#: (seconds), for at most :data:`_DRAIN_MAX_S` (a recorder 13 messages behind lost them at SIGINT).
-_DRAIN_QUIET_S = 0.25
-_DRAIN_MAX_S = 5.0
+#: (seconds), for at most :data:`_DRAIN_MAX_S`, so Ctrl-C on a stream that goes on still ends in 2 s
+#: (a recorder behind its queue lost all of it at SIGINT).
+_DRAIN_QUIET_S = 0.2
+_DRAIN_MAX_S = 2.0
 
 
 class Recorder(Node):
