@@ -23,6 +23,8 @@ sim_node:
     log_every: 10
     # Seconds between start-up and the first step (time for subscribers to connect). Range [0, 3600].
     start_delay: 0.0
+    # Before the first step (after start_delay), wait until each of these outputs has at least this many subscriptions matched: comma-separated TOPIC:N, e.g. /ground_truth:1,/odom:2 (a recorder and localizers started beforehand then miss no message; empty: start at once).
+    wait_for: ""
     # MuJoCo world: 0 steps (one period per rate tick, as make_bag); above 0 streams in real time, the robot driving continuously and the camera at this many frames per second, Hz. Range [0, 100].
     camera_rate: 0.0
     # MuJoCo stream: multisample anti-aliasing of the renders (0 is some 3x faster on a software renderer; the stepping mode renders with 4). Range [0, 16].

@@ -159,6 +159,26 @@ def test_sigint_ends_a_recording_of_a_stream_that_goes_on(tmp_path):
     assert sum(1 for _ in read_messages(out, [topics.ODOM])) > 20
 
 
+def test_a_latched_topic_known_first_by_a_subscription_is_recorded_transient_local(tmp_path):
+    """/tf_static seen first as a subscriber's topic (a detector's) is subscribed once its publisher comes,
+    as that publisher offers it, so the one message sent before any match is recorded (subscribed volatile
+    at the subscriber's sight, a live camera demo's bag held no /tf_static)."""
+    out = tmp_path / "latched"
+    with probe_node("latched_probe") as node:
+        node.create_subscription(TFMessage, topics.TF_STATIC, lambda _: None, LATCHED_QOS)
+        with executable("record", str(out), topics.TF_STATIC) as recorder:
+            lines = _lines(recorder)
+            time.sleep(1.5)  # record's discovery sees /tf_static, by the subscription only
+            publisher = node.create_publisher(TFMessage, topics.TF_STATIC, LATCHED_QOS)
+            publisher.publish(TFMessage())  # before any subscription can have matched
+            assert wait_for(lambda: any("recording /tf_static" in line for line in lines), 20.0), lines
+            assert any("recording /tf_static (tf2_msgs/msg/TFMessage, transient-local)" in x for x in lines)
+            time.sleep(1.0)
+            recorder.send_signal(signal.SIGINT)
+            assert recorder.wait(timeout=15) == 0
+    assert sum(1 for _ in read_messages(out, [topics.TF_STATIC])) == 1
+
+
 def test_bag_player_publishes_the_bag_in_order_with_clock():
     """Also with use_sim_time (its pacing is its own, on the monotonic clock); /tf_static transient-local."""
     bag = BAGS / "fig2"

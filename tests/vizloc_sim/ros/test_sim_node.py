@@ -100,3 +100,36 @@ def test_sim_node_refuses_a_bad_parameter_in_one_line():
     errors = [line for line in output.splitlines() if "error" in line.lower()]
     assert len(errors) == 1 and "no_such_scenario" in errors[0]
     assert "Traceback" not in output
+
+
+@pytest.mark.parametrize(
+    ("value", "named"),
+    [
+        ("/ground_truth", "'/ground_truth' is not TOPIC:N"),
+        ("/ground_truth:0", "is not TOPIC:N"),
+        ("/no_such_topic:1", "/no_such_topic is not an output"),
+    ],
+)
+def test_sim_node_refuses_a_bad_wait_for_in_one_line(value, named):
+    with executable("sim_node", "--ros-args", "-p", f"wait_for:={value}") as process:
+        output, _ = process.communicate(timeout=30)
+    assert process.returncode == 1
+    errors = [line for line in output.splitlines() if "error" in line.lower()]
+    assert len(errors) == 1 and named in errors[0], output
+    assert "Traceback" not in output
+
+
+def test_sim_node_waits_for_the_subscriptions_wait_for_names():
+    """wait_for /ground_truth:2: nothing goes out while one subscription is matched; the first step once a
+    second one is, so both hear the run from its first step (no start_delay guessed for discovery)."""
+    args = ["--ros-args", "-p", "rate:=20.0", "-p", "steps:=20", "-p", "wait_for:=/ground_truth:2"]
+    with probe_node("sim_wait_probe") as probe, executable("sim_node", *args) as process:
+        first = _collect(probe, Odometry, topics.GROUND_TRUTH, SENSOR_QOS)
+        assert wait_for(lambda: probe.count_publishers(topics.GROUND_TRUTH) >= 1, 20.0)
+        assert not wait_for(lambda: bool(first), 2.0)  # 2 s at 20 Hz would have been 20 steps
+        second = _collect(probe, Odometry, topics.GROUND_TRUTH, SENSOR_QOS)
+        assert wait_for(lambda: len(first) >= 20 and len(second) >= 20, 30.0), (len(first), len(second))
+        process.send_signal(2)
+    stamps = [[messages.stamp_to_ns(m.header.stamp) for m in got] for got in (first, second)]
+    assert stamps[0] == stamps[1] and len(stamps[0]) == 20
+    assert stamps[0] == sorted(stamps[0]) and len(set(stamps[0])) == 20  # from the first step, none lost

@@ -29,6 +29,8 @@ FRAMES = 45  # 1.5 s of camera at 30 Hz
 def test_sim_node_streams_the_mujoco_world_at_the_camera_rate():
     args = ["--ros-args", "-p", "world:=mujoco", "-p", "camera_rate:=30.0", "-p", "steps:=4"]
     args += ["-p", "seed:=3", "-p", "start_delay:=1.0", "-p", "log_every:=0", "-p", "use_sim_time:=true"]
+    # the first frame waits for the probe's subscriptions (a camera_info published before its match was lost)
+    args += ["-p", "wait_for:=/camera/image_raw:1,/camera/camera_info:1,/odom:1,/ground_truth:1"]
     with probe_node("sim_stream_probe") as probe, executable("sim_node", *args) as process:
         # subscribed as deep as sim_node publishes: odometry comes at 100 Hz, and a probe 10 deep on a busy
         # machine lost ticks

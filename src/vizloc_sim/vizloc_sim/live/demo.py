@@ -199,8 +199,21 @@ def shortfall(watcher: Probe, counts: dict[str, int]) -> str:
     )
 
 
-def sim_arguments(args: argparse.Namespace) -> list[str]:
-    """sim_node's ROS parameters for the run."""
+def subscribers_of(localizers: int, camera: bool, streaming: bool) -> str:
+    """sim_node's ``wait_for``: the subscriptions the demo's graph makes to its outputs (the recorder's,
+    the watcher's, the localizers', the detector's), so that the first step waits for all of them."""
+    wanted = {"/ground_truth": 2, "/odom": localizers + 1}  # watcher and record; the localizers and record
+    if camera:
+        wanted.update(
+            {"/camera/image_raw": 1 + int(streaming), "/camera/camera_info": 2}
+        )  # detector (+ record)
+    else:
+        wanted["/camera/image"] = localizers + 2  # the localizers, the watcher and record
+    return ",".join(f"{topic}:{count}" for topic, count in wanted.items())
+
+
+def sim_arguments(args: argparse.Namespace, wait_for: str = "") -> list[str]:
+    """sim_node's ROS parameters for the run (``wait_for``: :func:`subscribers_of`)."""
     params: dict[str, object] = {
         "world": args.world,
         "map": args.map,
@@ -221,6 +234,8 @@ def sim_arguments(args: argparse.Namespace) -> list[str]:
     if args.world == "mujoco" and getattr(args, "camera_rate", 0.0) > 0.0:
         params["camera_rate"] = args.camera_rate
     params.update(log_every=300 if "camera_rate" in params else 10, start_delay=args.sim_delay)
+    if wait_for:
+        params["wait_for"] = wait_for
     out = ["--ros-args"]
     for key, value in params.items():
         out += ["-p", f"{key}:={value}"]
@@ -332,16 +347,16 @@ def run_live(args: argparse.Namespace) -> int:
                 lambda: (
                     watcher.subscribers("/camera/image") >= len(names)
                     and all(watcher.subscribers(f"/{n}/pose") >= 2 for n in names)
-                    and watcher.subscribers("/ground_truth") >= 2  # record's, before sim_node's first
                     and (not camera or watcher.subscribers("/camera/image_raw") >= 1 + int(streaming))
                 ),
                 args.startup_timeout,
-                "the localizers to subscribe to /camera/image and record to their poses and /ground_truth"
+                "the localizers to subscribe to /camera/image and record to their poses"
                 + (" and beacon_detector to /camera/image_raw" if camera else ""),
             )
             ready = "localizers and beacon_detector" if camera else "localizers"
             print(f"  {ready} ready after {took:.1f} s; starting sim_node")
-            graph.start("sim_node", [exes["sim_node"], *sim_arguments(args)])
+            wait_for = subscribers_of(len(names), camera, streaming)
+            graph.start("sim_node", [exes["sim_node"], *sim_arguments(args, wait_for)])
             if streaming:
                 _wait_stream(graph, watcher, args)
             else:

@@ -4,7 +4,8 @@ Subscribes to the topics it is given as *serialized* messages of whatever type t
 (so any standard message type works, localizer outputs included), and writes each message's
 bytes as received, with the receive time (the node's clock, simulated with ``use_sim_time``: the
 latest ``/clock``, 0 before the first one arrives) as log time. A topic that has no publisher
-yet is picked up as soon as one appears. A topic published transient-local (``/field_markers``,
+yet (even one the graph knows by its subscribers) is picked up as soon as a publisher appears, with the
+publisher's reliability and durability. A topic published transient-local (``/field_markers``,
 ``/tf_static``, the localizers' poses) is subscribed transient-local, so its last message is
 recorded even if it was sent before ``record`` started. SIGINT (Ctrl-C) or SIGTERM finalizes the
 bag with everything received; so does ``--duration`` (wall-clock seconds, also with
@@ -92,6 +93,10 @@ class Recorder(Node):
         types = dict(self.get_topic_names_and_types())
         for topic in self.wanted:
             if topic in self._subs or topic in self._skipped or topic not in types:
+                continue
+            if self.count_publishers(topic) == 0:
+                # known only by a subscription: the QoS to offer comes from a publisher (a transient-local
+                # /tf_static subscribed volatile beforehand missed its one message)
                 continue
             msgtype = types[topic][0]
             try:

@@ -105,6 +105,12 @@ class SimNodeParams:
     start_delay: float = param(
         0.0, "Seconds between start-up and the first step (time for subscribers to connect).", 0.0, 3600.0
     )
+    wait_for: str = param(
+        "",
+        "Before the first step (after start_delay), wait until each of these outputs has at least this many "
+        "subscriptions matched: comma-separated TOPIC:N, e.g. /ground_truth:1,/odom:2 (a recorder and "
+        "localizers started beforehand then miss no message; empty: start at once).",
+    )
     camera_rate: float = param(
         0.0,
         "MuJoCo world: 0 steps (one period per rate tick, as make_bag); above 0 streams in real time, "
@@ -124,10 +130,22 @@ class SimNodeParams:
         check_ranges(self)
         if self.world not in WORLDS:
             raise ParameterError(f"world: must be one of {', '.join(WORLDS)}, got {self.world!r}")
+        parse_wait_for(self.wait_for)
         if self.camera_rate > 0.0 and self.world != "mujoco":
             raise ParameterError(
                 f"camera_rate: streams the MuJoCo world only (world:=mujoco), got world {self.world!r}"
             )
+
+
+def parse_wait_for(text: str) -> dict[str, int]:
+    """``wait_for``'s ``TOPIC:N, ...`` as ``{topic: N}``; ParameterError naming a malformed entry."""
+    wanted: dict[str, int] = {}
+    for entry in filter(None, (e.strip() for e in text.split(","))):
+        topic, _, count = entry.rpartition(":")
+        if not topic.startswith("/") or not count.isdigit() or int(count) < 1:
+            raise ParameterError(f"wait_for: {entry!r} is not TOPIC:N (a topic and a count of at least 1)")
+        wanted[topic] = int(count)
+    return wanted
 
 
 #: Why the parameters of the run cannot change while it runs.
@@ -143,6 +161,7 @@ def read_only() -> dict[str, str]:
     names = [n for cls in (SimNodeParams, SimParams, Frames) for n, _ in flat_param_infos(cls)]
     why = {name: _FIXED for name in names if name not in RUNTIME}
     why["start_delay"] = "only the time before the first step; it has passed once the node runs."
+    why["wait_for"] = why["start_delay"]
     for name, _ in flat_param_infos(Frames):
         why[name] = (
             "the frames are set at start-up (/tf_static goes out once); restart sim_node to change them."
@@ -212,12 +231,22 @@ class SimNode(Node):
         self._static_tf.publish(messages.serialize(static_tf(first_stamp, self.frames)))
         # the timer runs on the steady clock: with use_sim_time the ROS clock is the one we publish
         self._step_timer: Any = None
+        self._wait_for = parse_wait_for(self.node_params.wait_for)
+        unknown = sorted(set(self._wait_for) - set(self._outputs))
+        if unknown:
+            raise ParameterError(
+                f"wait_for: {', '.join(unknown)} is not an output of the {self.node_params.world} world "
+                f"(its outputs: {', '.join(self._outputs)})"
+            )
+        self._delay_timer: Any = None
+        self._wait_timer: Any = None
+        self._wait_logged = 0.0  # the steady time of the last "waiting for" line
         if self.node_params.start_delay > 0.0:
             self._delay_timer = self.create_timer(
-                self.node_params.start_delay, self._begin, clock=Clock(clock_type=ClockType.STEADY_TIME)
+                self.node_params.start_delay, self._start, clock=Clock(clock_type=ClockType.STEADY_TIME)
             )
         else:
-            self._begin()
+            self._start()
         self.add_on_set_parameters_callback(self._on_set_parameters)
         p = self.node_params
         pace = f"streaming, camera {p.camera_rate:g} Hz" if self.streaming else f"{p.rate:g} Hz"
@@ -246,9 +275,32 @@ class SimNode(Node):
             self.get_logger().info(f"rate {params.rate:g} Hz")
         return SetParametersResult(successful=True)
 
-    def _begin(self) -> None:
-        if self.node_params.start_delay > 0.0:
+    def _unmatched(self) -> list[str]:
+        """The ``wait_for`` outputs short of their subscriptions, as ``topic matched of wanted``."""
+        counts = {topic: self._outputs[topic].get_subscription_count() for topic in self._wait_for}
+        return [f"{t} {counts[t]} of {n}" for t, n in self._wait_for.items() if counts[t] < n]
+
+    def _start(self) -> None:
+        """After ``start_delay``: the first step once every ``wait_for`` output has its subscriptions
+        matched (checked every 50 ms, a line every 10 s while it waits)."""
+        if self._delay_timer is not None:
             self._delay_timer.cancel()
+            self._delay_timer = None
+        short = self._unmatched()
+        if short:
+            if self._wait_timer is None:
+                steady = Clock(clock_type=ClockType.STEADY_TIME)
+                self._wait_timer = self.create_timer(0.05, self._start, clock=steady)
+            if time.monotonic() - self._wait_logged >= 10.0:
+                self.get_logger().info(f"waiting for subscribers: {', '.join(short)}")
+                self._wait_logged = time.monotonic()
+            return
+        if self._wait_timer is not None:
+            self._wait_timer.cancel()
+            self._wait_timer = None
+        self._begin()
+
+    def _begin(self) -> None:
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         if self.streaming:
             assert self.mujoco is not None
