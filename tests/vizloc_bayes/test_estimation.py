@@ -12,6 +12,7 @@ from vizloc_bayes.estimation import (
     cell_variance,
     cells_at_least,
     floored_covariance,
+    marginal_floored_covariance,
     mode,
     slice_peaks,
     slice_runs,
@@ -130,15 +131,57 @@ def test_window_covariance_of_a_diagonal_line_keeps_a_cells_spread_across_it() -
 def test_floored_covariance_is_the_identity_above_the_floor_and_symmetric() -> None:
     floor = np.array([0.01, 0.04, 0.0025])
     big = np.diag(floor * 3.0) + 0.001 * np.array([[0, 1, 0], [1, 0, 0], [0, 0, 0]])
-    np.testing.assert_allclose(floored_covariance(big, floor), big, rtol=1e-12, atol=1e-15)
-    tiny = floored_covariance(np.zeros((3, 3)), floor)
-    np.testing.assert_allclose(tiny, np.diag(floor), rtol=1e-12, atol=1e-15)
+    for floored in (floored_covariance, marginal_floored_covariance):
+        np.testing.assert_allclose(floored(big, floor), big, rtol=1e-12, atol=1e-15)
+        tiny = floored(np.zeros((3, 3)), floor)
+        np.testing.assert_allclose(tiny, np.diag(floor), rtol=1e-12, atol=1e-15)
     rng = np.random.default_rng(3)
     a = rng.normal(size=(3, 3)) * 0.05
     out = floored_covariance(a @ a.T, floor)
     np.testing.assert_allclose(out, out.T, atol=1e-15)
     scaled = out / np.outer(np.sqrt(floor), np.sqrt(floor))
     assert np.linalg.eigvalsh(scaled).min() >= 1.0 - 1e-9
+
+
+def test_marginal_floored_covariance_floors_position_and_heading_and_never_lowers_the_belief() -> None:
+    floor = np.array([0.01, 0.04, 0.0025])
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        a = rng.normal(size=(3, 3)) * 0.05
+        cov = a @ a.T
+        out = marginal_floored_covariance(cov, floor)
+        np.testing.assert_allclose(out, out.T, atol=1e-15)
+        assert np.linalg.eigvalsh(out - cov).min() >= -1e-12  # never below the belief's own spread
+        position = out[:2, :2] / np.outer(np.sqrt(floor[:2]), np.sqrt(floor[:2]))
+        assert np.linalg.eigvalsh(position).min() >= 1.0 - 1e-9 and out[2, 2] >= floor[2] * (1 - 1e-12)
+        assert np.linalg.eigvalsh(out).min() > 0.0
+
+
+def test_marginal_floored_covariance_leaves_a_position_heading_correlation_above_the_floor_alone() -> None:
+    """Under bearings a sideways error is a heading error: x and heading each spread 1.5 cells, correlated
+    0.9. Both marginals are above a cell's, so nothing is raised (a floor in every direction of (x, y,
+    heading) raised the x variance to 1.6 cells' across their narrow diagonal)."""
+    floor = np.array([RES**2 / 12, RES**2 / 12, math.radians(1.0) ** 2 / 12])
+    sx, st = math.sqrt(1.5 * floor[0]), math.sqrt(1.5 * floor[2])
+    cov = np.diag([sx**2, 2.0 * floor[1], st**2])
+    cov[0, 2] = cov[2, 0] = 0.9 * sx * st
+    np.testing.assert_allclose(marginal_floored_covariance(cov, floor), cov, rtol=1e-12)
+    every = floored_covariance(cov, floor)  # the floor in every direction, the noise scale's view
+    assert every[0, 0] > 1.6 * floor[0]
+
+
+def test_marginal_floored_covariance_floors_every_direction_where_the_marginals_leave_none() -> None:
+    """Two cells along a diagonal of x and heading, two cells apart in each: each marginal is above a
+    cell's, the belief has no spread across the diagonal; it gets the cell's there."""
+    floor = np.array([RES**2 / 12, RES**2 / 12, math.radians(1.0) ** 2 / 12])
+    d = np.array([RES, 0.0, math.radians(1.0)])  # the centres at -d and +d
+    cov = np.outer(d, d)
+    cov[1, 1] = 2.0 * floor[1]
+    out = marginal_floored_covariance(cov, floor)
+    across = np.array([1.0, 0.0, -1.0]) / math.sqrt(2.0)  # in cell units, where d is (1, 0, 1) sqrt(12)
+    whitened = out / np.outer(np.sqrt(floor), np.sqrt(floor))
+    assert across @ whitened @ across == pytest.approx(1.0, rel=1e-9)
+    assert np.linalg.eigvalsh(whitened).min() >= 1.0 - 1e-9
 
 
 def test_window_heading_is_relative_to_the_mode_slice_and_wraps() -> None:

@@ -8,9 +8,9 @@ holds ``log bel`` and ``exp(log bel)`` is the posterior up to a constant). Here:
 - :func:`mode`: the most probable cell. The cube's clamps make many cells tie at the ceiling;
   among the tied ones the cell whose 3 x 3 x 3 neighbourhood holds the most odds wins.
 - :func:`window_estimate`: the mode refined by the odds-weighted mean of the cells in a
-  window around it, with their weighted covariance, floored in every direction at the spread of
-  a pose uniform over one cell (:func:`cell_variance`: ``res^2 / 12``, ``dtheta^2 / 12``;
-  :func:`floored_covariance`). A floor, not a sum: the spread of the cell centres already holds
+  window around it, with their weighted covariance, its position and heading floored at the spread
+  of a pose uniform over one cell (:func:`cell_variance`: ``res^2 / 12``, ``dtheta^2 / 12``;
+  :func:`marginal_floored_covariance`). A floor, not a sum: the spread of the cell centres already holds
   the spread of a belief over several cells (adding the cell's variance to it counts it twice,
   and made the published covariance cautious: median 2-D NEES 0.66 against 0.82 with the floor,
   best preset, 30% motion noise, seeds 1000-1019); a belief on one cell, or on a line of cells
@@ -31,6 +31,7 @@ __all__ = [
     "cell_variance",
     "cells_at_least",
     "floored_covariance",
+    "marginal_floored_covariance",
     "mode",
     "slice_peaks",
     "top_indices",
@@ -143,7 +144,8 @@ def window_estimate(
         (circular; at most ``(NT - 1) // 2``)
     xs : (NX,) and ys : (NY,) float64, the cell centres, metres; ``dtheta`` the heading cell, radians
     returns : mean ``(3,)`` = (x, y, heading *relative to slice k*, radians) and cov ``(3, 3)``,
-        the weighted covariance floored at :func:`cell_variance` (:func:`floored_covariance`)
+        the weighted covariance, its marginals floored at :func:`cell_variance`
+        (:func:`marginal_floored_covariance`)
     """
     nt, nx, ny = cube.shape
     k, i, j = cell
@@ -164,16 +166,20 @@ def window_estimate(
     for a in range(3):
         for b in range(a, 3):
             cov[a, b] = cov[b, a] = float((weights * devs[a] * devs[b]).sum())
-    return mean, floored_covariance(cov, cell_variance(resolution, dtheta))
+    return mean, marginal_floored_covariance(cov, cell_variance(resolution, dtheta))
 
 
 def floored_covariance(cov: NDArray[np.float64], floor: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``cov (3, 3)`` with its spread in every direction at least that of ``diag(floor) (3,)``.
+    """``cov (3, 3)`` with its spread in every direction of (x, y, heading) at least that of
+    ``diag(floor) (3,)``.
 
     In units where the floor is the identity (each axis divided by its floor's deviation: a cell
     becomes a unit cube, whose spread is the same in every direction), the eigenvalues below 1
     are raised to 1 and the rest kept; an axis-aligned ``cov`` thus has each variance raised to at
-    least its floor. The result is symmetric positive definite.
+    least its floor. The result is symmetric positive definite. The grid's self-tuning noise reads the
+    estimate through it (:mod:`vizloc_bayes.adapt` inverts it: a direction left narrow would carry
+    information no cell resolves); the published covariance floors the marginals only
+    (:func:`marginal_floored_covariance`).
     """
     scale = np.sqrt(floor)
     unit = cov / np.outer(scale, scale)
@@ -181,6 +187,35 @@ def floored_covariance(cov: NDArray[np.float64], floor: NDArray[np.float64]) -> 
     raised = (vectors * np.maximum(values, 1.0)) @ vectors.T
     floored: NDArray[np.float64] = raised * np.outer(scale, scale)
     return floored
+
+
+def marginal_floored_covariance(cov: NDArray[np.float64], floor: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``cov (3, 3)`` with its position spread at least that of ``diag(floor[:2])`` in every direction
+    of the plane and its heading variance at least ``floor[2]``: the covariance the grid publishes.
+
+    In units where the position floor is the identity (a cell's footprint, whose spread is the same in
+    every direction), the position block's eigenvalues below 1 are raised to 1; the heading variance is
+    raised to its floor; the covariances between position and heading are kept. What is added is
+    positive semidefinite, so the result is at least ``cov`` in every direction. Where the two
+    marginals alone leave a direction of (x, y, heading) with no spread (a belief on two cells along a
+    diagonal of position and heading, both marginals above a cell's), it is :func:`floored_covariance`.
+    The result is symmetric positive definite.
+
+    The marginals, not every direction: position and heading correlate under bearings (a sideways
+    error is a heading error), and a floor in all three directions raised the position marginal past
+    a cell's spread (the best grid on camera walks, seeds 1000-1011: median 2-D NEES 0.72 with it,
+    0.83 with the marginals floored, the estimates the same).
+    """
+    cov = 0.5 * (cov + cov.T)
+    out = cov.copy()
+    scale = np.sqrt(floor[:2])
+    values, vectors = np.linalg.eigh(cov[:2, :2] / np.outer(scale, scale))
+    out[:2, :2] = ((vectors * np.maximum(values, 1.0)) @ vectors.T) * np.outer(scale, scale)
+    out[2, 2] = max(cov[2, 2], floor[2])
+    whole = np.sqrt(floor)
+    if np.linalg.eigvalsh(out / np.outer(whole, whole)).min() > 1e-9:
+        return out
+    return floored_covariance(cov, floor)
 
 
 def top_indices(

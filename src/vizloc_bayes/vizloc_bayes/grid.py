@@ -526,7 +526,7 @@ class BayesGrid:
         moved by ``increment``, and its covariance spread by each level's noise and by ``scale``'s."""
         assert self.noise_scale is not None
         before = self.estimate()
-        m_pred, carried = adapt.predicted(before.pose, before.cov, increment)
+        m_pred, carried = adapt.predicted(before.pose, self._view_cov(before), increment)
         travel = math.atan2(increment[1], increment[0])
 
         def cov(level: float) -> NDArray[np.float64]:
@@ -547,8 +547,18 @@ class BayesGrid:
             return
         m_pred, covs, used = pending
         after = self.estimate()
-        if adapt.usable(m_pred, used, after.pose, after.cov):
-            self.noise_scale.update(adapt.log_evidence(covs, used, m_pred, after.pose, after.cov))
+        after_cov = self._view_cov(after)
+        if adapt.usable(m_pred, used, after.pose, after_cov):
+            self.noise_scale.update(adapt.log_evidence(covs, used, m_pred, after.pose, after_cov))
+
+    def _view_cov(self, estimate: PoseEstimate) -> NDArray[np.float64]:
+        """The estimate's covariance as the noise scale's Gaussian view reads it: floored in every
+        direction of (x, y, heading) at a cell's spread (:func:`estimation.floored_covariance`); the
+        published one floors its position and heading only, and the view inverts it (a direction left
+        narrow there would weigh the noise levels with information no cell resolves)."""
+        return estimation.floored_covariance(
+            estimate.cov, estimation.cell_variance(self.resolution, self.dtheta)
+        )
 
     def update(self, image: NDArray[np.uint8]) -> None:
         """Observation update (eq. 1-3) with the received ``image (W,) uint8``."""

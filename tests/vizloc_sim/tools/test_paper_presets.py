@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 
 from tests.robustness.helpers import REFERENCE_BAG, REPO
-from vizloc_bayes.estimation import cell_variance, floored_covariance
+from vizloc_bayes.estimation import cell_variance, marginal_floored_covariance
 from vizloc_bayes.params import BayesParams
 from vizloc_msgs_py.ros import messages
 from vizloc_msgs_py.ros.bagio import bag_metadata, read_messages
@@ -33,11 +33,11 @@ EXPECTED = np.load(Path(__file__).resolve().parents[2] / "fixtures" / "paper_pre
 
 def _floored(covs: np.ndarray) -> np.ndarray:
     """The fixture's grid covariances ``(K, 3, 3)`` (window covariance + the cell's variance) with the
-    cell's spread as a floor instead (:func:`vizloc_bayes.estimation.floored_covariance`; the paper
-    preset's cells)."""
+    cell's spread as a floor of the position and heading instead
+    (:func:`vizloc_bayes.estimation.marginal_floored_covariance`; the paper preset's cells)."""
     paper = BayesParams()
     cell = cell_variance(paper.resolution, math.radians(paper.angle_resolution_deg))
-    return np.array([floored_covariance(c - np.diag(cell), cell) for c in covs])
+    return np.array([marginal_floored_covariance(c - np.diag(cell), cell) for c in covs])
 
 
 @pytest.mark.parametrize("method", ["bayes", "mcl"])
