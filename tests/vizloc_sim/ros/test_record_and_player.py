@@ -242,3 +242,32 @@ def test_bag_player_leaves_out_a_type_it_lacks_and_refuses_it_when_named(tmp_pat
     assert bag_player.main([str(bag), "--topics", "/blob"]) == 1
     err = capsys.readouterr().err.strip()
     assert err.startswith("bag_player: error: /blob:") and "\n" not in err
+
+
+def test_bag_player_waits_for_the_subscriptions_named_then_plays_every_image_to_each():
+    """--wait-for /camera/image:2: nothing goes out while one subscription is matched; once a second one
+    is, both get every image of the bag from the first (the playback test above allows 3 lost)."""
+    bag = BAGS / "fig2"
+    expected = [m.stamp_ns for m in read_raw(bag, [topics.CAMERA_IMAGE])]
+    with probe_node("player_wait_probe") as probe:
+        first: list[Image] = []
+        probe.create_subscription(Image, topics.CAMERA_IMAGE, first.append, SENSOR_QOS)
+        args = ["--rate", "20", "--delay", "0", "--no-clock", "--topics", topics.CAMERA_IMAGE]
+        with executable("bag_player", str(bag), *args, "--wait-for", f"{topics.CAMERA_IMAGE}:2") as player:
+            assert not wait_for(lambda: bool(first), 2.0)
+            second: list[Image] = []
+            probe.create_subscription(Image, topics.CAMERA_IMAGE, second.append, SENSOR_QOS)
+            output, _ = player.communicate(timeout=60)
+            assert player.returncode == 0 and "done" in output, output
+        assert wait_for(lambda: len(first) == len(second) == len(expected), 10.0), (len(first), len(second))
+    for got in (first, second):
+        assert [messages.stamp_to_ns(m.header.stamp) for m in got] == expected
+
+
+def test_bag_player_refuses_a_wait_for_topic_it_does_not_play():
+    with executable("bag_player", str(BAGS / "fig2"), "--wait-for", "/no_such:1") as player:
+        output, _ = player.communicate(timeout=60)
+    assert player.returncode == 1
+    assert output.strip().splitlines() == [
+        "bag_player: error: --wait-for: /no_such is not a topic this playback publishes"
+    ]

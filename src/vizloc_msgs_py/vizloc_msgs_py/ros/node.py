@@ -51,8 +51,10 @@ __all__ = [
     "declare_params",
     "make_executor",
     "message_class",
+    "parse_wait_for",
     "run_node",
     "spin",
+    "unmatched",
 ]
 
 #: The environment variable that chooses the executor of a vizloc node process (:func:`make_executor`).
@@ -258,3 +260,23 @@ def run_node(
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def parse_wait_for(text: str) -> dict[str, int]:
+    """A ``wait_for`` list, ``TOPIC:N, ...`` (sim_node's parameter, bag_player's ``--wait-for``), as
+    ``{topic: N}``; ParameterError naming a malformed entry."""
+    wanted: dict[str, int] = {}
+    for entry in filter(None, (e.strip() for e in text.split(","))):
+        topic, _, count = entry.rpartition(":")
+        if not topic.startswith("/") or not count.isdigit() or int(count) < 1:
+            raise ParameterError(f"wait_for: {entry!r} is not TOPIC:N (a topic and a count of at least 1)")
+        wanted[topic] = int(count)
+    return wanted
+
+
+def unmatched(publishers: dict[str, Any], wanted: dict[str, int]) -> list[str]:
+    """The topics of ``wanted`` (:func:`parse_wait_for`) whose publisher has fewer subscriptions matched
+    than wanted, as ``topic matched of wanted``: the publisher's own count, so a message published once
+    it is empty reaches each of them."""
+    counts = {topic: publishers[topic].get_subscription_count() for topic in wanted}
+    return [f"{t} {counts[t]} of {n}" for t, n in wanted.items() if counts[t] < n]

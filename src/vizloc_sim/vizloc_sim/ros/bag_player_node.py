@@ -10,7 +10,9 @@ transient-local. A topic whose message type this install has no rclpy class for 
 with a warning (refused when named with ``--topics``). The player's own timing runs on the
 monotonic clock, so it plays the same with ``use_sim_time:=true``.
 ``--loop`` plays again from the start (the clock jumps back, as with ``ros2 bag play
---loop``); otherwise it exits when done.
+--loop``); otherwise it exits when done. ``--wait-for TOPIC:N,...`` holds the first message
+until each named topic has that many subscriptions matched (as sim_node's ``wait_for``), so
+localizers started beside the player miss none of the bag to discovery.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ from vizloc_msgs_py import topics
 from vizloc_msgs_py.errors import VizlocError
 from vizloc_msgs_py.ros.bagio import BagMessage, bag_topics, read_raw
 from vizloc_msgs_py.ros.messages import clock_msg, serialize
-from vizloc_msgs_py.ros.node import message_class
+from vizloc_msgs_py.ros.node import message_class, parse_wait_for, unmatched
 
 __all__ = ["latched_topics", "main", "play", "topic_classes"]
 
@@ -128,7 +130,29 @@ def _parser() -> argparse.ArgumentParser:
         default=1.0,
         help="Seconds to wait after creating the publishers, so subscribers are discovered. Default 1.",
     )
+    parser.add_argument(
+        "--wait-for",
+        default="",
+        metavar="TOPIC:N,...",
+        help="After --delay, wait until each of these topics has at least N subscriptions matched (e.g. "
+        "/odom:2,/camera/image:2 for two localizers), so none misses the first messages.",
+    )
     return parser
+
+
+def _wait_for_subscribers(node: Node, publishers: dict, wanted: dict[str, int]) -> bool:
+    """Until every ``wanted`` topic has its subscriptions matched (a line every 10 s); False if ROS shut
+    down meanwhile."""
+    logged = 0.0
+    while rclpy.ok(context=node.context):
+        short = unmatched(publishers, wanted)
+        if not short:
+            return True
+        if time.monotonic() - logged >= 10.0:
+            node.get_logger().info(f"waiting for subscribers: {', '.join(short)}")
+            logged = time.monotonic()
+        time.sleep(0.05)
+    return False
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -159,6 +183,10 @@ def main(argv: list[str] | None = None) -> int:
                 f"{args.bag}: holds no messages to play (topics: {', '.join(sorted(wanted)) or 'none'})"
             )
         latched = latched_topics(args.bag)
+        wait_for = parse_wait_for(args.wait_for)
+        not_played = sorted(set(wait_for) - wanted)
+        if not_played:
+            raise VizlocError(f"--wait-for: {not_played[0]} is not a topic this playback publishes")
     except VizlocError as error:
         print(f"bag_player: error: {error}", file=sys.stderr)
         return 1
@@ -182,6 +210,7 @@ def main(argv: list[str] | None = None) -> int:
             f"playing {args.bag}: {len(messages)} messages on {len(publishers)} topics at rate {args.rate:g}"
         )
         completed = _sleep_until(time.monotonic() + args.delay, context)
+        completed = completed and _wait_for_subscribers(node, publishers, wait_for)
         while completed:
             completed = play(node, messages, publishers, clock, args.rate)
             if not args.loop:

@@ -70,7 +70,9 @@ from vizloc_msgs_py.ros.node import (
     TF_QOS,
     declare_params,
     message_class,
+    parse_wait_for,
     run_node,
+    unmatched,
 )
 from vizloc_sim.simulator import T0_NS, SimParams, Step, run
 from vizloc_sim.tools.bags import Frames, static_tf, step_messages
@@ -135,17 +137,6 @@ class SimNodeParams:
             raise ParameterError(
                 f"camera_rate: streams the MuJoCo world only (world:=mujoco), got world {self.world!r}"
             )
-
-
-def parse_wait_for(text: str) -> dict[str, int]:
-    """``wait_for``'s ``TOPIC:N, ...`` as ``{topic: N}``; ParameterError naming a malformed entry."""
-    wanted: dict[str, int] = {}
-    for entry in filter(None, (e.strip() for e in text.split(","))):
-        topic, _, count = entry.rpartition(":")
-        if not topic.startswith("/") or not count.isdigit() or int(count) < 1:
-            raise ParameterError(f"wait_for: {entry!r} is not TOPIC:N (a topic and a count of at least 1)")
-        wanted[topic] = int(count)
-    return wanted
 
 
 #: Why the parameters of the run cannot change while it runs.
@@ -275,18 +266,13 @@ class SimNode(Node):
             self.get_logger().info(f"rate {params.rate:g} Hz")
         return SetParametersResult(successful=True)
 
-    def _unmatched(self) -> list[str]:
-        """The ``wait_for`` outputs short of their subscriptions, as ``topic matched of wanted``."""
-        counts = {topic: self._outputs[topic].get_subscription_count() for topic in self._wait_for}
-        return [f"{t} {counts[t]} of {n}" for t, n in self._wait_for.items() if counts[t] < n]
-
     def _start(self) -> None:
         """After ``start_delay``: the first step once every ``wait_for`` output has its subscriptions
         matched (checked every 50 ms, a line every 10 s while it waits)."""
         if self._delay_timer is not None:
             self._delay_timer.cancel()
             self._delay_timer = None
-        short = self._unmatched()
+        short = unmatched(self._outputs, self._wait_for)
         if short:
             if self._wait_timer is None:
                 steady = Clock(clock_type=ClockType.STEADY_TIME)
