@@ -10,8 +10,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import rclpy
 from mcap.reader import make_reader
 from nav_msgs.msg import Odometry
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image
@@ -23,6 +25,7 @@ from vizloc_msgs_py.ros import messages
 from vizloc_msgs_py.ros.bagio import BagWriter, bag_topics, read_messages, read_raw
 from vizloc_msgs_py.ros.node import LATCHED_QOS, SENSOR_PUB_QOS, SENSOR_QOS, TF_QOS
 from vizloc_sim.ros import bag_player_node as bag_player
+from vizloc_sim.ros import record_node
 from vizloc_sim.ros.bag_player_node import topic_classes
 
 pytestmark = pytest.mark.ros
@@ -104,28 +107,36 @@ def test_a_recorder_stalled_for_a_second_and_a_half_loses_no_message(tmp_path):
     assert recorded == sent
 
 
-def test_a_recorder_behind_at_sigint_still_writes_what_was_delivered(tmp_path):
-    """SIGINT finalizes the bag with everything received: a recorder that had not yet taken the messages
-    DDS delivered to it (stopped while 60 arrive, then SIGINT and SIGCONT at once) writes all of them;
-    ending at the signal wrote none."""
+def test_a_recorder_behind_at_its_stop_still_writes_what_was_delivered(tmp_path):
+    """A stop (a signal, --duration) ends the recording with everything delivered: 60 messages waiting in
+    the recorder's subscription, not yet taken, are all written (ending at the stop wrote none; a recorder
+    behind on a loaded machine lost the tail of a run so)."""
     out = tmp_path / "behind"
-    with probe_node("behind_publisher") as node, executable("record", str(out), topics.ODOM) as recorder:
-        publisher = node.create_publisher(Odometry, topics.ODOM, SENSOR_PUB_QOS)
-        lines = _lines(recorder)
-        assert wait_for(lambda: any("recording /odom" in line for line in lines), 20.0), lines
-        assert wait_for(lambda: publisher.get_subscription_count() >= 1, 10.0)
-        time.sleep(0.3)
-        recorder.send_signal(signal.SIGSTOP)
-        sent = []
-        for i in range(60):
-            stamp = 1_000_000_000 + i * 20_000_000
-            publisher.publish(ros_msg(messages.pose_to_odometry(np.zeros(3), stamp)))
-            sent.append(stamp)
-            time.sleep(0.005)
-        time.sleep(0.3)
-        recorder.send_signal(signal.SIGINT)
-        recorder.send_signal(signal.SIGCONT)
-        assert recorder.wait(timeout=15) == 0
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    writer = BagWriter(out)
+    recorder = record_node.Recorder(writer, [topics.ODOM], context=context)
+    try:
+        with probe_node("behind_publisher") as node:
+            publisher = node.create_publisher(Odometry, topics.ODOM, SENSOR_PUB_QOS)
+            executor = SingleThreadedExecutor(context=context)
+            executor.add_node(recorder)  # its discovery timer, before any message exists
+            assert wait_for(lambda: executor.spin_once(timeout_sec=0.05) or topics.ODOM in recorder.counts)
+            executor.remove_node(recorder)
+            assert wait_for(lambda: publisher.get_subscription_count() >= 1)
+            sent = []
+            for i in range(60):
+                stamp = 1_000_000_000 + i * 20_000_000
+                publisher.publish(ros_msg(messages.pose_to_odometry(np.zeros(3), stamp)))
+                sent.append(stamp)
+            time.sleep(1.0)  # delivered to the subscription; nothing takes them
+            assert recorder.written == 0
+            recorder.stopping.set()
+            record_node.record_until_stopped(recorder)
+    finally:
+        writer.close()
+        recorder.destroy_node()
+        rclpy.try_shutdown(context=context)
     recorded = [messages.stamp_to_ns(m.msg.header.stamp) for m in read_messages(out, [topics.ODOM])]
     assert recorded == sent
 

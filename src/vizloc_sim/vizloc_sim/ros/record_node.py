@@ -37,7 +37,7 @@ from vizloc_msgs_py.errors import VizlocError
 from vizloc_msgs_py.ros.bagio import BagWriter
 from vizloc_msgs_py.ros.node import message_class
 
-__all__ = ["Recorder", "main"]
+__all__ = ["Recorder", "main", "record_until_stopped"]
 
 _DISCOVERY_PERIOD = 0.2
 #: Seconds between writes of the pending MCAP chunk to disk: at most this much is lost to
@@ -59,8 +59,9 @@ class Recorder(Node):
         wanted: list[str],
         duration: float | None = None,
         stopping: threading.Event | None = None,
+        context: rclpy.Context | None = None,
     ) -> None:
-        super().__init__("vizloc_record")
+        super().__init__("vizloc_record", context=context)
         self.writer = writer
         self.wanted = [topic if topic.startswith("/") else "/" + topic for topic in wanted]
         self.counts: dict[str, int] = {}
@@ -126,7 +127,7 @@ class Recorder(Node):
         return sum(self.counts.values())
 
 
-def _record(node: Recorder) -> None:
+def record_until_stopped(node: Recorder) -> None:
     """Spin until a stop signal or ``--duration``, then write what DDS had already delivered."""
     executor = SingleThreadedExecutor(context=node.context)
     executor.add_node(node)
@@ -189,7 +190,7 @@ def main(argv: list[str] | None = None) -> int:
     node = None
     try:
         node = Recorder(writer, args.topics, args.duration, stopping)
-        _record(node)
+        record_until_stopped(node)
     finally:
         writer.close()
         counts = dict(node.counts) if node is not None else {}
