@@ -173,6 +173,34 @@ def test_localize_bag_stopped_by_a_signal_keeps_every_estimate_so_far(long_bag, 
     assert bag_metadata(out)["method"] == method
 
 
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_a_signal_during_an_image_ends_localize_bag_after_that_image_is_written(tmp_path, monkeypatch, sig):
+    """The signal lands inside the fifth image's work (here, as its outputs are made): the run ends once
+    that image's estimate is written, 5 poses, status 130. Raised where it landed, it cut the image short
+    (4 poses), and inside a compiled call it became numba's SystemError, a traceback."""
+    from vizloc_mcl.localize_bag import main
+    from vizloc_msgs_py.ros.outputs import Outputs
+
+    made = Outputs.messages
+
+    def messages(self, core, record):
+        if record.index == 4:
+            os.kill(os.getpid(), sig)
+        return made(self, core, record)
+
+    monkeypatch.setattr(Outputs, "messages", messages)
+    previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        status = main([str(REFERENCE_BAG), "--out", str(tmp_path / "est"), "--quiet"])
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+    assert status == 130
+    images = [m.stamp_ns for m in read_raw(REFERENCE_BAG, ["/camera/image"])]
+    poses = [stamp_to_ns(m.msg.header.stamp) for m in read_messages(tmp_path / "est", ["/mcl/pose"])]
+    assert poses == images[:5]
+
+
 @pytest.mark.parametrize("damage", ["cut", "corrupted"])
 def test_recover_reads_into_a_damaged_single_chunk(bad_bags, tmp_path, damage):
     """The reference bags are one MCAP chunk: the stream reader drops it whole, the salvage walk does not."""

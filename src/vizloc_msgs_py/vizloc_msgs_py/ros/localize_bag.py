@@ -173,10 +173,19 @@ def localize_bag_main(
     parser.add_argument("--quiet", action="store_true", help="no progress line")
     args = parser.parse_args(argv)
 
+    # While images are being processed, SIGINT and SIGTERM end the run after the image in progress is
+    # written: raised wherever the signal lands, the interrupt could come inside a compiled call (numba's
+    # dispatcher turns it into a SystemError and a traceback). Before that, they end start-up at once.
+    running = [False]
+    stopping = [False]
+
     def stop(signum: int, frame: Any) -> None:
-        raise KeyboardInterrupt
+        if not running[0]:
+            raise KeyboardInterrupt
+        stopping[0] = True
 
     signal.signal(signal.SIGTERM, stop)
+    signal.signal(signal.SIGINT, stop)
     interrupted = False
     warn = lambda text: print(f"warning: {args.input}: {text}", file=sys.stderr)  # noqa: E731
     try:
@@ -215,9 +224,12 @@ def localize_bag_main(
                     writer.write(topic.path, record.stamp, data)
                 if show:
                     print(f"\r{method}: image {record.index + 1}/{total}", end="", file=sys.stderr)
+                if stopping[0]:
+                    raise KeyboardInterrupt
 
             times: list[float] = []
             images = 0
+            running[0] = True
             try:
                 run = localize(
                     core,
@@ -236,6 +248,8 @@ def localize_bag_main(
                 images = len(run.stamps)
             except KeyboardInterrupt:
                 interrupted = True
+            finally:
+                running[0] = False
             if times:
                 writer.set_metadata("median_compute_ms", f"{float(np.median(times)):.4f}")
             count = writer.count
