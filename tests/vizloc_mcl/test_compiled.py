@@ -65,13 +65,6 @@ def predicted(seed: int) -> tuple[np.ndarray, float]:
     return samples, float(rng.random())
 
 
-def test_prediction_is_the_numpy_one_bit_for_bit(monkeypatch: pytest.MonkeyPatch) -> None:
-    for seed in range(60):
-        (a, after_a), (b, after_b) = both(monkeypatch, functools.partial(predicted, seed))
-        assert np.array_equal(a, b)
-        assert after_a == after_b
-
-
 def predicted_groups(seed: int) -> tuple[np.ndarray, float]:
     """As :func:`predicted`, through :func:`motion.predict_groups` with 1-4 groups of their own deviations
     (empty ones among them)."""
@@ -88,9 +81,11 @@ def predicted_groups(seed: int) -> tuple[np.ndarray, float]:
     return samples, float(rng.random())
 
 
-def test_grouped_prediction_is_the_numpy_one_bit_for_bit(monkeypatch: pytest.MonkeyPatch) -> None:
-    for seed in range(40):
-        (a, after_a), (b, after_b) = both(monkeypatch, functools.partial(predicted_groups, seed))
+@pytest.mark.parametrize(("prediction", "seeds"), [(predicted, 60), (predicted_groups, 40)])
+def test_prediction_is_the_numpy_one_bit_for_bit(monkeypatch: pytest.MonkeyPatch, prediction, seeds) -> None:
+    """One group (:func:`motion.predict`) and several (:func:`motion.predict_groups`)."""
+    for seed in range(seeds):
+        (a, after_a), (b, after_b) = both(monkeypatch, functools.partial(prediction, seed))
         assert np.array_equal(a, b)
         assert after_a == after_b
 

@@ -181,12 +181,17 @@ def floored_covariance(cov: NDArray[np.float64], floor: NDArray[np.float64]) -> 
     information no cell resolves); the published covariance floors the marginals only
     (:func:`marginal_floored_covariance`).
     """
+    return _raised(cov, floor)
+
+
+def _raised(cov: NDArray[np.float64], floor: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``cov (D, D)`` with its eigenvalues below 1 raised to 1 in units where ``diag(floor) (D,)`` is the
+    identity."""
     scale = np.sqrt(floor)
     unit = cov / np.outer(scale, scale)
     values, vectors = np.linalg.eigh(0.5 * (unit + unit.T))
-    raised = (vectors * np.maximum(values, 1.0)) @ vectors.T
-    floored: NDArray[np.float64] = raised * np.outer(scale, scale)
-    return floored
+    raised: NDArray[np.float64] = ((vectors * np.maximum(values, 1.0)) @ vectors.T) * np.outer(scale, scale)
+    return raised
 
 
 def marginal_floored_covariance(cov: NDArray[np.float64], floor: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -208,9 +213,7 @@ def marginal_floored_covariance(cov: NDArray[np.float64], floor: NDArray[np.floa
     """
     cov = 0.5 * (cov + cov.T)
     out = cov.copy()
-    scale = np.sqrt(floor[:2])
-    values, vectors = np.linalg.eigh(cov[:2, :2] / np.outer(scale, scale))
-    out[:2, :2] = ((vectors * np.maximum(values, 1.0)) @ vectors.T) * np.outer(scale, scale)
+    out[:2, :2] = _raised(cov[:2, :2], floor[:2])
     out[2, 2] = max(cov[2, 2], floor[2])
     whole = np.sqrt(floor)
     if np.linalg.eigvalsh(out / np.outer(whole, whole)).min() > 1e-9:

@@ -202,13 +202,12 @@ def shortfall(watcher: Probe, counts: dict[str, int]) -> str:
 def subscribers_of(localizers: int, camera: bool, streaming: bool) -> str:
     """sim_node's ``wait_for``: the subscriptions the demo's graph makes to its outputs (the recorder's,
     the watcher's, the localizers', the detector's), so that the first step waits for all of them."""
-    wanted = {"/ground_truth": 2, "/odom": localizers + 1}  # watcher and record; the localizers and record
+    wanted = {"/ground_truth": 2, "/odom": localizers + 1}  # the watcher, record; the localizers, record
     if camera:
-        wanted.update(
-            {"/camera/image_raw": 1 + int(streaming), "/camera/camera_info": 2}
-        )  # detector (+ record)
+        wanted["/camera/image_raw"] = 1 + int(streaming)  # the detector (and a streamed run's watcher)
+        wanted["/camera/camera_info"] = 2  # the detector, record
     else:
-        wanted["/camera/image"] = localizers + 2  # the localizers, the watcher and record
+        wanted["/camera/image"] = localizers + 2  # the localizers, the watcher, record
     return ",".join(f"{topic}:{count}" for topic, count in wanted.items())
 
 
