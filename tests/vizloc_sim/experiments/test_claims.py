@@ -256,7 +256,7 @@ def test_exponential_prediction_runs_through_the_two_smallest_cubes():
 
 def test_bound_goal_reads_each_larger_field_against_the_near_optimal_filter():
     goal = claims._bound_goal("b", ("h2h_large30", "h2h_spl30"))
-    optimal = tracked([8, 9, 9], 0.80, 0.05, 1)
+    optimal = tracked([8, 9, 9], 0.80, 0.05, 1, seeds=np.arange(3))
     near = {f"{c}/{m}": s for c in ("h2h_large30", "h2h_spl30") for m, s in (("optimal", optimal),)}
     ok = {
         **near,
@@ -268,6 +268,7 @@ def test_bound_goal_reads_each_larger_field_against_the_near_optimal_filter():
     assert "large30: first within 11 (near-optimal 9) ✓" in verdict.measured
     assert "large30: inside after 0.760 (near-optimal 0.800) ✓" in verdict.measured
     assert "near-optimal: first within 9, inside after 0.800" in verdict.measured  # its figures beside
+    assert "large30, seeds 0-2 (same bags: near-optimal" in verdict.measured  # and the seeds they read
     # three images later on one field: a miss; 0.06 below on the other too: most checks fail
     late = {**ok, "h2h_spl30/b": tracked([12] * 3, 0.8, 0.05, 1)}
     assert goal(late).verdict == PARTLY and "spl30: first within 12 (near-optimal 9) ✗" in goal(late).measured

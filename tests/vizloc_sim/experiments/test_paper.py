@@ -7,7 +7,7 @@ import json
 import pytest
 
 from vizloc_sim.experiments import paper
-from vizloc_sim.experiments.claims import CLAIMS, FAILS, HOLDS, NOT_RUN, PARTLY
+from vizloc_sim.experiments.claims import BOUND_CONDITIONS, CLAIMS, FAILS, HOLDS, NOT_RUN, PARTLY
 
 
 def test_reduced_run_writes_the_claims_table(tmp_path, capsys):
@@ -83,6 +83,9 @@ def test_the_larger_fields_run_at_both_motion_noises_with_the_bound_beside_the_b
         assert (condition.p_offset, condition.p_mutation) == (0.2, 0.001)
         assert condition.motion_noise == (0.30 if name.endswith("30") else 0.10)
         assert {"bayes_best", "mcl_best", "optimal"} <= {m.name for m in condition.methods}
+        # the bound goals' conditions run three times the seeds (0-59 for 0-19), the others the run's
+        assert condition.seed_factor == (paper.BOUND_SEED_FACTOR if name in BOUND_CONDITIONS else 1)
+    assert paper.BOUND_SEED_FACTOR == 3
     # the time-against-cells series reaches the SPL field's 7.8 M cells with the others' camera
     sizes = ("bayes_base", "bayes_size_1.5", "bayes_size_2", "bayes_size_spl")
     assert table["bayes_size_spl"].map_spec == "spl"

@@ -11,6 +11,7 @@ import pytest
 from vizloc_bayes.params import PAPER as BAYES_PAPER
 from vizloc_mcl.params import PAPER as MCL_PAPER
 from vizloc_mcl.params import ROBUST as MCL_ROBUST
+from vizloc_msgs_py.errors import VizlocError
 from vizloc_sim.experiments import methods
 from vizloc_sim.experiments.conditions import Condition, Method
 from vizloc_sim.experiments.runner import Job, jobs_of, run, run_job
@@ -73,6 +74,17 @@ def test_jobs_run_costliest_first_and_max_seeds_keeps_the_first():
     jobs = jobs_of([BOTH, timing], range(3))
     assert [j.method.kind for j in jobs][:2] == ["bayes", "bayes"]
     assert sorted(j.seed for j in jobs if j.condition.name == "timing") == [0, 0]
+
+
+def test_a_seed_factor_runs_the_seeds_then_as_many_more_again_on_from_the_highest():
+    tripled = replace(BOTH, name="tripled", seed_factor=3)
+    assert tripled.seeds_of(range(20)) == list(range(60))
+    assert tripled.seeds_of([1000, 1001]) == [1000, 1001, 1002, 1003, 1004, 1005]
+    jobs = jobs_of([BOTH, tripled], [5, 6])
+    assert sorted({j.seed for j in jobs if j.condition.name == "tripled"}) == [5, 6, 7, 8, 9, 10]
+    assert sorted({j.seed for j in jobs if j.condition.name == "both"}) == [5, 6]
+    with pytest.raises(VizlocError, match="seed_factor must be at least 1, got 0"):
+        replace(BOTH, seed_factor=0)
 
 
 def test_a_kidnap_is_scored_from_the_kidnapped_image():

@@ -664,7 +664,10 @@ def _bound_goal(
             f"on each map median first within at most {GOAL_BOUND_FIRST} images after the near-optimal filter's "
             f"and median inside after at most {GOAL_BOUND_INSIDE} below it, on the same bags; partly if most",
         )
-        bounds = "; ".join(f"{c.removeprefix('h2h_')}{_bound_text(s, c)}" for c in conditions)
+        bounds = "; ".join(
+            f"{c.removeprefix('h2h_')}, seeds {seeds_text(s[f'{c}/optimal'].seeds)}{_bound_text(s, c)}"
+            for c in conditions
+        )
         return dataclasses.replace(verdict, measured=f"{verdict.measured}. {bounds}")
 
     return rule

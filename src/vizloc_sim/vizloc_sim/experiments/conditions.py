@@ -29,6 +29,7 @@ first image after the robot was carried away.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -129,6 +130,8 @@ class Condition:
     steps : images per run; kidnap_step : for ``scenario = "kidnap"``, the step the robot is carried
     away (None: half-way); noise_floors : keep the simulator's absolute motion-noise floors (False:
     exact motion); max_seeds : run at most this many seeds (timing-only conditions), None = all;
+    seed_factor : run this many times the run's seeds, the run's own then the next ones in order
+    (:meth:`seeds_of`: the conditions whose goals read medians finer than 20 seeds resolve);
     camera_world : a MuJoCo world seen through its camera (then the motion and image noise are the
     physics' and the renderer's, and the camera the detector's rows obey is the recorded bag's)
     """
@@ -146,10 +149,15 @@ class Condition:
     kidnap_step: int | None = None
     bag: str | None = None
     max_seeds: int | None = None
+    seed_factor: int = 1
     camera_scope: float | None = None
     camera_world: CameraWorld | None = None
 
     def __post_init__(self) -> None:
+        if self.seed_factor < 1:
+            raise VizlocError(
+                f"condition {self.name}: seed_factor must be at least 1, got {self.seed_factor}"
+            )
         names = [m.name for m in self.methods]
         if not names or len(set(names)) != len(names):
             raise VizlocError(f"condition {self.name}: needs methods with distinct names, got {names}")
@@ -162,6 +170,18 @@ class Condition:
                 raise VizlocError(
                     f"condition {self.name}: method {method.name} ({method.kind}) needs the simulated world"
                 )
+
+    def seeds_of(self, seeds: Sequence[int]) -> list[int]:
+        """The seeds this condition runs of the run's ``seeds``: its first :attr:`max_seeds`, or,
+        with a :attr:`seed_factor` of k, the run's seeds and then (k - 1) times as many more, counted on
+        from the highest (seeds 0-19 and a factor of 3: 0-59)."""
+        chosen = [int(s) for s in seeds]
+        if self.max_seeds is not None:
+            return chosen[: self.max_seeds]
+        if self.seed_factor > 1 and chosen:
+            start = max(chosen) + 1
+            chosen += range(start, start + (self.seed_factor - 1) * len(chosen))
+        return chosen
 
     def camera(self) -> Camera:
         """The camera of this world: the default one, with :attr:`camera_scope` where given."""

@@ -232,6 +232,14 @@ BEFORE_METHODS = (
 #: on the SPL field each would add a grid run of the 7.8 M-cell cube per bag to ``make paper``.
 FIELD_METHODS = tuple(m for m in HEAD_TO_HEAD_METHODS if m.name != "bayes_paper") + BEFORE_METHODS[1:]
 
+#: The larger fields at 30 % motion noise (the bound goals of claims.BOUND_CONDITIONS) run three times
+#: the seeds (seeds 0-59 for the report's 0-19). Their goal reads a median inside after to 0.05, and
+#: inside after varies there from 0 to 1 between runs. On the large map, over 20-seed subsets of seeds
+#: 1000-1059, the gap between a best preset's median and the near-optimal filter's on the same seeds
+#: spans -0.10 to +0.06 (the grid) and -0.09 to +0.12 (MCL), 5-95 %, where all 60 give -0.01 and +0.02:
+#: 20 seeds alone read the noise.
+BOUND_SEED_FACTOR = 3
+
 
 def _head_to_head() -> list[Condition]:
     """Every method on the same bags: three motion-noise levels, the variants at 10 %, then the
@@ -274,6 +282,7 @@ def _head_to_head() -> list[Condition]:
             "h2h_few30",
             "6 beacons, 30% motion + image noise",
             FIELD_METHODS,
+            seed_factor=BOUND_SEED_FACTOR,
             map_spec="robocup_few",
             **{**noisy, "motion_noise": 0.30},
         ),
@@ -281,6 +290,7 @@ def _head_to_head() -> list[Condition]:
             "h2h_large30",
             "large map (5.80 m x 4.80 m), 30% motion + image noise",
             FIELD_METHODS,
+            seed_factor=BOUND_SEED_FACTOR,
             map_spec="large",
             **{**noisy, "motion_noise": 0.30},
         ),
@@ -288,6 +298,7 @@ def _head_to_head() -> list[Condition]:
             "h2h_spl30",
             "SPL field (9.00 m x 6.00 m, camera scope 6 m), 30% motion + image noise",
             FIELD_METHODS,
+            seed_factor=BOUND_SEED_FACTOR,
             map_spec="spl",
             camera_scope=SPL_CAMERA_SCOPE,
             **{**noisy, "motion_noise": 0.30},

@@ -557,8 +557,12 @@ def write_report(
             "",
         ]
         for condition in present:
-            c = next(s.condition for k, s in stats.items() if k.startswith(f"{condition}/"))
-            lines += [f"### {c.label if c else condition} (`{condition}`: {c.describe() if c else ''})", ""]
+            first = next(s for k, s in stats.items() if k.startswith(f"{condition}/"))
+            c, seeds = first.condition, seeds_text(first.seeds)
+            lines += [
+                f"### {c.label if c else condition} (`{condition}`: {c.describe() if c else ''}; seeds {seeds})",
+                "",
+            ]
             lines += [*head_to_head_table(stats, condition), ""]
         for name, caption in h2h_figures:
             lines += [f"![{caption}]({name})", "", caption, ""]

@@ -215,11 +215,11 @@ def jobs_of(
     steps: int | None = None,
     workdir: str | None = None,
 ) -> list[Job]:
-    """Every job of the conditions over ``seeds`` (a condition's ``max_seeds`` keeps its first ones),
+    """Every job of the conditions over ``seeds`` (each condition's :meth:`Condition.seeds_of` them),
     the costliest first."""
     jobs = []
     for condition in conditions:
-        chosen = list(seeds) if condition.max_seeds is None else list(seeds)[: condition.max_seeds]
+        chosen = condition.seeds_of(seeds)
         jobs += [
             Job(condition, method, seed, steps, workdir) for method in condition.methods for seed in chosen
         ]
