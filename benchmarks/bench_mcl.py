@@ -286,6 +286,11 @@ SPL_GOALS = (5.0, 15.0)
 REFERENCE = "C++ particle filter, same N"
 
 
+def fixed_n(params: McParams, n: int) -> McParams:
+    """``params`` at a fixed ``n`` samples (KLD off: the best preset's N adapts), for the rows by N."""
+    return replace(params, n_samples=n, kld=False)
+
+
 def spl_rows(
     walks: int,
     steps: int = 50,
@@ -299,8 +304,8 @@ def spl_rows(
     median_goal, p99_goal = SPL_GOALS
     goals = (Goal("median", median_goal, "issue 31"), Goal("p99", p99_goal, "issue 31"))
     rows = []
-    kld = replace(BEST, kld=True)
-    for name, params in (("best", BEST), ("best, KLD-adaptive N", kld)):
+    fixed = fixed_n(BEST, BEST.n_samples)
+    for name, params in (("best", BEST), (f"best at a fixed N = {BEST.n_samples:,}", fixed)):
         walked = walk_times(params, walks, steps, map_spec, scope)
         n = int(np.median(walked.n_samples))
         if params.kld:
@@ -310,8 +315,8 @@ def spl_rows(
         note = f"{counts}; camera L = {scope:g} m; {walked.inside.mean():.2f} of the images inside 10 cm / 10 deg"
         label = f"mcl {name} on {map_spec}, {walks} kidnap walks of {steps} images, step+estimate"
         rows.append(
-            replace(pair(timed(label, walked.ms.tolist(), goals=goals, note=note), n), checked=not params.kld)
-        )  # KLD: shown, not held
+            replace(pair(timed(label, walked.ms.tolist(), goals=goals, note=note), n), checked=params is BEST)
+        )  # the fixed N: shown, not held
     return rows
 
 
@@ -386,7 +391,7 @@ def _rows(
     for name, base in (("paper", PAPER), ("robust", ROBUST), ("best", BEST)):
         for n in sizes:
             for phase in ("spread", "tracking"):
-                core = Condensation(field, camera, replace(base, n_samples=n), np.random.default_rng(0))
+                core = Condensation(field, camera, fixed_n(base, n), np.random.default_rng(0))
 
                 step, with_estimate, around = [], [], []
                 paced = pacer(n)
@@ -431,7 +436,7 @@ def _rows(
                 if name == "best" and phase == "tracking":
                     best_tracking[n] = float(np.median(with_estimate))
             if name == "paper":
-                core = Condensation(field, camera, replace(base, n_samples=n), np.random.default_rng(0))
+                core = Condensation(field, camera, fixed_n(base, n), np.random.default_rng(0))
                 core.step(np.zeros(3), image)
                 samples = core.samples.copy()
                 pixels = ideal_pixels(field.beacon_xy, samples, camera)
@@ -457,7 +462,7 @@ def _rows(
                 part(f"mcl paper, part: resample N={n}", core.resample, n)
         if walks > 0:
             paced = pacer(base.n_samples, every=WALK_STEPS)  # a round per walk
-            walked = walk_times(base, walks, pacer=paced)
+            walked = walk_times(fixed_n(base, base.n_samples), walks, pacer=paced)
             paced.finish()
             label = f"mcl {name} N={base.n_samples} walk step+estimate"
             goals = (Goal("p99", 15.0, "issue 13"),) if name == "best" else ()
@@ -477,7 +482,7 @@ def _rows(
 
         rows += spl_rows(walks, spl=spl, pair=spl_pair)
     # the best preset's cost per step that does not grow with N: one sample
-    core = Condensation(field, camera, replace(BEST, n_samples=1), np.random.default_rng(0))
+    core = Condensation(field, camera, fixed_n(BEST, 1), np.random.default_rng(0))
     fixed = _tracking_times(core, truth, increment, moved, max(repeats, 25))
     rows.append(
         timed("mcl best N=1 tracking step+estimate (the fixed cost)", fixed)
@@ -486,7 +491,7 @@ def _rows(
         jit.AVAILABLE = False
         try:
             for n in sizes:
-                core = Condensation(field, camera, replace(BEST, n_samples=n), np.random.default_rng(0))
+                core = Condensation(field, camera, fixed_n(BEST, n), np.random.default_rng(0))
                 paced = pacer(n)
                 numpy_ms = _tracking_times(core, truth, increment, moved, repeats, pacer=paced)
                 paced.finish()
@@ -498,7 +503,7 @@ def _rows(
             jit.AVAILABLE = True
     if reference is not None:  # rounds of one block each, ours then the reference's, at each N
         for n in sizes:
-            best = replace(BEST, n_samples=n)
+            best = fixed_n(BEST, n)
             cores = {  # the best preset, and without its kidnap test: nearer the reference's work
                 "best": Condensation(field, camera, best, np.random.default_rng(0)),
                 "best without the kidnap test": Condensation(

@@ -65,7 +65,9 @@ def _configurations(sizes: tuple[int, ...]) -> list[tuple[str, str, Any, Any, bo
     ]
     for n in sizes:
         out.append((f"mcl paper N={n}", "mcl", replace(mcl.PAPER, n_samples=n), make_condensation, False))
-        out.append((f"mcl best N={n}", "mcl", replace(mcl.BEST, n_samples=n), make_condensation, False))
+        out.append(
+            (f"mcl best N={n}", "mcl", replace(mcl.BEST, n_samples=n, kld=False), make_condensation, False)
+        )
     return out
 
 

@@ -33,7 +33,7 @@ mcl_node:
     tf_broadcast: true
     # Seconds the map -> odom transform is future-dated past its image's stamp, s.
     transform_tolerance: 1.0
-    # Number of samples N (the paper: 1000, at least 500).
+    # Number of samples N (the paper: 1000, at least 500); with kld, kld_min to kld_max instead.
     n_samples: 10000
     # Prediction noise deviation as a fraction of the motion (the paper's random movement).
     random_movement: 0.27
@@ -100,11 +100,11 @@ mcl_node:
     # Prediction: lateral noise deviation as a fraction of the forward one (1: isotropic, the paper).
     lateral_ratio: 0.2
     # KLD-adaptive sample size (Fox 2003) instead of a fixed N.
-    kld: false
+    kld: true
     # KLD sampling: fewest samples.
-    kld_min: 500
+    kld_min: 10000
     # KLD sampling: most samples.
-    kld_max: 20000
+    kld_max: 30000
     # KLD sampling: bound on the Kullback-Leibler error.
     kld_epsilon: 0.05
     # KLD sampling: upper standard-normal quantile (2.326: 99 %).

@@ -34,7 +34,7 @@ mcl_node:
     tf_broadcast: true
     # Seconds the map -> odom transform is future-dated past its image's stamp, s.
     transform_tolerance: 1.0
-    # Number of samples N (the paper: 1000, at least 500).
+    # Number of samples N (the paper: 1000, at least 500); with kld, kld_min to kld_max instead.
     n_samples: 1000
     # Prediction noise deviation as a fraction of the motion (the paper's random movement).
     random_movement: 0.15

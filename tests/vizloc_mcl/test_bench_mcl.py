@@ -86,12 +86,14 @@ def test_bench_mcl_tiny_run() -> None:
         and walk.median <= walk.p99 <= by_label["mcl best N=10000 walk step+estimate max"].median
     )
     # the SPL rows: issue 31 item 5's goals and the N they ran at
-    fixed, kld = (
+    kld, fixed = (
         by_label[f"mcl {name} on spl:scale=0.25, 1 kidnap walks of 50 images, step+estimate"]
-        for name in ("best", "best, KLD-adaptive N")
+        for name in ("best", "best at a fixed N = 10,000")
     )
-    assert [(g.figure, g.at_most) for g in fixed.goals] == [("median", 5.0), ("p99", 15.0)]
-    assert fixed.note.startswith("N = 10,000;") and kld.note.startswith("N median ")
+    assert [(g.figure, g.at_most) for g in kld.goals] == [("median", 5.0), ("p99", 15.0)]
+    # the best preset's N adapts (KLD, 10,000-30,000) and is held to the goals; the fixed N is shown
+    assert kld.note.startswith("N median ") and "KLD 10,000-30,000" in kld.note and kld.checked
+    assert fixed.note.startswith("N = 10,000;") and not fixed.checked
     assert all(math.isfinite(row.median) and row.median > 0.0 for row in rows)
 
 

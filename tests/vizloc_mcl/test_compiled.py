@@ -236,8 +236,13 @@ def walk(params: McParams, seed: int, steps: int = 30) -> list[tuple[np.ndarray,
 
 @pytest.mark.parametrize(
     "params",
-    [replace(BEST, n_samples=400), replace(ROBUST, n_samples=300), PAPER],
-    ids=["best", "robust", "paper"],
+    [
+        replace(BEST, kld_min=300, kld_max=900),
+        replace(BEST, n_samples=400, kld=False),
+        replace(ROBUST, n_samples=300),
+        PAPER,
+    ],
+    ids=["best", "best-fixed-n", "robust", "paper"],
 )
 def test_a_filter_run_is_the_numpy_one_sample_for_sample(
     monkeypatch: pytest.MonkeyPatch, params: McParams

@@ -390,7 +390,7 @@ def test_a_step_is_the_pieces_in_order() -> None:
 # -- the kidnap test and the candidate pool -----------------------------------------------------
 
 #: BEST at a size for tests: 2000 samples, a pool of 20,000 candidates.
-SMALL_BEST = replace(BEST, n_samples=2000, start_candidates=20_000, injection_budget=20_000)
+SMALL_BEST = replace(BEST, n_samples=2000, kld=False, start_candidates=20_000, injection_budget=20_000)
 
 
 def kidnap_run(params: McParams, seed: int, steps: int = 40) -> tuple[list[float], list[dict[str, float]]]:
@@ -743,7 +743,7 @@ def _walk_low_share(motion_noise: float, seed: int, level: int | None = None) ->
     """The mean share of low-noise samples (or of those on ``level`` of the ladder) over images 11-25
     of a walk round a circle of 0.34 m with that much motion noise (odometry errs by it), started at
     the true pose; the two levels 0.27 and 0.10 (with ``level``, BEST's ladder)."""
-    params = replace(BEST, n_samples=3000, kidnap_prior=0.0, start_candidates=0)
+    params = replace(BEST, n_samples=3000, kld=False, kidnap_prior=0.0, start_candidates=0)
     if level is None:
         params = replace(params, adaptive_lowest=0.0, adaptive_switch=0.2)
     core = make(params, seed)

@@ -80,3 +80,41 @@ def test_a_spread_set_needs_more_samples_than_a_concentrated_one() -> None:
     n_spread = kld_count(spread, **kwargs)
     assert n_tight == 500  # a few dozen bins: the bound is below n_min
     assert n_spread == n  # 21600 bins: more than the whole set
+
+
+def _full_count(samples: np.ndarray, n_min: int, **kwargs: float) -> int:
+    """Every sample binned, then the smallest n >= n_min at the bound (the definition, no shortcut)."""
+    keys = bin_keys(samples, kwargs["bin_xy"], kwargs["bin_theta"])
+    _, first = np.unique(keys, return_index=True)
+    is_new = np.zeros(keys.shape[0], dtype=np.int64)
+    is_new[first] = 1
+    n = np.arange(1, keys.shape[0] + 1)
+    enough = (n >= kld_bound(np.cumsum(is_new), kwargs["epsilon"], kwargs["z"])) & (n >= n_min)
+    return int(np.argmax(enough)) + 1 if enough.any() else keys.shape[0]
+
+
+@pytest.mark.parametrize("spread", [0.02, 0.1, 0.3, 1.0])
+@pytest.mark.parametrize("n_min", [1, 300, 2000])
+def test_kld_count_bins_the_first_n_min_first_and_gives_the_count_of_every_sample_binned(
+    spread, n_min
+) -> None:
+    rng = np.random.default_rng(int(spread * 100) + n_min)
+    n = 3000
+    samples = np.column_stack(
+        [
+            1.5 + spread * rng.standard_normal(n),
+            1.0 + spread * rng.standard_normal(n),
+            spread * rng.standard_normal(n),
+        ]
+    )
+    kwargs = {"bin_xy": 0.1, "bin_theta": math.radians(10.0), "epsilon": 0.05, "z": 2.326}
+    expected = _full_count(samples, n_min, **kwargs)
+    assert kld_count(samples, n_min=n_min, **kwargs) == expected
+    order = rng.permutation(n)
+    assert kld_count(samples, order=order, n_min=n_min, **kwargs) == _full_count(
+        samples[order], n_min, **kwargs
+    )
+    if spread == 0.02:
+        assert expected == n_min  # concentrated: the first n_min decide
+    if spread == 1.0 and n_min >= 300:
+        assert expected > n_min  # spread: the whole count is needed

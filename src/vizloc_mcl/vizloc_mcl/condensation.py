@@ -127,7 +127,13 @@ def warm_up() -> None:
         return
     field, camera = load_map("robocup"), Camera()
     params = replace(
-        BEST, n_samples=8, kidnap_candidates=8, start_candidates=16, injection_budget=16, kidnap_threshold=0.0
+        BEST,
+        n_samples=8,
+        kld=False,
+        kidnap_candidates=8,
+        start_candidates=16,
+        injection_budget=16,
+        kidnap_threshold=0.0,
     )
     image = np.zeros(camera.width, dtype=np.uint8)
     core = Condensation(field, camera, params, np.random.default_rng(0))
@@ -688,7 +694,8 @@ class Condensation:
         p = self.params
         parents = self.rng.permutation(resample_indices(p.resampling, self.weights, p.kld_max, self.rng))
         count = kld.kld_count(
-            self.samples[parents],
+            self.samples,
+            order=parents,
             bin_xy=p.kld_bin_xy,
             bin_theta=p.kld_bin_theta,
             epsilon=p.kld_epsilon,

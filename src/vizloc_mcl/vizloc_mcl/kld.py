@@ -58,15 +58,31 @@ def bin_keys(samples: NDArray[np.float64], bin_xy: float, bin_theta: float) -> N
 
 
 def kld_count(
-    samples: NDArray[np.float64], *, bin_xy: float, bin_theta: float, epsilon: float, z: float, n_min: int
+    samples: NDArray[np.float64],
+    *,
+    bin_xy: float,
+    bin_theta: float,
+    epsilon: float,
+    z: float,
+    n_min: int,
+    order: NDArray[np.intp] | None = None,
 ) -> int:
     """How many of ``samples : (M, 3)``, taken in order, KLD sampling keeps: ``1 <= n <= M``.
 
     The smallest ``n >= n_min`` with ``n >= kld_bound(k_n, epsilon, z)``, ``k_n`` the number of
     bins occupied by the first ``n`` samples; ``M`` (all) if there is none. The samples must be
-    in random order (the draws of the new set, one after the other).
+    in random order (the draws of the new set, one after the other); with ``order : (M,)``, they
+    are ``samples[order]`` (gathered only as far as needed).
+
+    The first ``n_min`` are binned first: where the bound of their bins is at most ``n_min`` (a
+    concentrated set, the tracking case), that is the answer and the rest is never binned.
     """
-    keys = bin_keys(samples, bin_xy, bin_theta)
+    m = samples.shape[0] if order is None else order.shape[0]
+    if 0 < n_min < m:
+        head = samples[:n_min] if order is None else samples[order[:n_min]]
+        if kld_bound(np.unique(bin_keys(head, bin_xy, bin_theta)).size, epsilon, z) <= n_min:
+            return n_min
+    keys = bin_keys(samples if order is None else samples[order], bin_xy, bin_theta)
     _, first = np.unique(keys, return_index=True)
     is_new = np.zeros(keys.shape[0], dtype=np.int64)
     is_new[first] = 1

@@ -26,7 +26,12 @@ PAPER_SENSOR = SensorModel(model="eq4", scale=256.0, p_min=0.30, p_max=0.95)
 class McParams:
     """Parameters of the CONDENSATION localizer (defaults: the paper's)."""
 
-    n_samples: int = param(1000, "Number of samples N (the paper: 1000, at least 500).", 1, 1_000_000)
+    n_samples: int = param(
+        1000,
+        "Number of samples N (the paper: 1000, at least 500); with kld, kld_min to kld_max instead.",
+        1,
+        1_000_000,
+    )
     random_movement: float = param(
         0.15,
         "Prediction noise deviation as a fraction of the motion (the paper's random movement).",
@@ -304,13 +309,24 @@ ROBUST = replace(
 #:   the large map 7,991, the SPL field 15,498) and the injected samples jittered by their
 #:   candidates' spacing, as the start's (``injection_jitter`` 1): on the SPL field recovery after a
 #:   kidnap in a median of 5 images instead of 10.5 (seeds 1000-1019; 2,000 candidates there are too
-#:   few to find the new pose, and copies of 100,000 candidates too far apart to be within at once).
+#:   few to find the new pose, and copies of 100,000 candidates too far apart to be within at once);
+#: - (issue 31, locating on the larger fields) KLD-adaptive N from 10,000 to 30,000 (``kld``,
+#:   ``kld_min``, ``kld_max``): a spread set (lost, or torn between modes) grows to 30,000 samples, a
+#:   set that tracks stays at 10,000. Locating from lost was the one gap to the near-optimal filter
+#:   (50,000 samples) that more seeds did not close: at 30 % motion noise, seeds 1000-1059, median
+#:   first within 21 images against its 16 on the large map and 12 against 9.5 on the 6-beacon map.
+#:   With KLD 18 and 10.5 (a fixed 20,000: 20 and 11; 50,000: 17.5 and 9; KLD to 50,000: 17.5 and
+#:   11), inside after 0.373 and 0.636 (0.379 and 0.627 before; near-optimal 0.359 and 0.607), and at
+#:   30 % on robocup (seeds 1000-1099) 0.926 against 0.920; the 10 % maps, the kidnap, the symmetric
+#:   colours and the MuJoCo walks as before (seeds 1000-1059 and 1000-1011). Single-threaded on the SPL
+#:   field's kidnap walks: step median 3.2 ms and p99 10.1 ms (fixed 10,000: 2.4 and 6.5; KLD to
+#:   50,000: p99 15.4, over the real-time goal's 15);
 #:
 #: Chosen on seeds 1000-1119 of :mod:`vizloc_sim.experiments.studies.mcl` (the ``tune*`` groups and
 #: ``CANDIDATES``: the steps from ``ROBUST`` here, and what failed; issue 31's ``tune_fields`` and
 #: ``FIELD_CANDIDATES`` on seeds 1000-1071); the reporting seeds are 0-19. One preset for every
-#: map; the one map-dependent choice is the kidnap test's density rule. N stays 10,000 (the SPL
-#: field's step meets its real-time goal at it).
+#: map; the one map-dependent choice is the kidnap test's density rule. N is 10,000 while
+#: tracking and at most 30,000 (the SPL field's step meets its real-time goal at both).
 BEST = replace(
     ROBUST,
     n_samples=10_000,
@@ -332,6 +348,9 @@ BEST = replace(
     start_candidates=100_000,
     start_jitter=1.0,
     injection_budget=100_000,
+    kld=True,
+    kld_min=10_000,
+    kld_max=30_000,
 )
 
 #: Presets by name.
