@@ -286,11 +286,6 @@ SPL_GOALS = (5.0, 15.0)
 REFERENCE = "C++ particle filter, same N"
 
 
-def fixed_n(params: McParams, n: int) -> McParams:
-    """``params`` at a fixed ``n`` samples (KLD off: the best preset's N adapts), for the rows by N."""
-    return replace(params, n_samples=n, kld=False)
-
-
 def spl_rows(
     walks: int,
     steps: int = 50,
@@ -304,7 +299,7 @@ def spl_rows(
     median_goal, p99_goal = SPL_GOALS
     goals = (Goal("median", median_goal, "issue 31"), Goal("p99", p99_goal, "issue 31"))
     rows = []
-    fixed = fixed_n(BEST, BEST.n_samples)
+    fixed = BEST.at_fixed_n(BEST.n_samples)
     for name, params in (("best", BEST), (f"best at a fixed N = {BEST.n_samples:,}", fixed)):
         walked = walk_times(params, walks, steps, map_spec, scope)
         n = int(np.median(walked.n_samples))
@@ -391,7 +386,7 @@ def _rows(
     for name, base in (("paper", PAPER), ("robust", ROBUST), ("best", BEST)):
         for n in sizes:
             for phase in ("spread", "tracking"):
-                core = Condensation(field, camera, fixed_n(base, n), np.random.default_rng(0))
+                core = Condensation(field, camera, base.at_fixed_n(n), np.random.default_rng(0))
 
                 step, with_estimate, around = [], [], []
                 paced = pacer(n)
@@ -436,7 +431,7 @@ def _rows(
                 if name == "best" and phase == "tracking":
                     best_tracking[n] = float(np.median(with_estimate))
             if name == "paper":
-                core = Condensation(field, camera, fixed_n(base, n), np.random.default_rng(0))
+                core = Condensation(field, camera, base.at_fixed_n(n), np.random.default_rng(0))
                 core.step(np.zeros(3), image)
                 samples = core.samples.copy()
                 pixels = ideal_pixels(field.beacon_xy, samples, camera)
@@ -462,7 +457,7 @@ def _rows(
                 part(f"mcl paper, part: resample N={n}", core.resample, n)
         if walks > 0:
             paced = pacer(base.n_samples, every=WALK_STEPS)  # a round per walk
-            walked = walk_times(fixed_n(base, base.n_samples), walks, pacer=paced)
+            walked = walk_times(base.at_fixed_n(base.n_samples), walks, pacer=paced)
             paced.finish()
             label = f"mcl {name} N={base.n_samples} walk step+estimate"
             goals = (Goal("p99", 15.0, "issue 13"),) if name == "best" else ()
@@ -482,7 +477,7 @@ def _rows(
 
         rows += spl_rows(walks, spl=spl, pair=spl_pair)
     # the best preset's cost per step that does not grow with N: one sample
-    core = Condensation(field, camera, fixed_n(BEST, 1), np.random.default_rng(0))
+    core = Condensation(field, camera, BEST.at_fixed_n(1), np.random.default_rng(0))
     fixed = _tracking_times(core, truth, increment, moved, max(repeats, 25))
     rows.append(
         timed("mcl best N=1 tracking step+estimate (the fixed cost)", fixed)
@@ -491,7 +486,7 @@ def _rows(
         jit.AVAILABLE = False
         try:
             for n in sizes:
-                core = Condensation(field, camera, fixed_n(BEST, n), np.random.default_rng(0))
+                core = Condensation(field, camera, BEST.at_fixed_n(n), np.random.default_rng(0))
                 paced = pacer(n)
                 numpy_ms = _tracking_times(core, truth, increment, moved, repeats, pacer=paced)
                 paced.finish()
@@ -503,7 +498,7 @@ def _rows(
             jit.AVAILABLE = True
     if reference is not None:  # rounds of one block each, ours then the reference's, at each N
         for n in sizes:
-            best = fixed_n(BEST, n)
+            best = BEST.at_fixed_n(n)
             cores = {  # the best preset, and without its kidnap test: nearer the reference's work
                 "best": Condensation(field, camera, best, np.random.default_rng(0)),
                 "best without the kidnap test": Condensation(

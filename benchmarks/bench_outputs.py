@@ -29,7 +29,6 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
-from dataclasses import replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 from typing import Any  # noqa: E402
 
@@ -64,10 +63,8 @@ def _configurations(sizes: tuple[int, ...]) -> list[tuple[str, str, Any, Any, bo
         ("bayes best", "bayes", bayes.BEST, BayesGrid, True),
     ]
     for n in sizes:
-        out.append((f"mcl paper N={n}", "mcl", replace(mcl.PAPER, n_samples=n), make_condensation, False))
-        out.append(
-            (f"mcl best N={n}", "mcl", replace(mcl.BEST, n_samples=n, kld=False), make_condensation, False)
-        )
+        out.append((f"mcl paper N={n}", "mcl", mcl.PAPER.at_fixed_n(n), make_condensation, False))
+        out.append((f"mcl best N={n}", "mcl", mcl.BEST.at_fixed_n(n), make_condensation, False))
     return out
 
 

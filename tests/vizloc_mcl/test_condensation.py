@@ -188,6 +188,23 @@ def test_initialize_concentrates_around_the_pose() -> None:
         core.initialize(np.zeros(3), -np.eye(3))
 
 
+def test_the_best_preset_adapts_its_set_and_at_fixed_n_holds_it_at_n() -> None:
+    field, camera = load_map("robocup"), Camera()
+    image = ideal_image(field, (1.2, 1.0, 0.3), camera)
+    assert BEST.kld and (BEST.kld_min, BEST.kld_max) == (10_000, 30_000)
+    small = replace(BEST, kld_min=300, kld_max=900, start_candidates=2000, injection_budget=2000)
+    adaptive = Condensation(field, camera, small, np.random.default_rng(0))
+    adaptive.step(np.zeros(3), image)
+    assert 300 <= adaptive.samples.shape[0] <= 900
+    fixed = small.at_fixed_n(400)
+    assert not fixed.kld and fixed.n_samples == 400
+    assert replace(fixed, kld=True, n_samples=small.n_samples) == small  # nothing else changed
+    core = Condensation(field, camera, fixed, np.random.default_rng(0))
+    for _ in range(3):
+        core.step(np.array([0.05, 0.0, 0.0]), image)
+        assert core.samples.shape[0] == 400
+
+
 def test_kld_shrinks_a_concentrated_set() -> None:
     params = replace(PAPER, kld=True, kld_min=100, kld_max=5000)
     core = make(params)

@@ -127,9 +127,7 @@ def warm_up() -> None:
         return
     field, camera = load_map("robocup"), Camera()
     params = replace(
-        BEST,
-        n_samples=8,
-        kld=False,
+        BEST.at_fixed_n(8),
         kidnap_candidates=8,
         start_candidates=16,
         injection_budget=16,

@@ -78,11 +78,16 @@ def kld_count(
     concentrated set, the tracking case), that is the answer and the rest is never binned.
     """
     m = samples.shape[0] if order is None else order.shape[0]
-    if 0 < n_min < m:
-        head = samples[:n_min] if order is None else samples[order[:n_min]]
-        if kld_bound(np.unique(bin_keys(head, bin_xy, bin_theta)).size, epsilon, z) <= n_min:
+
+    def drawn(part: slice) -> NDArray[np.int64]:
+        return bin_keys(samples[part] if order is None else samples[order[part]], bin_xy, bin_theta)
+
+    head = n_min if 0 < n_min < m else m
+    keys = drawn(slice(0, head))
+    if head < m:
+        if kld_bound(np.unique(keys).size, epsilon, z) <= n_min:
             return n_min
-    keys = bin_keys(samples if order is None else samples[order], bin_xy, bin_theta)
+        keys = np.concatenate([keys, drawn(slice(head, None))])
     _, first = np.unique(keys, return_index=True)
     is_new = np.zeros(keys.shape[0], dtype=np.int64)
     is_new[first] = 1

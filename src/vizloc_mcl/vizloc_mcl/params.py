@@ -224,6 +224,10 @@ class McParams:
         """Whether the kidnap test runs at each image."""
         return self.kidnap_prior > 0.0 and self.kidnap_candidates > 0
 
+    def at_fixed_n(self, n: int) -> McParams:
+        """These parameters with a fixed set of ``n`` samples (KLD off, where the set would adapt)."""
+        return replace(self, n_samples=n, kld=False)
+
 
 #: The paper-faithful configuration (section 2.2).
 PAPER = McParams()
